@@ -1,0 +1,166 @@
+// `coevo robots` and `coevo evaluate`.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "cli/commands.h"
+#include "coevo/v1/sim.pb.h"
+#include "eval/bullet_evaluator.h"
+#include "io/message_file.h"
+#include "model/builtin_robots.h"
+#include "model/controller.h"
+#include "model/random.h"
+#include "sim/params.h"
+
+namespace coevo::cli {
+namespace {
+
+int Report(const absl::Status& status) {
+  std::fprintf(stderr, "coevo: error: %s\n", std::string(status.message()).c_str());
+  return status.code() == absl::StatusCode::kInvalidArgument ||
+                 status.code() == absl::StatusCode::kNotFound
+             ? kExitBadInput
+             : kExitFailure;
+}
+
+struct EvaluateFlags {
+  std::string robot;
+  std::string robot_file;
+  std::string motions_file;
+  std::string controller_file;
+  std::string params_file;
+  std::string trajectory_file;
+  std::uint64_t seed = 1;
+  int count = 1;
+  int threads = 0;
+  int hidden = model::kDefaultHiddenSize;
+  std::optional<int> steps;
+  bool timing = false;
+};
+
+absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::string& file) {
+  if (!name.empty() && !file.empty()) {
+    return absl::InvalidArgumentError("--robot and --robot-file: give one, not both");
+  }
+  if (!file.empty()) {
+    v1::Configuration config;
+    if (auto s = io::ReadMessageFile(file, &config); !s.ok()) return s;
+    auto robot = model::RobotFromProto(config);
+    if (!robot.ok()) return absl::InvalidArgumentError(absl::StrCat(file, ": ", robot.status().message()));
+    return robot;
+  }
+  if (name.empty()) return absl::InvalidArgumentError("--robot NAME or --robot-file FILE is required");
+  return model::BuiltinRobot(name);
+}
+
+int RunEvaluate(const EvaluateFlags& flags) {
+  auto robot = LoadRobot(flags.robot, flags.robot_file);
+  if (!robot.ok()) return Report(robot.status());
+  v1::SimulationParams params;
+  if (!flags.params_file.empty()) {
+    if (auto s = io::ReadMessageFile(flags.params_file, &params); !s.ok()) return Report(s);
+  }
+  if (flags.steps) {
+    if (*flags.steps < 0) return Report(absl::InvalidArgumentError("--steps: must not be negative"));
+    params.set_control_steps(*flags.steps);
+  }
+  if (flags.count < 1) return Report(absl::InvalidArgumentError("--count: must be at least 1"));
+  if (flags.hidden < 1 || flags.hidden > model::kMaxHiddenSize) {
+    return Report(absl::InvalidArgumentError("--hidden: must be in 1..256"));
+  }
+  std::optional<v1::MotionSequence> motions;
+  std::optional<v1::ControllerGenome> controller;
+  if (!flags.motions_file.empty()) {
+    motions.emplace();
+    if (auto s = io::ReadMessageFile(flags.motions_file, &*motions); !s.ok()) return Report(s);
+  }
+  if (!flags.controller_file.empty()) {
+    controller.emplace();
+    if (auto s = io::ReadMessageFile(flags.controller_file, &*controller); !s.ok()) return Report(s);
+  }
+  // Pair i draws whatever genome no file gives from its own generator: (seed, i).
+  std::vector<v1::EvaluationPair> pairs(flags.count);
+  for (int i = 0; i < flags.count; ++i) {
+    model::Rng rng(model::DeriveSeed({flags.seed, static_cast<std::uint64_t>(i)}));
+    *pairs[i].mutable_motions() = motions ? *motions : model::RandomMotionSequence(rng, robot->module_count());
+    *pairs[i].mutable_controller() = controller ? *controller : model::RandomController(rng, flags.hidden);
+  }
+  eval::EvaluatorOptions options;
+  options.max_threads = flags.threads;
+  auto evaluator = eval::BulletEvaluator::Create(*robot, params, options);
+  if (!evaluator.ok()) return Report(evaluator.status());
+
+  const auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<std::vector<v1::Evaluation>> results;
+  std::string trajectories;
+  if (!flags.trajectory_file.empty()) {
+    // Trajectories are recorded one pair at a time on this thread.
+    std::vector<v1::Evaluation> evals;
+    for (int i = 0; i < flags.count; ++i) {
+      if (auto s = eval::ValidatePair(*robot, pairs[i]); !s.ok()) {
+        return Report(absl::Status(s.code(), absl::StrCat("pairs[", i, "].", s.message())));
+      }
+      v1::Trajectory trajectory;
+      auto e = eval::EvaluatePair(*robot, pairs[i], (*evaluator)->params(), {}, &trajectory);
+      if (!e.ok()) return Report(e.status());
+      evals.push_back(*e);
+      trajectories += io::ToJson(trajectory) + "\n";
+    }
+    results = std::move(evals);
+  } else {
+    results = (*evaluator)->Evaluate(pairs);
+  }
+  if (!results.ok()) return Report(results.status());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!flags.trajectory_file.empty()) {
+    if (auto s = io::WriteFileAtomically(flags.trajectory_file, trajectories); !s.ok()) return Report(s);
+  }
+  for (auto& e : *results) {
+    if (flags.timing) e.set_wall_s(wall / flags.count);
+    std::cout << io::ToJson(e) << "\n";
+  }
+  if (flags.timing) {
+    std::fprintf(stderr, "{\"pairs\": %d, \"wall_s\": %.4f, \"evaluations_per_s\": %.3f}\n", flags.count,
+                 wall, flags.count / wall);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void RegisterRobots(CLI::App& app, int* exit_code) {
+  auto* cmd = app.add_subcommand("robots", "List the built-in robots");
+  cmd->callback([exit_code] {
+    for (const auto& r : model::BuiltinRobots()) {
+      std::printf("%-12s %2d modules  %s\n", r.name.c_str(), r.module_count, r.description.c_str());
+    }
+    *exit_code = kExitOk;
+  });
+}
+
+void RegisterEvaluate(CLI::App& app, int* exit_code) {
+  auto flags = std::make_shared<EvaluateFlags>();
+  auto* cmd = app.add_subcommand("evaluate", "Evaluate (motion sequence, controller) pairs in physics");
+  cmd->add_option("--robot", flags->robot, "Built-in robot (see `coevo robots`)");
+  cmd->add_option("--robot-file", flags->robot_file, "Configuration file (.json or text format)");
+  cmd->add_option("--motions", flags->motions_file, "MotionSequence file; default: seeded random");
+  cmd->add_option("--controller", flags->controller_file, "ControllerGenome file; default: seeded random");
+  cmd->add_option("--params", flags->params_file, "SimulationParams file; unset fields take defaults");
+  cmd->add_option("--steps", flags->steps, "Control steps (overrides the params file)");
+  cmd->add_option("--seed", flags->seed, "Seed of the random genomes")->capture_default_str();
+  cmd->add_option("--count", flags->count, "Number of pairs")->capture_default_str();
+  cmd->add_option("--hidden", flags->hidden, "Hidden neurons of random controllers")->capture_default_str();
+  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  cmd->add_option("--trajectory", flags->trajectory_file,
+                  "Write every half-module's pose at every control step (one JSON Trajectory per pair per line)");
+  cmd->add_flag("--timing", flags->timing, "Add wall-clock figures (outputs then differ run to run)");
+  cmd->callback([flags, exit_code] { *exit_code = RunEvaluate(*flags); });
+}
+
+}  // namespace coevo::cli

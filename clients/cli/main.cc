@@ -1,0 +1,24 @@
+// coevo: co-evolution of the configuration and control of Molecube-like modular robots.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"coevo: co-evolve the configuration and control of modular robots", "coevo"};
+  app.require_subcommand(1);
+  int exit_code = coevo::cli::kExitOk;
+  coevo::cli::RegisterRobots(app, &exit_code);
+  coevo::cli::RegisterEvaluate(app, &exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : coevo::cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coevo: error: %s\n", e.what());
+    return coevo::cli::kExitFailure;
+  }
+  return exit_code;
+}

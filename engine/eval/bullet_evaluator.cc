@@ -1,0 +1,96 @@
+#include "eval/bullet_evaluator.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "absl/strings/str_cat.h"
+#include "model/controller.h"
+#include "sim/params.h"
+
+namespace coevo::eval {
+namespace {
+
+absl::Status Prefixed(const absl::Status& s, size_t index) {
+  return absl::Status(s.code(), absl::StrCat("pairs[", index, "].", s.message()));
+}
+
+}  // namespace
+
+absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pair,
+                          const model::ReconfigurationOptions& reconfiguration) {
+  if (auto s = model::ValidateMotionSequence(pair.motions(), base.module_count(), reconfiguration);
+      !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("motions.", s.message()));
+  }
+  return model::Controller::Create(pair.controller()).status();
+}
+
+absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::EvaluationPair& pair,
+                                            const v1::SimulationParams& params,
+                                            const model::ReconfigurationOptions& reconfiguration,
+                                            v1::Trajectory* trajectory) {
+  auto controller = model::Controller::Create(pair.controller());
+  if (!controller.ok()) return controller.status();
+  auto reconfigured = model::ApplyMotionSequence(base, pair.motions(), reconfiguration);
+  if (!reconfigured.ok()) {
+    return absl::Status(reconfigured.status().code(),
+                        absl::StrCat("motions.", reconfigured.status().message()));
+  }
+  sim::NeuralPolicy policy(*controller);
+  v1::Evaluation eval = sim::Rollout(reconfigured->robot, reconfigured->pose, policy, params, trajectory);
+  eval.set_actions_applied(reconfigured->applied);
+  eval.set_actions_skipped(reconfigured->skipped);
+  for (auto& outcome : reconfigured->outcomes) *eval.add_action_outcomes() = std::move(outcome);
+  if (trajectory != nullptr) *trajectory->mutable_evaluation() = eval;
+  return eval;
+}
+
+absl::StatusOr<std::unique_ptr<BulletEvaluator>> BulletEvaluator::Create(
+    model::Robot base, const v1::SimulationParams& params, EvaluatorOptions options) {
+  v1::SimulationParams resolved = sim::ResolveParams(params);
+  if (auto s = sim::ValidateParams(resolved); !s.ok()) return s;
+  if (auto s = model::ValidateRobot(base); !s.ok()) return s;
+  if (options.max_threads < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("threads: ", options.max_threads, " must not be negative"));
+  }
+  return std::unique_ptr<BulletEvaluator>(
+      new BulletEvaluator(std::move(base), std::move(resolved), options));
+}
+
+BulletEvaluator::BulletEvaluator(model::Robot base, v1::SimulationParams params, EvaluatorOptions options)
+    : base_(std::move(base)), params_(std::move(params)), options_(options) {}
+
+absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
+    const std::vector<v1::EvaluationPair>& pairs) {
+  // Validate everything first so that a bad genome costs no simulation and fails the batch whole.
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (auto s = ValidatePair(base_, pairs[i], options_.reconfiguration); !s.ok()) return Prefixed(s, i);
+  }
+  std::vector<v1::Evaluation> results(pairs.size());
+  std::vector<absl::Status> errors(pairs.size());
+  auto work = [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 1), [&](const auto& range) {
+      for (size_t i = range.begin(); i != range.end(); ++i) {
+        auto eval = EvaluatePair(base_, pairs[i], params_, options_.reconfiguration);
+        if (eval.ok()) {
+          results[i] = *std::move(eval);
+        } else {
+          errors[i] = eval.status();
+        }
+      }
+    });
+  };
+  if (options_.max_threads > 0) {
+    tbb::task_arena arena(options_.max_threads);
+    arena.execute(work);
+  } else {
+    work();
+  }
+  for (size_t i = 0; i < errors.size(); ++i) {
+    if (!errors[i].ok()) return Prefixed(errors[i], i);
+  }
+  return results;
+}
+
+}  // namespace coevo::eval

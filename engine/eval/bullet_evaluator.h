@@ -1,0 +1,50 @@
+// Evaluates pairs in Bullet, in parallel with oneTBB: one task and one fresh world per pair,
+// results written by index, so that the output is bit-identical for any thread count.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "coevo/v1/sim.pb.h"
+#include "eval/evaluator.h"
+#include "model/motion.h"
+#include "model/robot.h"
+#include "sim/rollout.h"
+
+namespace coevo::eval {
+
+struct EvaluatorOptions {
+  int max_threads = 0;  // 0: all cores
+  model::ReconfigurationOptions reconfiguration;
+};
+
+// Evaluates one pair on the calling thread. `params` must be resolved and valid.
+absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::EvaluationPair& pair,
+                                            const v1::SimulationParams& params,
+                                            const model::ReconfigurationOptions& reconfiguration = {},
+                                            v1::Trajectory* trajectory = nullptr);
+
+// Checks a pair's genomes against the base robot without simulating it.
+absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pair,
+                          const model::ReconfigurationOptions& reconfiguration = {});
+
+class BulletEvaluator : public Evaluator {
+ public:
+  // Resolves and validates `params`; INVALID_ARGUMENT names the field.
+  static absl::StatusOr<std::unique_ptr<BulletEvaluator>> Create(model::Robot base,
+                                                                 const v1::SimulationParams& params,
+                                                                 EvaluatorOptions options = {});
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(
+      const std::vector<v1::EvaluationPair>& pairs) override;
+  const v1::SimulationParams& params() const { return params_; }
+  const model::Robot& base() const { return base_; }
+
+ private:
+  BulletEvaluator(model::Robot base, v1::SimulationParams params, EvaluatorOptions options);
+  model::Robot base_;
+  v1::SimulationParams params_;
+  EvaluatorOptions options_;
+};
+
+}  // namespace coevo::eval

@@ -1,0 +1,112 @@
+#include "sim/params.h"
+
+#include <cmath>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+
+namespace coevo::sim {
+namespace {
+
+constexpr double kMaxPhysicsSteps = 5e6;  // one evaluation: about 5 minutes of spider17
+
+absl::Status Check(bool ok, const char* field, double value, const char* reason) {
+  if (ok) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("params.", field, ": ", value, " ", reason));
+}
+
+}  // namespace
+
+v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
+  v1::SimulationParams p = in;
+  if (!p.has_timestep_s()) p.set_timestep_s(1.0 / 240.0);
+  if (!p.has_control_period_s()) p.set_control_period_s(0.1);
+  if (!p.has_control_steps()) p.set_control_steps(100);
+  if (!p.has_settle_time_s()) p.set_settle_time_s(1.0);
+  if (!p.has_solver_iterations()) p.set_solver_iterations(20);
+  if (!p.has_erp()) p.set_erp(0.8);
+  if (!p.has_friction()) p.set_friction(0.8);
+  if (!p.has_restitution()) p.set_restitution(0.0);
+  if (!p.has_module_mass_kg()) p.set_module_mass_kg(0.05);
+  if (!p.has_gravity_cm_s2()) p.set_gravity_cm_s2(981.0);
+  if (!p.has_servo_gain_per_s()) p.set_servo_gain_per_s(20.0);
+  if (!p.has_servo_max_speed_deg_s()) p.set_servo_max_speed_deg_s(300.0);
+  if (!p.has_servo_max_torque_ncm()) p.set_servo_max_torque_ncm(10.0);
+  if (!p.has_collision_margin_cm()) p.set_collision_margin_cm(0.05);
+  if (!p.has_joint_tolerance_cm()) p.set_joint_tolerance_cm(0.5);
+  if (!p.has_self_collision()) p.set_self_collision(true);
+  if (!p.has_drop_height_cm()) p.set_drop_height_cm(0.0);
+  if (!p.has_linear_damping()) p.set_linear_damping(0.05);
+  if (!p.has_angular_damping()) p.set_angular_damping(0.05);
+  return p;
+}
+
+absl::Status ValidateParams(const v1::SimulationParams& p) {
+  const struct {
+    const char* field;
+    double value;
+  } finite[] = {{"timestep_s", p.timestep_s()},
+                {"control_period_s", p.control_period_s()},
+                {"settle_time_s", p.settle_time_s()},
+                {"erp", p.erp()},
+                {"friction", p.friction()},
+                {"restitution", p.restitution()},
+                {"module_mass_kg", p.module_mass_kg()},
+                {"gravity_cm_s2", p.gravity_cm_s2()},
+                {"servo_gain_per_s", p.servo_gain_per_s()},
+                {"servo_max_speed_deg_s", p.servo_max_speed_deg_s()},
+                {"servo_max_torque_ncm", p.servo_max_torque_ncm()},
+                {"collision_margin_cm", p.collision_margin_cm()},
+                {"joint_tolerance_cm", p.joint_tolerance_cm()},
+                {"drop_height_cm", p.drop_height_cm()},
+                {"linear_damping", p.linear_damping()},
+                {"angular_damping", p.angular_damping()}};
+  for (const auto& f : finite) {
+    if (auto s = Check(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
+  }
+  const absl::Status checks[] = {
+      Check(p.timestep_s() > 0, "timestep_s", p.timestep_s(), "must be positive"),
+      Check(p.timestep_s() <= 0.1, "timestep_s", p.timestep_s(), "must be at most 0.1 s"),
+      Check(p.control_period_s() >= p.timestep_s(), "control_period_s", p.control_period_s(),
+            "must be at least one timestep"),
+      Check(p.settle_time_s() >= 0, "settle_time_s", p.settle_time_s(), "must not be negative"),
+      Check(p.solver_iterations() >= 1 && p.solver_iterations() <= 1000, "solver_iterations",
+            p.solver_iterations(), "must be in 1..1000"),
+      Check(p.erp() > 0 && p.erp() <= 1, "erp", p.erp(), "must be in (0, 1]"),
+      Check(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
+      Check(p.restitution() >= 0 && p.restitution() <= 1, "restitution", p.restitution(),
+            "must be in [0, 1]"),
+      Check(p.module_mass_kg() > 0, "module_mass_kg", p.module_mass_kg(), "must be positive"),
+      Check(p.gravity_cm_s2() >= 0, "gravity_cm_s2", p.gravity_cm_s2(), "must not be negative"),
+      Check(p.servo_gain_per_s() > 0, "servo_gain_per_s", p.servo_gain_per_s(), "must be positive"),
+      Check(p.servo_max_speed_deg_s() > 0, "servo_max_speed_deg_s", p.servo_max_speed_deg_s(),
+            "must be positive"),
+      Check(p.servo_max_torque_ncm() >= 0, "servo_max_torque_ncm", p.servo_max_torque_ncm(),
+            "must not be negative"),
+      Check(p.collision_margin_cm() > 0 && p.collision_margin_cm() <= 0.5, "collision_margin_cm",
+            p.collision_margin_cm(), "must be in (0, 0.5] cm"),
+      Check(p.joint_tolerance_cm() > 0, "joint_tolerance_cm", p.joint_tolerance_cm(),
+            "must be positive"),
+      Check(p.drop_height_cm() >= 0, "drop_height_cm", p.drop_height_cm(), "must not be negative"),
+      Check(p.linear_damping() >= 0 && p.linear_damping() <= 1, "linear_damping",
+            p.linear_damping(), "must be in [0, 1]"),
+      Check(p.angular_damping() >= 0 && p.angular_damping() <= 1, "angular_damping",
+            p.angular_damping(), "must be in [0, 1]"),
+  };
+  for (const auto& s : checks) {
+    if (!s.ok()) return s;
+  }
+  const double steps = (p.settle_time_s() + p.control_steps() * p.control_period_s()) / p.timestep_s();
+  if (steps > kMaxPhysicsSteps) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "params.control_steps: ", p.control_steps(), " control steps of ", p.control_period_s(),
+        " s at timestep ", p.timestep_s(), " s is more than ", kMaxPhysicsSteps, " physics steps"));
+  }
+  return absl::OkStatus();
+}
+
+int SubstepsPerControlStep(const v1::SimulationParams& p) {
+  return std::max(1, static_cast<int>(std::lround(p.control_period_s() / p.timestep_s())));
+}
+
+}  // namespace coevo::sim

@@ -1,0 +1,20 @@
+// Physics parameters: defaults, resolution and validation. Every default is written here once
+// and in proto/coevo/v1/sim.proto beside its field.
+#pragma once
+
+#include "absl/status/status.h"
+#include "coevo/v1/sim.pb.h"
+
+namespace coevo::sim {
+
+// Returns `params` with every unset field set to its default.
+v1::SimulationParams ResolveParams(const v1::SimulationParams& params);
+
+// Checks resolved parameters; INVALID_ARGUMENT names the field and the reason. Physically
+// absurd but well-formed values pass: they show up as failed evaluations instead.
+absl::Status ValidateParams(const v1::SimulationParams& resolved);
+
+// Physics steps per control step: control_period_s / timestep_s, rounded, at least 1.
+int SubstepsPerControlStep(const v1::SimulationParams& resolved);
+
+}  // namespace coevo::sim

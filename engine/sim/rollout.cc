@@ -1,0 +1,93 @@
+#include "sim/rollout.h"
+
+#include <cmath>
+#include <vector>
+
+#include "model/geometry.h"
+#include "sim/params.h"
+#include "sim/world.h"
+
+namespace coevo::sim {
+namespace {
+
+double Horizontal(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::hypot(a.x() - b.x(), a.y() - b.y());
+}
+
+void AddFrame(const SimWorld& world, int step, double time_s, const Eigen::Vector3d& start,
+              v1::Trajectory* trajectory) {
+  auto* frame = trajectory->add_frames();
+  frame->set_step(step);
+  frame->set_time_s(time_s);
+  world.AppendBodyPoses(frame);
+  const Eigen::Vector3d com = world.CentreOfMass();
+  for (double x : {com.x(), com.y(), com.z()}) frame->add_com_cm(x);
+  frame->set_distance_cm(Horizontal(com, start));
+}
+
+}  // namespace
+
+v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, ControlPolicy& policy,
+                       const v1::SimulationParams& params, v1::Trajectory* trajectory) {
+  v1::Evaluation eval;
+  *eval.mutable_params() = params;
+  eval.set_module_count(robot.module_count());
+  auto world = SimWorld::Build(robot, pose, params);
+
+  const int settle_steps = static_cast<int>(std::lround(params.settle_time_s() / params.timestep_s()));
+  const int substeps = SubstepsPerControlStep(params);
+  const int n = robot.module_count();
+  std::vector<int> connected(n);
+  std::vector<double> previous(n);
+  for (int m = 0; m < n; ++m) {
+    connected[m] = robot.ConnectedFaceCount(m);
+    previous[m] = robot.joints[m][0];
+  }
+  long steps_done = 0;
+  auto fail = [&](const std::string& reason) {
+    eval.set_failed(true);
+    eval.set_failure_reason(reason);
+    eval.set_distance_cm(0);
+  };
+  auto simulated = [&] { return steps_done * params.timestep_s(); };
+
+  for (int s = 0; s < settle_steps; ++s, ++steps_done) world->Step();
+  if (auto reason = world->CheckHealth(); !reason.empty()) {
+    fail("while settling: " + reason);
+    eval.set_simulated_s(simulated());
+    return eval;
+  }
+  const Eigen::Vector3d start = world->CentreOfMass();
+  // The settling impacts (a dropped robot) are not the gait's.
+  world->TakePeakContactImpulse();
+  if (trajectory != nullptr) {
+    *trajectory->mutable_configuration() = model::RobotToProto(robot);
+    *trajectory->mutable_params() = params;
+    AddFrame(*world, 0, simulated(), start, trajectory);
+  }
+  double peak = 0;
+  for (int step = 1; step <= static_cast<int>(params.control_steps()); ++step) {
+    for (int m = 0; m < n; ++m) {
+      const auto decision = policy.Decide({step, m, n, connected[m], previous[m]});
+      previous[m] = decision.target_deg;
+      const bool acts = decision.connector == model::kInternalConnector ||
+                        (model::IsFace(decision.connector) && robot.ConnectionAt(m, decision.connector) >= 0);
+      if (acts) world->SetTarget(m, decision.connector, decision.target_deg);
+    }
+    for (int s = 0; s < substeps; ++s, ++steps_done) world->Step();
+    peak = std::max(peak, world->TakePeakContactImpulse());
+    if (auto reason = world->CheckHealth(); !reason.empty()) {
+      fail("at control step " + std::to_string(step) + ": " + reason);
+      eval.set_peak_contact_impulse(std::isfinite(peak) ? peak : 0);
+      eval.set_simulated_s(simulated());
+      return eval;
+    }
+    if (trajectory != nullptr) AddFrame(*world, step, simulated(), start, trajectory);
+  }
+  eval.set_distance_cm(Horizontal(world->CentreOfMass(), start));
+  eval.set_peak_contact_impulse(peak);
+  eval.set_simulated_s(simulated());
+  return eval;
+}
+
+}  // namespace coevo::sim

@@ -1,0 +1,309 @@
+#include "sim/world.h"
+
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "model/geometry.h"
+
+namespace coevo::sim {
+namespace {
+
+using model::Half;
+
+constexpr double kNcmToKgCm2PerS2 = 100.0;  // 1 N*cm = 100 kg*cm^2/s^2
+
+btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Eigen::Vector3d FromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+btTransform ToBt(const Eigen::Isometry3d& t) {
+  const Eigen::Quaterniond q(t.linear());
+  return btTransform(btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())),
+                     ToBt(t.translation()));
+}
+
+double Wrap(double rad) {
+  constexpr double kPi = 3.14159265358979323846;
+  double w = std::fmod(rad + kPi, 2 * kPi);
+  if (w < 0) w += 2 * kPi;
+  return w - kPi;
+}
+
+// Bodies carry their module id as user index (the ground carries -1). Halves of one module and
+// halves of neighbouring modules never collide with each other; everything else does, unless
+// self-collision is off, in which case only the ground does.
+class NeighbourFilter : public btOverlapFilterCallback {
+ public:
+  NeighbourFilter(const model::Robot& robot, bool self_collision)
+      : n_(robot.module_count()), self_collision_(self_collision), blocked_(n_ * n_, 0) {
+    for (int m = 0; m < n_; ++m) blocked_[m * n_ + m] = 1;
+    for (const auto& c : robot.connections) {
+      blocked_[c.module_a * n_ + c.module_b] = 1;
+      blocked_[c.module_b * n_ + c.module_a] = 1;
+    }
+  }
+  bool needBroadphaseCollision(btBroadphaseProxy* p0, btBroadphaseProxy* p1) const override {
+    const int a = static_cast<btCollisionObject*>(p0->m_clientObject)->getUserIndex();
+    const int b = static_cast<btCollisionObject*>(p1->m_clientObject)->getUserIndex();
+    if (a < 0 || b < 0) return true;
+    return self_collision_ && !blocked_[a * n_ + b];
+  }
+
+ private:
+  int n_;
+  bool self_collision_;
+  std::vector<char> blocked_;
+};
+
+struct Joint {
+  btHingeConstraint* hinge;
+  int module_a, connector_a;  // connector_a 0: internal joint of module_a
+  int module_b, connector_b;  // connection joints only
+  double orientation_rad;
+  bool wraps;                 // connection hinges turn freely; their error is wrapped
+};
+
+}  // namespace
+
+// Members in creation order: destruction runs in reverse, as Bullet requires.
+struct SimWorld::Impl {
+  v1::SimulationParams params;
+  model::Robot robot;
+  std::unique_ptr<btDefaultCollisionConfiguration> configuration;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btBroadphaseInterface> broadphase;
+  std::unique_ptr<NeighbourFilter> filter;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> world;
+  std::unique_ptr<btCollisionShape> ground_shape;
+  std::unique_ptr<btRigidBody> ground;
+  std::unique_ptr<btConvexHullShape> half_shape[2];
+  std::vector<std::unique_ptr<btDefaultMotionState>> motion_states;
+  std::vector<std::unique_ptr<btRigidBody>> bodies;
+  std::vector<std::unique_ptr<btHingeConstraint>> hinges;
+  std::vector<Joint> joints;
+  std::vector<model::JointAngles> targets;
+  double max_impulse = 0;
+  double max_speed_rad = 0;
+  double peak_contact_impulse = 0;
+
+  ~Impl() {
+    if (!world) return;
+    for (auto& h : hinges) world->removeConstraint(h.get());
+    for (auto& b : bodies) world->removeRigidBody(b.get());
+    if (ground) world->removeRigidBody(ground.get());
+  }
+
+  double TargetRad(const Joint& j) const {
+    if (!j.wraps) return model::DegToRad(targets[j.module_a][0]);
+    return Wrap(model::DegToRad(targets[j.module_a][j.connector_a] + targets[j.module_b][j.connector_b]) +
+                j.orientation_rad);
+  }
+};
+
+SimWorld::SimWorld(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+SimWorld::~SimWorld() = default;
+
+std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model::Pose& pose,
+                                          const v1::SimulationParams& params) {
+  auto w = std::make_unique<Impl>();
+  w->params = params;
+  w->robot = robot;
+  w->configuration = std::make_unique<btDefaultCollisionConfiguration>();
+  w->dispatcher = std::make_unique<btCollisionDispatcher>(w->configuration.get());
+  w->broadphase = std::make_unique<btDbvtBroadphase>();
+  w->filter = std::make_unique<NeighbourFilter>(robot, params.self_collision());
+  w->broadphase->getOverlappingPairCache()->setOverlapFilterCallback(w->filter.get());
+  w->solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+  w->world = std::make_unique<btDiscreteDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(),
+                                                       w->solver.get(), w->configuration.get());
+  w->world->setGravity(btVector3(0, 0, btScalar(-params.gravity_cm_s2())));
+  auto& info = w->world->getSolverInfo();
+  info.m_numIterations = static_cast<int>(params.solver_iterations());
+  info.m_erp = btScalar(params.erp());
+  info.m_erp2 = btScalar(params.erp());
+
+  w->ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0);
+  w->ground = std::make_unique<btRigidBody>(0, nullptr, w->ground_shape.get());
+  w->ground->setUserIndex(-1);
+  w->ground->setFriction(btScalar(params.friction()));
+  w->ground->setRestitution(btScalar(params.restitution()));
+  w->world->addRigidBody(w->ground.get());
+
+  // Each half is its convex polyhedron, shrunk by the collision margin that Bullet adds back
+  // around it, in a body frame at the half's centroid.
+  const double margin = params.collision_margin_cm();
+  const double shrink = 1.0 - margin / model::kHalfExtentCm;
+  for (Half h : {Half::kA, Half::kB}) {
+    auto shape = std::make_unique<btConvexHullShape>();
+    for (const auto& v : model::HalfVertices(h)) {
+      shape->addPoint(ToBt(v * shrink - model::HalfCentroid(h)), false);
+    }
+    shape->recalcLocalAabb();
+    shape->setMargin(btScalar(margin));
+    w->half_shape[static_cast<int>(h)] = std::move(shape);
+  }
+
+  const double half_mass = params.module_mass_kg() / 2;
+  btVector3 inertia[2];
+  for (int h = 0; h < 2; ++h) w->half_shape[h]->calculateLocalInertia(btScalar(half_mass), inertia[h]);
+  const Eigen::Vector3d lift(0, 0, margin + params.drop_height_cm());
+  std::vector<btTransform> body_frames;
+  for (int i = 0; i < 2 * robot.module_count(); ++i) {
+    const Half h = i % 2 == 0 ? Half::kA : Half::kB;
+    Eigen::Isometry3d frame = pose.halves[i];
+    frame.pretranslate(lift);
+    frame.translate(model::HalfCentroid(h));
+    body_frames.push_back(ToBt(frame));
+    auto state = std::make_unique<btDefaultMotionState>(body_frames.back());
+    btRigidBody::btRigidBodyConstructionInfo ci(btScalar(half_mass), state.get(),
+                                                w->half_shape[static_cast<int>(h)].get(), inertia[i % 2]);
+    ci.m_friction = btScalar(params.friction());
+    ci.m_restitution = btScalar(params.restitution());
+    ci.m_linearDamping = btScalar(params.linear_damping());
+    ci.m_angularDamping = btScalar(params.angular_damping());
+    auto body = std::make_unique<btRigidBody>(ci);
+    body->setUserIndex(i / 2);
+    body->setActivationState(DISABLE_DEACTIVATION);
+    w->world->addRigidBody(body.get());
+    w->motion_states.push_back(std::move(state));
+    w->bodies.push_back(std::move(body));
+  }
+
+  // useReferenceFrameA: the hinge angle is the rotation of frame B against frame A about A's z.
+  // Frames are chosen so that the angle at build time is the pose's angle.
+  auto add_hinge = [&](int body_a, int body_b, const Eigen::Isometry3d& frame_a_world,
+                       double angle_rad) {
+    const btTransform fa = ToBt(frame_a_world);
+    btTransform turn(btQuaternion(btVector3(0, 0, 1), btScalar(angle_rad)));
+    const btTransform fb_world = fa * turn;
+    const btTransform local_a = body_frames[body_a].inverse() * fa;
+    const btTransform local_b = body_frames[body_b].inverse() * fb_world;
+    auto hinge = std::make_unique<btHingeConstraint>(*w->bodies[body_a], *w->bodies[body_b], local_a,
+                                                     local_b, /*useReferenceFrameA=*/true);
+    hinge->setParam(BT_CONSTRAINT_ERP, btScalar(params.erp()), -1);
+    w->world->addConstraint(hinge.get(), /*disableCollisionsBetweenLinkedBodies=*/true);
+    w->hinges.push_back(std::move(hinge));
+    return w->hinges.back().get();
+  };
+  const int n = robot.module_count();
+  w->targets = robot.joints;
+  for (int m = 0; m < n; ++m) {
+    Eigen::Isometry3d axis = pose.half(m, Half::kA);
+    axis.pretranslate(lift);
+    // z along the main diagonal through the module centre.
+    const Eigen::Quaterniond to_diagonal =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), model::DiagonalAxis());
+    axis.rotate(to_diagonal);
+    auto* hinge = add_hinge(2 * m, 2 * m + 1, axis, model::DegToRad(robot.joints[m][0]));
+    const btScalar limit = btScalar(model::DegToRad(model::kJointLimitDeg));
+    hinge->setLimit(-limit, limit);
+    w->joints.push_back({hinge, m, 0, m, 0, 0.0, false});
+  }
+  for (const auto& c : robot.connections) {
+    const int body_a = 2 * c.module_a + static_cast<int>(model::FaceHalf(c.face_a));
+    const int body_b = 2 * c.module_b + static_cast<int>(model::FaceHalf(c.face_b));
+    Eigen::Isometry3d face = pose.halves[body_a] * model::FaceFrame(c.face_a);
+    face.pretranslate(lift);
+    auto* hinge = add_hinge(body_a, body_b, face, model::DegToRad(model::ConnectionAngleDeg(robot, c)));
+    w->joints.push_back({hinge, c.module_a, c.face_a, c.module_b, c.face_b,
+                         model::DegToRad(90.0 * c.orientation), true});
+  }
+  w->max_impulse = params.servo_max_torque_ncm() * kNcmToKgCm2PerS2 * params.timestep_s();
+  w->max_speed_rad = model::DegToRad(params.servo_max_speed_deg_s());
+  return std::unique_ptr<SimWorld>(new SimWorld(std::move(w)));
+}
+
+void SimWorld::SetTarget(int module, int connector, double angle_deg) {
+  impl_->targets[module][connector] = angle_deg;
+}
+
+double SimWorld::Target(int module, int connector) const { return impl_->targets[module][connector]; }
+
+void SimWorld::Step() {
+  Impl& w = *impl_;
+  const double gain = w.params.servo_gain_per_s();
+  for (const Joint& j : w.joints) {
+    const double angle = j.hinge->getHingeAngle();
+    double error = w.TargetRad(j) - angle;
+    if (j.wraps) error = Wrap(error);
+    const double velocity = std::clamp(gain * error, -w.max_speed_rad, w.max_speed_rad);
+    j.hinge->enableAngularMotor(true, btScalar(velocity), btScalar(w.max_impulse));
+  }
+  const btScalar dt = btScalar(w.params.timestep_s());
+  // maxSubSteps = 0: exactly one step of dt, no interpolation, no accumulated remainder.
+  w.world->stepSimulation(dt, 0, dt);
+  btDispatcher* dispatcher = w.world->getDispatcher();
+  for (int i = 0, count = dispatcher->getNumManifolds(); i < count; ++i) {
+    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(i);
+    for (int p = 0; p < manifold->getNumContacts(); ++p) {
+      w.peak_contact_impulse =
+          std::max(w.peak_contact_impulse, double(manifold->getContactPoint(p).getAppliedImpulse()));
+    }
+  }
+}
+
+Eigen::Vector3d SimWorld::CentreOfMass() const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& b : impl_->bodies) sum += FromBt(b->getCenterOfMassPosition());
+  return sum / static_cast<double>(impl_->bodies.size());
+}
+
+double SimWorld::TakePeakContactImpulse() {
+  const double peak = impl_->peak_contact_impulse;
+  impl_->peak_contact_impulse = 0;
+  return peak;
+}
+
+std::string SimWorld::CheckHealth() const {
+  const Impl& w = *impl_;
+  for (size_t i = 0; i < w.bodies.size(); ++i) {
+    const btRigidBody& b = *w.bodies[i];
+    const btVector3 p = b.getCenterOfMassPosition();
+    const btVector3 v = b.getLinearVelocity();
+    const btVector3 av = b.getAngularVelocity();
+    const btQuaternion q = b.getOrientation();
+    const double values[] = {p.x(), p.y(), p.z(), v.x(), v.y(), v.z(), av.x(), av.y(), av.z(),
+                             q.x(), q.y(), q.z(), q.w()};
+    for (double x : values) {
+      if (!std::isfinite(x)) return absl::StrCat("non-finite state of body ", i, " (module ", i / 2, ")");
+    }
+  }
+  for (const Joint& j : w.joints) {
+    const btRigidBody& a = j.hinge->getRigidBodyA();
+    const btRigidBody& b = j.hinge->getRigidBodyB();
+    const btVector3 pa = a.getCenterOfMassTransform() * j.hinge->getFrameOffsetA().getOrigin();
+    const btVector3 pb = b.getCenterOfMassTransform() * j.hinge->getFrameOffsetB().getOrigin();
+    const double gap = (pa - pb).length();
+    if (!(gap <= w.params.joint_tolerance_cm())) {
+      return j.wraps ? absl::StrCat("joint between modules ", j.module_a, " and ", j.module_b,
+                                    " pulled apart by ", gap, " cm")
+                     : absl::StrCat("internal joint of module ", j.module_a, " pulled apart by ", gap, " cm");
+    }
+  }
+  return "";
+}
+
+void SimWorld::AppendBodyPoses(v1::TrajectoryFrame* frame) const {
+  for (size_t i = 0; i < impl_->bodies.size(); ++i) {
+    // Report the half's frame (the module centre), not the body's centroid frame.
+    const btTransform t = impl_->bodies[i]->getCenterOfMassTransform();
+    const Half h = i % 2 == 0 ? Half::kA : Half::kB;
+    const btVector3 origin = t * ToBt(-model::HalfCentroid(h));
+    const btQuaternion q = t.getRotation();
+    auto* pose = frame->add_bodies();
+    for (double x : {origin.x(), origin.y(), origin.z()}) pose->add_position_cm(x);
+    for (double x : {q.x(), q.y(), q.z(), q.w()}) pose->add_rotation(x);
+  }
+}
+
+double SimWorld::MeasuredInternalAngleDeg(int module) const {
+  return model::RadToDeg(impl_->joints[module].hinge->getHingeAngle());
+}
+
+int SimWorld::body_count() const { return static_cast<int>(impl_->bodies.size()); }
+
+}  // namespace coevo::sim

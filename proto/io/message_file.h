@@ -1,0 +1,32 @@
+// Reading and writing protobuf messages as files: JSON (".json") or text format (anything else),
+// with protobuf's own parsers. Writes are atomic: a temporary file renamed over the target, so a
+// reader never sees a half-written file.
+#pragma once
+
+#include <string>
+
+#include <google/protobuf/message.h>
+
+#include "absl/status/status.h"
+
+namespace coevo::io {
+
+enum class FileFormat { kJson, kText };
+
+// ".json" -> JSON, everything else -> text format.
+FileFormat FormatForPath(const std::string& path);
+
+// Parses `path` into `message`. Errors name the file and the parser's reason.
+absl::Status ReadMessageFile(const std::string& path, google::protobuf::Message* message);
+absl::Status ParseMessage(const std::string& text, FileFormat format, const std::string& origin,
+                          google::protobuf::Message* message);
+
+// JSON with every field printed, one object on one line unless `pretty`.
+std::string ToJson(const google::protobuf::Message& message, bool pretty = false);
+
+absl::Status WriteMessageFile(const std::string& path, const google::protobuf::Message& message);
+// Writes `contents` to `path` through a temporary file and a rename.
+absl::Status WriteFileAtomically(const std::string& path, const std::string& contents);
+absl::Status ReadFile(const std::string& path, std::string* contents);
+
+}  // namespace coevo::io
