@@ -42,6 +42,7 @@ struct EvaluateFlags {
   int hidden = model::kDefaultHiddenSize;
   std::optional<int> steps;
   bool timing = false;
+  std::string format = "jsonl";
 };
 
 absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::string& file) {
@@ -121,9 +122,18 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (!flags.trajectory_file.empty()) {
     if (auto s = io::WriteFileAtomically(flags.trajectory_file, trajectories); !s.ok()) return Report(s);
   }
-  for (auto& e : *results) {
-    if (flags.timing) e.set_wall_s(wall / flags.count);
-    std::cout << io::ToJson(e) << "\n";
+  if (flags.format == "table") {
+    std::printf("%4s %12s %8s %8s  %s\n", "pair", "distance_cm", "applied", "skipped", "status");
+    for (size_t i = 0; i < results->size(); ++i) {
+      const auto& e = (*results)[i];
+      std::printf("%4zu %12.3f %8u %8u  %s\n", i, e.distance_cm(), e.actions_applied(),
+                  e.actions_skipped(), e.failed() ? ("failed: " + e.failure_reason()).c_str() : "ok");
+    }
+  } else {
+    for (auto& e : *results) {
+      if (flags.timing) e.set_wall_s(wall / flags.count);
+      std::cout << io::ToJson(e) << "\n";
+    }
   }
   if (flags.timing) {
     std::fprintf(stderr, "{\"pairs\": %d, \"wall_s\": %.4f, \"evaluations_per_s\": %.3f}\n", flags.count,
@@ -159,6 +169,9 @@ void RegisterEvaluate(CLI::App& app, int* exit_code) {
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
   cmd->add_option("--trajectory", flags->trajectory_file,
                   "Write every half-module's pose at every control step (one JSON Trajectory per pair per line)");
+  cmd->add_option("--format", flags->format, "jsonl: one Evaluation per line; table: a summary")
+      ->check(CLI::IsMember({"jsonl", "table"}))
+      ->capture_default_str();
   cmd->add_flag("--timing", flags->timing, "Add wall-clock figures (outputs then differ run to run)");
   cmd->callback([flags, exit_code] { *exit_code = RunEvaluate(*flags); });
 }

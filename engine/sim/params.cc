@@ -22,8 +22,8 @@ v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   if (!p.has_timestep_s()) p.set_timestep_s(1.0 / 240.0);
   if (!p.has_control_period_s()) p.set_control_period_s(0.1);
   if (!p.has_control_steps()) p.set_control_steps(100);
-  if (!p.has_settle_time_s()) p.set_settle_time_s(1.0);
-  if (!p.has_solver_iterations()) p.set_solver_iterations(20);
+  if (!p.has_settle_time_s()) p.set_settle_time_s(0.5);
+  if (!p.has_solver_iterations()) p.set_solver_iterations(10);
   if (!p.has_erp()) p.set_erp(0.8);
   if (!p.has_friction()) p.set_friction(0.8);
   if (!p.has_restitution()) p.set_restitution(0.0);

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs what coevo needs from Debian 12's packages (only what is missing) and builds it.
+# Usage: scripts/setup.sh [extra cmake arguments]. Run as root on a fresh machine, or as a user
+# who already has the packages.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libbullet-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
+  libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev
+  python3
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "coevo setup: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "coevo setup: these packages are missing and installing them needs root" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+cmake --build build --parallel "$(nproc)"

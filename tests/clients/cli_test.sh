@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# Usage: cli_test.sh PATH_TO_COEVO. Each check prints its name; the first failure stops the run.
+set -u
+coevo=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+
+check() {  # check NAME COMMAND...: the command must succeed
+  local name=$1; shift
+  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
+}
+
+# refuses NAME EXPECTED_MESSAGE ARGS...: coevo must exit 2, with the message on stderr, no crash.
+refuses() {
+  local name=$1 expected=$2; shift 2
+  "$coevo" "$@" >"$work/out" 2>"$work/err"
+  local rc=$?
+  if [ $rc -eq 2 ] && grep -qF -- "$expected" "$work/err"; then
+    echo "ok   refuses $name"
+  else
+    echo "FAIL refuses $name: exit $rc, stderr: $(cat "$work/err")"
+    failures=$((failures + 1))
+  fi
+}
+
+check "robots lists the four built-in robots with module counts" \
+  bash -c "'$coevo' robots | grep -qE '^worm5 +5 modules' && '$coevo' robots | grep -qE '^spider17 +17 modules' && [ \$('$coevo' robots | wc -l) -eq 4 ]"
+
+"$coevo" evaluate --robot worm5 --count 3 --seed 9 --steps 20 --threads 1 >"$work/a.jsonl"
+"$coevo" evaluate --robot worm5 --count 3 --seed 9 --steps 20 --threads 2 >"$work/b.jsonl"
+check "evaluate prints one JSON object per pair with distance_cm" \
+  bash -c "[ \$(wc -l <'$work/a.jsonl') -eq 3 ] && python3 -c \"
+import json,sys
+for line in open('$work/a.jsonl'):
+    d = json.loads(line); assert 'distance_cm' in d and 'params' in d and 'wall_s' not in d
+\""
+check "evaluate is byte-identical across processes and thread counts" cmp -s "$work/a.jsonl" "$work/b.jsonl"
+"$coevo" evaluate --robot worm5 --count 3 --seed 10 --steps 20 >"$work/c.jsonl"
+check "another seed gives other results" bash -c "! cmp -s '$work/a.jsonl' '$work/c.jsonl'"
+
+cat >"$work/robot.txtpb" <<'PB'
+name: "pair"
+modules { id: 0 }
+modules { id: 1 }
+connections { module_a: 0 face_a: 1 module_b: 1 face_b: 4 }
+PB
+cat >"$work/motions.json" <<'JS'
+{"actions": [{"code": "ROTATE", "module": 0, "connector": 0, "angle_deg": 45}]}
+JS
+python3 -c "import json; print(json.dumps({'hidden_size': 5, 'weights': [0.1] * 32}))" >"$work/controller.json"
+check "evaluate takes a robot file and genome files" \
+  bash -c "'$coevo' evaluate --robot-file '$work/robot.txtpb' --motions '$work/motions.json' --controller '$work/controller.json' --steps 5 | grep -q '\"actions_applied\":1'"
+check "evaluate --trajectory writes a frame per control step" \
+  bash -c "'$coevo' evaluate --robot worm5 --steps 7 --trajectory '$work/t.jsonl' >/dev/null && python3 -c \"
+import json
+t = json.loads(open('$work/t.jsonl').readline())
+assert len(t['frames']) == 8, len(t['frames'])
+assert len(t['frames'][3]['bodies']) == 10
+\""
+check "evaluate --timing adds wall-clock figures" \
+  bash -c "'$coevo' evaluate --robot worm5 --steps 3 --timing 2>/dev/null | grep -q wall_s"
+
+refuses "an unknown robot" "unknown built-in robot 'worm6'" evaluate --robot worm6
+refuses "a missing robot file" "cannot open file" evaluate --robot-file "$work/nope.json"
+echo '{"modules": [{"id": 0}], "connections": [{"module_a": 0, "face_a": 1, "module_b": 3, "face_b": 4}]}' >"$work/bad_module.json"
+refuses "an unknown module in a configuration" "connections[0].module_b: unknown module 3" evaluate --robot-file "$work/bad_module.json"
+echo '{"modules": [{"id": 0}, {"id": 1}], "connections": [{"module_a": 0, "face_a": 9, "module_b": 1, "face_b": 4}]}' >"$work/bad_face.json"
+refuses "an unknown face in a configuration" "connections[0].face_a: unknown face 9" evaluate --robot-file "$work/bad_face.json"
+echo '{"modules": [{"id": 0}], "colour": 3}' >"$work/bad_field.json"
+refuses "a configuration file with an unknown field" "bad_field.json: not a valid coevo.v1.Configuration" evaluate --robot-file "$work/bad_field.json"
+python3 -c "import json; print(json.dumps({'weights': [0.1] * 31}))" >"$work/short.json"
+refuses "a controller of the wrong length" "controller.weights: expected 32 weights" evaluate --robot worm5 --controller "$work/short.json"
+python3 -c "import json; print(json.dumps({'weights': [0.1] * 5 + ['NaN'] + [0.1] * 26}))" >"$work/nan.json"
+refuses "a NaN weight" "controller.weights[5]: nan is not finite" evaluate --robot worm5 --controller "$work/nan.json"
+echo '{"actions": [{"code": "ROTATE", "module": 1, "connector": 0, "angle_deg": 150}]}' >"$work/angle.json"
+refuses "an angle out of range" "actions[0].angle_deg: 150 is outside [-120, 120]" evaluate --robot worm5 --motions "$work/angle.json"
+echo '{"actions": [{"code": "ROTATE", "module": 9, "connector": 0, "angle_deg": 10}]}' >"$work/module.json"
+refuses "an action on an unknown module" "actions[0].module: unknown module 9" evaluate --robot worm5 --motions "$work/module.json"
+echo '{"actions": [{"code": "CONNECT", "module": 1, "connector": 8}]}' >"$work/connector.json"
+refuses "an unknown connector" "actions[0].connector: unknown connector 8" evaluate --robot worm5 --motions "$work/connector.json"
+echo 'timestep_s: 0' >"$work/params.txtpb"
+refuses "a non-positive timestep" "params.timestep_s: 0 must be positive" evaluate --robot worm5 --params "$work/params.txtpb"
+refuses "a bad count" "--count" evaluate --robot worm5 --count 0
+check "a refused evaluation writes no trajectory file" \
+  bash -c "'$coevo' evaluate --robot worm5 --controller '$work/nan.json' --trajectory '$work/none.jsonl' 2>/dev/null; [ ! -e '$work/none.jsonl' ]"
+
+[ $failures -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
+echo "all CLI checks passed"

@@ -1,0 +1,139 @@
+// The parallel evaluator: results by index, bit-identical for any thread count, bad genomes
+// refused for the whole batch with the pair and field named.
+#include "eval/bullet_evaluator.h"
+
+#include <limits>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "model/builtin_robots.h"
+#include "model/controller.h"
+#include "model/random.h"
+
+namespace coevo::eval {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::vector<v1::EvaluationPair> RandomPairs(const model::Robot& robot, int count, std::uint64_t seed) {
+  std::vector<v1::EvaluationPair> pairs(count);
+  for (int i = 0; i < count; ++i) {
+    model::Rng rng(model::DeriveSeed({seed, static_cast<std::uint64_t>(i)}));
+    *pairs[i].mutable_motions() = model::RandomMotionSequence(rng, robot.module_count());
+    *pairs[i].mutable_controller() = model::RandomController(rng, model::kDefaultHiddenSize);
+  }
+  return pairs;
+}
+
+std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps = 30) {
+  auto robot = model::BuiltinRobot(name);
+  EXPECT_TRUE(robot.ok());
+  v1::SimulationParams params;
+  params.set_control_steps(steps);
+  EvaluatorOptions options;
+  options.max_threads = threads;
+  auto evaluator = BulletEvaluator::Create(*robot, params, options);
+  EXPECT_TRUE(evaluator.ok()) << evaluator.status();
+  return *std::move(evaluator);
+}
+
+std::vector<std::string> Bits(const std::vector<v1::Evaluation>& evals) {
+  std::vector<std::string> out;
+  for (const auto& e : evals) out.push_back(e.SerializeAsString());
+  return out;
+}
+
+TEST(BulletEvaluator, GivesIdenticalBitsWithOneAndTwoThreads) {
+  auto one = Make("quadruped16", 1);
+  auto two = Make("quadruped16", 2);
+  const auto pairs = RandomPairs(one->base(), 6, 7);
+  auto a = one->Evaluate(pairs);
+  auto b = two->Evaluate(pairs);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_EQ(Bits(*a), Bits(*b));
+}
+
+TEST(BulletEvaluator, GivesIdenticalBitsRunAfterRun) {
+  auto evaluator = Make("worm5", 0);
+  const auto pairs = RandomPairs(evaluator->base(), 4, 3);
+  auto a = evaluator->Evaluate(pairs);
+  auto b = evaluator->Evaluate(pairs);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(Bits(*a), Bits(*b));
+}
+
+TEST(BulletEvaluator, ResultIBelongsToPairI) {
+  auto evaluator = Make("worm5", 2);
+  const auto pairs = RandomPairs(evaluator->base(), 4, 11);
+  auto batch = evaluator->Evaluate(pairs);
+  ASSERT_TRUE(batch.ok());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    auto single = EvaluatePair(evaluator->base(), pairs[i], evaluator->params());
+    ASSERT_TRUE(single.ok());
+    EXPECT_EQ((*batch)[i].SerializeAsString(), single->SerializeAsString()) << "pair " << i;
+    EXPECT_EQ((*batch)[i].actions_applied() + (*batch)[i].actions_skipped(),
+              static_cast<uint32_t>(pairs[i].motions().actions_size()));
+  }
+}
+
+TEST(BulletEvaluator, DifferentGenomesGiveDifferentDistances) {
+  auto evaluator = Make("worm5", 2);
+  auto batch = evaluator->Evaluate(RandomPairs(evaluator->base(), 4, 5));
+  ASSERT_TRUE(batch.ok());
+  EXPECT_NE((*batch)[0].distance_cm(), (*batch)[1].distance_cm());
+}
+
+TEST(BulletEvaluator, RefusesAControllerOfTheWrongLengthNamingThePair) {
+  auto evaluator = Make("worm5", 1);
+  auto pairs = RandomPairs(evaluator->base(), 3, 1);
+  pairs[2].mutable_controller()->mutable_weights()->RemoveLast();
+  auto result = evaluator->Evaluate(pairs);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("pairs[2].controller.weights"));
+}
+
+TEST(BulletEvaluator, RefusesANaNWeight) {
+  auto evaluator = Make("worm5", 1);
+  auto pairs = RandomPairs(evaluator->base(), 1, 1);
+  pairs[0].mutable_controller()->set_weights(4, std::numeric_limits<double>::quiet_NaN());
+  auto result = evaluator->Evaluate(pairs);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("pairs[0].controller.weights[4]"));
+}
+
+TEST(BulletEvaluator, RefusesAnActionOnAnUnknownModule) {
+  auto evaluator = Make("worm5", 1);
+  auto pairs = RandomPairs(evaluator->base(), 1, 1);
+  auto* action = pairs[0].mutable_motions()->add_actions();
+  action->set_code(v1::Action::ROTATE);
+  action->set_module(5);
+  auto result = evaluator->Evaluate(pairs);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("pairs[0].motions.actions["));
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("unknown module 5"));
+}
+
+TEST(BulletEvaluator, RefusesANonPositiveTimestepAtCreation) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  v1::SimulationParams params;
+  params.set_timestep_s(0);
+  auto evaluator = BulletEvaluator::Create(*robot, params);
+  EXPECT_EQ(evaluator.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(evaluator.status().message()), HasSubstr("params.timestep_s"));
+}
+
+TEST(BulletEvaluator, EchoesTheResolvedParametersWithEveryResult) {
+  auto evaluator = Make("worm5", 1, 5);
+  auto batch = evaluator->Evaluate(RandomPairs(evaluator->base(), 2, 1));
+  ASSERT_TRUE(batch.ok());
+  for (const auto& e : *batch) {
+    EXPECT_EQ(e.params().control_steps(), 5u);
+    EXPECT_TRUE(e.params().has_timestep_s());
+  }
+}
+
+}  // namespace
+}  // namespace coevo::eval

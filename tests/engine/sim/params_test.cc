@@ -1,0 +1,69 @@
+#include "sim/params.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace coevo::sim {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(SimulationParams, DefaultsAreTheDocumentedOnesAndValid) {
+  const auto p = ResolveParams({});
+  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 240.0);
+  EXPECT_DOUBLE_EQ(p.control_period_s(), 0.1);
+  EXPECT_EQ(p.control_steps(), 100u);
+  EXPECT_DOUBLE_EQ(p.erp(), 0.8);
+  EXPECT_DOUBLE_EQ(p.collision_margin_cm(), 0.05);
+  EXPECT_TRUE(p.self_collision());
+  EXPECT_EQ(SubstepsPerControlStep(p), 24);
+  const auto status = ValidateParams(p);
+  EXPECT_TRUE(status.ok()) << status;
+}
+
+TEST(SimulationParams, SetFieldsAreKeptWhenResolving) {
+  v1::SimulationParams in;
+  in.set_friction(0.3);
+  in.set_self_collision(false);
+  const auto p = ResolveParams(in);
+  EXPECT_DOUBLE_EQ(p.friction(), 0.3);
+  EXPECT_FALSE(p.self_collision());
+}
+
+struct BadCase {
+  const char* field;
+  void (*set)(v1::SimulationParams&);
+};
+
+class RefusedParams : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(RefusedParams, AreRefusedNamingTheField) {
+  v1::SimulationParams in;
+  GetParam().set(in);
+  const auto status = ValidateParams(ResolveParams(in));
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(status.message()), HasSubstr(std::string("params.") + GetParam().field));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fields, RefusedParams,
+    ::testing::Values(
+        BadCase{"timestep_s", [](v1::SimulationParams& p) { p.set_timestep_s(0); }},
+        BadCase{"timestep_s", [](v1::SimulationParams& p) { p.set_timestep_s(-0.01); }},
+        BadCase{"timestep_s",
+                [](v1::SimulationParams& p) { p.set_timestep_s(std::numeric_limits<double>::quiet_NaN()); }},
+        BadCase{"control_period_s", [](v1::SimulationParams& p) { p.set_control_period_s(0.001); }},
+        BadCase{"erp", [](v1::SimulationParams& p) { p.set_erp(1.5); }},
+        BadCase{"module_mass_kg", [](v1::SimulationParams& p) { p.set_module_mass_kg(0); }},
+        BadCase{"friction", [](v1::SimulationParams& p) { p.set_friction(-1); }},
+        BadCase{"solver_iterations", [](v1::SimulationParams& p) { p.set_solver_iterations(0); }},
+        BadCase{"collision_margin_cm", [](v1::SimulationParams& p) { p.set_collision_margin_cm(2); }},
+        BadCase{"servo_gain_per_s",
+                [](v1::SimulationParams& p) { p.set_servo_gain_per_s(std::numeric_limits<double>::infinity()); }},
+        BadCase{"control_steps", [](v1::SimulationParams& p) { p.set_control_steps(4000000000u); }}));
+
+}  // namespace
+}  // namespace coevo::sim

@@ -1,0 +1,145 @@
+// Physics sanity of one evaluation: still robots stay put, dropped robots settle at module
+// height, a travelling wave moves a worm, absurd physics fails cleanly.
+#include "sim/rollout.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "model/builtin_robots.h"
+#include "sim/params.h"
+
+namespace coevo::sim {
+namespace {
+
+constexpr double kStillToleranceCm = 0.5;
+constexpr double kSettledHeightToleranceCm = 0.15;
+constexpr double kPi = 3.14159265358979323846;
+
+// Every module keeps commanding its internal joint's starting angle: nothing moves.
+class HoldPolicy : public ControlPolicy {
+ public:
+  model::ControllerDecision Decide(const ModuleInput& in) override {
+    return {model::kInternalConnector, in.previous_target_deg};
+  }
+};
+
+// A hand-written travelling wave on the internal joints: module m lags module m-1 by `phase`.
+class WavePolicy : public ControlPolicy {
+ public:
+  model::ControllerDecision Decide(const ModuleInput& in) override {
+    return {model::kInternalConnector,
+            120.0 * std::sin(2 * kPi * in.step / 10.0 - 0.5 * in.module_id)};
+  }
+};
+
+struct Setup {
+  model::Robot robot;
+  model::Pose pose;
+};
+
+Setup Load(const char* name) {
+  auto robot = model::BuiltinRobot(name);
+  EXPECT_TRUE(robot.ok()) << robot.status();
+  auto pose = model::ComputePose(*robot);
+  EXPECT_TRUE(pose.ok()) << pose.status();
+  return {*robot, *pose};
+}
+
+class EveryBuiltinRobot : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(EveryBuiltinRobot, StaysPutWhenItsControllerNeverMoves) {
+  auto s = Load(GetParam());
+  HoldPolicy hold;
+  const auto eval = Rollout(s.robot, s.pose, hold, ResolveParams({}));
+  EXPECT_FALSE(eval.failed()) << eval.failure_reason();
+  EXPECT_LT(eval.distance_cm(), kStillToleranceCm);
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, EveryBuiltinRobot,
+                         ::testing::Values("worm5", "linear7", "quadruped16", "spider17"));
+
+TEST(Rollout, DroppedWormSettlesAtTheHeightOfItsModules) {
+  auto s = Load("worm5");
+  v1::SimulationParams p;
+  p.set_drop_height_cm(5.0);
+  p.set_settle_time_s(2.0);
+  p.set_control_steps(0);
+  HoldPolicy hold;
+  v1::Trajectory trajectory;
+  const auto eval = Rollout(s.robot, s.pose, hold, ResolveParams(p), &trajectory);
+  ASSERT_FALSE(eval.failed()) << eval.failure_reason();
+  ASSERT_EQ(trajectory.frames_size(), 1);
+  // Lying on a face, the centre of mass is half a module above the ground.
+  EXPECT_NEAR(trajectory.frames(0).com_cm(2), 1.0, kSettledHeightToleranceCm);
+}
+
+TEST(Rollout, TravellingWaveMovesTheWormByAClearMargin) {
+  auto s = Load("worm5");
+  WavePolicy wave;
+  HoldPolicy hold;
+  const auto params = ResolveParams({});
+  const auto moving = Rollout(s.robot, s.pose, wave, params);
+  const auto still = Rollout(s.robot, s.pose, hold, params);
+  ASSERT_FALSE(moving.failed()) << moving.failure_reason();
+  EXPECT_GT(moving.distance_cm(), 3.0);
+  EXPECT_GT(moving.distance_cm(), 20 * still.distance_cm());
+  EXPECT_GT(moving.peak_contact_impulse(), 0.0);
+}
+
+TEST(Rollout, ReportsSimulatedTimeAndEchoesItsParameters) {
+  auto s = Load("worm5");
+  HoldPolicy hold;
+  const auto params = ResolveParams({});
+  const auto eval = Rollout(s.robot, s.pose, hold, params);
+  EXPECT_NEAR(eval.simulated_s(), params.settle_time_s() + 100 * params.control_period_s(), 1e-9);
+  EXPECT_EQ(eval.params().SerializeAsString(), params.SerializeAsString());
+  EXPECT_EQ(eval.module_count(), 5u);
+}
+
+TEST(Rollout, RecordsAFramePerControlStepWithEveryHalfModule) {
+  auto s = Load("linear7");
+  v1::SimulationParams p;
+  p.set_control_steps(12);
+  WavePolicy wave;
+  v1::Trajectory trajectory;
+  const auto eval = Rollout(s.robot, s.pose, wave, ResolveParams(p), &trajectory);
+  ASSERT_EQ(trajectory.frames_size(), 13);
+  for (const auto& frame : trajectory.frames()) {
+    ASSERT_EQ(frame.bodies_size(), 14);
+    EXPECT_EQ(frame.bodies(0).position_cm_size(), 3);
+    EXPECT_EQ(frame.bodies(0).rotation_size(), 4);
+  }
+  EXPECT_DOUBLE_EQ(trajectory.frames(12).distance_cm(), eval.distance_cm());
+  EXPECT_EQ(trajectory.frames(0).distance_cm(), 0.0);
+}
+
+TEST(Rollout, AbsurdPhysicsIsAFailedEvaluationNeverANaN) {
+  auto s = Load("spider17");
+  v1::SimulationParams p;
+  p.set_timestep_s(0.05);
+  p.set_control_period_s(0.05);
+  p.set_servo_max_torque_ncm(1e9);
+  p.set_servo_gain_per_s(1e6);
+  p.set_servo_max_speed_deg_s(1e7);
+  p.set_module_mass_kg(1e-6);
+  p.set_gravity_cm_s2(1e7);
+  WavePolicy wave;
+  const auto eval = Rollout(s.robot, s.pose, wave, ResolveParams(p));
+  EXPECT_TRUE(eval.failed());
+  EXPECT_FALSE(eval.failure_reason().empty());
+  EXPECT_EQ(eval.distance_cm(), 0.0);
+  EXPECT_TRUE(std::isfinite(eval.peak_contact_impulse()));
+}
+
+TEST(Rollout, SameInputsGiveIdenticalBits) {
+  auto s = Load("quadruped16");
+  WavePolicy a, b;
+  const auto params = ResolveParams({});
+  const auto first = Rollout(s.robot, s.pose, a, params);
+  const auto second = Rollout(s.robot, s.pose, b, params);
+  EXPECT_EQ(first.SerializeAsString(), second.SerializeAsString());
+}
+
+}  // namespace
+}  // namespace coevo::sim

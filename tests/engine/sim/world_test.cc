@@ -1,0 +1,108 @@
+// The Bullet world agrees with the model: servos drive joints to their targets, and the bodies
+// end up where the model's kinematics puts the halves.
+#include "sim/world.h"
+
+#include <gtest/gtest.h>
+
+#include "model/builtin_robots.h"
+#include "model/robot.h"
+#include "sim/params.h"
+
+namespace coevo::sim {
+namespace {
+
+constexpr double kAngleToleranceDeg = 2.0;
+constexpr double kPositionToleranceCm = 0.1;
+
+v1::SimulationParams Weightless() {
+  v1::SimulationParams p;
+  p.set_gravity_cm_s2(0);  // no ground contact forces: only the servos act
+  return ResolveParams(p);
+}
+
+// The pose of body `j` relative to body `i`, from the world's reported half frames.
+Eigen::Isometry3d RelativeBodyPose(const v1::TrajectoryFrame& frame, int i, int j) {
+  auto to_iso = [&](int k) {
+    const auto& b = frame.bodies(k);
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = Eigen::Quaterniond(b.rotation(3), b.rotation(0), b.rotation(1), b.rotation(2))
+                     .normalized().toRotationMatrix();
+    t.translation() = Eigen::Vector3d(b.position_cm(0), b.position_cm(1), b.position_cm(2));
+    return t;
+  };
+  return to_iso(i).inverse() * to_iso(j);
+}
+
+void ExpectSameRelativePose(const Eigen::Isometry3d& sim, const Eigen::Isometry3d& model) {
+  EXPECT_LT((sim.translation() - model.translation()).norm(), kPositionToleranceCm);
+  const double angle = Eigen::AngleAxisd(sim.linear().transpose() * model.linear()).angle();
+  EXPECT_LT(model::RadToDeg(angle), kAngleToleranceDeg);
+}
+
+TEST(SimWorld, BuildsABodyPerHalfModule) {
+  auto robot = model::BuiltinRobot("spider17");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok()) << pose.status();
+  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  EXPECT_EQ(world->body_count(), 34);
+  EXPECT_EQ(world->CheckHealth(), "");
+}
+
+TEST(SimWorld, ServoDrivesTheInternalJointToItsTargetInTheModelsDirection) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok());
+  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  world->SetTarget(2, 0, 60.0);
+  for (int i = 0; i < 480; ++i) world->Step();
+  EXPECT_NEAR(world->MeasuredInternalAngleDeg(2), 60.0, kAngleToleranceDeg);
+
+  model::Robot moved = *robot;
+  moved.joints[2][0] = 60.0;
+  auto expected = model::ComputePose(moved);
+  ASSERT_TRUE(expected.ok());
+  v1::TrajectoryFrame frame;
+  world->AppendBodyPoses(&frame);
+  ExpectSameRelativePose(RelativeBodyPose(frame, 4, 5),
+                         expected->half(2, model::Half::kA).inverse() * expected->half(2, model::Half::kB));
+}
+
+TEST(SimWorld, FaceConnectorTurnsTheNeighbourAsTheModelSays) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok());
+  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  world->SetTarget(1, 1, 45.0);  // face +X of module 1 carries module 2
+  for (int i = 0; i < 480; ++i) world->Step();
+
+  model::Robot moved = *robot;
+  moved.joints[1][1] = 45.0;
+  auto expected = model::ComputePose(moved);
+  ASSERT_TRUE(expected.ok());
+  v1::TrajectoryFrame frame;
+  world->AppendBodyPoses(&frame);
+  // Module 1 half A (body 2) to module 2 half B (body 5).
+  ExpectSameRelativePose(RelativeBodyPose(frame, 2, 5),
+                         expected->half(1, model::Half::kA).inverse() * expected->half(2, model::Half::kB));
+  EXPECT_EQ(world->CheckHealth(), "");
+}
+
+TEST(SimWorld, ServoSpeedIsLimited) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok());
+  auto params = Weightless();
+  params.set_servo_max_speed_deg_s(60);
+  auto world = SimWorld::Build(*robot, *pose, params);
+  world->SetTarget(0, 0, 100.0);
+  for (int i = 0; i < 240; ++i) world->Step();  // one second at 60 deg/s
+  EXPECT_LT(world->MeasuredInternalAngleDeg(0), 60.0 + kAngleToleranceDeg);
+  EXPECT_GT(world->MeasuredInternalAngleDeg(0), 20.0);
+}
+
+}  // namespace
+}  // namespace coevo::sim
