@@ -136,6 +136,7 @@ class Reconfigurer {
     const Pose& pose = result_.pose;
     const Eigen::Isometry3d mine = pose.half(m, FaceHalf(face)) * FaceFrame(face);
     const double cos_limit = std::cos(DegToRad(options_.connect_angle_deg));
+    std::string near_miss;
     for (int other = 0; other < robot.module_count(); ++other) {
       if (other == m) continue;
       for (int other_face = 1; other_face <= kFaceCount; ++other_face) {
@@ -153,10 +154,16 @@ class Reconfigurer {
         const double residual = WrapDeg(free_turn - 90.0 * quarter);
         if (std::abs(residual) > options_.connect_angle_deg) continue;
         robot.connections.push_back({m, face, other, other_face, ((quarter % 4) + 4) % 4});
-        return nullptr;
+        // The new connection closes a loop, and a loop must close within the pose's own
+        // tolerances (ComputePose), which can be tighter than the coincidence test above: keep
+        // it only if the robot still has a pose, so that the result stays a valid configuration.
+        if (ComputePose(robot, options_.overlap_tolerance_cm).ok()) return nullptr;
+        robot.connections.pop_back();
+        near_miss = absl::StrCat(" (face ", other_face, " of module ", other, " is close, but the",
+                                 " loop would not close within the pose tolerance)");
       }
     }
-    *detail = absl::StrCat("no free face coincides with face ", face, " of module ", m);
+    *detail = absl::StrCat("no free face coincides with face ", face, " of module ", m, near_miss);
     return rule::kNoCoincidentFace;
   }
 

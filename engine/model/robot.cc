@@ -253,7 +253,7 @@ absl::StatusOr<Robot> RobotFromProto(const v1::Configuration& config,
   }
   for (const auto& c : config.connections()) {
     // Keep out-of-range values visible to the validator rather than wrapping them.
-    auto to_int = [](uint32_t v) { return v > 1000000 ? 1000000 : static_cast<int>(v); };
+    auto to_int = [](uint32_t v) { return static_cast<int>(std::min<uint32_t>(v, INT32_MAX)); };
     robot.connections.push_back({to_int(c.module_a()), to_int(c.face_a()), to_int(c.module_b()),
                                  to_int(c.face_b()), to_int(c.orientation())});
   }
