@@ -25,6 +25,8 @@ include(CoevoBullet)
 
 add_subdirectory(proto)
 add_subdirectory(engine)
+add_subdirectory(optimizers)
+add_subdirectory(api)
 add_subdirectory(clients)
 
 if(COEVO_BUILD_BENCH)

@@ -3,6 +3,8 @@
 set(COEVO_PROTO_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/coevo/v1/robot.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/coevo/v1/sim.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/coevo/v1/optimizer.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/coevo/v1/experiment.proto
 )
 set(COEVO_PROTO_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${COEVO_PROTO_GEN})

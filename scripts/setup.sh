@@ -10,7 +10,7 @@ packages=(
   libbullet-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev
-  python3
+  python3 gnuplot-nox
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -8,4 +8,5 @@ function(coevo_add_test name)
 endfunction()
 
 add_subdirectory(engine)
+add_subdirectory(optimizers)
 add_subdirectory(clients)

@@ -4,14 +4,25 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/status/status.h"
+
 namespace coevo::cli {
 
 // Exit codes: 0 success, 1 failure at run time, 2 bad input (the message names the field).
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitInterrupted = 130;  // stopped by Ctrl-C, files consistent
+
+// Prints "coevo: error: MESSAGE" and returns the exit code for the status.
+int ReportError(const absl::Status& status);
 
 void RegisterRobots(CLI::App& app, int* exit_code);
 void RegisterEvaluate(CLI::App& app, int* exit_code);
+void RegisterRun(CLI::App& app, int* exit_code);
+void RegisterAlgorithms(CLI::App& app, int* exit_code);
+void RegisterPlot(CLI::App& app, int* exit_code);
+void RegisterPaper(CLI::App& app, int* exit_code);
+void RegisterCompare(CLI::App& app, int* exit_code);
 
 }  // namespace coevo::cli

@@ -21,13 +21,7 @@
 namespace coevo::cli {
 namespace {
 
-int Report(const absl::Status& status) {
-  std::fprintf(stderr, "coevo: error: %s\n", std::string(status.message()).c_str());
-  return status.code() == absl::StatusCode::kInvalidArgument ||
-                 status.code() == absl::StatusCode::kNotFound
-             ? kExitBadInput
-             : kExitFailure;
-}
+int Report(const absl::Status& status) { return ReportError(status); }
 
 struct EvaluateFlags {
   std::string robot;
@@ -143,6 +137,19 @@ int RunEvaluate(const EvaluateFlags& flags) {
 }
 
 }  // namespace
+
+int ReportError(const absl::Status& status) {
+  std::fprintf(stderr, "coevo: error: %s\n", std::string(status.message()).c_str());
+  switch (status.code()) {
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kNotFound:
+    case absl::StatusCode::kAlreadyExists:
+    case absl::StatusCode::kResourceExhausted:
+      return kExitBadInput;
+    default:
+      return kExitFailure;
+  }
+}
 
 void RegisterRobots(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand("robots", "List the built-in robots");

@@ -12,6 +12,11 @@ int main(int argc, char** argv) {
   int exit_code = coevo::cli::kExitOk;
   coevo::cli::RegisterRobots(app, &exit_code);
   coevo::cli::RegisterEvaluate(app, &exit_code);
+  coevo::cli::RegisterRun(app, &exit_code);
+  coevo::cli::RegisterAlgorithms(app, &exit_code);
+  coevo::cli::RegisterPlot(app, &exit_code);
+  coevo::cli::RegisterPaper(app, &exit_code);
+  coevo::cli::RegisterCompare(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

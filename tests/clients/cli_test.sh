@@ -85,5 +85,42 @@ refuses "a bad count" "--count" evaluate --robot worm5 --count 0
 check "a refused evaluation writes no trajectory file" \
   bash -c "'$coevo' evaluate --robot worm5 --controller '$work/nan.json' --trajectory '$work/none.jsonl' 2>/dev/null; [ ! -e '$work/none.jsonl' ]"
 
+# coevo run: the run directory, determinism across thread counts, Ctrl-C, bad specs.
+run_flags=(run --robot worm5 --generations 3 --population 6 --steps 15 --quiet)
+"$coevo" "${run_flags[@]}" --threads 1 --out "$work/run1" >/dev/null
+"$coevo" "${run_flags[@]}" --threads 2 --out "$work/run2" >/dev/null
+check "run writes the resolved spec, the history, the best pair and a summary" \
+  bash -c "for f in spec.json history.csv best.json summary.json; do [ -s '$work/run1/'\$f ] || exit 1; done; \
+           grep -q '\"mutation_rate\": 0.15' '$work/run1/spec.json' && [ \$(wc -l <'$work/run1/history.csv') -eq 7 ]"
+check "run gives the same CSV byte for byte with 1 and 2 threads" cmp -s "$work/run1/history.csv" "$work/run2/history.csv"
+check "run gives the same best pair with 1 and 2 threads" cmp -s "$work/run1/best.json" "$work/run2/best.json"
+"$coevo" "${run_flags[@]}" --mode controllers --out "$work/run3" >/dev/null
+check "run in controllers mode has only the controller population" \
+  bash -c "! grep -q '^configuration' '$work/run3/history.csv' && grep -q '^controllers,2,' '$work/run3/history.csv'"
+"$coevo" run --robot worm5 --generations 200 --population 16 --steps 30 --quiet --out "$work/run4" >/dev/null &
+pid=$!
+for _ in $(seq 50); do [ -s "$work/run4/history.csv" ] && break; sleep 0.2; done
+kill -INT $pid; wait $pid; rc=$?
+check "Ctrl-C stops a run cleanly (exit 130) with consistent files" \
+  bash -c "[ $rc -eq 130 ] && grep -q '\"stop_reason\": \"cancelled\"' '$work/run4/summary.json' && \
+           [ \$(wc -l <'$work/run4/history.csv') -ge 3 ] && ! ls '$work/run4/'*.tmp 2>/dev/null"
+refuses "a run directory that already holds a run" "already holds a run" "${run_flags[@]}" --out "$work/run1"
+echo '{"configurationGa": {"mutationRate": 1.5}}' >"$work/bad_spec.json"
+refuses "a spec with a mutation rate above 1" "spec.configuration_ga.mutation_rate" run --spec "$work/bad_spec.json"
+echo '{"robot": "worm5", "physics": {"timestepS": -1}}' >"$work/bad_physics.json"
+refuses "a spec with a negative timestep" "spec.physics: params.timestep_s" run --spec "$work/bad_physics.json"
+refuses "an unknown NLopt algorithm" "nlopt.algorithm" run --algorithm GN_NOPE --generations 1
+echo '{"controllerGa": {"populationSize": 50000}}' >"$work/big.json"
+refuses "a population over the limit" "spec.controller_ga.population_size: 50000 is more than the limit" run --spec "$work/big.json"
+check "algorithms lists the GA and the NLopt baselines" \
+  bash -c "for a in ga GN_CRS2_LM GN_ISRES GN_ESCH GN_DIRECT_L LN_BOBYQA LN_COBYLA LN_SBPLX LN_NELDERMEAD; do \
+             '$coevo' algorithms | grep -q \"^\$a \" || exit 1; done"
+
+# coevo plot
+check "plot draws a PNG of the best distance per generation" \
+  bash -c "'$coevo' plot '$work/run1' '$work/run3' --out '$work/fitness.png' >/dev/null && \
+           [ \"\$(head -c 8 '$work/fitness.png' | od -An -tx1 | tr -d ' ')\" = 89504e470d0a1a0a ]"
+refuses "plotting a directory without results" "not a run directory with results" plot "$work"
+
 [ $failures -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
 echo "all CLI checks passed"

@@ -1,0 +1,174 @@
+#include "api/experiment_spec.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "model/builtin_robots.h"
+#include "sim/params.h"
+
+namespace coevo::api {
+namespace {
+
+absl::Status Prefixed(const absl::Status& s, const std::string& prefix) {
+  return absl::Status(s.code(), absl::StrCat(prefix, s.message()));
+}
+
+absl::Status Limit(bool ok, const char* field, std::uint64_t value, int limit) {
+  if (ok) return absl::OkStatus();
+  return absl::ResourceExhaustedError(
+      absl::StrCat("spec.", field, ": ", value, " is more than the limit of ", limit));
+}
+
+}  // namespace
+
+std::string ModeName(v1::ExperimentMode mode) {
+  return mode == v1::MODE_CONTROLLERS ? "controllers" : "coevolution";
+}
+
+v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
+  v1::ExperimentSpec s = in;
+  if (s.robot().empty() && !s.has_configuration()) s.set_robot("worm5");
+  if (s.mode() == v1::MODE_UNSPECIFIED) s.set_mode(v1::MODE_COEVOLUTION);
+  if (s.collaborators() == v1::COLLABORATORS_UNSPECIFIED) s.set_collaborators(v1::COLLABORATORS_RANDOM);
+  if (s.credit() == v1::CREDIT_UNSPECIFIED) s.set_credit(v1::CREDIT_MAX);
+  if (s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_UNSPECIFIED) {
+    s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
+  }
+  if (!s.has_hidden_size()) s.set_hidden_size(5);
+  if (!s.has_generations()) s.set_generations(100);
+  if (!s.has_evaluations()) s.set_evaluations(0);
+  if (!s.has_seed()) s.set_seed(1);
+
+  auto* c = s.mutable_configuration_ga();
+  if (!c->has_population_size()) c->set_population_size(60);
+  if (!c->has_mutation_rate()) c->set_mutation_rate(0.15);
+  if (!c->has_elite_fraction()) c->set_elite_fraction(0.40);
+  if (!c->has_tournament_size()) c->set_tournament_size(2);
+  if (!c->has_crossover_rate()) c->set_crossover_rate(0.9);
+  if (!c->has_min_length()) c->set_min_length(1);
+  if (!c->has_max_length()) c->set_max_length(32);
+  if (!c->has_initial_max_actions()) c->set_initial_max_actions(10);
+
+  auto* g = s.mutable_controller_ga();
+  if (!g->has_population_size()) g->set_population_size(60);
+  if (!g->has_mutation_rate()) g->set_mutation_rate(0);
+  if (!g->has_weight_bound()) g->set_weight_bound(2.0);
+  if (g->centre() == v1::ControllerGaSpec::CENTRE_UNSPECIFIED) g->set_centre(v1::ControllerGaSpec::CENTRE_BEST);
+  if (!g->has_min_stddev()) g->set_min_stddev(0.01);
+  if (!g->has_elite_count()) g->set_elite_count(1);
+
+  auto* n = s.mutable_nlopt();
+  if (!n->has_algorithm()) n->set_algorithm("GN_CRS2_LM");
+  if (!n->has_local_algorithm()) n->set_local_algorithm("LN_COBYLA");
+  if (!n->has_instances()) n->set_instances(1);
+  if (!n->has_generation_size()) n->set_generation_size(g->population_size());
+  if (!n->has_nlopt_population()) n->set_nlopt_population(0);
+  if (!n->has_xtol_rel()) n->set_xtol_rel(1e-6);
+  if (!n->has_ftol_rel()) n->set_ftol_rel(0);
+  if (!n->has_restart()) n->set_restart(false);
+  if (!n->has_weight_bound()) n->set_weight_bound(g->weight_bound());
+
+  *s.mutable_physics() = sim::ResolveParams(s.physics());
+  return s;
+}
+
+absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& raw,
+                                                     const SpecLimits& limits) {
+  PreparedExperiment out;
+  out.spec = ResolveSpec(raw);
+  const v1::ExperimentSpec& s = out.spec;
+
+  if (!s.robot().empty() && s.has_configuration()) {
+    return absl::InvalidArgumentError("spec.robot: give a built-in robot or a configuration, not both");
+  }
+  if (s.has_configuration()) {
+    model::ValidationOptions validation;
+    validation.max_modules = limits.max_modules;
+    auto robot = model::RobotFromProto(s.configuration(), validation);
+    if (!robot.ok()) return Prefixed(robot.status(), "spec.configuration.");
+    out.robot = *std::move(robot);
+  } else {
+    auto robot = model::BuiltinRobot(s.robot());
+    if (!robot.ok()) return absl::InvalidArgumentError(absl::StrCat("spec.", robot.status().message()));
+    out.robot = *std::move(robot);
+  }
+  if (auto st = sim::ValidateParams(s.physics()); !st.ok()) return Prefixed(st, "spec.physics: ");
+
+  const auto checks = {
+      Limit(s.configuration_ga().population_size() <= static_cast<uint32_t>(limits.max_population),
+            "configuration_ga.population_size", s.configuration_ga().population_size(), limits.max_population),
+      Limit(s.controller_ga().population_size() <= static_cast<uint32_t>(limits.max_population),
+            "controller_ga.population_size", s.controller_ga().population_size(), limits.max_population),
+      Limit(s.nlopt().generation_size() <= static_cast<uint32_t>(limits.max_population),
+            "nlopt.generation_size", s.nlopt().generation_size(), limits.max_population),
+      Limit(s.generations() <= static_cast<uint32_t>(limits.max_generations), "generations", s.generations(),
+            limits.max_generations),
+      Limit(s.hidden_size() <= static_cast<uint32_t>(limits.max_hidden_size), "hidden_size", s.hidden_size(),
+            limits.max_hidden_size),
+      Limit(s.physics().control_steps() <= static_cast<uint32_t>(limits.max_control_steps),
+            "physics.control_steps", s.physics().control_steps(), limits.max_control_steps),
+  };
+  for (const auto& st : checks) {
+    if (!st.ok()) return st;
+  }
+  if (s.generations() == 0 && s.evaluations() == 0) {
+    return absl::InvalidArgumentError("spec.generations: 0 with no evaluation budget would never stop");
+  }
+  if (s.hidden_size() == 0) return absl::InvalidArgumentError("spec.hidden_size: must be at least 1");
+
+  opt::CoevolutionOptions& o = out.options;
+  o.mode = s.mode() == v1::MODE_CONTROLLERS ? opt::CoevolutionMode::kControllers
+                                            : opt::CoevolutionMode::kCoevolution;
+  switch (s.collaborators()) {
+    case v1::COLLABORATORS_BEST: o.collaborators = opt::CollaboratorPolicy::kBest; break;
+    case v1::COLLABORATORS_BEST_AND_RANDOM: o.collaborators = opt::CollaboratorPolicy::kBestAndRandom; break;
+    default: o.collaborators = opt::CollaboratorPolicy::kRandom; break;
+  }
+  o.credit = s.credit() == v1::CREDIT_MEAN ? opt::CreditPolicy::kMean : opt::CreditPolicy::kMax;
+  o.budget.max_generations = static_cast<int>(s.generations());
+  o.budget.max_evaluations = static_cast<std::int64_t>(s.evaluations());
+  o.seed = s.seed();
+
+  const auto& c = s.configuration_ga();
+  o.configuration.population_size = static_cast<int>(c.population_size());
+  o.configuration.mutation_rate = c.mutation_rate();
+  o.configuration.elite_fraction = c.elite_fraction();
+  o.configuration.tournament_size = static_cast<int>(c.tournament_size());
+  o.configuration.crossover_rate = c.crossover_rate();
+  o.configuration.min_length = static_cast<int>(c.min_length());
+  o.configuration.max_length = static_cast<int>(c.max_length());
+  o.configuration.initial.min_actions = 1;
+  o.configuration.initial.max_actions = static_cast<int>(c.initial_max_actions());
+  o.configuration.module_count = out.robot.module_count();
+
+  o.controller_optimizer = s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT
+                               ? opt::ControllerOptimizerKind::kNlopt
+                               : opt::ControllerOptimizerKind::kGa;
+  const auto& g = s.controller_ga();
+  o.controller_ga.population_size = static_cast<int>(g.population_size());
+  o.controller_ga.hidden_size = static_cast<int>(s.hidden_size());
+  o.controller_ga.mutation_rate = g.mutation_rate();
+  o.controller_ga.weight_bound = g.weight_bound();
+  o.controller_ga.centre = g.centre() == v1::ControllerGaSpec::CENTRE_MEAN ? opt::SamplingCentre::kMean
+                                                                           : opt::SamplingCentre::kBest;
+  o.controller_ga.min_stddev = g.min_stddev();
+  o.controller_ga.elite_count = static_cast<int>(g.elite_count());
+
+  const auto& n = s.nlopt();
+  o.nlopt.algorithm = n.algorithm();
+  o.nlopt.local_algorithm = n.local_algorithm();
+  o.nlopt.hidden_size = static_cast<int>(s.hidden_size());
+  o.nlopt.weight_bound = n.weight_bound();
+  o.nlopt.instances = static_cast<int>(n.instances());
+  o.nlopt.generation_size = static_cast<int>(n.generation_size());
+  o.nlopt.nlopt_population = static_cast<int>(n.nlopt_population());
+  o.nlopt.xtol_rel = n.xtol_rel();
+  o.nlopt.ftol_rel = n.ftol_rel();
+  o.nlopt.restart = n.restart();
+
+  // The optimizers name their fields as the spec does (configuration_ga.mutation_rate, ...).
+  if (auto st = o.Validate(); !st.ok()) return Prefixed(st, "spec.");
+  return out;
+}
+
+}  // namespace coevo::api

@@ -1,0 +1,40 @@
+// Experiment specs: defaults (the paper's values), validation, and the translation into the
+// co-evolution's options. Shared by `coevo run`, the paper and compare commands, and the service.
+#pragma once
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "coevo/v1/experiment.pb.h"
+#include "model/robot.h"
+#include "optimizers/coevolution.h"
+
+namespace coevo::api {
+
+// Limits that protect a server (and a laptop) from a spec that would never finish.
+struct SpecLimits {
+  int max_population = 10000;
+  int max_generations = 100000;
+  int max_hidden_size = 256;
+  int max_control_steps = 100000;
+  int max_modules = 64;
+};
+
+// Returns `spec` with every unset field set to its default, physics included.
+v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& spec);
+
+struct PreparedExperiment {
+  v1::ExperimentSpec spec;  // resolved
+  model::Robot robot;       // the base configuration
+  opt::CoevolutionOptions options;
+};
+
+// Resolves and validates `spec`; INVALID_ARGUMENT names the field ("spec.controller_ga.
+// mutation_rate: ..."), RESOURCE_EXHAUSTED a limit.
+absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& spec,
+                                                     const SpecLimits& limits = {});
+
+std::string ModeName(v1::ExperimentMode mode);  // "controllers", "coevolution"
+
+}  // namespace coevo::api

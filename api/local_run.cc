@@ -1,0 +1,146 @@
+#include "api/local_run.h"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+#include "eval/bullet_evaluator.h"
+#include "io/message_file.h"
+
+namespace coevo::api {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Measures the time spent evaluating, to report the optimizers' own share of a run.
+class TimedEvaluator : public eval::Evaluator {
+ public:
+  explicit TimedEvaluator(eval::Evaluator& inner) : inner_(inner) {}
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const std::vector<v1::EvaluationPair>& pairs) override {
+    const auto start = Clock::now();
+    auto result = inner_.Evaluate(pairs);
+    seconds_ += std::chrono::duration<double>(Clock::now() - start).count();
+    return result;
+  }
+  double seconds() const { return seconds_; }
+
+ private:
+  eval::Evaluator& inner_;
+  double seconds_ = 0;
+};
+
+absl::Status MakeDirectory(const std::string& dir) {
+  std::string path;
+  for (size_t i = 0; i <= dir.size(); ++i) {
+    if (i == dir.size() || dir[i] == '/') {
+      path = dir.substr(0, i);
+      if (!path.empty() && ::mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
+        return absl::PermissionDeniedError(absl::StrCat("--out ", dir, ": cannot create ", path, ": ",
+                                                        std::strerror(errno)));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+bool Exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+std::string ControllerOptimizerLabel(const v1::ExperimentSpec& spec) {
+  return spec.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT ? spec.nlopt().algorithm() : "ga";
+}
+
+}  // namespace
+
+std::string HistoryCsv(const std::vector<opt::GenerationStats>& history) {
+  std::string out = absl::StrCat(kHistoryCsvHeader, "\n");
+  char line[512];
+  for (const auto& row : history) {
+    std::snprintf(line, sizeof line, "%s,%d,%lld,%d,%d,%.9g,%.9g,%.9g,%.9g\n",
+                  opt::PopulationName(row.population).c_str(), row.generation,
+                  static_cast<long long>(row.evaluations), row.individuals, row.failed, row.best, row.mean,
+                  row.stddev, row.best_so_far);
+    out += line;
+  }
+  return out;
+}
+
+absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const LocalRunOptions& options) {
+  auto prepared = PrepareExperiment(raw);
+  if (!prepared.ok()) return prepared.status();
+  LocalRunResult result;
+  result.spec = prepared->spec;
+  const std::string& dir = options.out_dir;
+  if (!dir.empty()) {
+    if (Exists(dir + "/spec.json")) {
+      return absl::AlreadyExistsError(absl::StrCat("--out ", dir, ": already holds a run (spec.json); ",
+                                                   "choose another directory or remove it"));
+    }
+    if (auto s = MakeDirectory(dir); !s.ok()) return s;
+    if (auto s = io::WriteMessageFile(dir + "/spec.json", result.spec); !s.ok()) return s;
+  }
+
+  eval::EvaluatorOptions eval_options;
+  eval_options.max_threads = options.threads;
+  auto evaluator = eval::BulletEvaluator::Create(prepared->robot, result.spec.physics(), eval_options);
+  if (!evaluator.ok()) return evaluator.status();
+  TimedEvaluator timed(**evaluator);
+  auto coevolution = opt::Coevolution::Create(prepared->options);
+  if (!coevolution.ok()) return coevolution.status();
+
+  v1::RunSummary& summary = result.summary;
+  summary.set_name(result.spec.name());
+  summary.set_robot(result.spec.has_configuration() ? result.spec.configuration().name() : result.spec.robot());
+  summary.set_mode(ModeName(result.spec.mode()));
+  summary.set_controller_optimizer(ControllerOptimizerLabel(result.spec));
+  summary.set_seed(result.spec.seed());
+  const auto start = Clock::now();
+  absl::Status write_error;
+  auto update = [&](const opt::Coevolution& run) {
+    summary.set_stop_reason(opt::StopReasonName(run.stop_reason()));
+    summary.set_stop_message(run.stop_message());
+    summary.set_evaluations(run.evaluations());
+    int generations = 0;
+    for (const auto& row : run.history()) generations = std::max(generations, row.generation + 1);
+    summary.set_generations(generations);
+    summary.set_best_distance_cm(run.best_pair() ? run.best_pair()->evaluation.distance_cm() : 0.0);
+    summary.set_wall_s(std::chrono::duration<double>(Clock::now() - start).count());
+    summary.set_evaluator_s(timed.seconds());
+    summary.set_evaluations_per_s(summary.wall_s() > 0 ? run.evaluations() / summary.wall_s() : 0);
+    if (dir.empty() || !write_error.ok()) return;
+    absl::Status s = io::WriteFileAtomically(dir + "/history.csv", HistoryCsv(run.history()));
+    if (s.ok() && run.best_pair()) {
+      v1::RunBest best;
+      best.set_id(run.best_pair()->id);
+      best.set_generation(run.best_pair()->generation);
+      *best.mutable_pair() = run.best_pair()->pair;
+      *best.mutable_evaluation() = run.best_pair()->evaluation;
+      s = io::WriteMessageFile(dir + "/best.json", best);
+    }
+    if (s.ok()) s = io::WriteMessageFile(dir + "/summary.json", summary);
+    write_error = s;
+  };
+
+  opt::RunOptions run_options;
+  run_options.cancel = options.cancel;
+  opt::Coevolution& run = **coevolution;
+  run_options.on_generation = [&](const opt::GenerationStats& row) {
+    update(run);
+    if (options.on_row) options.on_row(row, summary);
+  };
+  absl::Status status = run.Run(timed, run_options);
+  update(run);
+  if (!status.ok()) return status;
+  if (!write_error.ok()) return write_error;
+  result.history = run.history();
+  result.best = run.best_pair();
+  return result;
+}
+
+}  // namespace coevo::api

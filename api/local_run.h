@@ -1,0 +1,46 @@
+// Runs an experiment in this process (`coevo run`, `coevo paper`, `coevo compare`) and keeps its
+// run directory consistent at every generation:
+//   spec.json     the resolved spec, every default filled in (written first)
+//   history.csv   a row per generation and population (rewritten after each generation)
+//   best.json     the best pair so far with its evaluation (RunBest)
+//   summary.json  stop reason, counts, best distance, timings (RunSummary)
+// Every file is replaced atomically, so a reader (or a Ctrl-C) never sees half a file. The same
+// spec and seed give the same spec.json, history.csv and best.json byte for byte, whatever the
+// thread count; only summary.json's timings differ.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "api/experiment_spec.h"
+#include "coevo/v1/experiment.pb.h"
+#include "optimizers/coevolution.h"
+
+namespace coevo::api {
+
+struct LocalRunOptions {
+  std::string out_dir;  // empty: write nothing
+  int threads = 0;      // 0: all cores
+  // After every generation and population row, with the row and the run so far.
+  std::function<void(const opt::GenerationStats&, const v1::RunSummary&)> on_row;
+  const std::atomic<bool>* cancel = nullptr;  // checked between batches
+};
+
+struct LocalRunResult {
+  v1::ExperimentSpec spec;  // resolved
+  v1::RunSummary summary;
+  std::vector<opt::GenerationStats> history;
+  std::optional<opt::BestPair> best;
+};
+
+absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& spec, const LocalRunOptions& options);
+
+std::string HistoryCsv(const std::vector<opt::GenerationStats>& history);
+inline constexpr char kHistoryCsvHeader[] =
+    "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far";
+
+}  // namespace coevo::api

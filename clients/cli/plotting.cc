@@ -1,0 +1,66 @@
+#include "cli/plotting.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "io/message_file.h"
+
+namespace coevo::cli {
+namespace {
+
+// gnuplot's string quoting: single quotes, doubled inside.
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labels, const std::string& png) {
+  char tmpl[] = "/tmp/coevo-plot-XXXXXX";
+  if (::mkdtemp(tmpl) == nullptr) return absl::InternalError("cannot create a temporary directory");
+  const std::string tmp = tmpl;
+  const std::string partial = png + ".tmp";
+  std::ostringstream script;
+  script << "set terminal pngcairo size 900,560 font 'sans,11'\n"
+         << "set output " << Quote(partial) << "\n"
+         << "set title " << Quote(labels.title) << "\n"
+         << "set xlabel " << Quote(labels.x) << "\nset ylabel " << Quote(labels.y) << "\n"
+         << "set grid\nset key left top\nset yrange [0:*]\nplot ";
+  absl::Status status;
+  for (size_t i = 0; i < series.size() && status.ok(); ++i) {
+    const std::string data = absl::StrCat(tmp, "/series", i, ".dat");
+    std::string text;
+    for (size_t k = 0; k < series[i].x.size() && k < series[i].y.size(); ++k) {
+      absl::StrAppend(&text, series[i].x[k], " ", series[i].y[k], "\n");
+    }
+    status = io::WriteFileAtomically(data, text);
+    script << (i ? ", " : "") << Quote(data) << " using 1:2 with lines linewidth 2 title " << Quote(series[i].label);
+  }
+  script << "\n";
+  const std::string script_path = tmp + "/plot.gp";
+  if (status.ok()) status = io::WriteFileAtomically(script_path, script.str());
+  if (status.ok()) {
+    const int rc = std::system(absl::StrCat("gnuplot ", script_path, " 2>", tmp, "/gnuplot.err").c_str());
+    if (rc != 0) {
+      std::string err;
+      (void)io::ReadFile(tmp + "/gnuplot.err", &err);
+      status = absl::FailedPreconditionError(WIFEXITED(rc) && WEXITSTATUS(rc) == 127
+                                                 ? "gnuplot not found: install Debian's gnuplot-nox"
+                                                 : absl::StrCat("gnuplot failed: ", err));
+    } else if (std::rename(partial.c_str(), png.c_str()) != 0) {
+      status = absl::PermissionDeniedError(absl::StrCat(png, ": cannot write"));
+    }
+  }
+  std::remove(partial.c_str());
+  (void)std::system(absl::StrCat("rm -rf ", tmp).c_str());
+  return status;
+}
+
+}  // namespace coevo::cli

@@ -1,0 +1,148 @@
+// `coevo run` and `coevo algorithms`.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "api/local_run.h"
+#include "cli/commands.h"
+#include "io/message_file.h"
+#include "optimizers/nlopt_optimizer.h"
+
+namespace coevo::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "signal handlers need a lock-free flag");
+
+extern "C" void OnInterrupt(int) { g_interrupted.store(true); }
+
+struct RunFlags {
+  std::string spec_file;
+  std::string robot;
+  std::string mode;
+  std::string algorithm;
+  std::optional<unsigned> generations;
+  std::optional<unsigned> population;
+  std::optional<unsigned long long> evaluations;
+  std::optional<unsigned long long> seed;
+  std::optional<unsigned> steps;
+  std::string out;
+  int threads = 0;
+  bool quiet = false;
+};
+
+void ProgressLine(const opt::GenerationStats& row, const v1::RunSummary& summary, unsigned generations,
+                  bool terminal) {
+  const std::string population = opt::PopulationName(row.population);
+  if (terminal) {
+    constexpr int kWidth = 30;
+    const double done = generations > 0 ? std::min(1.0, (row.generation + 1.0) / generations) : 0.0;
+    const int filled = static_cast<int>(done * kWidth);
+    std::fprintf(stderr, "\r[%s%s] gen %d/%u  %-13s best %8.3f cm  so far %8.3f cm  %6.1f eval/s ",
+                 std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), row.generation + 1,
+                 generations, population.c_str(), row.best, summary.best_distance_cm(), summary.evaluations_per_s());
+  } else {
+    std::fprintf(stderr, "generation %d %s: evaluations %lld best %.3f mean %.3f sd %.3f best_so_far %.3f\n",
+                 row.generation, population.c_str(), static_cast<long long>(row.evaluations), row.best, row.mean,
+                 row.stddev, row.best_so_far);
+  }
+  std::fflush(stderr);
+}
+
+int RunRun(const RunFlags& flags) {
+  v1::ExperimentSpec spec;
+  if (!flags.spec_file.empty()) {
+    if (auto s = io::ReadMessageFile(flags.spec_file, &spec); !s.ok()) return ReportError(s);
+  }
+  if (!flags.robot.empty()) {
+    spec.clear_configuration();
+    spec.set_robot(flags.robot);
+  }
+  if (!flags.mode.empty()) {
+    if (flags.mode == "controllers") spec.set_mode(v1::MODE_CONTROLLERS);
+    else if (flags.mode == "coevolution") spec.set_mode(v1::MODE_COEVOLUTION);
+    else return ReportError(absl::InvalidArgumentError("--mode: must be controllers or coevolution"));
+  }
+  if (!flags.algorithm.empty()) {
+    if (flags.algorithm == "ga") {
+      spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
+    } else {
+      spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+      spec.mutable_nlopt()->set_algorithm(flags.algorithm);
+    }
+  }
+  if (flags.generations) spec.set_generations(*flags.generations);
+  if (flags.population) {
+    spec.mutable_configuration_ga()->set_population_size(*flags.population);
+    spec.mutable_controller_ga()->set_population_size(*flags.population);
+    spec.mutable_nlopt()->set_generation_size(*flags.population);
+  }
+  if (flags.evaluations) spec.set_evaluations(*flags.evaluations);
+  if (flags.seed) spec.set_seed(*flags.seed);
+  if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
+
+  const bool terminal = ::isatty(STDERR_FILENO) == 1;
+  api::LocalRunOptions options;
+  options.out_dir = flags.out;
+  options.threads = flags.threads;
+  options.cancel = &g_interrupted;
+  const unsigned generations = api::ResolveSpec(spec).generations();
+  if (!flags.quiet) {
+    options.on_row = [&](const opt::GenerationStats& row, const v1::RunSummary& summary) {
+      ProgressLine(row, summary, generations, terminal);
+    };
+  }
+  g_interrupted.store(false);
+  auto previous = std::signal(SIGINT, OnInterrupt);
+  auto result = api::RunLocally(spec, options);
+  std::signal(SIGINT, previous);
+  if (terminal && !flags.quiet) std::fprintf(stderr, "\n");
+  if (!result.ok()) return ReportError(result.status());
+  const auto& s = result->summary;
+  std::printf("%s %s on %s: %s after %u generations, %llu evaluations; best %.3f cm; %.1f s (%.1f eval/s)%s%s\n",
+              s.mode().c_str(), s.controller_optimizer().c_str(), s.robot().c_str(), s.stop_reason().c_str(),
+              s.generations(), static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), s.wall_s(),
+              s.evaluations_per_s(), flags.out.empty() ? "" : "; results in ", flags.out.c_str());
+  return g_interrupted.load() ? kExitInterrupted : kExitOk;
+}
+
+}  // namespace
+
+void RegisterRun(CLI::App& app, int* exit_code) {
+  auto flags = std::make_shared<RunFlags>();
+  auto* cmd = app.add_subcommand("run", "Run an experiment locally and write its run directory");
+  cmd->add_option("--spec", flags->spec_file, "ExperimentSpec file (.json or text format); flags override it");
+  cmd->add_option("--robot", flags->robot, "Built-in robot (default worm5)");
+  cmd->add_option("--mode", flags->mode, "controllers or coevolution (default)");
+  cmd->add_option("--algorithm", flags->algorithm, "Controller optimizer: ga (default) or an NLopt algorithm");
+  cmd->add_option("--generations", flags->generations, "Generations (default 100)");
+  cmd->add_option("--population", flags->population, "Size of both populations (default 60)");
+  cmd->add_option("--evaluations", flags->evaluations, "Evaluation budget (default none)");
+  cmd->add_option("--seed", flags->seed, "Seed (default 1)");
+  cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
+  cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
+  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  cmd->add_flag("--quiet", flags->quiet, "No progress output");
+  cmd->callback([flags, exit_code] { *exit_code = RunRun(*flags); });
+}
+
+void RegisterAlgorithms(CLI::App& app, int* exit_code) {
+  auto* cmd = app.add_subcommand("algorithms", "List the controller optimizers: the GA and NLopt's algorithms");
+  cmd->callback([exit_code] {
+    std::printf("%-22s %s\n", "ga", "the paper's controller GA (Table II, Fig. 4)");
+    for (const auto& a : opt::ListNloptAlgorithms()) {
+      std::printf("%-22s %s%s\n", a.name.c_str(), a.description.c_str(),
+                  a.needs_local_optimizer ? " [uses nlopt.local_algorithm]" : "");
+    }
+    std::printf("(NLopt %s)\n", opt::NloptVersion().c_str());
+    *exit_code = kExitOk;
+  });
+}
+
+}  // namespace coevo::cli

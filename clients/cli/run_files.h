@@ -1,0 +1,25 @@
+// Reading run directories back (plot, paper and compare commands).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "coevo/v1/experiment.pb.h"
+
+namespace coevo::cli {
+
+// The best distance per generation over both populations, from history.csv.
+struct RunCurve {
+  std::string dir;
+  std::string label;  // "<mode> <optimizer> <robot> seed <seed>" from summary.json
+  std::vector<double> best;         // per generation
+  std::vector<double> best_so_far;  // per generation
+  std::vector<long long> evaluations;  // evaluations at the end of each generation
+  v1::RunSummary summary;
+};
+
+// NOT_FOUND or INVALID_ARGUMENT naming the file when the directory holds no complete results.
+absl::StatusOr<RunCurve> ReadRunCurve(const std::string& dir);
+
+}  // namespace coevo::cli

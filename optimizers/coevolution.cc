@@ -1,0 +1,740 @@
+#include "optimizers/coevolution.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "model/random.h"
+
+namespace coevo::opt {
+namespace {
+
+constexpr int kConfiguration = 0;
+constexpr int kControllers = 1;
+
+v1::Population PopulationOf(int population) {
+  return population == kConfiguration ? v1::POPULATION_CONFIGURATION
+                                      : v1::POPULATION_CONTROLLERS;
+}
+
+int PopulationIndex(v1::Population population) {
+  return population == v1::POPULATION_CONFIGURATION ? kConfiguration : kControllers;
+}
+
+// The coordinator owns the budget: its sub-optimizers never stop on their own account.
+Budget Unlimited() {
+  Budget budget;
+  budget.max_generations = std::numeric_limits<int>::max();
+  budget.max_evaluations = 0;
+  return budget;
+}
+
+template <typename Enum>
+absl::StatusOr<Enum> ParseName(const std::string& field, const std::string& name,
+                               std::initializer_list<Enum> values,
+                               std::string (*to_name)(Enum)) {
+  std::string known;
+  for (Enum value : values) {
+    if (to_name(value) == name) return value;
+    absl::StrAppend(&known, known.empty() ? "" : ", ", to_name(value));
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat(field, ": unknown value \"", name, "\"; expected one of ", known));
+}
+
+}  // namespace
+
+std::string ModeName(CoevolutionMode mode) {
+  return mode == CoevolutionMode::kControllers ? "controllers" : "coevolution";
+}
+std::string CollaboratorPolicyName(CollaboratorPolicy policy) {
+  switch (policy) {
+    case CollaboratorPolicy::kRandom: return "random";
+    case CollaboratorPolicy::kBest: return "best";
+    case CollaboratorPolicy::kBestAndRandom: return "best_and_random";
+  }
+  return "?";
+}
+std::string CreditPolicyName(CreditPolicy credit) {
+  return credit == CreditPolicy::kMax ? "max" : "mean";
+}
+std::string ControllerOptimizerName(ControllerOptimizerKind kind) {
+  return kind == ControllerOptimizerKind::kGa ? "ga" : "nlopt";
+}
+absl::StatusOr<CoevolutionMode> ParseMode(const std::string& name) {
+  return ParseName<CoevolutionMode>(
+      "mode", name, {CoevolutionMode::kControllers, CoevolutionMode::kCoevolution}, &ModeName);
+}
+absl::StatusOr<CollaboratorPolicy> ParseCollaboratorPolicy(const std::string& name) {
+  return ParseName<CollaboratorPolicy>(
+      "collaborators", name,
+      {CollaboratorPolicy::kRandom, CollaboratorPolicy::kBest, CollaboratorPolicy::kBestAndRandom},
+      &CollaboratorPolicyName);
+}
+absl::StatusOr<CreditPolicy> ParseCreditPolicy(const std::string& name) {
+  return ParseName<CreditPolicy>("credit", name, {CreditPolicy::kMax, CreditPolicy::kMean},
+                                 &CreditPolicyName);
+}
+
+absl::Status CoevolutionOptions::Validate() const {
+  if (!seed.has_value()) return absl::InvalidArgumentError("seed: required");
+  if (absl::Status status = budget.Validate(); !status.ok()) return status;
+  if (mode == CoevolutionMode::kCoevolution) {
+    ConfigurationGaOptions c = configuration;
+    c.seed = seed;
+    c.budget = Unlimited();
+    c.population = v1::POPULATION_CONFIGURATION;
+    if (absl::Status status = c.Validate(); !status.ok()) return status;
+  }
+  if (controller_optimizer == ControllerOptimizerKind::kGa) {
+    ControllerGaOptions c = controller_ga;
+    c.seed = seed;
+    c.budget = Unlimited();
+    c.population = v1::POPULATION_CONTROLLERS;
+    return c.Validate();
+  }
+  NloptOptions n = nlopt;
+  n.seed = seed;
+  n.budget = Unlimited();
+  n.population = v1::POPULATION_CONTROLLERS;
+  return n.Validate();
+}
+
+absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
+    const CoevolutionOptions& options) {
+  if (absl::Status status = options.Validate(); !status.ok()) return status;
+  std::unique_ptr<Coevolution> c(new Coevolution(options));
+  if (options.mode == CoevolutionMode::kCoevolution) {
+    ConfigurationGaOptions o = options.configuration;
+    o.seed = options.seed;
+    o.budget = Unlimited();
+    o.population = v1::POPULATION_CONFIGURATION;
+    absl::StatusOr<std::unique_ptr<ConfigurationGa>> ga = ConfigurationGa::Create(o);
+    if (!ga.ok()) return ga.status();
+    c->optimizers_[kConfiguration] = *std::move(ga);
+  }
+  if (options.controller_optimizer == ControllerOptimizerKind::kGa) {
+    ControllerGaOptions o = options.controller_ga;
+    o.seed = options.seed;
+    o.budget = Unlimited();
+    o.population = v1::POPULATION_CONTROLLERS;
+    absl::StatusOr<std::unique_ptr<ControllerGa>> ga = ControllerGa::Create(o);
+    if (!ga.ok()) return ga.status();
+    c->optimizers_[kControllers] = *std::move(ga);
+  } else {
+    NloptOptions o = options.nlopt;
+    o.seed = options.seed;
+    o.budget = Unlimited();
+    o.population = v1::POPULATION_CONTROLLERS;
+    absl::StatusOr<std::unique_ptr<NloptOptimizer>> nlopt = NloptOptimizer::Create(o);
+    if (!nlopt.ok()) return nlopt.status();
+    c->optimizers_[kControllers] = *std::move(nlopt);
+  }
+  c->StartGeneration(0);
+  return c;
+}
+
+Coevolution::Coevolution(const CoevolutionOptions& options) : options_(options) {}
+
+int Coevolution::collaborators_per_individual() const {
+  if (options_.mode == CoevolutionMode::kControllers) return 1;
+  return options_.collaborators == CollaboratorPolicy::kBestAndRandom ? 2 : 1;
+}
+
+void Coevolution::StartGeneration(int generation) {
+  first_id_ += tasks_.size();
+  generation_ = generation;
+  first_evaluation_ = evaluations_;
+  tasks_.clear();
+  const int c = collaborators_per_individual();
+  for (int p : {kControllers, kConfiguration}) {  // controllers' pairs first
+    members_[p].clear();
+    if (!present(p)) continue;
+    const int size = optimizers_[p]->generation_size();
+    members_[p].assign(size, Member{});
+    for (int i = 0; i < size; ++i) {
+      for (int k = 0; k < c; ++k) {
+        Task task;
+        task.id = first_id_ + tasks_.size();
+        task.population = p;
+        task.index = i;
+        task.k = k;
+        if (options_.mode == CoevolutionMode::kControllers) {
+          task.partner = v1::CoevolutionTask::PARTNER_NONE;
+        } else {
+          const bool wants_best =
+              options_.collaborators == CollaboratorPolicy::kBest ||
+              (options_.collaborators == CollaboratorPolicy::kBestAndRandom && k == 0);
+          task.partner = wants_best && previous_best_[1 - p].has_value()
+                             ? v1::CoevolutionTask::PARTNER_PREVIOUS_BEST
+                             : v1::CoevolutionTask::PARTNER_RANDOM;
+        }
+        tasks_.push_back(std::move(task));
+      }
+    }
+  }
+}
+
+void Coevolution::PullMembers() {
+  for (int p : {kConfiguration, kControllers}) {
+    if (!present(p)) continue;
+    Optimizer& optimizer = *optimizers_[p];
+    if (!optimizer.running() || optimizer.generation() != generation_) continue;
+    for (Candidate& candidate : optimizer.Ask(std::numeric_limits<int>::max())) {
+      members_[p][candidate.index].candidate = std::move(candidate);
+    }
+  }
+}
+
+bool Coevolution::MemberSkipped(int population, int index) const {
+  if (members_[population][index].candidate.has_value()) return false;
+  const Optimizer& optimizer = *optimizers_[population];
+  return !optimizer.running() || optimizer.generation() > generation_;
+}
+
+bool Coevolution::PoolComplete(int population) const {
+  for (int i = 0; i < static_cast<int>(members_[population].size()); ++i) {
+    if (!members_[population][i].candidate.has_value() && !MemberSkipped(population, i)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::vector<int> Coevolution::Pool(int population) const {
+  std::vector<int> pool;
+  for (int i = 0; i < static_cast<int>(members_[population].size()); ++i) {
+    if (members_[population][i].candidate.has_value()) pool.push_back(i);
+  }
+  return pool;
+}
+
+bool Coevolution::Resolve(Task& task) {
+  const Member& primary = members_[task.population][task.index];
+  if (!primary.candidate.has_value()) return false;
+  const int other = 1 - task.population;
+  const v1::Genome* partner = nullptr;
+  switch (task.partner) {
+    case v1::CoevolutionTask::PARTNER_NONE:
+      break;
+    case v1::CoevolutionTask::PARTNER_PREVIOUS_BEST:
+      partner = &*previous_best_[other];
+      break;
+    case v1::CoevolutionTask::PARTNER_RANDOM: {
+      if (!PoolComplete(other)) return false;
+      const std::vector<int> pool = Pool(other);
+      if (pool.empty()) return false;  // MarkSkipped skips it
+      model::Rng rng(model::DeriveSeed(
+          {*options_.seed, static_cast<std::uint64_t>(PopulationOf(task.population)),
+           static_cast<std::uint64_t>(generation_), static_cast<std::uint64_t>(task.index),
+           kStreamCollaborator + static_cast<std::uint64_t>(task.k)}));
+      task.partner_index = pool[rng.UniformInt(0, static_cast<int>(pool.size()) - 1)];
+      partner = &members_[other][task.partner_index].candidate->genome;
+      break;
+    }
+    default:
+      return false;
+  }
+  const v1::Genome& own = primary.candidate->genome;
+  task.pair.Clear();
+  if (task.population == kControllers) {
+    *task.pair.mutable_controller() = own.controller();
+    *task.pair.mutable_motions() = partner != nullptr ? partner->motions() : v1::MotionSequence();
+  } else {
+    *task.pair.mutable_motions() = own.motions();
+    *task.pair.mutable_controller() = partner->controller();
+  }
+  return true;
+}
+
+PairCandidate Coevolution::MakePairCandidate(const Task& task) const {
+  PairCandidate out;
+  out.id = task.id;
+  out.generation = generation_;
+  out.population = PopulationOf(task.population);
+  out.index = task.index;
+  out.pair = task.pair;
+  return out;
+}
+
+std::vector<PairCandidate> Coevolution::AskPairs(int max_count) {
+  std::vector<PairCandidate> out;
+  if (!running() || max_count <= 0) return out;
+  Progress();
+  const int total = static_cast<int>(tasks_.size());
+  int askable = total;
+  if (options_.budget.max_evaluations > 0) {
+    askable = static_cast<int>(std::clamp<std::int64_t>(
+        options_.budget.max_evaluations - first_evaluation_, 0, total));
+  }
+  for (int t = 0; t < askable && static_cast<int>(out.size()) < max_count && running(); ++t) {
+    Task& task = tasks_[t];
+    if (task.asked || task.skipped) continue;
+    if (!Resolve(task)) continue;
+    task.asked = true;
+    out.push_back(MakePairCandidate(task));
+  }
+  if (!out.empty()) ever_asked_ = true;
+  return out;
+}
+
+std::vector<PairCandidate> Coevolution::PendingPairs() const {
+  std::vector<PairCandidate> out;
+  if (!running()) return out;
+  for (const Task& task : tasks_) {
+    if (task.asked && !task.told) out.push_back(MakePairCandidate(task));
+  }
+  return out;
+}
+
+absl::Status Coevolution::ValidateTell(absl::Span<const PairResult> results) const {
+  if (!ever_asked_) {
+    return absl::FailedPreconditionError("tell before any ask: no pair has been handed out");
+  }
+  if (!running()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the run has stopped (", StopReasonName(stop_reason_), "); it takes no more results"));
+  }
+  std::vector<bool> seen(tasks_.size(), false);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const PairResult& r = results[i];
+    const std::string where = absl::StrCat("results[", i, "].id: pair ", r.id);
+    if (r.id < first_id_) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, " is not pending: its generation is over, its result was told"));
+    }
+    const std::uint64_t t = r.id - first_id_;
+    if (t >= tasks_.size() || !tasks_[t].asked) {
+      return absl::InvalidArgumentError(absl::StrCat(where, " is unknown: never handed out"));
+    }
+    if (tasks_[t].told) return absl::InvalidArgumentError(absl::StrCat(where, " was already told"));
+    if (seen[t]) {
+      return absl::InvalidArgumentError(absl::StrCat(where, " is repeated in this batch"));
+    }
+    seen[t] = true;
+    if (!r.evaluation.failed() && !std::isfinite(r.evaluation.distance_cm())) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "results[", i, "].evaluation.distance_cm: ", r.evaluation.distance_cm(),
+          " is not finite; tell a failed evaluation with failed = true"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Coevolution::TellPairs(absl::Span<const PairResult> results) {
+  if (absl::Status status = ValidateTell(results); !status.ok()) return status;
+  for (const PairResult& r : results) {
+    Task& task = tasks_[r.id - first_id_];
+    task.told = true;
+    task.evaluation = r.evaluation;
+    ++evaluations_;
+    const double distance = r.evaluation.distance_cm();
+    if (!r.evaluation.failed() &&
+        (!best_pair_ || distance > best_pair_->evaluation.distance_cm() ||
+         (distance == best_pair_->evaluation.distance_cm() && task.id < best_pair_->id))) {
+      best_pair_ = BestPair{task.id, generation_, task.pair, r.evaluation};
+    }
+  }
+  Progress();
+  return absl::OkStatus();
+}
+
+std::optional<double> Coevolution::Credit(int population, int index, bool own_pairs_only) const {
+  int count = 0;
+  double best = 0;
+  double sum = 0;
+  for (const Task& task : tasks_) {  // in pair order, so that the mean is order-independent
+    if (!task.told || task.evaluation.failed()) continue;
+    const bool own = task.population == population && task.index == index;
+    const bool as_partner = !own_pairs_only && task.population != population &&
+                            task.partner == v1::CoevolutionTask::PARTNER_RANDOM &&
+                            task.partner_index == index;
+    if (!own && !as_partner) continue;
+    const double d = task.evaluation.distance_cm();
+    best = count == 0 ? d : std::max(best, d);
+    sum += d;
+    ++count;
+  }
+  if (count == 0) return std::nullopt;
+  return options_.credit == CreditPolicy::kMax ? best : sum / count;
+}
+
+std::optional<double> Coevolution::CreditOf(v1::Population population, int index) const {
+  const int p = PopulationIndex(population);
+  if (!present(p) || index < 0 || index >= static_cast<int>(members_[p].size())) {
+    return std::nullopt;
+  }
+  return Credit(p, index, optimizers_[p]->sequential());
+}
+
+void Coevolution::TellSequentialMembers() {
+  for (int p : {kConfiguration, kControllers}) {
+    if (!present(p)) continue;
+    Optimizer& optimizer = *optimizers_[p];
+    if (!optimizer.sequential() || !optimizer.running() ||
+        optimizer.generation() != generation_) {
+      continue;
+    }
+    // An individual is ready when each of its own pairs is told or skipped.
+    std::vector<bool> ready(members_[p].size(), true);
+    for (const Task& task : tasks_) {
+      if (task.population == p && !task.told && !task.skipped) ready[task.index] = false;
+    }
+    std::vector<Result> results;
+    for (int i = 0; i < static_cast<int>(members_[p].size()); ++i) {
+      Member& member = members_[p][i];
+      if (!member.candidate.has_value() || member.told || !ready[i]) continue;
+      const std::optional<double> credit = Credit(p, i, /*own_pairs_only=*/true);
+      results.push_back(Result{member.candidate->id, credit.value_or(0.0), !credit.has_value()});
+      member.told = true;
+    }
+    if (results.empty()) continue;
+    if (absl::Status status = optimizer.Tell(results); !status.ok()) {
+      Stop(v1::STOP_REASON_ERROR, absl::StrCat(PopulationName(PopulationOf(p)),
+                                               " optimizer refused a result: ", status.message()));
+      return;
+    }
+  }
+}
+
+void Coevolution::MarkSkipped() {
+  for (Task& task : tasks_) {
+    if (task.asked || task.skipped) continue;
+    if (MemberSkipped(task.population, task.index)) {
+      task.skipped = true;
+    } else if (task.partner == v1::CoevolutionTask::PARTNER_RANDOM &&
+               PoolComplete(1 - task.population) && Pool(1 - task.population).empty()) {
+      task.skipped = true;
+    }
+  }
+}
+
+void Coevolution::Progress() {
+  while (running()) {
+    PullMembers();
+    TellSequentialMembers();
+    if (!running()) return;
+    PullMembers();  // a sequential optimizer may have proposed new points
+    MarkSkipped();
+    if (options_.budget.max_evaluations > 0 &&
+        evaluations_ >= options_.budget.max_evaluations) {
+      CloseGeneration();
+      Stop(v1::STOP_REASON_EVALUATION_BUDGET,
+           absl::StrCat(evaluations_, " evaluations, the budget"));
+      return;
+    }
+    const bool complete = std::all_of(tasks_.begin(), tasks_.end(),
+                                      [](const Task& t) { return t.told || t.skipped; });
+    if (!complete) return;
+    FinishGeneration();
+  }
+}
+
+void Coevolution::FinishGeneration() {
+  // The generational optimizers get their credits now that every pair is in.
+  for (int p : {kConfiguration, kControllers}) {
+    if (!present(p)) continue;
+    Optimizer& optimizer = *optimizers_[p];
+    if (optimizer.sequential() || !optimizer.running() ||
+        optimizer.generation() != generation_) {
+      continue;
+    }
+    std::vector<Result> results;
+    for (int i = 0; i < static_cast<int>(members_[p].size()); ++i) {
+      Member& member = members_[p][i];
+      if (!member.candidate.has_value() || member.told) continue;
+      const std::optional<double> credit = Credit(p, i, /*own_pairs_only=*/false);
+      results.push_back(Result{member.candidate->id, credit.value_or(0.0), !credit.has_value()});
+      member.told = true;
+    }
+    if (absl::Status status = optimizer.Tell(results); !status.ok()) {
+      Stop(v1::STOP_REASON_ERROR, absl::StrCat(PopulationName(PopulationOf(p)),
+                                               " optimizer refused a result: ", status.message()));
+      return;
+    }
+  }
+  CloseGeneration();
+  if (options_.budget.max_generations > 0 &&
+      generation_ + 1 >= options_.budget.max_generations) {
+    Stop(v1::STOP_REASON_GENERATION_BUDGET,
+         absl::StrCat(generation_ + 1, " generations, the budget"));
+    return;
+  }
+  for (int p : {kConfiguration, kControllers}) {
+    if (present(p) && !optimizers_[p]->running()) {
+      Stop(optimizers_[p]->stop_reason(), absl::StrCat(PopulationName(PopulationOf(p)), ": ",
+                                                       optimizers_[p]->stop_message()));
+      return;
+    }
+  }
+  StartGeneration(generation_ + 1);
+}
+
+void Coevolution::CloseGeneration() {
+  for (int p : {kConfiguration, kControllers}) {
+    if (!present(p)) continue;
+    const bool own_pairs_only = optimizers_[p]->sequential();
+    // Individuals with at least one told pair (all of them, unless the budget cut the generation).
+    std::vector<bool> evaluated(members_[p].size(), false);
+    for (const Task& task : tasks_) {
+      if (!task.told) continue;
+      if (task.population == p) evaluated[task.index] = true;
+      if (!own_pairs_only && task.population != p &&
+          task.partner == v1::CoevolutionTask::PARTNER_RANDOM) {
+        evaluated[task.partner_index] = true;
+      }
+    }
+    std::vector<double> fitness;
+    std::vector<bool> failed;
+    int best_index = -1;
+    double best = 0;
+    for (int i = 0; i < static_cast<int>(members_[p].size()); ++i) {
+      if (!evaluated[i]) continue;
+      const std::optional<double> credit = Credit(p, i, own_pairs_only);
+      fitness.push_back(credit.value_or(0.0));
+      failed.push_back(!credit.has_value());
+      if (credit.has_value() && (best_index < 0 || *credit > best)) {
+        best_index = i;
+        best = *credit;
+      }
+    }
+    if (best_index >= 0) previous_best_[p] = members_[p][best_index].candidate->genome;
+    if (fitness.empty()) continue;
+    GenerationStats stats;
+    stats.population = PopulationOf(p);
+    stats.generation = generation_;
+    stats.evaluations = evaluations_;
+    Summarize(fitness, failed, &stats, &best_so_far_[p], &has_best_so_far_[p]);
+    history_.push_back(stats);
+  }
+}
+
+void Coevolution::Stop(v1::StopReason reason, std::string message) {
+  if (!running()) return;
+  stop_reason_ = reason;
+  stop_message_ = std::move(message);
+  for (auto& optimizer : optimizers_) {
+    if (optimizer != nullptr) optimizer->Cancel();  // NLopt's threads end here
+  }
+}
+
+void Coevolution::Cancel() { Stop(v1::STOP_REASON_CANCELLED, "cancelled"); }
+
+absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run) {
+  std::size_t reported = history_.size();
+  const auto report = [&] {
+    for (; reported < history_.size(); ++reported) {
+      if (run.on_generation) run.on_generation(history_[reported]);
+    }
+  };
+  const int max_batch = run.max_batch > 0 ? run.max_batch : std::numeric_limits<int>::max();
+  while (running()) {
+    if (run.cancel != nullptr && run.cancel->load()) {
+      Cancel();
+      break;
+    }
+    std::vector<PairCandidate> batch = PendingPairs();  // left by an earlier, failed Run
+    if (batch.empty()) {
+      batch = AskPairs(max_batch);
+    } else if (static_cast<int>(batch.size()) > max_batch) {
+      batch.resize(max_batch);
+    }
+    if (batch.empty()) {
+      if (!running()) break;
+      return absl::InternalError("the run is not over, yet it has no pair to evaluate");
+    }
+    std::vector<v1::EvaluationPair> pairs;
+    pairs.reserve(batch.size());
+    for (const PairCandidate& c : batch) pairs.push_back(c.pair);
+    absl::StatusOr<std::vector<v1::Evaluation>> evaluations;
+    try {
+      evaluations = evaluator.Evaluate(pairs);
+    } catch (const std::exception& e) {
+      return absl::InternalError(
+          absl::StrCat("the evaluator threw: ", e.what(), "; the batch stays pending"));
+    } catch (...) {
+      return absl::InternalError(
+          "the evaluator threw a non-standard exception; the batch stays pending");
+    }
+    if (!evaluations.ok()) {
+      return absl::Status(evaluations.status().code(),
+                          absl::StrCat("evaluating generation ", generation_, ": ",
+                                       evaluations.status().message()));
+    }
+    if (evaluations->size() != pairs.size()) {
+      return absl::InternalError(absl::StrCat("the evaluator returned ", evaluations->size(),
+                                              " evaluations for ", pairs.size(), " pairs"));
+    }
+    std::vector<PairResult> results(batch.size());
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      results[i].id = batch[i].id;
+      results[i].evaluation = std::move((*evaluations)[i]);
+      v1::Evaluation& e = results[i].evaluation;
+      if (!e.failed() && !std::isfinite(e.distance_cm())) {
+        // A failed evaluation never yields a NaN or a reward (DESIGN.md).
+        e.set_failed(true);
+        e.set_failure_reason("non_finite_distance");
+        e.set_distance_cm(0);
+      }
+    }
+    if (absl::Status status = TellPairs(results); !status.ok()) return status;
+    report();
+  }
+  report();
+  return absl::OkStatus();
+}
+
+v1::CoevolutionState Coevolution::SaveState() const {
+  v1::CoevolutionState state;
+  state.set_seed(*options_.seed);
+  state.set_mode(ModeName(options_.mode));
+  state.set_collaborators(CollaboratorPolicyName(options_.collaborators));
+  state.set_credit(CreditPolicyName(options_.credit));
+  state.set_controller_optimizer_kind(ControllerOptimizerName(options_.controller_optimizer));
+  state.set_stop_reason(stop_reason_);
+  state.set_stop_message(stop_message_);
+  state.set_generation(static_cast<std::uint32_t>(generation_));
+  state.set_first_id(first_id_);
+  state.set_evaluations(static_cast<std::uint64_t>(evaluations_));
+  state.set_first_evaluation(static_cast<std::uint64_t>(first_evaluation_));
+  state.set_ever_asked(ever_asked_);
+  for (int p : {kConfiguration, kControllers}) {
+    auto* members = p == kConfiguration ? state.mutable_configuration_members()
+                                        : state.mutable_controller_members();
+    for (const Member& member : members_[p]) {
+      v1::CoevolutionMember* m = members->Add();
+      if (member.candidate) *m->mutable_candidate() = ToProto(*member.candidate);
+      m->set_told(member.told);
+    }
+    state.add_best_so_far(best_so_far_[p]);
+    state.add_has_best_so_far(has_best_so_far_[p]);
+  }
+  for (const Task& task : tasks_) {
+    v1::CoevolutionTask* t = state.add_tasks();
+    t->set_id(task.id);
+    t->set_population(PopulationOf(task.population));
+    t->set_index(static_cast<std::uint32_t>(task.index));
+    t->set_partner(task.partner);
+    t->set_partner_index(task.partner_index);
+    t->set_asked(task.asked);
+    t->set_told(task.told);
+    t->set_skipped(task.skipped);
+    if (task.asked) *t->mutable_pair() = task.pair;
+    if (task.told) *t->mutable_evaluation() = task.evaluation;
+  }
+  if (previous_best_[kConfiguration]) {
+    *state.mutable_configuration_previous_best() = *previous_best_[kConfiguration];
+  }
+  if (previous_best_[kControllers]) {
+    *state.mutable_controllers_previous_best() = *previous_best_[kControllers];
+  }
+  for (const GenerationStats& stats : history_) *state.add_history() = ToProto(stats);
+  if (best_pair_) {
+    *state.mutable_best_pair() = best_pair_->pair;
+    *state.mutable_best_evaluation() = best_pair_->evaluation;
+    state.set_best_generation(static_cast<std::uint32_t>(best_pair_->generation));
+    state.set_best_id(best_pair_->id);
+  }
+  if (present(kConfiguration)) {
+    *state.mutable_configuration_optimizer() = optimizers_[kConfiguration]->SaveState();
+  }
+  *state.mutable_controller_optimizer() = optimizers_[kControllers]->SaveState();
+  return state;
+}
+
+absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
+  const auto mismatch = [](const char* field, const auto& saved, const auto& mine) {
+    return absl::InvalidArgumentError(absl::StrCat("state.", field, ": saved with ", saved,
+                                                   ", this run has ", mine));
+  };
+  if (state.seed() != *options_.seed) return mismatch("seed", state.seed(), *options_.seed);
+  if (state.mode() != ModeName(options_.mode)) {
+    return mismatch("mode", state.mode(), ModeName(options_.mode));
+  }
+  if (state.collaborators() != CollaboratorPolicyName(options_.collaborators)) {
+    return mismatch("collaborators", state.collaborators(),
+                    CollaboratorPolicyName(options_.collaborators));
+  }
+  if (state.credit() != CreditPolicyName(options_.credit)) {
+    return mismatch("credit", state.credit(), CreditPolicyName(options_.credit));
+  }
+  if (state.controller_optimizer_kind() != ControllerOptimizerName(options_.controller_optimizer)) {
+    return mismatch("controller_optimizer_kind", state.controller_optimizer_kind(),
+                    ControllerOptimizerName(options_.controller_optimizer));
+  }
+  const int sizes[2] = {
+      present(kConfiguration) ? optimizers_[kConfiguration]->generation_size() : 0,
+      optimizers_[kControllers]->generation_size()};
+  if (state.configuration_members_size() != sizes[kConfiguration] ||
+      state.controller_members_size() != sizes[kControllers] ||
+      state.tasks_size() != (sizes[0] + sizes[1]) * collaborators_per_individual() ||
+      state.best_so_far_size() != 2 || state.has_best_so_far_size() != 2) {
+    return absl::InvalidArgumentError(
+        "state: population sizes or pair counts differ from this run's options");
+  }
+  if (present(kConfiguration)) {
+    if (absl::Status s = optimizers_[kConfiguration]->RestoreState(state.configuration_optimizer());
+        !s.ok()) {
+      return s;
+    }
+  }
+  if (absl::Status s = optimizers_[kControllers]->RestoreState(state.controller_optimizer());
+      !s.ok()) {
+    return s;
+  }
+  stop_reason_ = state.stop_reason();
+  stop_message_ = state.stop_message();
+  generation_ = static_cast<int>(state.generation());
+  first_id_ = state.first_id();
+  evaluations_ = static_cast<std::int64_t>(state.evaluations());
+  first_evaluation_ = static_cast<std::int64_t>(state.first_evaluation());
+  ever_asked_ = state.ever_asked();
+  for (int p : {kConfiguration, kControllers}) {
+    const auto& members =
+        p == kConfiguration ? state.configuration_members() : state.controller_members();
+    members_[p].assign(members.size(), Member{});
+    for (int i = 0; i < members.size(); ++i) {
+      if (members[i].has_candidate()) members_[p][i].candidate = FromProto(members[i].candidate());
+      members_[p][i].told = members[i].told();
+    }
+    best_so_far_[p] = state.best_so_far(p);
+    has_best_so_far_[p] = state.has_best_so_far(p);
+  }
+  const int c = collaborators_per_individual();
+  tasks_.assign(state.tasks_size(), Task{});
+  for (int t = 0; t < state.tasks_size(); ++t) {
+    const v1::CoevolutionTask& s = state.tasks(t);
+    Task& task = tasks_[t];
+    task.id = s.id();
+    task.population = PopulationIndex(s.population());
+    task.index = static_cast<int>(s.index());
+    task.k = t % c;
+    task.partner = s.partner();
+    task.partner_index = s.partner_index();
+    task.asked = s.asked();
+    task.told = s.told();
+    task.skipped = s.skipped();
+    task.pair = s.pair();
+    task.evaluation = s.evaluation();
+  }
+  previous_best_[kConfiguration].reset();
+  previous_best_[kControllers].reset();
+  if (state.configuration_previous_best().kind_case() != v1::Genome::KIND_NOT_SET) {
+    previous_best_[kConfiguration] = state.configuration_previous_best();
+  }
+  if (state.controllers_previous_best().kind_case() != v1::Genome::KIND_NOT_SET) {
+    previous_best_[kControllers] = state.controllers_previous_best();
+  }
+  history_.clear();
+  for (const v1::GenerationStats& stats : state.history()) history_.push_back(FromProto(stats));
+  best_pair_.reset();
+  if (state.has_best_pair()) {
+    best_pair_ = BestPair{state.best_id(), static_cast<int>(state.best_generation()),
+                          state.best_pair(), state.best_evaluation()};
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace coevo::opt

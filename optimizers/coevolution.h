@@ -1,0 +1,220 @@
+// Cooperative co-evolution (Potter and De Jong 2000; the paper's section IV) of two populations:
+// configurations (motion sequences, the ConfigurationGa) and controllers (weights, the
+// ControllerGa or any NLopt algorithm). docs/OPTIMIZERS.md has the same description with the
+// reasons.
+//
+// Modes. `controllers`: no configuration population; every pair is (empty motion sequence,
+// controller), i.e. the fixed base configuration (the paper's first test). `coevolution`: both
+// populations (its second test).
+//
+// A generation g. Both populations' generation g is asked from their optimizers. Every
+// individual is evaluated with `c` collaborators from the other population (c = 1, or 2 for
+// best plus random), one pair per collaborator:
+//   random          an individual of the other population's generation g, drawn uniformly from
+//                   Rng(DeriveSeed({seed, population, g, index, kStreamCollaborator + k}))
+//                   (the paper);
+//   best            the other population's best of generation g - 1 (random in generation 0);
+//   best_and_random both, two pairs.
+// Tasks (pairs) are numbered controllers first (individual j, collaborator k: j * c + k), then
+// configurations; a pair's id is first_id + its number, so ids do not depend on the order of
+// asks or tells. Each evaluation is credited to the individual it is for and, when it was the
+// random collaborator, to that one too (the paper: "evaluate the two individuals and assign their
+// fitness") -- except to an individual of a sequential optimizer (NLopt), which must be told as
+// soon as its own pairs are in and so is credited with those only. Credit `max` (the paper: an
+// individual's fitness is the best it has scored) or `mean` over the evaluations credited to it;
+// failed evaluations count for nothing, and an individual with nothing else is told as failed.
+// A generational optimizer (GA) is told its generation's credits once every pair of the
+// generation is in; then the statistics of both populations are recorded and generation g + 1
+// begins.
+//
+// Budgets: a generation budget of G runs generations 0..G-1; an evaluation budget of E hands out
+// only the first E - (evaluations before this generation) pairs of a generation, in pair order,
+// and stops once E are told (the last generation's row then covers the pairs told).
+//
+// Every random draw is seeded from (seed, population, generation, index, stream), so results do
+// not depend on thread count, batch sizes or the order of tells. SaveState/RestoreState capture
+// everything, the sub-optimizers' states included.
+//
+// Not an Optimizer itself (STYLE.md suggests one): its unit is a pair, not a genome, so
+// AskPairs/TellPairs mirror Ask/Tell with the same rules.
+//
+// Not thread-safe: one instance per experiment; the caller serializes calls.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "coevo/v1/optimizer.pb.h"
+#include "coevo/v1/sim.pb.h"
+#include "eval/evaluator.h"
+#include "optimizers/configuration_ga.h"
+#include "optimizers/controller_ga.h"
+#include "optimizers/nlopt_optimizer.h"
+#include "optimizers/optimizer.h"
+
+namespace coevo::opt {
+
+enum class CoevolutionMode { kControllers, kCoevolution };
+enum class CollaboratorPolicy { kRandom, kBest, kBestAndRandom };
+enum class CreditPolicy { kMax, kMean };
+enum class ControllerOptimizerKind { kGa, kNlopt };
+
+// "controllers"/"coevolution", "random"/"best"/"best_and_random", "max"/"mean", "ga"/"nlopt".
+std::string ModeName(CoevolutionMode mode);
+std::string CollaboratorPolicyName(CollaboratorPolicy policy);
+std::string CreditPolicyName(CreditPolicy credit);
+std::string ControllerOptimizerName(ControllerOptimizerKind kind);
+absl::StatusOr<CoevolutionMode> ParseMode(const std::string& name);
+absl::StatusOr<CollaboratorPolicy> ParseCollaboratorPolicy(const std::string& name);
+absl::StatusOr<CreditPolicy> ParseCreditPolicy(const std::string& name);
+
+struct CoevolutionOptions {
+  CoevolutionMode mode = CoevolutionMode::kCoevolution;
+  CollaboratorPolicy collaborators = CollaboratorPolicy::kRandom;  // the paper
+  CreditPolicy credit = CreditPolicy::kMax;                        // the paper
+  Budget budget;                       // of the whole run, in generations and/or evaluations
+  std::optional<std::uint64_t> seed;   // required; the sub-optimizers get the same seed
+  // The sub-optimizers. The coordinator sets their seed, population and budget (it owns the
+  // budget); every other field is theirs. `configuration` is unused in controllers mode.
+  ConfigurationGaOptions configuration;
+  ControllerOptimizerKind controller_optimizer = ControllerOptimizerKind::kGa;
+  ControllerGaOptions controller_ga;
+  NloptOptions nlopt;  // nlopt.algorithm names the algorithm
+  absl::Status Validate() const;
+};
+
+// One pair to evaluate: for the individual (population, index) of `generation`.
+struct PairCandidate {
+  std::uint64_t id = 0;
+  int generation = 0;
+  v1::Population population = v1::POPULATION_UNSPECIFIED;
+  int index = 0;
+  v1::EvaluationPair pair;
+};
+
+// Its evaluation: distance_cm is the fitness; `failed` marks a failed one.
+struct PairResult {
+  std::uint64_t id = 0;
+  v1::Evaluation evaluation;
+};
+
+// The best pair evaluated so far; ties go to the earlier id.
+struct BestPair {
+  std::uint64_t id = 0;
+  int generation = 0;
+  v1::EvaluationPair pair;
+  v1::Evaluation evaluation;
+};
+
+struct RunOptions {
+  int max_batch = 0;  // pairs per Evaluate call; 0 = every pair available at once
+  std::function<void(const GenerationStats&)> on_generation;  // each new row of history()
+  const std::atomic<bool>* cancel = nullptr;  // checked between batches; cancels the run
+};
+
+class Coevolution {
+ public:
+  static absl::StatusOr<std::unique_ptr<Coevolution>> Create(const CoevolutionOptions& options);
+
+  // Up to max_count pairs, in pair order; fewer (maybe none) while the generation awaits results.
+  std::vector<PairCandidate> AskPairs(int max_count);
+  // Results by id, any order, any batch. The batch is checked first: an unknown, never asked or
+  // repeated id, or a non-finite distance not marked failed, is INVALID_ARGUMENT; a tell before
+  // any ask or after the end is FAILED_PRECONDITION. A failed evaluation never stops a run.
+  absl::Status TellPairs(absl::Span<const PairResult> results);
+  // Asked and not yet told, in pair order.
+  std::vector<PairCandidate> PendingPairs() const;
+
+  // Drives the run to its end: pending pairs first, then ask, evaluate the batch, tell. An
+  // evaluation with a non-finite distance is told as failed. An evaluator error or exception is
+  // returned, the batch stays pending, and Run can be called again to resume.
+  absl::Status Run(eval::Evaluator& evaluator, const RunOptions& run = {});
+
+  void Cancel();
+  v1::StopReason stop_reason() const { return stop_reason_; }
+  const std::string& stop_message() const { return stop_message_; }
+  bool running() const { return stop_reason_ == v1::STOP_REASON_RUNNING; }
+  int generation() const { return generation_; }
+  std::int64_t evaluations() const { return evaluations_; }
+  // Rows per generation: configuration then controllers (controllers only in that mode).
+  const std::vector<GenerationStats>& history() const { return history_; }
+  const std::optional<BestPair>& best_pair() const { return best_pair_; }
+  // The credit of individual `index` of the current generation from the pairs told so far
+  // (nullopt when none, or all failed).
+  std::optional<double> CreditOf(v1::Population population, int index) const;
+  const CoevolutionOptions& options() const { return options_; }
+  // Null in controllers mode.
+  const Optimizer* configuration_optimizer() const { return optimizers_[0].get(); }
+  const Optimizer* controller_optimizer() const { return optimizers_[1].get(); }
+
+  v1::CoevolutionState SaveState() const;
+  // Into a Coevolution created with the same options.
+  absl::Status RestoreState(const v1::CoevolutionState& state);
+
+ private:
+  struct Member {
+    std::optional<Candidate> candidate;
+    bool told = false;
+  };
+  struct Task {
+    std::uint64_t id = 0;
+    int population = 0;  // kConfiguration or kControllers
+    int index = 0;
+    int k = 0;           // which of the individual's collaborators
+    v1::CoevolutionTask::Partner partner = v1::CoevolutionTask::PARTNER_NONE;
+    int partner_index = -1;
+    bool asked = false;
+    bool told = false;
+    bool skipped = false;
+    v1::EvaluationPair pair;
+    v1::Evaluation evaluation;
+  };
+
+  explicit Coevolution(const CoevolutionOptions& options);
+  bool present(int population) const { return optimizers_[population] != nullptr; }
+  int collaborators_per_individual() const;
+  void StartGeneration(int generation);
+  // After a tell (and before an ask): hands out new members, tells sequential optimizers, marks
+  // what can never be evaluated, closes the generation when every pair is in, applies budgets.
+  void Progress();
+  void PullMembers();
+  void TellSequentialMembers();
+  void MarkSkipped();
+  void FinishGeneration();
+  void CloseGeneration();
+  void Stop(v1::StopReason reason, std::string message);
+  bool MemberSkipped(int population, int index) const;
+  bool PoolComplete(int population) const;
+  std::vector<int> Pool(int population) const;
+  bool Resolve(Task& task);
+  std::optional<double> Credit(int population, int index, bool own_pairs_only) const;
+  PairCandidate MakePairCandidate(const Task& task) const;
+  absl::Status ValidateTell(absl::Span<const PairResult> results) const;
+
+  CoevolutionOptions options_;
+  std::unique_ptr<Optimizer> optimizers_[2];  // [kConfiguration], [kControllers]
+  v1::StopReason stop_reason_ = v1::STOP_REASON_RUNNING;
+  std::string stop_message_;
+  int generation_ = 0;
+  std::uint64_t first_id_ = 1;
+  std::int64_t evaluations_ = 0;
+  std::int64_t first_evaluation_ = 0;
+  bool ever_asked_ = false;
+  std::vector<Member> members_[2];
+  std::vector<Task> tasks_;
+  std::optional<v1::Genome> previous_best_[2];
+  std::vector<GenerationStats> history_;
+  std::optional<BestPair> best_pair_;
+  double best_so_far_[2] = {0, 0};
+  bool has_best_so_far_[2] = {false, false};
+};
+
+}  // namespace coevo::opt

@@ -1,0 +1,595 @@
+// The co-evolution coordinator with a FakeEvaluator: pairing, credit, budgets, faults, order
+// independence and save/restore.
+#include "optimizers/coevolution.h"
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <set>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "optimizer_test_support.h"
+
+namespace coevo::opt {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::ExpectSameHistory;
+using testing::FakeDistance;
+using testing::FakeEvaluator;
+
+constexpr int kModules = 5;
+
+CoevolutionOptions SmallOptions(CoevolutionMode mode = CoevolutionMode::kCoevolution,
+                                int generations = 5) {
+  CoevolutionOptions options;
+  options.mode = mode;
+  options.seed = 2014;
+  options.budget.max_generations = generations;
+  options.configuration.module_count = kModules;
+  options.configuration.population_size = 12;
+  options.controller_ga.population_size = 10;
+  options.controller_ga.hidden_size = 1;
+  options.nlopt.hidden_size = 1;
+  options.nlopt.generation_size = 10;
+  return options;
+}
+
+std::unique_ptr<Coevolution> Make(const CoevolutionOptions& options) {
+  absl::StatusOr<std::unique_ptr<Coevolution>> c = Coevolution::Create(options);
+  EXPECT_TRUE(c.ok()) << c.status();
+  return c.ok() ? *std::move(c) : nullptr;
+}
+
+std::vector<PairResult> Evaluate(const std::vector<PairCandidate>& pairs) {
+  std::vector<PairResult> results;
+  for (const PairCandidate& p : pairs) {
+    PairResult r;
+    r.id = p.id;
+    r.evaluation.set_distance_cm(FakeDistance(p.pair));
+    results.push_back(std::move(r));
+  }
+  return results;
+}
+
+// Asks everything available, then tells it in an order drawn from `shuffle_seed` (0: in order),
+// in batches of `batch`; `max_rounds` bounds the number of asks.
+void DrivePairs(Coevolution& c, std::uint64_t shuffle_seed = 0, int batch = 0,
+                int max_rounds = 1 << 20) {
+  for (int round = 0; round < max_rounds && c.running(); ++round) {
+    const std::vector<PairCandidate> asked = c.AskPairs(1 << 20);
+    ASSERT_FALSE(asked.empty());
+    std::vector<PairResult> results = Evaluate(asked);
+    if (shuffle_seed != 0) {
+      std::vector<PairResult> shuffled;
+      for (int i : testing::Shuffled(static_cast<int>(results.size()), shuffle_seed + round)) {
+        shuffled.push_back(results[i]);
+      }
+      results = shuffled;
+    }
+    const std::size_t step = batch > 0 ? static_cast<std::size_t>(batch) : results.size();
+    for (std::size_t i = 0; i < results.size(); i += step) {
+      const std::size_t end = std::min(results.size(), i + step);
+      ASSERT_TRUE(c.TellPairs(absl::MakeConstSpan(results.data() + i, end - i)).ok());
+    }
+  }
+}
+
+std::string Bytes(const google::protobuf::Message& m) { return m.SerializeAsString(); }
+
+TEST(CoevolutionOptions, AreRefusedNamingTheField) {
+  CoevolutionOptions options = SmallOptions();
+  options.seed.reset();
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()), HasSubstr("seed"));
+  options = SmallOptions();
+  options.configuration.module_count = 0;
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()),
+              HasSubstr("module_count"));
+  options.mode = CoevolutionMode::kControllers;  // no configuration population: not needed
+  EXPECT_TRUE(Coevolution::Create(options).ok());
+  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.nlopt.algorithm = "LD_MMA";
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()),
+              HasSubstr("gradient"));
+}
+
+TEST(CoevolutionOptions, PolicyNamesRoundTrip) {
+  EXPECT_EQ(*ParseMode("controllers"), CoevolutionMode::kControllers);
+  EXPECT_EQ(*ParseCollaboratorPolicy("best_and_random"), CollaboratorPolicy::kBestAndRandom);
+  EXPECT_EQ(*ParseCreditPolicy("mean"), CreditPolicy::kMean);
+  EXPECT_THAT(std::string(ParseCreditPolicy("median").status().message()),
+              HasSubstr("expected one of max, mean"));
+}
+
+TEST(Coevolution, ControllersModePairsEveryControllerWithTheEmptyMotionSequence) {
+  auto c = Make(SmallOptions(CoevolutionMode::kControllers));
+  EXPECT_EQ(c->configuration_optimizer(), nullptr);
+  const std::vector<PairCandidate> pairs = c->AskPairs(1000);
+  ASSERT_EQ(pairs.size(), 10u);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(pairs[i].population, v1::POPULATION_CONTROLLERS);
+    EXPECT_EQ(pairs[i].index, i);
+    EXPECT_EQ(pairs[i].pair.motions().actions_size(), 0);
+    EXPECT_EQ(pairs[i].pair.controller().weights_size(), 8);
+  }
+  EXPECT_TRUE(c->AskPairs(1000).empty()) << "the generation awaits its results";
+}
+
+TEST(Coevolution, RandomCollaboratorsComeFromTheOtherPopulationsCurrentGeneration) {
+  auto c = Make(SmallOptions());
+  const std::vector<PairCandidate> pairs = c->AskPairs(1000);
+  ASSERT_EQ(pairs.size(), 22u) << "10 controllers and 12 configurations, one pair each";
+  std::set<std::string> controllers, configurations;
+  for (const PairCandidate& p : pairs) {
+    if (p.population == v1::POPULATION_CONTROLLERS) controllers.insert(Bytes(p.pair.controller()));
+    if (p.population == v1::POPULATION_CONFIGURATION) configurations.insert(Bytes(p.pair.motions()));
+  }
+  EXPECT_EQ(controllers.size(), 10u);
+  for (const PairCandidate& p : pairs) {
+    if (p.population == v1::POPULATION_CONTROLLERS) {
+      EXPECT_EQ(configurations.count(Bytes(p.pair.motions())), 1u);
+    } else {
+      EXPECT_EQ(controllers.count(Bytes(p.pair.controller())), 1u);
+    }
+  }
+  // Pairs come controllers first, and their ids follow pair order.
+  EXPECT_EQ(pairs[0].population, v1::POPULATION_CONTROLLERS);
+  EXPECT_EQ(pairs[10].population, v1::POPULATION_CONFIGURATION);
+  for (std::size_t i = 1; i < pairs.size(); ++i) EXPECT_EQ(pairs[i].id, pairs[0].id + i);
+}
+
+// Per individual, the distances of every pair it took part in (as primary or collaborator).
+std::map<std::pair<int, int>, std::vector<double>> Participations(
+    const std::vector<PairCandidate>& pairs) {
+  std::map<std::string, int> controller_index, configuration_index;
+  for (const PairCandidate& p : pairs) {
+    if (p.population == v1::POPULATION_CONTROLLERS) {
+      controller_index[Bytes(p.pair.controller())] = p.index;
+    } else {
+      configuration_index[Bytes(p.pair.motions())] = p.index;
+    }
+  }
+  std::map<std::pair<int, int>, std::vector<double>> out;
+  for (const PairCandidate& p : pairs) {
+    const double d = FakeDistance(p.pair);
+    out[{v1::POPULATION_CONTROLLERS, controller_index.at(Bytes(p.pair.controller()))}].push_back(d);
+    out[{v1::POPULATION_CONFIGURATION, configuration_index.at(Bytes(p.pair.motions()))}].push_back(
+        d);
+  }
+  return out;
+}
+
+TEST(Coevolution, MaxCreditIsTheBestAnIndividualScoredAsPrimaryOrCollaborator) {
+  auto c = Make(SmallOptions());
+  const std::vector<PairCandidate> pairs = c->AskPairs(1000);
+  std::vector<PairResult> results = Evaluate(pairs);
+  results.pop_back();  // keep the generation open to read the credits
+  ASSERT_TRUE(c->TellPairs(results).ok());
+  std::vector<PairCandidate> told(pairs.begin(), pairs.end() - 1);
+  int checked_with_two = 0;
+  for (const auto& [who, distances] : Participations(told)) {
+    const auto credit = c->CreditOf(static_cast<v1::Population>(who.first), who.second);
+    ASSERT_TRUE(credit.has_value());
+    EXPECT_EQ(*credit, *std::max_element(distances.begin(), distances.end()));
+    checked_with_two += distances.size() >= 2;
+  }
+  EXPECT_GT(checked_with_two, 5) << "collaborators are credited too";
+}
+
+TEST(Coevolution, MeanCreditIsTheMeanOfAnIndividualsEvaluations) {
+  CoevolutionOptions options = SmallOptions();
+  options.credit = CreditPolicy::kMean;
+  auto c = Make(options);
+  const std::vector<PairCandidate> pairs = c->AskPairs(1000);
+  std::vector<PairResult> results = Evaluate(pairs);
+  results.pop_back();
+  ASSERT_TRUE(c->TellPairs(results).ok());
+  std::vector<PairCandidate> told(pairs.begin(), pairs.end() - 1);
+  for (const auto& [who, distances] : Participations(told)) {
+    double sum = 0;
+    for (double d : distances) sum += d;
+    EXPECT_NEAR(*c->CreditOf(static_cast<v1::Population>(who.first), who.second),
+                sum / distances.size(), 1e-12);
+  }
+}
+
+TEST(Coevolution, TheGaIsToldTheCreditsOfTheWholeGeneration) {
+  auto c = Make(SmallOptions());
+  const std::vector<PairCandidate> pairs = c->AskPairs(1000);
+  const auto participations = Participations(pairs);
+  ASSERT_TRUE(c->TellPairs(Evaluate(pairs)).ok());
+  double best_controller = -1;
+  for (const auto& [who, distances] : participations) {
+    if (who.first != v1::POPULATION_CONTROLLERS) continue;
+    best_controller = std::max(best_controller, *std::max_element(distances.begin(), distances.end()));
+  }
+  ASSERT_EQ(c->controller_optimizer()->history().size(), 1u);
+  EXPECT_EQ(c->controller_optimizer()->history()[0].best, best_controller);
+  ASSERT_EQ(c->history().size(), 2u);
+  EXPECT_EQ(c->history()[1].population, v1::POPULATION_CONTROLLERS);
+  EXPECT_EQ(c->history()[1].best, best_controller);
+}
+
+TEST(Coevolution, BestPolicyPairsWithTheOtherPopulationsPreviousBest) {
+  CoevolutionOptions options = SmallOptions();
+  options.collaborators = CollaboratorPolicy::kBest;
+  auto c = Make(options);
+  const std::vector<PairCandidate> first = c->AskPairs(1000);
+  ASSERT_EQ(first.size(), 22u);
+  const auto participations = Participations(first);
+  ASSERT_TRUE(c->TellPairs(Evaluate(first)).ok());
+  // In generation 0 there is no previous best: random collaborators, credited as such.
+  int best_configuration = -1;
+  double best = -1;
+  for (const auto& [who, distances] : participations) {
+    const double m = *std::max_element(distances.begin(), distances.end());
+    if (who.first == v1::POPULATION_CONFIGURATION && m > best) {
+      best = m;
+      best_configuration = who.second;
+    }
+  }
+  std::string best_motions;
+  for (const PairCandidate& p : first) {
+    if (p.population == v1::POPULATION_CONFIGURATION && p.index == best_configuration) {
+      best_motions = Bytes(p.pair.motions());
+    }
+  }
+  const std::vector<PairCandidate> second = c->AskPairs(1000);
+  ASSERT_EQ(second.size(), 22u);
+  for (const PairCandidate& p : second) {
+    if (p.population == v1::POPULATION_CONTROLLERS) {
+      EXPECT_EQ(Bytes(p.pair.motions()), best_motions) << "controller " << p.index;
+    }
+  }
+}
+
+TEST(Coevolution, BestAndRandomGivesTwoPairsPerIndividual) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 3);
+  options.collaborators = CollaboratorPolicy::kBestAndRandom;
+  auto c = Make(options);
+  EXPECT_EQ(c->AskPairs(1000).size(), 44u);
+  c = Make(options);
+  DrivePairs(*c);
+  EXPECT_EQ(c->evaluations(), 3 * 44);
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+}
+
+TEST(Coevolution, RunRecordsARowPerGenerationAndPopulationUpToTheBudget) {
+  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 6));
+  FakeEvaluator evaluator;
+  std::vector<GenerationStats> streamed;
+  RunOptions run;
+  run.on_generation = [&](const GenerationStats& row) { streamed.push_back(row); };
+  ASSERT_TRUE(c->Run(evaluator, run).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  EXPECT_EQ(c->generation(), 5);
+  ASSERT_EQ(c->history().size(), 12u);
+  ExpectSameHistory(streamed, c->history());
+  for (int g = 0; g < 6; ++g) {
+    const GenerationStats& configuration = c->history()[2 * g];
+    const GenerationStats& controllers = c->history()[2 * g + 1];
+    EXPECT_EQ(configuration.population, v1::POPULATION_CONFIGURATION);
+    EXPECT_EQ(controllers.population, v1::POPULATION_CONTROLLERS);
+    EXPECT_EQ(configuration.generation, g);
+    EXPECT_EQ(configuration.individuals, 12);
+    EXPECT_EQ(controllers.individuals, 10);
+    EXPECT_EQ(controllers.evaluations, 22 * (g + 1));
+    EXPECT_GE(controllers.best_so_far, controllers.best);
+    EXPECT_GE(controllers.best, controllers.mean);
+  }
+  EXPECT_EQ(evaluator.evaluated, 6 * 22);
+}
+
+TEST(Coevolution, TheEvaluationBudgetStopsAfterExactlyThatManyEvaluations) {
+  CoevolutionOptions options = SmallOptions();
+  options.budget.max_generations = 0;
+  options.budget.max_evaluations = 50;  // two generations of 22, then 6
+  auto c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_EVALUATION_BUDGET);
+  EXPECT_EQ(c->evaluations(), 50);
+  EXPECT_EQ(evaluator.evaluated, 50);
+  // Partial rows for generation 2: its first 6 pairs are controllers 0..5 with random
+  // configurations, which are credited as collaborators.
+  ASSERT_EQ(c->history().size(), 6u);
+  const GenerationStats& configurations = c->history()[4];
+  const GenerationStats& controllers = c->history()[5];
+  EXPECT_EQ(controllers.generation, 2);
+  EXPECT_EQ(controllers.population, v1::POPULATION_CONTROLLERS);
+  EXPECT_EQ(controllers.individuals, 6);
+  EXPECT_EQ(configurations.population, v1::POPULATION_CONFIGURATION);
+  EXPECT_GE(configurations.individuals, 1);
+  EXPECT_LE(configurations.individuals, 6);
+  EXPECT_EQ(controllers.evaluations, 50);
+}
+
+TEST(Coevolution, TheBestPairIsTheHighestDistanceEvaluatedWithItsEvaluation) {
+  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 4));
+  double best = -1;
+  while (c->running()) {
+    const std::vector<PairCandidate> asked = c->AskPairs(1000);
+    for (const PairCandidate& p : asked) best = std::max(best, FakeDistance(p.pair));
+    ASSERT_TRUE(c->TellPairs(Evaluate(asked)).ok());
+  }
+  ASSERT_TRUE(c->best_pair().has_value());
+  EXPECT_EQ(c->best_pair()->evaluation.distance_cm(), best);
+  EXPECT_EQ(FakeDistance(c->best_pair()->pair), best);
+  EXPECT_EQ(c->history().back().best_so_far, std::max(c->history()[c->history().size() - 2].best_so_far,
+                                                      c->history().back().best_so_far));
+}
+
+TEST(Coevolution, FailingEvaluationsDoNotStopARun) {
+  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 5));
+  FakeEvaluator evaluator;
+  evaluator.fail_one_in = 3;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  EXPECT_EQ(c->evaluations(), 5 * 22);
+  ASSERT_TRUE(c->best_pair().has_value());
+  EXPECT_FALSE(c->best_pair()->evaluation.failed());
+}
+
+TEST(Coevolution, ARunWhereEveryEvaluationFailsStillEnds) {
+  auto c = Make(SmallOptions(CoevolutionMode::kControllers, 3));
+  FakeEvaluator evaluator;
+  evaluator.fail_everything = true;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  ASSERT_EQ(c->history().size(), 3u);
+  EXPECT_EQ(c->history()[0].failed, 10);
+  EXPECT_FALSE(c->best_pair().has_value());
+}
+
+TEST(Coevolution, ANanDistanceFromTheEvaluatorIsToldAsFailed) {
+  auto c = Make(SmallOptions(CoevolutionMode::kControllers, 3));
+  FakeEvaluator evaluator;
+  evaluator.nan_one_in = 2;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  int failed = 0;
+  for (const GenerationStats& row : c->history()) {
+    failed += row.failed;
+    EXPECT_TRUE(std::isfinite(row.mean));
+  }
+  EXPECT_GT(failed, 0);
+}
+
+TEST(Coevolution, AThrowingEvaluatorIsReportedAndTheRunResumesWhereItWas) {
+  const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 4);
+  auto reference = Make(options);
+  FakeEvaluator good;
+  ASSERT_TRUE(reference->Run(good).ok());
+
+  auto c = Make(options);
+  FakeEvaluator flaky;
+  flaky.throw_on_call = 2;
+  const absl::Status thrown = c->Run(flaky);
+  EXPECT_EQ(thrown.code(), absl::StatusCode::kInternal);
+  EXPECT_THAT(std::string(thrown.message()), HasSubstr("fake evaluator exploded"));
+  EXPECT_TRUE(c->running());
+  EXPECT_FALSE(c->PendingPairs().empty()) << "the batch stays pending";
+  flaky.error_on_call = 3;
+  const absl::Status error = c->Run(flaky);
+  EXPECT_EQ(error.code(), absl::StatusCode::kInternal);
+  EXPECT_THAT(std::string(error.message()), HasSubstr("fake evaluator is down"));
+  ASSERT_TRUE(c->Run(flaky).ok());
+  ExpectSameHistory(c->history(), reference->history());
+  EXPECT_EQ(Bytes(c->SaveState()), Bytes(reference->SaveState()));
+}
+
+TEST(Coevolution, TellPairsRefusesUnknownRepeatedAndNonFiniteResults) {
+  auto c = Make(SmallOptions());
+  PairResult early;
+  early.id = 1;
+  EXPECT_EQ(c->TellPairs({early}).code(), absl::StatusCode::kFailedPrecondition);
+  const std::vector<PairCandidate> asked = c->AskPairs(3);
+  std::vector<PairResult> results = Evaluate(asked);
+  PairResult unknown = results[0];
+  unknown.id = 999;
+  EXPECT_EQ(c->TellPairs({unknown}).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(c->TellPairs({results[0], results[0]}).code(), absl::StatusCode::kInvalidArgument);
+  PairResult nan = results[1];
+  nan.evaluation.set_distance_cm(std::numeric_limits<double>::quiet_NaN());
+  const absl::Status status = c->TellPairs({nan});
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(status.message()), HasSubstr("distance_cm"));
+  EXPECT_EQ(c->evaluations(), 0) << "refused batches change nothing";
+  ASSERT_TRUE(c->TellPairs({results[0]}).ok());
+  EXPECT_EQ(c->TellPairs({results[0]}).code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(Coevolution, TheSameSeedGivesTheSameRunWhateverTheOrderAndBatchingOfTells) {
+  const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 6);
+  auto in_order = Make(options);
+  auto shuffled = Make(options);
+  auto one_by_one = Make(options);
+  DrivePairs(*in_order);
+  DrivePairs(*shuffled, /*shuffle_seed=*/31);
+  DrivePairs(*one_by_one, /*shuffle_seed=*/77, /*batch=*/1);
+  ExpectSameHistory(in_order->history(), shuffled->history());
+  ExpectSameHistory(in_order->history(), one_by_one->history());
+  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(shuffled->SaveState()));
+  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(one_by_one->SaveState()));
+}
+
+TEST(Coevolution, TheSameSeedGivesTheSameRunWhateverTheEvaluatorsBatchSize) {
+  const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 5);
+  auto whole = Make(options);
+  auto small = Make(options);
+  FakeEvaluator e1, e2;
+  ASSERT_TRUE(whole->Run(e1).ok());
+  RunOptions run;
+  run.max_batch = 3;
+  ASSERT_TRUE(small->Run(e2, run).ok());
+  EXPECT_GT(e2.calls, e1.calls);
+  ExpectSameHistory(whole->history(), small->history());
+  EXPECT_EQ(Bytes(whole->SaveState()), Bytes(small->SaveState()));
+}
+
+TEST(Coevolution, ADifferentSeedGivesADifferentRun) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 3);
+  auto a = Make(options);
+  options.seed = 2015;
+  auto b = Make(options);
+  DrivePairs(*a);
+  DrivePairs(*b);
+  EXPECT_NE(ToProto(a->history().back()).SerializeAsString(),
+            ToProto(b->history().back()).SerializeAsString());
+}
+
+void ExpectRestoredRunContinuesBitIdentically(const CoevolutionOptions& options,
+                                              int rounds_before_save) {
+  auto original = Make(options);
+  // Some generations, then half of one more generation's pairs asked and a third told.
+  DrivePairs(*original, 0, 0, rounds_before_save);
+  const std::vector<PairCandidate> asked = original->AskPairs(1 << 20);
+  ASSERT_FALSE(asked.empty());
+  const std::vector<PairResult> results = Evaluate(asked);
+  const std::size_t told = results.size() / 3;
+  ASSERT_TRUE(original->TellPairs(absl::MakeConstSpan(results).subspan(0, told)).ok());
+
+  std::string bytes;
+  ASSERT_TRUE(original->SaveState().SerializeToString(&bytes));
+  v1::CoevolutionState state;
+  ASSERT_TRUE(state.ParseFromString(bytes));
+  auto restored = Make(options);
+  const absl::Status status = restored->RestoreState(state);
+  ASSERT_TRUE(status.ok()) << status;
+  EXPECT_EQ(restored->PendingPairs().size(), original->PendingPairs().size());
+
+  for (Coevolution* c : {original.get(), restored.get()}) {
+    ASSERT_TRUE(c->TellPairs(absl::MakeConstSpan(results).subspan(told)).ok());
+    FakeEvaluator evaluator;
+    ASSERT_TRUE(c->Run(evaluator).ok());
+  }
+  EXPECT_EQ(original->stop_reason(), restored->stop_reason());
+  ExpectSameHistory(original->history(), restored->history());
+  EXPECT_EQ(Bytes(original->SaveState()), Bytes(restored->SaveState()));
+  ASSERT_TRUE(original->best_pair().has_value());
+  EXPECT_EQ(Bytes(original->best_pair()->evaluation), Bytes(restored->best_pair()->evaluation));
+}
+
+TEST(Coevolution, ARunSavedMidGenerationAndRestoredContinuesBitIdentically) {
+  ExpectRestoredRunContinuesBitIdentically(SmallOptions(CoevolutionMode::kCoevolution, 6), 3);
+}
+
+TEST(Coevolution, ARunWithBestAndMeanSavedAndRestoredContinuesBitIdentically) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 5);
+  options.collaborators = CollaboratorPolicy::kBestAndRandom;
+  options.credit = CreditPolicy::kMean;
+  ExpectRestoredRunContinuesBitIdentically(options, 2);
+}
+
+TEST(Coevolution, AnNloptRunSavedMidGenerationAndRestoredContinuesBitIdentically) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 5);
+  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.nlopt.algorithm = "GN_CRS2_LM";
+  options.nlopt.instances = 2;
+  ExpectRestoredRunContinuesBitIdentically(options, 17);
+}
+
+TEST(Coevolution, RestoreRefusesAStateFromOtherOptions) {
+  auto c = Make(SmallOptions());
+  CoevolutionOptions other = SmallOptions();
+  other.credit = CreditPolicy::kMean;
+  auto d = Make(other);
+  const absl::Status status = d->RestoreState(c->SaveState());
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(status.message()), HasSubstr("state.credit"));
+}
+
+TEST(Coevolution, ControllersCanUseAnNloptAlgorithm) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kControllers, 8);
+  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.nlopt.algorithm = "LN_SBPLX";
+  auto c = Make(options);
+  EXPECT_TRUE(c->controller_optimizer()->sequential());
+  EXPECT_EQ(c->AskPairs(100).size(), 1u) << "one NLopt instance, one point at a time";
+  c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET) << c->stop_message();
+  EXPECT_EQ(c->evaluations(), 80);
+  ASSERT_EQ(c->history().size(), 8u);
+  EXPECT_GT(c->history().back().best_so_far, c->history().front().best);
+}
+
+TEST(Coevolution, CoevolutionWithNloptControllersIsOrderIndependent) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 4);
+  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.nlopt.algorithm = "GN_ISRES";
+  options.nlopt.instances = 3;
+  auto in_order = Make(options);
+  auto shuffled = Make(options);
+  DrivePairs(*in_order);
+  DrivePairs(*shuffled, /*shuffle_seed=*/5, /*batch=*/2);
+  EXPECT_EQ(in_order->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  EXPECT_EQ(in_order->evaluations(), 4 * 22);
+  ExpectSameHistory(in_order->history(), shuffled->history());
+  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(shuffled->SaveState()));
+}
+
+TEST(Coevolution, AConvergedNloptRunEndsTheRunConverged) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kControllers, 1000);
+  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.nlopt.algorithm = "LN_BOBYQA";
+  auto c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_CONVERGED) << c->stop_message();
+  EXPECT_THAT(c->stop_message(), HasSubstr("controllers: LN_BOBYQA finished"));
+  EXPECT_NEAR(c->best_pair()->evaluation.distance_cm(), 80.0, 1e-6) << "the fake's optimum";
+}
+
+TEST(Coevolution, ACancelFlagStopsTheRunBetweenBatches) {
+  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 50));
+  FakeEvaluator evaluator;
+  std::atomic<bool> cancel{false};
+  RunOptions run;
+  run.cancel = &cancel;
+  run.on_generation = [&](const GenerationStats& row) {
+    if (row.generation == 2) cancel = true;
+  };
+  ASSERT_TRUE(c->Run(evaluator, run).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_CANCELLED);
+  EXPECT_EQ(c->history().size(), 6u);
+  EXPECT_TRUE(c->AskPairs(10).empty());
+}
+
+}  // namespace
+}  // namespace coevo::opt
+
+namespace coevo::opt {
+namespace {
+
+TEST(Coevolution, ThePapersFullSizeRunCompletesWithTheDefaults) {
+  // Table I and II: 60 + 60 individuals, 100 generations, one random collaborator each.
+  CoevolutionOptions options;
+  options.seed = 1;
+  options.configuration.module_count = kModules;
+  auto c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  EXPECT_EQ(c->evaluations(), 100 * 120);
+  EXPECT_EQ(c->history().size(), 200u);
+}
+
+TEST(Coevolution, AFullSizeNloptControllersRunCompletes) {
+  CoevolutionOptions options;
+  options.seed = 1;
+  options.mode = CoevolutionMode::kControllers;
+  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.nlopt.algorithm = "GN_CRS2_LM";
+  auto c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET) << c->stop_message();
+  EXPECT_EQ(c->evaluations(), 100 * 60);
+}
+
+}  // namespace
+}  // namespace coevo::opt
