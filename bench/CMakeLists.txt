@@ -1,3 +1,6 @@
 # Benchmarks print figures; they pass or fail nothing.
 add_executable(coevo_bench_eval eval_bench.cc)
 target_link_libraries(coevo_bench_eval PRIVATE coevo_eval coevo_sim TBB::tbb)
+
+add_executable(coevo_bench_service service_bench.cc)
+target_link_libraries(coevo_bench_service PRIVATE coevo_api coevo_client coevo_experiment)

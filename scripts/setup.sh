@@ -11,11 +11,15 @@ packages=(
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev
   python3 gnuplot-nox
+  python3-grpcio python3-protobuf python3-pytest python3-optuna
+  chromium nodejs
 )
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# Debian's npm, unless the nodejs at hand brings its own.
+command -v npm >/dev/null || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "coevo setup: installing ${missing[*]}"
   if [ "$(id -u)" -ne 0 ]; then
@@ -25,6 +29,15 @@ if [ ${#missing[@]} -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# The browser pieces (clients/viz): three.js, inlined into the replay pages at build time, and
+# playwright-core for the browser tests, at the versions of the committed package-lock.json. Skipped
+# when node_modules already matches it.
+if ! cmp -s clients/viz/package-lock.json clients/viz/node_modules/.coevo-package-lock.json; then
+  echo "coevo setup: npm ci in clients/viz"
+  (cd clients/viz && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+  cp clients/viz/package-lock.json clients/viz/node_modules/.coevo-package-lock.json
 fi
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null

@@ -9,4 +9,5 @@ endfunction()
 
 add_subdirectory(engine)
 add_subdirectory(optimizers)
+add_subdirectory(api)
 add_subdirectory(clients)

@@ -1,3 +1,21 @@
-add_executable(coevo main.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc run_files.cc study_commands.cc)
-target_include_directories(coevo PRIVATE ${PROJECT_SOURCE_DIR}/clients)
-target_link_libraries(coevo PRIVATE coevo_experiment coevo_eval coevo_sim coevo_io CLI11::CLI11 absl::strings)
+# The replay viewer (clients/viz) and three.js (installed there by `npm ci`, see scripts/setup.sh)
+# are inlined into the binary, so that every page it writes opens from disk with no network.
+include(CoevoEmbed)
+set(COEVO_VIZ_DIR ${PROJECT_SOURCE_DIR}/clients/viz)
+set(COEVO_THREE_JS ${COEVO_VIZ_DIR}/node_modules/three/build/three.module.min.js CACHE FILEPATH
+    "three.js ES module build inlined into the replay pages (clients/viz: npm ci)")
+if(NOT EXISTS ${COEVO_THREE_JS})
+  message(WARNING "${COEVO_THREE_JS} is missing (run `npm ci` in clients/viz): "
+                  "coevo replay, report and snapshot will refuse to run")
+endif()
+coevo_embed_text(${CMAKE_CURRENT_BINARY_DIR}/generated/cli/viz_assets.h coevo::cli::assets
+                 ThreeJs ${COEVO_THREE_JS}
+                 ViewerJs ${COEVO_VIZ_DIR}/viewer.js
+                 ViewerCss ${COEVO_VIZ_DIR}/viewer.css
+                 ReportCss ${COEVO_VIZ_DIR}/report.css)
+
+add_executable(coevo main.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc run_files.cc
+               study_commands.cc replay_page.cc viz_commands.cc service_commands.cc)
+target_include_directories(coevo PRIVATE ${PROJECT_SOURCE_DIR}/clients ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(coevo PRIVATE coevo_api coevo_client coevo_experiment coevo_eval coevo_sim coevo_io
+                                    CLI11::CLI11 absl::strings)

@@ -24,5 +24,10 @@ void RegisterAlgorithms(CLI::App& app, int* exit_code);
 void RegisterPlot(CLI::App& app, int* exit_code);
 void RegisterPaper(CLI::App& app, int* exit_code);
 void RegisterCompare(CLI::App& app, int* exit_code);
+void RegisterReplay(CLI::App& app, int* exit_code);
+void RegisterReport(CLI::App& app, int* exit_code);
+void RegisterSnapshot(CLI::App& app, int* exit_code);
+// serve, submit, status, watch, best, cancel
+void RegisterService(CLI::App& app, int* exit_code);
 
 }  // namespace coevo::cli

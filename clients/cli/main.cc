@@ -17,6 +17,10 @@ int main(int argc, char** argv) {
   coevo::cli::RegisterPlot(app, &exit_code);
   coevo::cli::RegisterPaper(app, &exit_code);
   coevo::cli::RegisterCompare(app, &exit_code);
+  coevo::cli::RegisterReplay(app, &exit_code);
+  coevo::cli::RegisterReport(app, &exit_code);
+  coevo::cli::RegisterSnapshot(app, &exit_code);
+  coevo::cli::RegisterService(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

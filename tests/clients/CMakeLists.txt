@@ -2,3 +2,9 @@
 add_test(NAME cli.coevo_command_line
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coevo>)
 set_tests_properties(cli.coevo_command_line PROPERTIES TIMEOUT 300)
+
+# Replay pages, reports and snapshots, and the pages opened in headless Chromium (Debian's
+# chromium, driven by playwright-core from clients/viz; scripts/setup.sh installs both).
+add_test(NAME cli.viz_replay_report_in_browser
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz_test.sh $<TARGET_FILE:coevo> ${PROJECT_SOURCE_DIR}/clients/viz)
+set_tests_properties(cli.viz_replay_report_in_browser PROPERTIES TIMEOUT 180)

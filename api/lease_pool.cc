@@ -1,0 +1,79 @@
+#include "api/lease_pool.h"
+
+namespace coevo::api {
+
+void LeasePool::Add(opt::PairCandidate candidate) {
+  const std::uint64_t id = candidate.id;
+  if (entries_.count(id)) return;
+  entries_.emplace(id, Entry{std::move(candidate), "", {}});
+  free_.insert(id);
+}
+
+void LeasePool::Remove(std::uint64_t id) {
+  auto it = entries_.find(id);
+  if (it == entries_.end()) return;
+  if (it->second.client.empty()) {
+    free_.erase(id);
+  } else {
+    held_[it->second.client].erase(id);
+  }
+  entries_.erase(it);
+}
+
+void LeasePool::Clear() {
+  entries_.clear();
+  free_.clear();
+  held_.clear();
+  deadlines_ = {};
+}
+
+bool LeasePool::ReclaimExpired(Clock::time_point now) {
+  while (!deadlines_.empty() && deadlines_.top().first <= now) {
+    const auto [expiry, id] = deadlines_.top();
+    deadlines_.pop();
+    auto it = entries_.find(id);
+    // Skip deadlines that a renewal or a tell made stale.
+    if (it == entries_.end() || it->second.client.empty() || it->second.expiry != expiry) continue;
+    held_[it->second.client].erase(id);
+    it->second.client.clear();
+    free_.insert(id);
+  }
+  return !free_.empty();
+}
+
+void LeasePool::Take(std::uint64_t id, Entry& entry, const std::string& client, Clock::time_point expiry) {
+  if (entry.client.empty()) {
+    free_.erase(id);
+  } else if (entry.client != client) {
+    held_[entry.client].erase(id);
+  }
+  entry.client = client;
+  entry.expiry = expiry;
+  held_[client].insert(id);
+  deadlines_.push({expiry, id});
+}
+
+std::vector<opt::PairCandidate> LeasePool::Lease(const std::string& client, int count, Clock::time_point now,
+                                                 Clock::duration lease, const Filter& filter) {
+  ReclaimExpired(now);
+  std::vector<std::uint64_t> picked;
+  if (auto own = held_.find(client); own != held_.end()) {
+    for (std::uint64_t id : own->second) {
+      if (static_cast<int>(picked.size()) >= count) break;
+      if (filter(entries_.at(id).candidate)) picked.push_back(id);
+    }
+  }
+  for (std::uint64_t id : free_) {
+    if (static_cast<int>(picked.size()) >= count) break;
+    if (filter(entries_.at(id).candidate)) picked.push_back(id);
+  }
+  std::vector<opt::PairCandidate> out;
+  for (std::uint64_t id : picked) {
+    Entry& entry = entries_.at(id);
+    Take(id, entry, client, now + lease);
+    out.push_back(entry.candidate);
+  }
+  return out;
+}
+
+}  // namespace coevo::api

@@ -1,0 +1,699 @@
+#include "api/registry.h"
+
+#include <cmath>
+#include <limits>
+#include <set>
+
+#include "absl/strings/str_cat.h"
+#include "model/builtin_robots.h"
+#include "sim/params.h"
+
+namespace coevo::api {
+namespace {
+
+constexpr int kAll = std::numeric_limits<int>::max();
+constexpr char kServerClient[] = "\x01server-run";  // the lease holder of a server-driven Run
+
+bool Terminal(v1::ExperimentState s) {
+  return s == v1::COMPLETED || s == v1::FAILED || s == v1::CANCELLED;
+}
+
+// The state an experiment is in once its co-evolution stopped for `reason`.
+v1::ExperimentState StateFor(v1::StopReason reason) {
+  switch (reason) {
+    case v1::STOP_REASON_RUNNING: return v1::RUNNING;
+    case v1::STOP_REASON_CANCELLED: return v1::CANCELLED;
+    case v1::STOP_REASON_ERROR: return v1::FAILED;
+    default: return v1::COMPLETED;
+  }
+}
+
+std::string StateName(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
+
+v1::PairTask ToTask(const opt::PairCandidate& c, double lease_s) {
+  v1::PairTask t;
+  t.set_id(c.id);
+  t.set_generation(c.generation);
+  t.set_population(c.population);
+  t.set_index(c.index);
+  *t.mutable_pair() = c.pair;
+  t.set_lease_s(lease_s);
+  return t;
+}
+
+}  // namespace
+
+struct Registry::Live {
+  std::mutex mu;
+  std::condition_variable changed;    // a tell, a state change: watchers and drivers wake up
+  std::condition_variable committed;  // a group commit finished
+  StoredExperiment stored;
+  PreparedExperiment prepared;
+  std::unique_ptr<opt::Coevolution> run;
+  std::unique_ptr<eval::BulletEvaluator> evaluator;  // created on first use
+  LeasePool pool;  // asked from the co-evolution, not yet told
+  struct Told {
+    double distance_cm;
+    bool failed;
+    std::uint64_t ticket;  // the commit that records it
+  };
+  std::unordered_map<std::uint64_t, Told> told;  // every applied tell, for idempotency
+  std::int64_t seq = 0;                          // the last applied tell
+  // Group commit: applied changes wait in `queue`; one caller at a time commits all of them in
+  // one transaction while the others wait for their ticket.
+  struct Pending {
+    std::uint64_t ticket;
+    std::vector<StoredTell> records;
+    std::optional<Checkpoint> checkpoint;
+    v1::ExperimentState state;
+    std::string message;
+    bool server_driven;
+  };
+  std::vector<Pending> queue;
+  std::uint64_t issued = 0;   // last ticket handed out
+  std::uint64_t durable = 0;  // every ticket up to this one is committed, but those in `lost`
+  std::set<std::uint64_t> lost;  // tickets of a failed commit whose callers have not yet heard
+  absl::Status failure;
+  bool committing = false;
+  bool deleted = false;
+  bool driving = false;
+  std::thread driver;
+};
+
+Registry::Registry(ExperimentStore* store, const ServerOptions& options)
+    : store_(store), options_(options), executor_(options.engine_workers) {}
+
+Registry::~Registry() {
+  Shutdown();
+  std::vector<std::shared_ptr<Live>> all;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& [id, e] : experiments_) all.push_back(e);
+  }
+  for (auto& e : all) {
+    if (e->driver.joinable()) e->driver.join();
+  }
+}
+
+void Registry::Shutdown() {
+  shutting_down_.store(true);
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (auto& [id, e] : experiments_) e->changed.notify_all();
+}
+
+absl::StatusOr<std::unique_ptr<Registry>> Registry::Open(ExperimentStore* store, const ServerOptions& options) {
+  std::unique_ptr<Registry> registry(new Registry(store, options));
+  auto stored = store->LoadAll();
+  if (!stored.ok()) return stored.status();
+  std::vector<std::shared_ptr<Live>> to_drive;
+  for (auto& s : *stored) {
+    auto live = registry->Load(std::move(s));
+    if (!live.ok()) return live.status();
+    registry->experiments_[(*live)->stored.id] = *live;
+    if ((*live)->stored.server_driven && !Terminal((*live)->stored.state)) to_drive.push_back(*live);
+  }
+  for (auto& e : to_drive) {
+    std::lock_guard<std::mutex> lock(e->mu);
+    e->driving = true;
+    e->driver = std::thread(&Registry::Drive, registry.get(), e);
+  }
+  return registry;
+}
+
+// Rebuilds an experiment from its record: the last checkpoint, then every tell after it, replayed
+// in the order it was acknowledged.
+absl::StatusOr<std::shared_ptr<Registry::Live>> Registry::Load(StoredExperiment stored) {
+  auto e = std::make_shared<Live>();
+  auto prepared = PrepareExperiment(stored.spec, options_.limits);
+  if (!prepared.ok()) {
+    return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": stored spec no longer valid: ",
+                                            prepared.status().message()));
+  }
+  e->prepared = *std::move(prepared);
+  auto run = opt::Coevolution::Create(e->prepared.options);
+  if (!run.ok()) return run.status();
+  e->run = *std::move(run);
+  std::int64_t after = 0;
+  if (stored.checkpoint) {
+    if (auto s = e->run->RestoreState(stored.checkpoint->state); !s.ok()) {
+      return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": checkpoint: ", s.message()));
+    }
+    after = stored.checkpoint->after_seq;
+  }
+  auto tells = store_->LoadTells(stored.id, 0);
+  if (!tells.ok()) return tells.status();
+  for (const auto& t : *tells) {
+    e->told[t.pair_id] = {t.evaluation.distance_cm(), t.evaluation.failed(), 0};
+    e->seq = t.seq;
+    if (t.seq <= after) continue;
+    (void)e->run->AskPairs(kAll);
+    if (auto s = e->run->TellPairs({opt::PairResult{t.pair_id, t.evaluation}}); !s.ok()) {
+      return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": tell ", t.seq, " does not replay: ",
+                                              s.message()));
+    }
+  }
+  e->stored = std::move(stored);
+  if (e->stored.state == v1::CANCELLED) e->run->Cancel();
+  for (const auto& c : e->run->PendingPairs()) e->pool.Add(c);
+  PullLocked(*e);
+  return e;
+}
+
+absl::StatusOr<std::shared_ptr<Registry::Live>> Registry::Find(const std::string& id) {
+  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = experiments_.find(id);
+  if (it == experiments_.end()) {
+    return absl::NotFoundError(absl::StrCat("experiment_id: no experiment '", id, "'"));
+  }
+  return it->second;
+}
+
+void Registry::PullLocked(Live& e) {
+  if (!e.run->running()) return;
+  for (auto& c : e.run->AskPairs(kAll)) e.pool.Add(std::move(c));
+}
+
+v1::Experiment Registry::SnapshotLocked(const Live& e, bool include_history) const {
+  v1::Experiment x;
+  x.set_id(e.stored.id);
+  *x.mutable_spec() = e.stored.spec;
+  x.set_state(e.stored.state);
+  x.set_status_message(e.stored.status_message);
+  x.set_generation(e.run->generation());
+  x.set_evaluations(e.run->evaluations());
+  x.set_best_distance_cm(e.run->best_pair() ? e.run->best_pair()->evaluation.distance_cm() : 0.0);
+  if (include_history) {
+    for (const auto& row : e.run->history()) *x.add_history() = opt::ToProto(row);
+  }
+  return x;
+}
+
+std::uint64_t Registry::EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint) {
+  const std::uint64_t ticket = ++e.issued;
+  e.queue.push_back({ticket, std::move(records), std::move(checkpoint), e.stored.state, e.stored.status_message,
+                     e.stored.server_driven});
+  return ticket;
+}
+
+absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket) {
+  for (;;) {
+    if (auto it = e.lost.find(ticket); it != e.lost.end()) {
+      e.lost.erase(it);
+      return e.failure;
+    }
+    if (ticket <= e.durable) return absl::OkStatus();
+    if (e.committing || e.queue.empty()) {
+      e.committed.wait(lock);
+      continue;
+    }
+    // Lead: commit everything queued so far in one transaction, without holding the lock.
+    std::vector<Live::Pending> batch;
+    batch.swap(e.queue);
+    e.committing = true;
+    lock.unlock();
+    std::vector<StoredTell> records;
+    std::optional<Checkpoint> checkpoint;
+    for (auto& p : batch) {
+      for (auto& r : p.records) records.push_back(std::move(r));
+      if (p.checkpoint) checkpoint = std::move(p.checkpoint);
+    }
+    const Live::Pending& last = batch.back();
+    const absl::Status status =
+        store_->Commit(e.stored.id, records, checkpoint, last.state, last.message, last.server_driven);
+    lock.lock();
+    e.committing = false;
+    if (status.ok()) {
+      e.durable = last.ticket;
+    } else {
+      // Nothing of this batch, nor of what was applied after it, is acknowledged: go back to what
+      // the store holds.
+      e.failure = status;
+      for (const auto& p : batch) e.lost.insert(p.ticket);
+      for (const auto& p : e.queue) e.lost.insert(p.ticket);
+      e.queue.clear();
+      if (!e.deleted) ReloadLocked(e);
+    }
+    e.committed.notify_all();
+  }
+}
+
+absl::Status Registry::CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock) {
+  return AwaitDurableLocked(e, lock, EnqueueLocked(e, {}, std::nullopt));
+}
+
+void Registry::ReloadLocked(Live& e) {
+  auto all = store_->LoadAll();
+  if (!all.ok()) return;
+  for (auto& stored : *all) {
+    if (stored.id != e.stored.id) continue;
+    auto fresh = Load(std::move(stored));
+    if (!fresh.ok()) return;
+    Live& f = **fresh;
+    e.stored = f.stored;
+    e.run = std::move(f.run);
+    e.pool = std::move(f.pool);
+    e.told = std::move(f.told);
+    e.seq = f.seq;
+    return;
+  }
+}
+
+absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) {
+  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
+  auto prepared = PrepareExperiment(spec, options_.limits);
+  if (!prepared.ok()) return prepared.status();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    int active = 0;
+    for (auto& [id, e] : experiments_) {
+      std::lock_guard<std::mutex> el(e->mu);
+      active += !Terminal(e->stored.state);
+    }
+    if (active >= options_.max_experiments) {
+      return absl::ResourceExhaustedError(absl::StrCat("experiments: ", active,
+                                                       " are created or running, the limit of this server"));
+    }
+  }
+  StoredExperiment stored;
+  stored.spec = prepared->spec;
+  stored.state = v1::CREATED;
+  if (auto s = store_->Create(&stored); !s.ok()) return s;
+  auto live = Load(std::move(stored));
+  if (!live.ok()) return live.status();
+  std::lock_guard<std::mutex> lock(mutex_);
+  experiments_[(*live)->stored.id] = *live;
+  std::lock_guard<std::mutex> el((*live)->mu);
+  return SnapshotLocked(**live, false);
+}
+
+absl::StatusOr<v1::Experiment> Registry::Get(const std::string& id, bool include_history) {
+  auto e = Find(id);
+  if (!e.ok()) return e.status();
+  std::lock_guard<std::mutex> lock((*e)->mu);
+  return SnapshotLocked(**e, include_history);
+}
+
+std::vector<v1::Experiment> Registry::List() {
+  std::vector<std::shared_ptr<Live>> all;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& [id, e] : experiments_) all.push_back(e);
+  }
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a->stored.created < b->stored.created; });
+  std::vector<v1::Experiment> out;
+  for (auto& e : all) {
+    std::lock_guard<std::mutex> lock(e->mu);
+    out.push_back(SnapshotLocked(*e, false));
+  }
+  return out;
+}
+
+absl::StatusOr<v1::Experiment> Registry::Cancel(const std::string& id) {
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  Live& e = **found;
+  std::unique_lock<std::mutex> lock(e.mu);
+  if (Terminal(e.stored.state)) {
+    if (e.stored.state == v1::CANCELLED) return SnapshotLocked(e, false);  // idempotent
+    return absl::FailedPreconditionError(
+        absl::StrCat("experiment_id: experiment ", id, " is already ", StateName(e.stored.state)));
+  }
+  e.stored.state = v1::CANCELLED;
+  e.stored.status_message = "cancelled by a client";
+  e.run->Cancel();
+  e.pool.Clear();
+  e.changed.notify_all();
+  if (auto s = CommitStateLocked(e, lock); !s.ok()) return s;
+  return SnapshotLocked(e, false);
+}
+
+absl::Status Registry::Delete(const std::string& id) {
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  std::shared_ptr<Live> e = *found;
+  {
+    std::lock_guard<std::mutex> lock(e->mu);
+    if (auto s = store_->Delete(id); !s.ok()) return s;
+    e->deleted = true;
+    e->run->Cancel();
+    e->pool.Clear();
+    e->changed.notify_all();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    experiments_.erase(id);
+  }
+  if (e->driver.joinable() && e->driver.get_id() != std::this_thread::get_id()) e->driver.join();
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::AskResponse> Registry::Ask(const std::string& id, v1::Population population, int count,
+                                             const std::string& client_key) {
+  if (count < 1) return absl::InvalidArgumentError("count: must be at least 1");
+  if (count > options_.max_pairs_per_request) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("count: ", count, " is more than the limit of ", options_.max_pairs_per_request));
+  }
+  if (population != v1::POPULATION_UNSPECIFIED && population != v1::POPULATION_CONFIGURATION &&
+      population != v1::POPULATION_CONTROLLERS) {
+    return absl::InvalidArgumentError(absl::StrCat("population: unknown population ", population));
+  }
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  Live& e = **found;
+  std::unique_lock<std::mutex> lock(e.mu);
+  if (population == v1::POPULATION_CONFIGURATION && e.prepared.spec.mode() == v1::MODE_CONTROLLERS) {
+    return absl::FailedPreconditionError(
+        "population: a controllers-mode experiment has no configuration population");
+  }
+  if (e.stored.state == v1::CREATED) {
+    e.stored.state = v1::RUNNING;
+    if (auto s = CommitStateLocked(e, lock); !s.ok()) return s;
+  }
+  const auto now = Clock::now();
+  if (!e.pool.ReclaimExpired(now)) PullLocked(e);
+  const auto lease = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.lease_s));
+  // Anonymous callers each get a key of their own, so that they never share pending pairs.
+  const std::string key = client_key.empty() ? absl::StrCat("\x02anonymous-", ++anonymous_) : client_key;
+  v1::AskResponse response;
+  for (const auto& c : e.pool.Lease(key, count, now, lease, [&](const opt::PairCandidate& c) {
+         return population == v1::POPULATION_UNSPECIFIED || c.population == population;
+       })) {
+    *response.add_tasks() = ToTask(c, options_.lease_s);
+  }
+  response.set_state(e.stored.state);
+  return response;
+}
+
+absl::StatusOr<v1::TellResponse> Registry::Tell(const std::string& id, const std::vector<v1::PairFitness>& results) {
+  if (static_cast<int>(results.size()) > options_.max_pairs_per_request) {
+    return absl::ResourceExhaustedError(absl::StrCat("results: ", results.size(), " is more than the limit of ",
+                                                     options_.max_pairs_per_request));
+  }
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  Live& e = **found;
+  std::unique_lock<std::mutex> lock(e.mu);
+  return TellLocked(e, lock, results);
+}
+
+absl::StatusOr<v1::TellResponse> Registry::TellLocked(Live& e, std::unique_lock<std::mutex>& lock,
+                                                     const std::vector<v1::PairFitness>& results) {
+  // Check the whole batch before applying any of it.
+  std::vector<const v1::PairFitness*> fresh;
+  std::unordered_map<std::uint64_t, const v1::PairFitness*> in_batch;
+  int duplicates = 0;
+  std::uint64_t wait_for = 0;  // a duplicate is acknowledged once its first tell is durable
+  for (size_t i = 0; i < results.size(); ++i) {
+    const auto& r = results[i];
+    if (!r.failed() && !std::isfinite(r.distance_cm())) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("results[", i, "].distance_cm: ", r.distance_cm(), " is not finite (mark it failed)"));
+    }
+    const double value = r.failed() ? 0.0 : r.distance_cm();
+    auto told = e.told.find(r.id());
+    if (told != e.told.end()) {
+      if (told->second.failed != r.failed() || (!r.failed() && told->second.distance_cm != value)) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "results[", i, "]: pair ", r.id(), " was already told ",
+            told->second.failed ? std::string("failed") : absl::StrCat(told->second.distance_cm), ", not ",
+            r.failed() ? std::string("failed") : absl::StrCat(value)));
+      }
+      wait_for = std::max(wait_for, told->second.ticket);
+      ++duplicates;
+      continue;
+    }
+    if (auto seen = in_batch.find(r.id()); seen != in_batch.end()) {
+      if (seen->second->failed() != r.failed() || seen->second->distance_cm() != r.distance_cm()) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("results[", i, "]: pair ", r.id(), " appears twice with different values"));
+      }
+      ++duplicates;
+      continue;
+    }
+    if (!e.pool.Contains(r.id())) {
+      if (Terminal(e.stored.state)) {
+        return absl::FailedPreconditionError(absl::StrCat("experiment_id: experiment ", e.stored.id, " is ",
+                                                          StateName(e.stored.state)));
+      }
+      return absl::NotFoundError(absl::StrCat("results[", i, "].id: no pending pair ", r.id(), " in experiment ",
+                                              e.stored.id));
+    }
+    in_batch[r.id()] = &r;
+    fresh.push_back(&r);
+  }
+  std::vector<opt::PairResult> apply;
+  for (const auto* r : fresh) {
+    opt::PairResult pr;
+    pr.id = r->id();
+    // A client tells a fitness only: it is kept as a minimal evaluation.
+    pr.evaluation.set_distance_cm(r->failed() ? 0.0 : r->distance_cm());
+    pr.evaluation.set_failed(r->failed());
+    if (r->failed()) pr.evaluation.set_failure_reason("told failed by a client");
+    apply.push_back(std::move(pr));
+  }
+  return ApplyLocked(e, lock, std::move(apply), duplicates, wait_for);
+}
+
+absl::StatusOr<v1::TellResponse> Registry::ApplyLocked(Live& e, std::unique_lock<std::mutex>& lock,
+                                                      std::vector<opt::PairResult> fresh, int duplicates,
+                                                      std::uint64_t wait_for) {
+  std::uint64_t ticket = wait_for;
+  if (!fresh.empty()) {
+    const int generation_before = e.run->generation();
+    if (auto s = e.run->TellPairs(fresh); !s.ok()) return s;
+    std::vector<StoredTell> records;
+    for (const auto& r : fresh) {
+      records.push_back({++e.seq, r.id, r.evaluation});
+      e.pool.Remove(r.id);
+    }
+    if (!e.run->running()) {
+      e.stored.state = StateFor(e.run->stop_reason());
+      e.stored.status_message = e.run->stop_message();
+      e.pool.Clear();
+    } else if (e.stored.state == v1::CREATED) {
+      e.stored.state = v1::RUNNING;
+    }
+    // A checkpoint at every generation boundary, so that a restart replays one generation at most.
+    std::optional<Checkpoint> checkpoint;
+    if (e.run->generation() != generation_before || !e.run->running()) {
+      checkpoint = Checkpoint{e.seq, e.run->SaveState()};
+    }
+    ticket = EnqueueLocked(e, std::move(records), std::move(checkpoint));
+    for (const auto& r : fresh) e.told[r.id] = {r.evaluation.distance_cm(), r.evaluation.failed(), ticket};
+    PullLocked(e);
+  }
+  if (ticket > 0) {
+    if (auto s = AwaitDurableLocked(e, lock, ticket); !s.ok()) return s;
+  }
+  e.changed.notify_all();
+  v1::TellResponse response;
+  response.set_accepted(static_cast<std::uint32_t>(fresh.size()));
+  response.set_duplicates(duplicates);
+  *response.mutable_experiment() = SnapshotLocked(e, false);
+  return response;
+}
+
+absl::StatusOr<eval::BulletEvaluator*> Registry::EvaluatorLocked(Live& e) {
+  if (!e.evaluator) {
+    eval::EvaluatorOptions options;
+    options.max_threads = options_.threads;
+    auto evaluator = eval::BulletEvaluator::Create(e.prepared.robot, e.prepared.spec.physics(), options);
+    if (!evaluator.ok()) return evaluator.status();
+    e.evaluator = *std::move(evaluator);
+  }
+  return e.evaluator.get();
+}
+
+absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request) {
+  if (request.pairs_size() == 0) return absl::InvalidArgumentError("pairs: at least one pair is needed");
+  if (request.pairs_size() > options_.max_pairs_per_request) {
+    return absl::ResourceExhaustedError(absl::StrCat("pairs: ", request.pairs_size(), " is more than the limit of ",
+                                                     options_.max_pairs_per_request));
+  }
+  std::vector<v1::EvaluationPair> pairs(request.pairs().begin(), request.pairs().end());
+  std::shared_ptr<eval::BulletEvaluator> evaluator;
+  if (!request.experiment_id().empty()) {
+    auto found = Find(request.experiment_id());
+    if (!found.ok()) return found.status();
+    // A private evaluator with the experiment's robot and physics: no lock held while simulating.
+    std::lock_guard<std::mutex> lock((*found)->mu);
+    eval::EvaluatorOptions options;
+    options.max_threads = options_.threads;
+    auto created = eval::BulletEvaluator::Create((*found)->prepared.robot, (*found)->prepared.spec.physics(), options);
+    if (!created.ok()) return created.status();
+    evaluator = std::move(*created);
+  } else {
+    if (!request.robot().empty() && request.has_configuration()) {
+      return absl::InvalidArgumentError("robot: give a built-in robot or a configuration, not both");
+    }
+    model::ValidationOptions validation;
+    validation.max_modules = options_.limits.max_modules;
+    absl::StatusOr<model::Robot> robot =
+        request.has_configuration() ? model::RobotFromProto(request.configuration(), validation)
+                                    : model::BuiltinRobot(request.robot().empty() ? "worm5" : request.robot());
+    if (!robot.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(request.has_configuration() ? "configuration." : "", robot.status().message()));
+    }
+    const auto physics = sim::ResolveParams(request.physics());
+    if (physics.control_steps() > static_cast<uint32_t>(options_.limits.max_control_steps)) {
+      return absl::ResourceExhaustedError(absl::StrCat("physics.control_steps: ", physics.control_steps(),
+                                                       " is more than the limit of ",
+                                                       options_.limits.max_control_steps));
+    }
+    eval::EvaluatorOptions options;
+    options.max_threads = options_.threads;
+    auto created = eval::BulletEvaluator::Create(*robot, physics, options);
+    if (!created.ok()) return absl::Status(created.status().code(), absl::StrCat("physics: ", created.status().message()));
+    evaluator = std::move(*created);
+  }
+  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
+  auto future = executor_.Submit([evaluator, pairs = std::move(pairs)] { return evaluator->Evaluate(pairs); });
+  return future.get();
+}
+
+absl::StatusOr<v1::GetBestResponse> Registry::GetBest(const std::string& id) {
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  std::lock_guard<std::mutex> lock((*found)->mu);
+  v1::GetBestResponse response;
+  if (const auto& best = (*found)->run->best_pair()) {
+    auto* b = response.mutable_best();
+    b->set_id(best->id);
+    b->set_generation(best->generation);
+    *b->mutable_pair() = best->pair;
+    *b->mutable_evaluation() = best->evaluation;
+  }
+  return response;
+}
+
+absl::Status Registry::StartRun(const std::string& id) {
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  std::shared_ptr<Live> e = *found;
+  std::unique_lock<std::mutex> lock(e->mu);
+  if (Terminal(e->stored.state)) return absl::OkStatus();  // Watch reports the end
+  if (e->driving) return absl::OkStatus();
+  e->stored.server_driven = true;
+  if (e->stored.state == v1::CREATED) e->stored.state = v1::RUNNING;
+  if (auto s = CommitStateLocked(*e, lock); !s.ok()) return s;
+  if (e->driving || Terminal(e->stored.state)) return absl::OkStatus();  // decided while committing
+  e->driving = true;
+  if (e->driver.joinable()) e->driver.join();
+  e->driver = std::thread(&Registry::Drive, this, e);
+  return absl::OkStatus();
+}
+
+// A server-driven run, on a thread of its own: take every free pair, simulate, tell.
+void Registry::Drive(std::shared_ptr<Live> e) {
+  for (;;) {
+    std::vector<opt::PairCandidate> batch;
+    eval::BulletEvaluator* evaluator = nullptr;
+    {
+      std::unique_lock<std::mutex> lock(e->mu);
+      if (shutting_down_.load() || e->deleted || Terminal(e->stored.state) || !e->run->running()) break;
+      const auto now = Clock::now();
+      if (!e->pool.ReclaimExpired(now)) PullLocked(*e);
+      const auto lease = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.lease_s));
+      batch = e->pool.Lease(kServerClient, kAll, now, lease, [](const opt::PairCandidate&) { return true; });
+      if (batch.empty()) {
+        // Clients hold the rest of the generation: wait for their tells or their leases.
+        e->changed.wait_for(lock, std::chrono::milliseconds(50));
+        continue;
+      }
+      auto made = EvaluatorLocked(*e);
+      if (!made.ok()) {
+        e->stored.state = v1::FAILED;
+        e->stored.status_message = std::string(made.status().message());
+        (void)CommitStateLocked(*e, lock);
+        e->changed.notify_all();
+        break;
+      }
+      evaluator = *made;
+    }
+    std::vector<v1::EvaluationPair> pairs;
+    for (const auto& c : batch) pairs.push_back(c.pair);
+    auto evaluations = evaluator->Evaluate(pairs);
+    std::unique_lock<std::mutex> lock(e->mu);
+    if (!evaluations.ok()) {
+      e->stored.state = v1::FAILED;
+      e->stored.status_message = std::string(evaluations.status().message());
+      (void)CommitStateLocked(*e, lock);
+      e->changed.notify_all();
+      break;
+    }
+    if (shutting_down_.load() || e->deleted) break;
+    std::vector<opt::PairResult> fresh;
+    for (size_t i = 0; i < batch.size(); ++i) {
+      // A client may have told some of these meanwhile.
+      if (!e->pool.Contains(batch[i].id) || e->told.count(batch[i].id)) continue;
+      v1::Evaluation evaluation = (*evaluations)[i];
+      evaluation.clear_params();  // the experiment's physics, stored once in its spec
+      if (!std::isfinite(evaluation.distance_cm())) {
+        evaluation.set_failed(true);
+        evaluation.set_distance_cm(0);
+      }
+      fresh.push_back({batch[i].id, std::move(evaluation)});
+    }
+    if (!fresh.empty()) {
+      auto told = ApplyLocked(*e, lock, std::move(fresh), 0, 0);
+      if (!told.ok()) {
+        lock.unlock();
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the store may recover
+      }
+    }
+  }
+  std::lock_guard<std::mutex> lock(e->mu);
+  e->driving = false;
+  e->changed.notify_all();
+}
+
+absl::Status Registry::Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& send,
+                             const std::function<bool()>& stop) {
+  auto found = Find(id);
+  if (!found.ok()) return found.status();
+  std::shared_ptr<Live> e = *found;
+  {
+    v1::Progress first;
+    {
+      std::lock_guard<std::mutex> lock(e->mu);
+      *first.mutable_experiment() = SnapshotLocked(*e, false);
+    }
+    if (!send(first)) return absl::OkStatus();
+  }
+  size_t sent = 0;
+  for (;;) {
+    std::vector<v1::Progress> out;
+    bool done = false;
+    {
+      std::unique_lock<std::mutex> lock(e->mu);
+      const auto& history = e->run->history();
+      if (sent == history.size() && !Terminal(e->stored.state) && !e->deleted && !shutting_down_.load()) {
+        e->changed.wait_for(lock, std::chrono::milliseconds(200));
+      }
+      for (; sent < history.size(); ++sent) {
+        v1::Progress p;
+        *p.mutable_row() = opt::ToProto(history[sent]);
+        *p.mutable_experiment() = SnapshotLocked(*e, false);
+        out.push_back(std::move(p));
+      }
+      done = Terminal(e->stored.state) || e->deleted;
+      if (done) {
+        v1::Progress p;
+        *p.mutable_experiment() = SnapshotLocked(*e, false);
+        p.set_done(true);
+        out.push_back(std::move(p));
+      }
+    }
+    for (const auto& p : out) {
+      if (!send(p)) return absl::OkStatus();
+    }
+    if (done) return absl::OkStatus();
+    if (stop()) return absl::CancelledError("the watcher went away");
+    if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
+  }
+}
+
+}  // namespace coevo::api

@@ -1,0 +1,112 @@
+// The experiments a server holds: each one's co-evolution, its pool of pairs handed out under
+// leases, its durable record, and its watchers. The service (service.cc) is a thin layer over
+// this; everything here returns absl::Status with the field named, never throws.
+//
+// Concurrency: one mutex per experiment serializes its asks and tells; a tell is acknowledged
+// only once committed to the store, and committed in the order it was applied, so a restart
+// (restore the last checkpoint, replay the tells after it) rebuilds exactly the acknowledged
+// state. Simulations run on the engine's own threads (an executor for Evaluate, a thread per
+// server-driven Run), never on the caller's.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "api/executor.h"
+#include "api/lease_pool.h"
+#include "api/experiment_spec.h"
+#include "api/store.h"
+#include "coevo/v1/service.pb.h"
+#include "eval/bullet_evaluator.h"
+#include "optimizers/coevolution.h"
+
+namespace coevo::api {
+
+struct ServerOptions {
+  double lease_s = 60;             // an asked pair not told within this is offered again
+  int max_experiments = 16;        // concurrently CREATED or RUNNING
+  int max_pairs_per_request = 4096;  // Ask count and Evaluate pairs
+  int threads = 0;                 // evaluation threads; 0 = all cores
+  int engine_workers = 2;          // concurrent Evaluate requests
+  SpecLimits limits;
+};
+
+class Registry {
+ public:
+  // Loads and resumes every stored experiment (server-driven ones start driving again).
+  static absl::StatusOr<std::unique_ptr<Registry>> Open(ExperimentStore* store, const ServerOptions& options);
+  ~Registry();  // stops the drivers
+
+  absl::StatusOr<v1::Experiment> Create(const v1::ExperimentSpec& spec);
+  absl::StatusOr<v1::Experiment> Get(const std::string& id, bool include_history);
+  std::vector<v1::Experiment> List();
+  absl::StatusOr<v1::Experiment> Cancel(const std::string& id);
+  absl::Status Delete(const std::string& id);
+
+  // population POPULATION_UNSPECIFIED: either (AskPairs).
+  absl::StatusOr<v1::AskResponse> Ask(const std::string& id, v1::Population population, int count,
+                                      const std::string& client_key);
+  absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
+  absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
+
+  // Starts the server-driven run of `id` (idempotent).
+  absl::Status StartRun(const std::string& id);
+  // Calls `send` with every generation row so far and then each new one, and a final message
+  // with done = true when the experiment ends; returns early when `send` returns false or
+  // `stop()` becomes true.
+  absl::Status Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& send,
+                     const std::function<bool()>& stop);
+
+  // Stops the drivers; tells and asks after this are refused (UNAVAILABLE).
+  void Shutdown();
+
+ private:
+  struct Live;
+  using Clock = std::chrono::steady_clock;
+
+  Registry(ExperimentStore* store, const ServerOptions& options);
+  absl::StatusOr<std::shared_ptr<Live>> Find(const std::string& id);
+  absl::StatusOr<std::shared_ptr<Live>> Load(StoredExperiment stored);
+  absl::StatusOr<v1::TellResponse> TellLocked(Live& e, std::unique_lock<std::mutex>& lock,
+                                             const std::vector<v1::PairFitness>& results);
+  // Applies checked results, queues them (and a checkpoint at a generation boundary) for the
+  // group commit and returns once they are durable; a failed commit undoes everything since the
+  // last durable one. `wait_for` is the ticket of already-applied duplicates to wait for too.
+  absl::StatusOr<v1::TellResponse> ApplyLocked(Live& e, std::unique_lock<std::mutex>& lock,
+                                              std::vector<opt::PairResult> fresh, int duplicates,
+                                              std::uint64_t wait_for);
+  void PullLocked(Live& e);
+  v1::Experiment SnapshotLocked(const Live& e, bool include_history) const;
+  // Group commit: queue a change (records, checkpoint, the experiment's current state) and get
+  // its ticket; wait until the ticket is durable (leading the commit if nobody is).
+  std::uint64_t EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint);
+  absl::Status AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket);
+  absl::Status CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock);
+  // After a failed commit: back to what the store holds.
+  void ReloadLocked(Live& e);
+  void Drive(std::shared_ptr<Live> e);
+  absl::StatusOr<eval::BulletEvaluator*> EvaluatorLocked(Live& e);
+
+  ExperimentStore* store_;
+  ServerOptions options_;
+  Executor executor_;
+  std::mutex mutex_;  // guards experiments_
+  std::map<std::string, std::shared_ptr<Live>> experiments_;
+  std::atomic<bool> shutting_down_{false};
+  std::atomic<std::uint64_t> anonymous_{0};
+};
+
+}  // namespace coevo::api

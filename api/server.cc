@@ -1,0 +1,56 @@
+#include "api/server.h"
+
+#include <chrono>
+
+#include <grpcpp/health_check_service_interface.h>
+
+#include "absl/strings/str_cat.h"
+
+namespace coevo::api {
+
+absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& options) {
+  std::unique_ptr<Server> s(new Server());
+  auto store = SqliteStore::Open(options.db);
+  if (!store.ok()) return store.status();
+  s->store_ = *std::move(store);
+  auto registry = Registry::Open(s->store_.get(), options.server);
+  if (!registry.ok()) return registry.status();
+  s->registry_ = *std::move(registry);
+  s->service_ = std::make_unique<CoevoService>(s->registry_.get());
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.RegisterService(s->service_.get());
+  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.max_message_bytes);
+  s->server_ = builder.BuildAndStart();
+  if (!s->server_ || s->port_ == 0) {
+    return absl::UnavailableError(absl::StrCat("--listen ", options.listen, ": cannot listen there"));
+  }
+  if (auto* health = s->server_->GetHealthCheckService()) {
+    health->SetServingStatus(true);
+    health->SetServingStatus("coevo.v1.CoevoService", true);
+  }
+  return s;
+}
+
+Server::~Server() { Shutdown(); }
+
+void Server::Shutdown(double grace_s) {
+  if (!server_) return;
+  if (auto* health = server_->GetHealthCheckService()) health->SetServingStatus(false);
+  // Watch streams end once the registry stops; unary calls finish within the grace period.
+  registry_->Shutdown();
+  server_->Shutdown(std::chrono::system_clock::now() +
+                    std::chrono::milliseconds(static_cast<long>(grace_s * 1000)));
+  server_->Wait();
+  server_.reset();
+  registry_.reset();  // joins the drivers
+  store_.reset();
+}
+
+void Server::Wait() {
+  if (server_) server_->Wait();
+}
+
+}  // namespace coevo::api

@@ -1,0 +1,42 @@
+// `coevo serve`: the registry over a store, the service, the gRPC health service, limits, and a
+// graceful shutdown.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/statusor.h"
+#include "api/registry.h"
+#include "api/service.h"
+#include "api/store.h"
+
+namespace coevo::api {
+
+struct ServeOptions {
+  std::string listen = "127.0.0.1:50051";  // loopback only unless told otherwise
+  std::string db = "coevo.db";
+  int max_message_bytes = 16 << 20;
+  ServerOptions server;
+};
+
+class Server {
+ public:
+  static absl::StatusOr<std::unique_ptr<Server>> Start(const ServeOptions& options);
+  ~Server();
+  int port() const { return port_; }  // the bound port (useful with port 0)
+  // Stops accepting, lets in-flight calls finish (up to `grace_s`), stops the drivers.
+  void Shutdown(double grace_s = 5.0);
+  void Wait();
+
+ private:
+  Server() = default;
+  std::unique_ptr<SqliteStore> store_;
+  std::unique_ptr<Registry> registry_;
+  std::unique_ptr<CoevoService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+}  // namespace coevo::api

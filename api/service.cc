@@ -1,0 +1,126 @@
+#include "api/service.h"
+
+#include <exception>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+
+namespace coevo::api {
+namespace {
+
+// Runs `body`, turning any escaped exception into INTERNAL instead of gRPC's UNKNOWN.
+template <typename F>
+grpc::Status Guarded(F body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, absl::StrCat("internal error: ", e.what()));
+  } catch (...) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
+  }
+}
+
+template <typename T, typename Out>
+grpc::Status Reply(absl::StatusOr<T> result, Out* out) {
+  if (!result.ok()) return ToGrpc(result.status());
+  *out = *std::move(result);
+  return grpc::Status::OK;
+}
+
+}  // namespace
+
+grpc::Status ToGrpc(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
+}
+
+grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest* request,
+                                            v1::Experiment* response) {
+  return Guarded([&] { return Reply(registry_->Create(request->spec()), response); });
+}
+
+grpc::Status CoevoService::GetExperiment(grpc::ServerContext*, const v1::GetExperimentRequest* request,
+                                         v1::Experiment* response) {
+  return Guarded([&] { return Reply(registry_->Get(request->experiment_id(), request->include_history()), response); });
+}
+
+grpc::Status CoevoService::ListExperiments(grpc::ServerContext*, const v1::ListExperimentsRequest*,
+                                           v1::ListExperimentsResponse* response) {
+  return Guarded([&] {
+    for (auto& e : registry_->List()) *response->add_experiments() = std::move(e);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status CoevoService::CancelExperiment(grpc::ServerContext*, const v1::CancelExperimentRequest* request,
+                                            v1::Experiment* response) {
+  return Guarded([&] { return Reply(registry_->Cancel(request->experiment_id()), response); });
+}
+
+grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext*, const v1::DeleteExperimentRequest* request,
+                                            v1::DeleteExperimentResponse*) {
+  return Guarded([&] { return ToGrpc(registry_->Delete(request->experiment_id())); });
+}
+
+grpc::Status CoevoService::Ask(grpc::ServerContext*, const v1::AskRequest* request, v1::AskResponse* response) {
+  return Guarded([&] {
+    if (request->population() == v1::POPULATION_UNSPECIFIED) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "population: Ask needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS (or use AskPairs)");
+    }
+    return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
+                                request->client_key()),
+                 response);
+  });
+}
+
+grpc::Status CoevoService::AskPairs(grpc::ServerContext*, const v1::AskRequest* request, v1::AskResponse* response) {
+  return Guarded([&] {
+    return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
+                                static_cast<int>(request->count()), request->client_key()),
+                 response);
+  });
+}
+
+grpc::Status CoevoService::Tell(grpc::ServerContext*, const v1::TellRequest* request, v1::TellResponse* response) {
+  return Guarded([&] {
+    std::vector<v1::PairFitness> results(request->results().begin(), request->results().end());
+    return Reply(registry_->Tell(request->experiment_id(), results), response);
+  });
+}
+
+grpc::Status CoevoService::Evaluate(grpc::ServerContext*, const v1::EvaluateRequest* request,
+                                    v1::EvaluateResponse* response) {
+  return Guarded([&] {
+    auto evaluations = registry_->Evaluate(*request);
+    if (!evaluations.ok()) return ToGrpc(evaluations.status());
+    for (auto& e : *evaluations) *response->add_evaluations() = std::move(e);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status CoevoService::Stream(grpc::ServerContext* context, const std::string& id,
+                                  grpc::ServerWriter<v1::Progress>* writer) {
+  return ToGrpc(registry_->Watch(
+      id, [&](const v1::Progress& p) { return writer->Write(p); }, [&] { return context->IsCancelled(); }));
+}
+
+grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunRequest* request,
+                               grpc::ServerWriter<v1::Progress>* writer) {
+  return Guarded([&] {
+    if (auto s = registry_->StartRun(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Stream(context, request->experiment_id(), writer);
+  });
+}
+
+grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRequest* request,
+                                 grpc::ServerWriter<v1::Progress>* writer) {
+  return Guarded([&] { return Stream(context, request->experiment_id(), writer); });
+}
+
+grpc::Status CoevoService::GetBest(grpc::ServerContext*, const v1::GetBestRequest* request,
+                                   v1::GetBestResponse* response) {
+  return Guarded([&] { return Reply(registry_->GetBest(request->experiment_id()), response); });
+}
+
+}  // namespace coevo::api

@@ -1,0 +1,220 @@
+#include "api/store.h"
+
+#include <sqlite3.h>
+
+#include "absl/strings/str_cat.h"
+
+namespace coevo::api {
+namespace {
+
+// A prepared statement that finalizes itself.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) { rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  bool ok() const { return rc_ == SQLITE_OK; }
+  sqlite3_stmt* get() { return stmt_; }
+  void Text(int i, const std::string& s) { sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
+  void Blob(int i, const std::string& s) { sqlite3_bind_blob(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
+  void Int(int i, std::int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
+  int Step() { return sqlite3_step(stmt_); }
+  std::string ColumnBytes(int i) {
+    const void* p = sqlite3_column_blob(stmt_, i);
+    return p ? std::string(static_cast<const char*>(p), sqlite3_column_bytes(stmt_, i)) : std::string();
+  }
+  std::int64_t ColumnInt(int i) { return sqlite3_column_int64(stmt_, i); }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_;
+};
+
+absl::Status Error(sqlite3* db, const std::string& what) {
+  return absl::UnavailableError(absl::StrCat("store: ", what, ": ", sqlite3_errmsg(db)));
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    std::string message = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    return absl::UnavailableError(absl::StrCat("--db ", path, ": cannot open: ", message));
+  }
+  std::unique_ptr<SqliteStore> store(new SqliteStore(db));
+  sqlite3_busy_timeout(db, 5000);
+  const char* schema[] = {
+      "PRAGMA journal_mode=WAL",
+      "PRAGMA synchronous=FULL",
+      "PRAGMA foreign_keys=ON",
+      "CREATE TABLE IF NOT EXISTS experiments ("
+      "  created INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT UNIQUE NOT NULL, spec BLOB NOT NULL, state INTEGER NOT NULL,"
+      "  status_message TEXT NOT NULL, server_driven INTEGER NOT NULL,"
+      "  checkpoint BLOB, checkpoint_seq INTEGER)",
+      "CREATE TABLE IF NOT EXISTS tells ("
+      "  experiment_id TEXT NOT NULL REFERENCES experiments(id) ON DELETE CASCADE,"
+      "  seq INTEGER NOT NULL, pair_id INTEGER NOT NULL, evaluation BLOB NOT NULL,"
+      "  PRIMARY KEY (experiment_id, seq), UNIQUE (experiment_id, pair_id))",
+  };
+  for (const char* sql : schema) {
+    if (auto s = store->Exec(sql); !s.ok()) return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
+  }
+  return store;
+}
+
+SqliteStore::~SqliteStore() { sqlite3_close(db_); }
+
+absl::Status SqliteStore::Exec(const char* sql) {
+  char* message = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+    std::string text = message ? message : "unknown error";
+    sqlite3_free(message);
+    return absl::UnavailableError(absl::StrCat("store: ", text));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SqliteStore::Create(StoredExperiment* e) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+  Statement st(db_,
+               "INSERT INTO experiments (id, spec, state, status_message, server_driven) "
+               "VALUES (hex(randomblob(16)), ?, ?, ?, ?)");
+  if (!st.ok()) {
+    (void)Exec("ROLLBACK");
+    return Error(db_, "prepare");
+  }
+  st.Blob(1, e->spec.SerializeAsString());
+  st.Int(2, e->state);
+  st.Text(3, e->status_message);
+  st.Int(4, e->server_driven);
+  if (st.Step() != SQLITE_DONE) {
+    absl::Status s = Error(db_, "create experiment");
+    (void)Exec("ROLLBACK");
+    return s;
+  }
+  e->created = sqlite3_last_insert_rowid(db_);
+  e->id = absl::StrCat("exp-", e->created);
+  Statement name(db_, "UPDATE experiments SET id = ? WHERE created = ?");
+  name.Text(1, e->id);
+  name.Int(2, e->created);
+  if (!name.ok() || name.Step() != SQLITE_DONE) {
+    absl::Status s = Error(db_, "name experiment");
+    (void)Exec("ROLLBACK");
+    return s;
+  }
+  return Exec("COMMIT");
+}
+
+absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Statement st(db_,
+               "SELECT id, created, spec, state, status_message, server_driven, checkpoint, checkpoint_seq "
+               "FROM experiments ORDER BY created");
+  if (!st.ok()) return Error(db_, "prepare");
+  std::vector<StoredExperiment> out;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    StoredExperiment e;
+    e.id = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 0));
+    e.created = st.ColumnInt(1);
+    if (!e.spec.ParseFromString(st.ColumnBytes(2))) return absl::DataLossError(absl::StrCat("store: experiment ", e.id, ": bad spec"));
+    e.state = static_cast<v1::ExperimentState>(st.ColumnInt(3));
+    e.status_message = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 4));
+    e.server_driven = st.ColumnInt(5) != 0;
+    if (sqlite3_column_type(st.get(), 6) != SQLITE_NULL) {
+      Checkpoint c;
+      if (!c.state.ParseFromString(st.ColumnBytes(6))) {
+        return absl::DataLossError(absl::StrCat("store: experiment ", e.id, ": bad checkpoint"));
+      }
+      c.after_seq = st.ColumnInt(7);
+      e.checkpoint = std::move(c);
+    }
+    out.push_back(std::move(e));
+  }
+  if (rc != SQLITE_DONE) return Error(db_, "load experiments");
+  return out;
+}
+
+absl::StatusOr<std::vector<StoredTell>> SqliteStore::LoadTells(const std::string& id, std::int64_t after_seq) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Statement st(db_, "SELECT seq, pair_id, evaluation FROM tells WHERE experiment_id = ? AND seq > ? ORDER BY seq");
+  if (!st.ok()) return Error(db_, "prepare");
+  st.Text(1, id);
+  st.Int(2, after_seq);
+  std::vector<StoredTell> out;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    StoredTell t;
+    t.seq = st.ColumnInt(0);
+    t.pair_id = static_cast<std::uint64_t>(st.ColumnInt(1));
+    if (!t.evaluation.ParseFromString(st.ColumnBytes(2))) return absl::DataLossError("store: bad tell");
+    out.push_back(std::move(t));
+  }
+  if (rc != SQLITE_DONE) return Error(db_, "load tells");
+  return out;
+}
+
+absl::Status SqliteStore::Commit(const std::string& id, const std::vector<StoredTell>& tells,
+                                 const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
+                                 const std::string& status_message, bool server_driven) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+  auto fail = [&](const std::string& what) {
+    absl::Status s = Error(db_, what);
+    (void)Exec("ROLLBACK");
+    return s;
+  };
+  {
+    Statement st(db_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
+    if (!st.ok()) return fail("prepare");
+    for (const auto& t : tells) {
+      sqlite3_reset(st.get());
+      st.Text(1, id);
+      st.Int(2, t.seq);
+      st.Int(3, static_cast<std::int64_t>(t.pair_id));
+      st.Blob(4, t.evaluation.SerializeAsString());
+      if (st.Step() != SQLITE_DONE) return fail("record tell");
+    }
+  }
+  {
+    Statement st(db_,
+                 checkpoint ? "UPDATE experiments SET state = ?, status_message = ?, server_driven = ?, "
+                              "checkpoint = ?, checkpoint_seq = ? WHERE id = ?"
+                            : "UPDATE experiments SET state = ?, status_message = ?, server_driven = ? WHERE id = ?");
+    if (!st.ok()) return fail("prepare");
+    st.Int(1, state);
+    st.Text(2, status_message);
+    st.Int(3, server_driven);
+    if (checkpoint) {
+      st.Blob(4, checkpoint->state.SerializeAsString());
+      st.Int(5, checkpoint->after_seq);
+      st.Text(6, id);
+    } else {
+      st.Text(4, id);
+    }
+    if (st.Step() != SQLITE_DONE) return fail("update experiment");
+    if (sqlite3_changes(db_) != 1) {
+      (void)Exec("ROLLBACK");
+      return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
+    }
+  }
+  if (auto s = Exec("COMMIT"); !s.ok()) {
+    (void)Exec("ROLLBACK");
+    return s;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SqliteStore::Delete(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Statement st(db_, "DELETE FROM experiments WHERE id = ?");
+  if (!st.ok()) return Error(db_, "prepare");
+  st.Text(1, id);
+  if (st.Step() != SQLITE_DONE) return Error(db_, "delete experiment");
+  return absl::OkStatus();
+}
+
+}  // namespace coevo::api

@@ -1,0 +1,135 @@
+// The service on loopback: Ask + Tell latency (median, p99) and throughput with 1, 8 and 64
+// concurrent clients, with SQLite durability (WAL, synchronous=FULL); and the overhead of
+// driving an experiment over gRPC (Run) against running it in process (RunLocally).
+//
+// Usage: coevo_bench_service [--iterations N] [--overhead-generations G]
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include "api/local_run.h"
+#include "api/server.h"
+#include "cpp/client.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace coevo;
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
+}
+
+std::string TempDb() {
+  char tmpl[] = "/tmp/coevo-bench-XXXXXX";
+  if (::mkdtemp(tmpl) == nullptr) std::exit(1);
+  return std::string(tmpl) + "/coevo.db";
+}
+
+void Latency(int clients, int iterations) {
+  api::ServeOptions options;
+  options.listen = "127.0.0.1:0";
+  options.db = TempDb();
+  options.server.max_experiments = 4;
+  auto server = api::Server::Start(options);
+  if (!server.ok()) std::exit(1);
+  const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
+  client::Client admin(target);
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  spec.set_mode(v1::MODE_CONTROLLERS);
+  spec.mutable_controller_ga()->set_population_size(5000);
+  spec.set_generations(100);
+  auto e = admin.CreateExperiment(spec);
+  if (!e.ok()) std::exit(1);
+  std::vector<std::vector<double>> per_client(clients);
+  std::atomic<int> errors{0};
+  const auto start = Clock::now();
+  std::vector<std::thread> threads;
+  for (int k = 0; k < clients; ++k) {
+    threads.emplace_back([&, k] {
+      client::Client c(target);
+      const std::string key = "client-" + std::to_string(k);
+      for (int i = 0; i < iterations; ++i) {
+        const auto t0 = Clock::now();
+        auto tasks = c.AskPairs(e->id(), 1, key);
+        if (!tasks.ok() || tasks->empty()) {
+          ++errors;
+          continue;
+        }
+        v1::PairFitness r;
+        r.set_id((*tasks)[0].id());
+        r.set_distance_cm(1.0);
+        if (!c.Tell(e->id(), {r}).ok()) ++errors;
+        per_client[k].push_back(Ms(Clock::now() - t0));
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  std::vector<double> all;
+  for (auto& v : per_client) all.insert(all.end(), v.begin(), v.end());
+  std::printf("| %d | %zu | %.3f | %.3f | %.0f | %d |\n", clients, all.size(), Quantile(all, 0.5), Quantile(all, 0.99),
+              all.size() / wall, errors.load());
+  std::fflush(stdout);
+}
+
+void Overhead(int generations) {
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  spec.set_generations(generations);
+  spec.mutable_configuration_ga()->set_population_size(20);
+  spec.mutable_controller_ga()->set_population_size(20);
+  spec.set_seed(4);
+  double local_s = 0, remote_s = 0;
+  {
+    const auto t0 = Clock::now();
+    auto local = api::RunLocally(spec, {});
+    if (!local.ok()) std::exit(1);
+    local_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  {
+    api::ServeOptions options;
+    options.listen = "127.0.0.1:0";
+    options.db = TempDb();
+    auto server = api::Server::Start(options);
+    if (!server.ok()) std::exit(1);
+    client::Client c("127.0.0.1:" + std::to_string((*server)->port()));
+    const auto t0 = Clock::now();
+    auto e = c.CreateExperiment(spec);
+    if (!e.ok() || !c.Run(e->id(), [](const v1::Progress&) { return true; }).ok()) std::exit(1);
+    remote_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  std::printf("\nworm5 co-evolution, %d generations of 20 per population, default physics: in process %.2f s, "
+              "over gRPC (Run, SQLite) %.2f s: %+.2f%%\n",
+              generations, local_s, remote_s, 100 * (remote_s / local_s - 1));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int iterations = 200;
+  int generations = 10;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--overhead-generations") && i + 1 < argc) generations = std::atoi(argv[++i]);
+  }
+  std::printf("Ask(1) + Tell(1) round trips on loopback, SQLite WAL synchronous=FULL.\n\n");
+  std::printf("| clients | round trips | median ms | p99 ms | round trips/s | errors |\n|---:|---:|---:|---:|---:|---:|\n");
+  Latency(1, iterations);
+  Latency(8, std::max(1, iterations / 4));
+  Latency(64, std::max(1, iterations / 20));
+  Overhead(generations);
+  return 0;
+}

@@ -1,0 +1,186 @@
+// `coevo serve` and the client subcommands that talk to a server: submit, status, watch, best,
+// cancel.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "api/server.h"
+#include "cli/commands.h"
+#include "cpp/client.h"
+#include "io/message_file.h"
+
+namespace coevo::cli {
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void OnServeSignal(int signal) { g_signal.store(signal); }
+
+constexpr char kDefaultServer[] = "127.0.0.1:50051";
+
+std::string StateLabel(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
+
+void PrintExperiment(const v1::Experiment& e) {
+  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s\n", e.id().c_str(),
+              StateLabel(e.state()).c_str(), e.spec().robot().empty() ? e.spec().configuration().name().c_str()
+                                                                      : e.spec().robot().c_str(),
+              e.spec().mode() == v1::MODE_CONTROLLERS ? "controllers" : "coevolution", e.generation(),
+              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), e.status_message().c_str());
+}
+
+bool PrintProgress(const v1::Progress& p) {
+  if (p.has_row()) {
+    const auto& r = p.row();
+    std::printf("generation %u %s: evaluations %llu best %.3f mean %.3f sd %.3f best_so_far %.3f\n", r.generation(),
+                r.population() == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers",
+                static_cast<unsigned long long>(r.evaluations()), r.best(), r.mean(), r.stddev(), r.best_so_far());
+  } else if (p.done()) {
+    std::printf("done: ");
+    PrintExperiment(p.experiment());
+  }
+  std::fflush(stdout);
+  return true;
+}
+
+struct ServeFlags {
+  api::ServeOptions options;
+};
+
+int RunServe(const ServeFlags& flags) {
+  auto server = api::Server::Start(flags.options);
+  if (!server.ok()) return ReportError(server.status());
+  std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s\n", (*server)->port(),
+               flags.options.listen.c_str(), flags.options.db.c_str());
+  std::fflush(stderr);
+  g_signal.store(0);
+  std::signal(SIGTERM, OnServeSignal);
+  std::signal(SIGINT, OnServeSignal);
+  while (g_signal.load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::fprintf(stderr, "coevo serve: shutting down (signal %d)\n", g_signal.load());
+  (*server)->Shutdown();
+  return kExitOk;
+}
+
+struct ClientFlags {
+  std::string server = kDefaultServer;
+  std::string id;
+  std::string spec_file;
+  bool watch = false;
+  bool history = false;
+};
+
+int RunSubmit(const ClientFlags& flags) {
+  v1::ExperimentSpec spec;
+  if (auto s = io::ReadMessageFile(flags.spec_file, &spec); !s.ok()) return ReportError(s);
+  client::Client c(flags.server);
+  auto created = c.CreateExperiment(spec);
+  if (!created.ok()) return ReportError(created.status());
+  // The server drives it; the first progress message says the run has started.
+  auto status = c.Run(created->id(), [&](const v1::Progress& p) { return flags.watch ? PrintProgress(p) : false; });
+  if (!status.ok()) return ReportError(status);
+  std::printf("%s\n", created->id().c_str());
+  return kExitOk;
+}
+
+int RunStatus(const ClientFlags& flags) {
+  client::Client c(flags.server);
+  if (flags.id.empty()) {
+    auto all = c.ListExperiments();
+    if (!all.ok()) return ReportError(all.status());
+    for (const auto& e : *all) PrintExperiment(e);
+    return kExitOk;
+  }
+  auto e = c.GetExperiment(flags.id, flags.history);
+  if (!e.ok()) return ReportError(e.status());
+  if (flags.history) {
+    std::printf("%s\n", io::ToJson(*e, true).c_str());
+  } else {
+    PrintExperiment(*e);
+  }
+  return kExitOk;
+}
+
+int RunWatch(const ClientFlags& flags) {
+  client::Client c(flags.server);
+  auto s = c.Watch(flags.id, PrintProgress);
+  return s.ok() ? kExitOk : ReportError(s);
+}
+
+int RunBest(const ClientFlags& flags) {
+  client::Client c(flags.server);
+  auto best = c.GetBest(flags.id);
+  if (!best.ok()) return ReportError(best.status());
+  std::printf("%s\n", io::ToJson(best->best(), true).c_str());
+  return kExitOk;
+}
+
+int RunCancel(const ClientFlags& flags) {
+  client::Client c(flags.server);
+  auto e = c.CancelExperiment(flags.id);
+  if (!e.ok()) return ReportError(e.status());
+  PrintExperiment(*e);
+  return kExitOk;
+}
+
+CLI::App* ClientCommand(CLI::App& app, const char* name, const char* help, std::shared_ptr<ClientFlags> flags) {
+  auto* cmd = app.add_subcommand(name, help);
+  cmd->add_option("--server", flags->server, "The coevo server")->capture_default_str();
+  return cmd;
+}
+
+}  // namespace
+
+void RegisterService(CLI::App& app, int* exit_code) {
+  auto serve = std::make_shared<ServeFlags>();
+  auto* cmd = app.add_subcommand("serve", "Serve the ask/tell gRPC API (durable experiments in SQLite)");
+  auto& o = serve->options;
+  cmd->add_option("--listen", o.listen, "Address to listen on (port 0: any free port)")->capture_default_str();
+  cmd->add_option("--db", o.db, "SQLite database of the experiments")->capture_default_str();
+  cmd->add_option("--threads", o.server.threads, "Evaluation threads; 0 = all cores")->capture_default_str();
+  cmd->add_option("--lease-s", o.server.lease_s, "Seconds before an unanswered candidate is offered again")
+      ->capture_default_str();
+  cmd->add_option("--max-experiments", o.server.max_experiments, "Experiments created or running at once")
+      ->capture_default_str();
+  cmd->add_option("--max-population", o.server.limits.max_population, "Largest population of a spec")
+      ->capture_default_str();
+  cmd->add_option("--max-control-steps", o.server.limits.max_control_steps, "Most control steps of a spec")
+      ->capture_default_str();
+  cmd->add_option("--max-hidden", o.server.limits.max_hidden_size, "Largest controller hidden layer (genome length)")
+      ->capture_default_str();
+  cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
+  cmd->callback([serve, exit_code] { *exit_code = RunServe(*serve); });
+
+  auto submit = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "submit", "Submit an experiment spec to a server, which runs it; prints its id", submit);
+  cmd->add_option("spec", submit->spec_file, "ExperimentSpec file (.json or text format)")->required();
+  cmd->add_flag("--watch", submit->watch, "Stay and print its progress until it ends");
+  cmd->callback([submit, exit_code] { *exit_code = RunSubmit(*submit); });
+
+  auto status = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "status", "Show one experiment, or list them all", status);
+  cmd->add_option("id", status->id, "Experiment id (default: all)");
+  cmd->add_flag("--history", status->history, "The whole experiment as JSON, with its history");
+  cmd->callback([status, exit_code] { *exit_code = RunStatus(*status); });
+
+  auto watch = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "watch", "Print an experiment's progress per generation until it ends", watch);
+  cmd->add_option("id", watch->id, "Experiment id")->required();
+  cmd->callback([watch, exit_code] { *exit_code = RunWatch(*watch); });
+
+  auto best = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "best", "Print the best pair of an experiment and its evaluation", best);
+  cmd->add_option("id", best->id, "Experiment id")->required();
+  cmd->callback([best, exit_code] { *exit_code = RunBest(*best); });
+
+  auto cancel = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "cancel", "Cancel an experiment", cancel);
+  cmd->add_option("id", cancel->id, "Experiment id")->required();
+  cmd->callback([cancel, exit_code] { *exit_code = RunCancel(*cancel); });
+}
+
+}  // namespace coevo::cli

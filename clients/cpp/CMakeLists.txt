@@ -1,0 +1,4 @@
+# The C++ client library of the coevo service.
+add_library(coevo_client client.cc)
+target_include_directories(coevo_client PUBLIC ${PROJECT_SOURCE_DIR}/clients)
+target_link_libraries(coevo_client PUBLIC coevo_service_proto gRPC::grpc++ absl::status absl::statusor)

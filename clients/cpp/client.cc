@@ -1,0 +1,154 @@
+#include "cpp/client.h"
+
+#include <chrono>
+
+namespace coevo::client {
+
+absl::Status FromGrpc(const grpc::Status& status) {
+  if (status.ok()) return absl::OkStatus();
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+Client::Client(const std::string& target, double timeout_s)
+    : channel_(grpc::CreateChannel(target, grpc::InsecureChannelCredentials())),
+      stub_(v1::CoevoService::NewStub(channel_)),
+      timeout_s_(timeout_s) {}
+
+std::unique_ptr<grpc::ClientContext> Client::Context(bool streaming) const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  if (!streaming) {
+    context->set_deadline(std::chrono::system_clock::now() +
+                          std::chrono::milliseconds(static_cast<long>(timeout_s_ * 1000)));
+  }
+  return context;
+}
+
+absl::StatusOr<v1::Experiment> Client::CreateExperiment(const v1::ExperimentSpec& spec) {
+  v1::CreateExperimentRequest request;
+  *request.mutable_spec() = spec;
+  v1::Experiment response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->CreateExperiment(context.get(), request, &response)); !s.ok()) return s;
+  return response;
+}
+
+absl::StatusOr<v1::Experiment> Client::GetExperiment(const std::string& id, bool include_history) {
+  v1::GetExperimentRequest request;
+  request.set_experiment_id(id);
+  request.set_include_history(include_history);
+  v1::Experiment response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->GetExperiment(context.get(), request, &response)); !s.ok()) return s;
+  return response;
+}
+
+absl::StatusOr<std::vector<v1::Experiment>> Client::ListExperiments() {
+  v1::ListExperimentsResponse response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->ListExperiments(context.get(), {}, &response)); !s.ok()) return s;
+  return std::vector<v1::Experiment>(response.experiments().begin(), response.experiments().end());
+}
+
+absl::StatusOr<v1::Experiment> Client::CancelExperiment(const std::string& id) {
+  v1::CancelExperimentRequest request;
+  request.set_experiment_id(id);
+  v1::Experiment response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->CancelExperiment(context.get(), request, &response)); !s.ok()) return s;
+  return response;
+}
+
+absl::Status Client::DeleteExperiment(const std::string& id) {
+  v1::DeleteExperimentRequest request;
+  request.set_experiment_id(id);
+  v1::DeleteExperimentResponse response;
+  auto context = Context();
+  return FromGrpc(stub_->DeleteExperiment(context.get(), request, &response));
+}
+
+absl::StatusOr<std::vector<v1::PairTask>> Client::Ask(const std::string& id, v1::Population population, int count,
+                                                      const std::string& client_key) {
+  v1::AskRequest request;
+  request.set_experiment_id(id);
+  request.set_population(population);
+  request.set_count(count);
+  request.set_client_key(client_key);
+  v1::AskResponse response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->Ask(context.get(), request, &response)); !s.ok()) return s;
+  return std::vector<v1::PairTask>(response.tasks().begin(), response.tasks().end());
+}
+
+absl::StatusOr<std::vector<v1::PairTask>> Client::AskPairs(const std::string& id, int count,
+                                                           const std::string& client_key) {
+  v1::AskRequest request;
+  request.set_experiment_id(id);
+  request.set_count(count);
+  request.set_client_key(client_key);
+  v1::AskResponse response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->AskPairs(context.get(), request, &response)); !s.ok()) return s;
+  return std::vector<v1::PairTask>(response.tasks().begin(), response.tasks().end());
+}
+
+absl::StatusOr<v1::TellResponse> Client::Tell(const std::string& id, const std::vector<v1::PairFitness>& results) {
+  v1::TellRequest request;
+  request.set_experiment_id(id);
+  for (const auto& r : results) *request.add_results() = r;
+  v1::TellResponse response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->Tell(context.get(), request, &response)); !s.ok()) return s;
+  return response;
+}
+
+absl::StatusOr<std::vector<v1::Evaluation>> Client::Evaluate(const v1::EvaluateRequest& request) {
+  v1::EvaluateResponse response;
+  auto context = Context(/*streaming=*/true);  // simulations take as long as they take
+  if (auto s = FromGrpc(stub_->Evaluate(context.get(), request, &response)); !s.ok()) return s;
+  return std::vector<v1::Evaluation>(response.evaluations().begin(), response.evaluations().end());
+}
+
+absl::StatusOr<v1::GetBestResponse> Client::GetBest(const std::string& id) {
+  v1::GetBestRequest request;
+  request.set_experiment_id(id);
+  v1::GetBestResponse response;
+  auto context = Context();
+  if (auto s = FromGrpc(stub_->GetBest(context.get(), request, &response)); !s.ok()) return s;
+  return response;
+}
+
+namespace {
+
+template <typename Reader>
+absl::Status Drain(grpc::ClientContext& context, Reader& reader,
+                   const std::function<bool(const v1::Progress&)>& on_progress) {
+  v1::Progress progress;
+  while (reader->Read(&progress)) {
+    if (!on_progress(progress)) {
+      context.TryCancel();
+      (void)reader->Finish();
+      return absl::OkStatus();
+    }
+  }
+  return FromGrpc(reader->Finish());
+}
+
+}  // namespace
+
+absl::Status Client::Run(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress) {
+  v1::RunRequest request;
+  request.set_experiment_id(id);
+  auto context = Context(/*streaming=*/true);
+  auto reader = stub_->Run(context.get(), request);
+  return Drain(*context, reader, on_progress);
+}
+
+absl::Status Client::Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress) {
+  v1::WatchRequest request;
+  request.set_experiment_id(id);
+  auto context = Context(/*streaming=*/true);
+  auto reader = stub_->Watch(context.get(), request);
+  return Drain(*context, reader, on_progress);
+}
+
+}  // namespace coevo::client

@@ -1,0 +1,157 @@
+// A real `coevo serve` process killed with SIGKILL mid-run and started again: nothing
+// acknowledged is lost, nothing is counted twice, and a run driven to its end after the crash
+// ends with exactly the results it would have had without one. COEVO_BIN names the binary.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <regex>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "api/local_run.h"
+#include "cpp/client.h"
+
+namespace coevo::api {
+namespace {
+
+std::string TempDir() {
+  char tmpl[] = "/tmp/coevo-crash-XXXXXX";
+  EXPECT_NE(::mkdtemp(tmpl), nullptr);
+  return tmpl;
+}
+
+// A `coevo serve` child on a free port; its port is read from its first line on stderr.
+class ServerProcess {
+ public:
+  explicit ServerProcess(const std::string& db) {
+    const char* bin = std::getenv("COEVO_BIN");
+    EXPECT_NE(bin, nullptr) << "COEVO_BIN must name the coevo binary";
+    log_ = db + ".log." + std::to_string(++starts_);
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, 2);
+      ::execl(bin, bin, "serve", "--listen", "127.0.0.1:0", "--db", db.c_str(), "--threads", "1",
+              static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    const std::regex line("listening on port ([0-9]+)");
+    for (int i = 0; i < 200 && port_ == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+      FILE* f = std::fopen(log_.c_str(), "r");
+      if (f == nullptr) continue;
+      char buf[512] = {0};
+      const size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+      std::fclose(f);
+      std::smatch m;
+      std::string text(buf, n);
+      if (std::regex_search(text, m, line)) port_ = std::stoi(m[1]);
+    }
+    EXPECT_NE(port_, 0) << "the server did not start";
+  }
+  ~ServerProcess() { Kill(SIGTERM); }
+  void Kill(int signal) {
+    if (pid_ <= 0) return;
+    ::kill(pid_, signal);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = 0;
+  }
+  std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  static inline int starts_ = 0;
+  std::string log_;
+  pid_t pid_ = 0;
+  int port_ = 0;
+};
+
+v1::ExperimentSpec Spec() {
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  spec.set_generations(6);
+  spec.mutable_configuration_ga()->set_population_size(6);
+  spec.mutable_controller_ga()->set_population_size(6);
+  spec.mutable_physics()->set_control_steps(10);
+  spec.set_seed(11);
+  return spec;
+}
+
+TEST(CrashRecovery, AServerDrivenRunKilledMidwayEndsWithTheResultsOfAnUninterruptedOne) {
+  const std::string db = TempDir() + "/coevo.db";
+  std::string id;
+  {
+    ServerProcess server(db);
+    client::Client c(server.target());
+    auto e = c.CreateExperiment(Spec());
+    ASSERT_TRUE(e.ok()) << e.status();
+    id = e->id();
+    // Start the run, follow it until a couple of generations are in, then SIGKILL.
+    int rows = 0;
+    ASSERT_TRUE(c.Run(id, [&](const v1::Progress& p) { return (rows += p.has_row()) < 5; }).ok());
+    server.Kill(SIGKILL);
+  }
+  ServerProcess restarted(db);
+  client::Client c(restarted.target());
+  bool done = false;
+  ASSERT_TRUE(c.Watch(id, [&](const v1::Progress& p) {
+                done = done || p.done();
+                return true;
+              }).ok());
+  EXPECT_TRUE(done);
+  auto finished = c.GetExperiment(id, true);
+  ASSERT_TRUE(finished.ok()) << finished.status();
+  EXPECT_EQ(finished->state(), v1::COMPLETED);
+  auto local = RunLocally(Spec(), {});
+  ASSERT_TRUE(local.ok()) << local.status();
+  ASSERT_EQ(finished->history_size(), static_cast<int>(local->history.size()));
+  for (int i = 0; i < finished->history_size(); ++i) {
+    EXPECT_EQ(finished->history(i).SerializeAsString(), opt::ToProto(local->history[i]).SerializeAsString())
+        << "row " << i;
+  }
+  EXPECT_EQ(finished->evaluations(), static_cast<uint64_t>(local->summary.evaluations()));
+}
+
+TEST(CrashRecovery, EveryAcknowledgedTellSurvivesASigkill) {
+  const std::string db = TempDir() + "/coevo.db";
+  std::string id;
+  std::vector<v1::PairFitness> acknowledged;
+  {
+    ServerProcess server(db);
+    client::Client c(server.target());
+    auto e = c.CreateExperiment(Spec());
+    ASSERT_TRUE(e.ok());
+    id = e->id();
+    for (int round = 0; round < 7; ++round) {
+      auto tasks = c.AskPairs(id, 3, "w");
+      ASSERT_TRUE(tasks.ok());
+      std::vector<v1::PairFitness> results;
+      for (const auto& t : *tasks) {
+        v1::PairFitness r;
+        r.set_id(t.id());
+        r.set_distance_cm(1.0 + 0.01 * static_cast<double>(t.id()));
+        results.push_back(r);
+      }
+      ASSERT_TRUE(c.Tell(id, results).ok());
+      acknowledged.insert(acknowledged.end(), results.begin(), results.end());
+    }
+    server.Kill(SIGKILL);
+  }
+  ServerProcess restarted(db);
+  client::Client c(restarted.target());
+  auto e = c.GetExperiment(id);
+  ASSERT_TRUE(e.ok()) << e.status();
+  EXPECT_EQ(e->evaluations(), acknowledged.size());
+  // Telling them again is a duplicate every time: each was recorded once.
+  auto again = c.Tell(id, acknowledged);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->accepted(), 0u);
+  EXPECT_EQ(again->duplicates(), acknowledged.size());
+}
+
+}  // namespace
+}  // namespace coevo::api

@@ -1,0 +1,164 @@
+// Experiment specs: every default is the paper's value, and a bad spec is refused naming the field.
+#include "api/experiment_spec.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "io/message_file.h"
+
+namespace coevo::api {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(ResolveSpec, FillsThePapersValues) {
+  const auto s = ResolveSpec({});
+  EXPECT_EQ(s.robot(), "worm5");
+  EXPECT_EQ(s.mode(), v1::MODE_COEVOLUTION);
+  EXPECT_EQ(s.collaborators(), v1::COLLABORATORS_RANDOM);
+  EXPECT_EQ(s.credit(), v1::CREDIT_MAX);
+  EXPECT_EQ(s.controller_optimizer(), v1::CONTROLLER_OPTIMIZER_GA);
+  EXPECT_EQ(s.generations(), 100u);
+  EXPECT_EQ(s.hidden_size(), 5u);
+  EXPECT_EQ(s.configuration_ga().population_size(), 60u);       // Table I
+  EXPECT_DOUBLE_EQ(s.configuration_ga().mutation_rate(), 0.15);  // Table I
+  EXPECT_DOUBLE_EQ(s.configuration_ga().elite_fraction(), 0.40); // Table I
+  EXPECT_EQ(s.controller_ga().population_size(), 60u);          // Table II
+  EXPECT_DOUBLE_EQ(s.controller_ga().mutation_rate(), 0.0);      // 0 = 1 / genome length
+  EXPECT_EQ(s.physics().control_steps(), 100u);                 // Table II
+  EXPECT_TRUE(s.physics().has_timestep_s());
+  EXPECT_EQ(s.seed(), 1u);
+}
+
+TEST(ResolveSpec, KeepsWhatIsSet) {
+  v1::ExperimentSpec in;
+  in.set_robot("spider17");
+  in.set_mode(v1::MODE_CONTROLLERS);
+  in.mutable_controller_ga()->set_population_size(12);
+  in.mutable_physics()->set_friction(0.5);
+  const auto s = ResolveSpec(in);
+  EXPECT_EQ(s.robot(), "spider17");
+  EXPECT_EQ(s.mode(), v1::MODE_CONTROLLERS);
+  EXPECT_EQ(s.controller_ga().population_size(), 12u);
+  EXPECT_EQ(s.nlopt().generation_size(), 12u);  // follows the GA's population
+  EXPECT_DOUBLE_EQ(s.physics().friction(), 0.5);
+}
+
+TEST(ResolveSpec, IsIdempotent) {
+  const auto once = ResolveSpec({});
+  EXPECT_EQ(ResolveSpec(once).SerializeAsString(), once.SerializeAsString());
+}
+
+TEST(PrepareExperiment, TranslatesTheSpecIntoTheCoevolutionsOptions) {
+  v1::ExperimentSpec in;
+  in.set_robot("linear7");
+  in.set_mode(v1::MODE_CONTROLLERS);
+  in.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+  in.mutable_nlopt()->set_algorithm("LN_SBPLX");
+  in.set_collaborators(v1::COLLABORATORS_BEST_AND_RANDOM);
+  in.set_credit(v1::CREDIT_MEAN);
+  in.set_seed(42);
+  auto p = PrepareExperiment(in);
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ(p->robot.module_count(), 7);
+  EXPECT_EQ(p->options.mode, opt::CoevolutionMode::kControllers);
+  EXPECT_EQ(p->options.controller_optimizer, opt::ControllerOptimizerKind::kNlopt);
+  EXPECT_EQ(p->options.nlopt.algorithm, "LN_SBPLX");
+  EXPECT_EQ(p->options.collaborators, opt::CollaboratorPolicy::kBestAndRandom);
+  EXPECT_EQ(p->options.credit, opt::CreditPolicy::kMean);
+  EXPECT_EQ(p->options.seed, 42u);
+  EXPECT_EQ(p->options.configuration.module_count, 7);
+  EXPECT_EQ(p->options.budget.max_generations, 100);
+}
+
+TEST(PrepareExperiment, AcceptsAnInlineConfiguration) {
+  v1::ExperimentSpec in;
+  auto* c = in.mutable_configuration();
+  c->set_name("pair");
+  c->add_modules()->set_id(0);
+  c->add_modules()->set_id(1);
+  auto* e = c->add_connections();
+  e->set_module_a(0);
+  e->set_face_a(1);
+  e->set_module_b(1);
+  e->set_face_b(4);
+  auto p = PrepareExperiment(in);
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ(p->robot.module_count(), 2);
+  EXPECT_TRUE(p->spec.robot().empty());
+}
+
+struct Refusal {
+  const char* what;
+  void (*edit)(v1::ExperimentSpec&);
+  absl::StatusCode code;
+  const char* message;
+};
+
+class RefusedSpec : public ::testing::TestWithParam<Refusal> {};
+
+TEST_P(RefusedSpec, IsRefusedNamingTheField) {
+  v1::ExperimentSpec spec;
+  GetParam().edit(spec);
+  auto p = PrepareExperiment(spec);
+  EXPECT_EQ(p.status().code(), GetParam().code) << p.status();
+  EXPECT_THAT(std::string(p.status().message()), HasSubstr(GetParam().message));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Specs, RefusedSpec,
+    ::testing::Values(
+        Refusal{"unknown robot", [](v1::ExperimentSpec& s) { s.set_robot("worm6"); },
+                absl::StatusCode::kInvalidArgument, "spec.robot: unknown built-in robot 'worm6'"},
+        Refusal{"robot and configuration", [](v1::ExperimentSpec& s) {
+                  s.set_robot("worm5");
+                  s.mutable_configuration()->add_modules();
+                }, absl::StatusCode::kInvalidArgument, "spec.robot: give a built-in robot or a configuration"},
+        Refusal{"bad inline configuration", [](v1::ExperimentSpec& s) {
+                  s.mutable_configuration()->add_modules()->set_id(3);
+                }, absl::StatusCode::kInvalidArgument, "spec.configuration.modules[0].id"},
+        Refusal{"negative timestep", [](v1::ExperimentSpec& s) { s.mutable_physics()->set_timestep_s(-1); },
+                absl::StatusCode::kInvalidArgument, "spec.physics: params.timestep_s"},
+        Refusal{"mutation rate above 1", [](v1::ExperimentSpec& s) {
+                  s.mutable_configuration_ga()->set_mutation_rate(1.5);
+                }, absl::StatusCode::kInvalidArgument, "spec.configuration_ga.mutation_rate"},
+        Refusal{"population over the limit", [](v1::ExperimentSpec& s) {
+                  s.mutable_controller_ga()->set_population_size(20000);
+                }, absl::StatusCode::kResourceExhausted, "spec.controller_ga.population_size: 20000"},
+        Refusal{"generations over the limit", [](v1::ExperimentSpec& s) { s.set_generations(1000000); },
+                absl::StatusCode::kResourceExhausted, "spec.generations"},
+        Refusal{"control steps over the limit", [](v1::ExperimentSpec& s) {
+                  s.mutable_physics()->set_control_steps(200000);
+                  s.mutable_physics()->set_control_period_s(0.005);
+                }, absl::StatusCode::kResourceExhausted, "spec.physics.control_steps"},
+        Refusal{"no budget at all", [](v1::ExperimentSpec& s) { s.set_generations(0); },
+                absl::StatusCode::kInvalidArgument, "spec.generations: 0 with no evaluation budget"},
+        Refusal{"unknown NLopt algorithm", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+                  s.mutable_nlopt()->set_algorithm("GN_NOPE");
+                }, absl::StatusCode::kInvalidArgument, "nlopt.algorithm"},
+        Refusal{"hidden size zero", [](v1::ExperimentSpec& s) { s.set_hidden_size(0); },
+                absl::StatusCode::kInvalidArgument, "spec.hidden_size"}));
+
+TEST(SpecFiles, JsonAndTextFormatGiveTheSameSpec) {
+  v1::ExperimentSpec json, text;
+  ASSERT_TRUE(io::ParseMessage(R"({"robot": "quadruped16", "mode": "MODE_CONTROLLERS", "generations": 7,
+                                   "controllerGa": {"populationSize": 10}, "physics": {"friction": 0.5}})",
+                               io::FileFormat::kJson, "spec.json", &json)
+                  .ok());
+  ASSERT_TRUE(io::ParseMessage(R"(robot: "quadruped16" mode: MODE_CONTROLLERS generations: 7
+                                   controller_ga { population_size: 10 } physics { friction: 0.5 })",
+                               io::FileFormat::kText, "spec.txtpb", &text)
+                  .ok());
+  EXPECT_EQ(ResolveSpec(json).SerializeAsString(), ResolveSpec(text).SerializeAsString());
+}
+
+TEST(SpecFiles, AnUnknownFieldIsRefusedNamingTheFile) {
+  v1::ExperimentSpec spec;
+  const auto s = io::ParseMessage(R"({"robto": "worm5"})", io::FileFormat::kJson, "my.json", &spec);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(s.message()), HasSubstr("my.json"));
+}
+
+}  // namespace
+}  // namespace coevo::api

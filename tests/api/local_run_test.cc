@@ -1,0 +1,111 @@
+// Local runs: the run directory, determinism across thread counts, a run that will not overwrite.
+#include "api/local_run.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "io/message_file.h"
+
+namespace coevo::api {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+std::string TempDir() {
+  char tmpl[] = "/tmp/coevo-local-run-XXXXXX";
+  EXPECT_NE(::mkdtemp(tmpl), nullptr);
+  return tmpl;
+}
+
+v1::ExperimentSpec Small() {
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  spec.set_generations(2);
+  spec.mutable_configuration_ga()->set_population_size(4);
+  spec.mutable_controller_ga()->set_population_size(4);
+  spec.mutable_physics()->set_control_steps(10);
+  spec.set_seed(5);
+  return spec;
+}
+
+std::string Read(const std::string& path) {
+  std::string text;
+  EXPECT_TRUE(io::ReadFile(path, &text).ok()) << path;
+  return text;
+}
+
+TEST(RunLocally, WritesTheRunDirectory) {
+  const std::string dir = TempDir() + "/run";
+  auto result = RunLocally(Small(), {dir, 1, nullptr, nullptr});
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_THAT(Read(dir + "/history.csv"), StartsWith(std::string(kHistoryCsvHeader) + "\nconfiguration,0,8,"));
+  v1::ExperimentSpec spec;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/spec.json", &spec).ok());
+  EXPECT_EQ(spec.SerializeAsString(), ResolveSpec(Small()).SerializeAsString());
+  v1::RunBest best;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/best.json", &best).ok());
+  EXPECT_DOUBLE_EQ(best.evaluation().distance_cm(), result->summary.best_distance_cm());
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  EXPECT_EQ(summary.stop_reason(), "generation_budget");
+  EXPECT_EQ(summary.generations(), 2u);
+  EXPECT_EQ(summary.evaluations(), 16u);
+  EXPECT_LE(summary.evaluator_s(), summary.wall_s());
+}
+
+TEST(RunLocally, GivesTheSameCsvByteForByteWithOneAndTwoThreads) {
+  const std::string base = TempDir();
+  ASSERT_TRUE(RunLocally(Small(), {base + "/one", 1, nullptr, nullptr}).ok());
+  ASSERT_TRUE(RunLocally(Small(), {base + "/two", 2, nullptr, nullptr}).ok());
+  EXPECT_EQ(Read(base + "/one/history.csv"), Read(base + "/two/history.csv"));
+  EXPECT_EQ(Read(base + "/one/best.json"), Read(base + "/two/best.json"));
+}
+
+TEST(RunLocally, RefusesADirectoryThatAlreadyHoldsARun) {
+  const std::string dir = TempDir() + "/run";
+  ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
+  const std::string before = Read(dir + "/history.csv");
+  auto again = RunLocally(Small(), {dir, 1, nullptr, nullptr});
+  EXPECT_EQ(again.status().code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_EQ(Read(dir + "/history.csv"), before);
+}
+
+TEST(RunLocally, ACancelledRunStopsWithConsistentFiles) {
+  const std::string dir = TempDir() + "/run";
+  std::atomic<bool> cancel{false};
+  LocalRunOptions options{dir, 1, nullptr, &cancel};
+  options.on_row = [&](const opt::GenerationStats& row, const v1::RunSummary&) {
+    if (row.generation == 0) cancel.store(true);
+  };
+  auto spec = Small();
+  spec.set_generations(50);
+  auto result = RunLocally(spec, options);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->summary.stop_reason(), "cancelled");
+  EXPECT_LT(result->summary.generations(), 50u);
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  EXPECT_EQ(summary.stop_reason(), "cancelled");
+}
+
+TEST(HistoryCsv, HasARowPerGenerationAndPopulation) {
+  opt::GenerationStats row;
+  row.population = v1::POPULATION_CONTROLLERS;
+  row.generation = 3;
+  row.evaluations = 240;
+  row.individuals = 60;
+  row.failed = 1;
+  row.best = 12.5;
+  row.mean = 4.25;
+  row.stddev = 1.5;
+  row.best_so_far = 13;
+  EXPECT_EQ(HistoryCsv({row}), std::string(kHistoryCsvHeader) + "\ncontrollers,3,240,60,1,12.5,4.25,1.5,13\n");
+}
+
+}  // namespace
+}  // namespace coevo::api

@@ -1,0 +1,396 @@
+// The gRPC service end to end: a server on port 0, real clients, every status code of the
+// service's table, concurrent clients, leases, and a restart that loses nothing acknowledged.
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <gtest/gtest.h>
+
+#include "api/local_run.h"
+#include "api/server.h"
+#include "cpp/client.h"
+#include "eval/bullet_evaluator.h"
+
+namespace coevo::api {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string TempDir() {
+  char tmpl[] = "/tmp/coevo-service-XXXXXX";
+  EXPECT_NE(::mkdtemp(tmpl), nullptr);
+  return tmpl;
+}
+
+v1::ExperimentSpec SmallSpec(int generations = 3, int population = 4) {
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  spec.set_generations(generations);
+  spec.mutable_configuration_ga()->set_population_size(population);
+  spec.mutable_controller_ga()->set_population_size(population);
+  spec.mutable_physics()->set_control_steps(8);
+  spec.set_seed(3);
+  return spec;
+}
+
+// A fitness that depends only on the pair, so any client computes the same one.
+double FakeDistance(const v1::EvaluationPair& pair) {
+  double s = 0;
+  for (double w : pair.controller().weights()) s += w * w;
+  return 10.0 / (1.0 + s) + 0.1 * pair.motions().actions_size();
+}
+
+struct TestServer {
+  explicit TestServer(ServeOptions options = {}) {
+    options.listen = "127.0.0.1:0";
+    if (options.db == "coevo.db") options.db = TempDir() + "/coevo.db";
+    db = options.db;
+    auto s = Server::Start(options);
+    EXPECT_TRUE(s.ok()) << s.status();
+    server = *std::move(s);
+    client = std::make_unique<client::Client>(target());
+  }
+  std::string target() const { return "127.0.0.1:" + std::to_string(server->port()); }
+  std::string db;
+  std::unique_ptr<Server> server;
+  std::unique_ptr<client::Client> client;
+};
+
+// Asks and tells with FakeDistance until the experiment ends; returns the number of tells.
+int DriveWithFakeFitness(client::Client& c, const std::string& id, const std::string& key, int count) {
+  int told = 0;
+  for (int rounds = 0; rounds < 100000; ++rounds) {
+    auto tasks = c.AskPairs(id, count, key);
+    EXPECT_TRUE(tasks.ok()) << tasks.status();
+    if (!tasks.ok()) return told;
+    if (tasks->empty()) {
+      auto e = c.GetExperiment(id);
+      if (!e.ok() || e->state() == v1::COMPLETED || e->state() == v1::CANCELLED) return told;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
+    }
+    std::vector<v1::PairFitness> results;
+    for (const auto& t : *tasks) {
+      v1::PairFitness r;
+      r.set_id(t.id());
+      r.set_distance_cm(FakeDistance(t.pair()));
+      results.push_back(r);
+    }
+    auto response = c.Tell(id, results);
+    EXPECT_TRUE(response.ok()) << response.status();
+    told += static_cast<int>(results.size());
+  }
+  return told;
+}
+
+std::vector<std::string> HistoryRows(const v1::Experiment& e) {
+  std::vector<std::string> rows;
+  for (const auto& r : e.history()) rows.push_back(r.SerializeAsString());
+  return rows;
+}
+
+TEST(Service, AskTellWithServerEvaluationsGivesTheHistoryOfALocalRun) {
+  TestServer t;
+  auto created = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(created.ok()) << created.status();
+  for (;;) {
+    auto tasks = t.client->AskPairs(created->id(), 5, "worker");
+    ASSERT_TRUE(tasks.ok()) << tasks.status();
+    if (tasks->empty()) break;
+    v1::EvaluateRequest request;
+    request.set_experiment_id(created->id());
+    for (const auto& task : *tasks) *request.add_pairs() = task.pair();
+    auto evals = t.client->Evaluate(request);
+    ASSERT_TRUE(evals.ok()) << evals.status();
+    std::vector<v1::PairFitness> results;
+    for (size_t i = 0; i < tasks->size(); ++i) {
+      v1::PairFitness r;
+      r.set_id((*tasks)[i].id());
+      r.set_distance_cm((*evals)[i].distance_cm());
+      r.set_failed((*evals)[i].failed());
+      results.push_back(r);
+    }
+    ASSERT_TRUE(t.client->Tell(created->id(), results).ok());
+  }
+  auto done = t.client->GetExperiment(created->id(), /*include_history=*/true);
+  ASSERT_TRUE(done.ok());
+  EXPECT_EQ(done->state(), v1::COMPLETED);
+  auto local = RunLocally(SmallSpec(), {});
+  ASSERT_TRUE(local.ok()) << local.status();
+  ASSERT_EQ(done->history_size(), static_cast<int>(local->history.size()));
+  for (int i = 0; i < done->history_size(); ++i) {
+    EXPECT_EQ(done->history(i).SerializeAsString(), opt::ToProto(local->history[i]).SerializeAsString()) << "row " << i;
+  }
+}
+
+TEST(Service, ConcurrentClientsTellingAtOnceCountExactlyAndChangeNothing) {
+  TestServer t;
+  auto reference_id = t.client->CreateExperiment(SmallSpec(4, 16));
+  ASSERT_TRUE(reference_id.ok());
+  const int reference_tells = DriveWithFakeFitness(*t.client, reference_id->id(), "solo", 3);
+  auto reference = t.client->GetExperiment(reference_id->id(), true);
+  ASSERT_TRUE(reference.ok());
+
+  auto shared = t.client->CreateExperiment(SmallSpec(4, 16));
+  ASSERT_TRUE(shared.ok());
+  std::atomic<int> told{0};
+  std::vector<std::thread> clients;
+  for (int k = 0; k < 8; ++k) {
+    clients.emplace_back([&, k] {
+      client::Client c(t.target());
+      told += DriveWithFakeFitness(c, shared->id(), "client-" + std::to_string(k), 2);
+    });
+  }
+  for (auto& c : clients) c.join();
+  auto result = t.client->GetExperiment(shared->id(), true);
+  ASSERT_TRUE(result.ok());
+  EXPECT_EQ(result->state(), v1::COMPLETED);
+  EXPECT_EQ(told.load(), reference_tells);                       // nothing lost, nothing twice
+  EXPECT_EQ(result->evaluations(), static_cast<uint64_t>(reference_tells));
+  EXPECT_EQ(HistoryRows(*result), HistoryRows(*reference));        // whatever the number of clients
+}
+
+TEST(Service, TellIsIdempotentAndRefusesAConflictingValue) {
+  TestServer t;
+  auto e = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok());
+  auto tasks = t.client->AskPairs(e->id(), 1);
+  ASSERT_TRUE(tasks.ok() && tasks->size() == 1);
+  v1::PairFitness r;
+  r.set_id((*tasks)[0].id());
+  r.set_distance_cm(4.5);
+  auto first = t.client->Tell(e->id(), {r});
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(first->accepted(), 1u);
+  auto again = t.client->Tell(e->id(), {r});
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->accepted(), 0u);
+  EXPECT_EQ(again->duplicates(), 1u);
+  EXPECT_EQ(again->experiment().evaluations(), 1u);
+  r.set_distance_cm(4.6);
+  auto conflict = t.client->Tell(e->id(), {r});
+  EXPECT_EQ(conflict.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(conflict.status().message()), HasSubstr("already told 4.5"));
+}
+
+TEST(Service, EveryStatusCodeOfTheTableIsProvokedAndNamesTheField) {
+  ServeOptions options;
+  options.server.max_experiments = 2;
+  options.server.limits.max_population = 100;
+  TestServer t(options);
+  auto& c = *t.client;
+  // INVALID_ARGUMENT: a bad spec.
+  auto spec = SmallSpec();
+  spec.mutable_configuration_ga()->set_mutation_rate(2);
+  auto bad = c.CreateExperiment(spec);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.status().message()), HasSubstr("spec.configuration_ga.mutation_rate"));
+  // RESOURCE_EXHAUSTED: a spec over the limits.
+  spec = SmallSpec();
+  spec.mutable_controller_ga()->set_population_size(500);
+  auto big = c.CreateExperiment(spec);
+  EXPECT_EQ(big.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(std::string(big.status().message()), HasSubstr("spec.controller_ga.population_size"));
+  // NOT_FOUND: an unknown experiment.
+  auto missing = c.GetExperiment("exp-404");
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(std::string(missing.status().message()), HasSubstr("experiment_id"));
+
+  auto e = c.CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok());
+  auto tasks = c.AskPairs(e->id(), 2);
+  ASSERT_TRUE(tasks.ok() && tasks->size() == 2);
+  // INVALID_ARGUMENT: NaN.
+  v1::PairFitness nan;
+  nan.set_id((*tasks)[0].id());
+  nan.set_distance_cm(std::numeric_limits<double>::quiet_NaN());
+  auto told_nan = c.Tell(e->id(), {nan});
+  EXPECT_EQ(told_nan.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(told_nan.status().message()), HasSubstr("results[0].distance_cm"));
+  // NOT_FOUND: an unknown candidate.
+  v1::PairFitness unknown;
+  unknown.set_id(999999);
+  unknown.set_distance_cm(1);
+  auto told_unknown = c.Tell(e->id(), {unknown});
+  EXPECT_EQ(told_unknown.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(std::string(told_unknown.status().message()), HasSubstr("results[0].id"));
+  // INVALID_ARGUMENT: a genome of the wrong length, through Evaluate.
+  v1::EvaluateRequest evaluate;
+  evaluate.set_robot("worm5");
+  evaluate.add_pairs()->mutable_controller()->add_weights(1.0);
+  auto evaluated = c.Evaluate(evaluate);
+  EXPECT_EQ(evaluated.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(evaluated.status().message()), HasSubstr("pairs[0].controller.weights"));
+  // INVALID_ARGUMENT: a bad count, a missing population.
+  EXPECT_EQ(c.AskPairs(e->id(), 0).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(c.Ask(e->id(), v1::POPULATION_UNSPECIFIED, 1).status().code(), absl::StatusCode::kInvalidArgument);
+  // RESOURCE_EXHAUSTED: too many concurrent experiments.
+  auto second = c.CreateExperiment(SmallSpec());
+  ASSERT_TRUE(second.ok());
+  auto third = c.CreateExperiment(SmallSpec());
+  EXPECT_EQ(third.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(std::string(third.status().message()), HasSubstr("experiments"));
+  // FAILED_PRECONDITION: a tell on a cancelled experiment.
+  ASSERT_TRUE(c.CancelExperiment(e->id()).ok());
+  v1::PairFitness late;
+  late.set_id((*tasks)[1].id());
+  late.set_distance_cm(1);
+  auto told_late = c.Tell(e->id(), {late});
+  EXPECT_EQ(told_late.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(told_late.status().message()), HasSubstr("CANCELLED"));
+  // RESOURCE_EXHAUSTED from gRPC itself: a message over the size limit.
+  v1::EvaluateRequest huge;
+  huge.set_robot("worm5");
+  auto* weights = huge.add_pairs()->mutable_controller()->mutable_weights();
+  for (int i = 0; i < (17 << 20) / 8; ++i) weights->Add(0.0);
+  EXPECT_EQ(c.Evaluate(huge).status().code(), absl::StatusCode::kResourceExhausted);
+  // A bad request changed nothing stored.
+  auto after = c.GetExperiment(second->id());
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ(after->evaluations(), 0u);
+}
+
+TEST(Service, AnAskedPairNotToldWithinItsLeaseIsOfferedAgainUnchanged) {
+  ServeOptions options;
+  options.server.lease_s = 0.2;
+  TestServer t(options);
+  auto e = t.client->CreateExperiment(SmallSpec(2, 2));  // 2 + 2 pairs per generation
+  ASSERT_TRUE(e.ok());
+  auto a = t.client->AskPairs(e->id(), 4, "a");
+  ASSERT_TRUE(a.ok());
+  ASSERT_EQ(a->size(), 4u);
+  auto b = t.client->AskPairs(e->id(), 4, "b");
+  ASSERT_TRUE(b.ok());
+  EXPECT_TRUE(b->empty());  // all leased to a
+  auto a_again = t.client->AskPairs(e->id(), 4, "a");
+  ASSERT_TRUE(a_again.ok());
+  ASSERT_EQ(a_again->size(), 4u);  // the same key gets its own pending pairs back
+  EXPECT_EQ((*a_again)[0].id(), (*a)[0].id());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  auto b_later = t.client->AskPairs(e->id(), 4, "b");
+  ASSERT_TRUE(b_later.ok());
+  ASSERT_EQ(b_later->size(), 4u);
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ((*b_later)[i].id(), (*a)[i].id());
+    EXPECT_EQ((*b_later)[i].pair().SerializeAsString(), (*a)[i].pair().SerializeAsString());
+  }
+}
+
+TEST(Service, AskForOnePopulationGivesOnlyItsPairs) {
+  TestServer t;
+  auto e = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok());
+  auto controllers = t.client->Ask(e->id(), v1::POPULATION_CONTROLLERS, 100, "k");
+  ASSERT_TRUE(controllers.ok());
+  EXPECT_EQ(controllers->size(), 4u);
+  for (const auto& task : *controllers) EXPECT_EQ(task.population(), v1::POPULATION_CONTROLLERS);
+  auto configurations = t.client->Ask(e->id(), v1::POPULATION_CONFIGURATION, 100, "k");
+  ASSERT_TRUE(configurations.ok());
+  EXPECT_EQ(configurations->size(), 4u);
+  for (const auto& task : *configurations) EXPECT_EQ(task.population(), v1::POPULATION_CONFIGURATION);
+}
+
+TEST(Service, RunDrivesTheExperimentOnTheServerAndStreamsEveryGeneration) {
+  TestServer t;
+  auto e = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok());
+  std::vector<v1::Progress> seen;
+  ASSERT_TRUE(t.client->Run(e->id(), [&](const v1::Progress& p) {
+                seen.push_back(p);
+                return true;
+              }).ok());
+  ASSERT_GE(seen.size(), 2u);
+  EXPECT_TRUE(seen.back().done());
+  EXPECT_EQ(seen.back().experiment().state(), v1::COMPLETED);
+  int rows = 0;
+  for (const auto& p : seen) rows += p.has_row();
+  EXPECT_EQ(rows, 6);  // 3 generations x 2 populations
+  auto local = RunLocally(SmallSpec(), {});
+  ASSERT_TRUE(local.ok());
+  auto best = t.client->GetBest(e->id());
+  ASSERT_TRUE(best.ok());
+  EXPECT_DOUBLE_EQ(best->best().evaluation().distance_cm(), local->summary.best_distance_cm());
+  // Watch on a finished experiment replays its rows and ends.
+  int watched = 0;
+  ASSERT_TRUE(t.client->Watch(e->id(), [&](const v1::Progress& p) {
+                watched += p.has_row();
+                return true;
+              }).ok());
+  EXPECT_EQ(watched, 6);
+}
+
+TEST(Service, ARestartedServerResumesWithNothingLostOrCountedTwice) {
+  const std::string dir = TempDir();
+  ServeOptions options;
+  options.db = dir + "/coevo.db";
+  std::string id;
+  int told_before = 0;
+  {
+    TestServer t(options);
+    auto e = t.client->CreateExperiment(SmallSpec(4, 8));
+    ASSERT_TRUE(e.ok());
+    id = e->id();
+    // Tell part of the run, stopping mid-generation.
+    for (int round = 0; round < 5; ++round) {
+      auto tasks = t.client->AskPairs(id, 5, "w");
+      ASSERT_TRUE(tasks.ok());
+      std::vector<v1::PairFitness> results;
+      for (const auto& task : *tasks) {
+        v1::PairFitness r;
+        r.set_id(task.id());
+        r.set_distance_cm(FakeDistance(task.pair()));
+        results.push_back(r);
+      }
+      ASSERT_TRUE(t.client->Tell(id, results).ok());
+      told_before += static_cast<int>(results.size());
+    }
+  }
+  TestServer restarted(options);
+  auto resumed = restarted.client->GetExperiment(id);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(resumed->evaluations(), static_cast<uint64_t>(told_before));
+  DriveWithFakeFitness(*restarted.client, id, "w2", 5);
+  auto finished = restarted.client->GetExperiment(id, true);
+  ASSERT_TRUE(finished.ok());
+  EXPECT_EQ(finished->state(), v1::COMPLETED);
+
+  auto reference = restarted.client->CreateExperiment(SmallSpec(4, 8));
+  ASSERT_TRUE(reference.ok());
+  DriveWithFakeFitness(*restarted.client, reference->id(), "r", 5);
+  auto expected = restarted.client->GetExperiment(reference->id(), true);
+  ASSERT_TRUE(expected.ok());
+  EXPECT_EQ(HistoryRows(*finished), HistoryRows(*expected));
+}
+
+TEST(Service, AnswersTheGrpcHealthCheck) {
+  TestServer t;
+  auto channel = grpc::CreateChannel(t.target(), grpc::InsecureChannelCredentials());
+  grpc::GenericStub stub(channel);
+  grpc::ClientContext context;
+  grpc::ByteBuffer request, response;
+  grpc::Slice empty("");
+  request = grpc::ByteBuffer(&empty, 1);
+  grpc::Status status;
+  grpc::CompletionQueue cq;
+  auto call = stub.PrepareUnaryCall(&context, "/grpc.health.v1.Health/Check", request, &cq);
+  call->StartCall();
+  call->Finish(&response, &status, reinterpret_cast<void*>(1));
+  void* tag;
+  bool ok;
+  ASSERT_TRUE(cq.Next(&tag, &ok));
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  std::vector<grpc::Slice> slices;
+  ASSERT_TRUE(response.Dump(&slices).ok());
+  std::string bytes;
+  for (const auto& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  EXPECT_EQ(bytes, std::string("\x08\x01", 2));  // status: SERVING
+}
+
+}  // namespace
+}  // namespace coevo::api
