@@ -19,6 +19,7 @@ of starting one (its store, wherever it is, is then what is measured).
 import argparse
 import os
 import re
+import shutil
 import signal
 import statistics
 import subprocess
@@ -80,20 +81,24 @@ def bench_coevo(client, trials, warmup, population, client_key="bench"):
         "controller_ga": {"population_size": population},
         "physics": {"control_steps": 20},
     })
-    times = []
+    times, asks, tells = [], [], []
     for i in range(total):
         start = time.perf_counter()
         (task,) = exp.ask(coevo_client.CONTROLLERS, 1, client_key=client_key)
+        asked = time.perf_counter()
         fitness = -sum(w * w for w in task.pair.controller.weights)
         response = exp.tell([(task.id, fitness)])
+        end = time.perf_counter()
         if i >= warmup:
-            times.append(time.perf_counter() - start)
+            times.append(end - start)
+            asks.append(asked - start)
+            tells.append(end - asked)
         assert response.accepted == 1
     exp.refresh()
     assert exp.evaluations == total, exp
     state = exp.state_name
     exp.delete()
-    return times, state, population, generations
+    return times, asks, tells, state, population, generations
 
 
 class LocalServer:
@@ -119,8 +124,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--trials", type=int, default=200)
     parser.add_argument("--warmup", type=int, default=5, help="first trials of each, not counted")
-    parser.add_argument("--params", type=int, nargs="+", default=[1, 32],
-                        help="Optuna parameters per trial (32: as many as coevo's controller genome)")
+    parser.add_argument("--params", type=int, nargs="+", default=[1],
+                        help="Optuna parameters per trial, one run each (32: as many as coevo's controller "
+                             "genome; about 10 times slower per trial)")
     parser.add_argument("--sampler", choices=["random", "tpe"], default="random",
                         help="Optuna sampler (random: the storage round trip, the least sampler cost)")
     parser.add_argument("--population", type=int, default=0,
@@ -139,21 +145,27 @@ def main():
     try:
         with coevo_client.Client(target) as client:
             client.wait_ready(20)
-            coevo_times, state, population, generations = bench_coevo(client, args.trials, args.warmup,
+            coevo_times, asks, tells, state, population, generations = bench_coevo(client, args.trials, args.warmup,
                                                                       args.population)
         optuna_runs = {p: bench_optuna(directory, args.trials, args.warmup, p, args.sampler, args.seed)
                        for p in args.params}
     finally:
         if server:
             server.stop()
+        if not args.dir:
+            shutil.rmtree(directory, ignore_errors=True)
 
-    print(f"{args.trials} trials each (after {args.warmup} warm-up), SQLite files in {directory}")
+    print(f"{args.trials} trials each (after {args.warmup} warm-up), both SQLite files in "
+          f"{args.dir or 'a temporary directory under ' + tempfile.gettempdir()}")
     print(f"optuna {optuna.__version__}, {args.sampler} sampler; coevo server {target}, controllers mode, "
           f"population {population} x {generations} generation(s), ended {state}")
     print(f"{'':38s} {'median ms':>10s} {'p99 ms':>10s} {'mean ms':>10s} {'total s':>9s}")
     c = summary(coevo_times)
     print(f"{'coevo Ask + Tell (1 candidate)':38s} {c['median_ms']:10.3f} {c['p99_ms']:10.3f} "
           f"{c['mean_ms']:10.3f} {c['total_s']:9.3f}")
+    for label, part in (("  of which Ask", asks), ("  of which Tell (committed)", tells)):
+        x = summary(part)
+        print(f"{label:38s} {x['median_ms']:10.3f} {x['p99_ms']:10.3f} {x['mean_ms']:10.3f} {x['total_s']:9.3f}")
     for p, times in optuna_runs.items():
         o = summary(times)
         print(f"{f'optuna ask + tell ({p} param' + ('s' if p != 1 else '') + ')':38s} {o['median_ms']:10.3f} "

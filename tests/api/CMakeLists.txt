@@ -9,3 +9,4 @@ target_link_libraries(api_crash_recovery_test PRIVATE coevo_api coevo_client GTe
 add_dependencies(api_crash_recovery_test coevo)
 gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo" TIMEOUT 300)
+coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api)

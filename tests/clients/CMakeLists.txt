@@ -8,3 +8,10 @@ set_tests_properties(cli.coevo_command_line PROPERTIES TIMEOUT 300)
 add_test(NAME cli.viz_replay_report_in_browser
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz_test.sh $<TARGET_FILE:coevo> ${PROJECT_SOURCE_DIR}/clients/viz)
 set_tests_properties(cli.viz_replay_report_in_browser PROPERTIES TIMEOUT 180)
+
+# The Python client (clients/python) against a live `coevo serve`, with pytest.
+if(COEVO_GRPC_PYTHON_PLUGIN)
+  add_test(NAME python.client COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.client PROPERTIES TIMEOUT 300
+    ENVIRONMENT "COEVO_BIN=$<TARGET_FILE:coevo>;COEVO_PYTHON_STUBS=${PROJECT_BINARY_DIR}/python")
+endif()

@@ -1,0 +1,34 @@
+"""coevo_client: the Python client of the coevo ask/tell service.
+
+    from coevo_client import Client
+    with Client("127.0.0.1:50051") as c:
+        exp = c.create_experiment({"robot": "worm5", "generations": 3})
+        exp.run(on_progress=print)
+
+The generated protobuf modules (package coevo.v1) are imported from the directory named by the
+environment variable COEVO_PYTHON_STUBS, default <repo>/build/python (the build's
+`coevo_python_stubs` target writes them there).
+"""
+from . import pb
+from ._stubs import ENV_VAR as STUBS_ENV_VAR
+from ._stubs import stubs_dir
+from .client import Client, Experiment, Tasks, population_of, to_message
+from .errors import (CoevoError, DeadlineExceeded, FailedPrecondition, InvalidArgument, NotFound,
+                     ResourceExhausted, Unavailable)
+
+# The experiment states and populations, for comparisons: exp.state == coevo_client.COMPLETED.
+CREATED = pb.CREATED
+RUNNING = pb.RUNNING
+PAUSED = pb.PAUSED
+COMPLETED = pb.COMPLETED
+FAILED = pb.FAILED
+CANCELLED = pb.CANCELLED
+CONFIGURATION = pb.POPULATION_CONFIGURATION
+CONTROLLERS = pb.POPULATION_CONTROLLERS
+
+__all__ = [
+    "Client", "Experiment", "Tasks", "pb", "to_message", "population_of", "stubs_dir", "STUBS_ENV_VAR",
+    "CoevoError", "InvalidArgument", "NotFound", "FailedPrecondition", "ResourceExhausted", "Unavailable",
+    "DeadlineExceeded",
+    "CREATED", "RUNNING", "PAUSED", "COMPLETED", "FAILED", "CANCELLED", "CONFIGURATION", "CONTROLLERS",
+]
