@@ -31,6 +31,22 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnStudyInterrupt(int) { g_stop.store(true); }
 
+// Ctrl-C stops the study after the current batch; the handler is in place while this lives.
+class InterruptGuard {
+ public:
+  InterruptGuard() : previous_(std::signal(SIGINT, OnStudyInterrupt)) { g_stop.store(false); }
+  ~InterruptGuard() { std::signal(SIGINT, previous_); }
+
+ private:
+  void (*previous_)(int);
+};
+
+// The exit code of a study that stopped on `status`: interrupted runs are kept for next time.
+int StudyStopped(const absl::Status& status) {
+  const int code = ReportError(status);
+  return status.code() == absl::StatusCode::kCancelled ? kExitInterrupted : code;
+}
+
 // Quantile with linear interpolation between order statistics (R's type 7).
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -128,8 +144,7 @@ constexpr PaperFigure kPaper[] = {{"worm5", 20.96, 54.48},
 int RunPaper(const PaperFlags& flags) {
   if (flags.seeds < 1) return ReportError(absl::InvalidArgumentError("--seeds: must be at least 1"));
   if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
-  g_stop.store(false);
-  auto previous = std::signal(SIGINT, OnStudyInterrupt);
+  InterruptGuard interrupts;
   std::string table =
       "| robot | controllers (paper) | controllers, median [IQR] | coevolution (paper) | "
       "coevolution, median [IQR] | coevolution > controllers |\n|---|---:|---:|---:|---:|---|\n";
@@ -153,11 +168,7 @@ int RunPaper(const PaperFlags& flags) {
         if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
         physics = api::ResolveSpec(spec).physics();
         auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads);
-        if (!curve.ok()) {
-          std::signal(SIGINT, previous);
-          return curve.status().code() == absl::StatusCode::kCancelled ? (ReportError(curve.status()), kExitInterrupted)
-                                                                       : ReportError(curve.status());
-        }
+        if (!curve.ok()) return StudyStopped(curve.status());
         finals[mode].push_back(curve->summary.best_distance_cm());
         curves.push_back(curve->best_so_far);
       }
@@ -171,12 +182,8 @@ int RunPaper(const PaperFlags& flags) {
                     " | ", MedianIqr(finals["coevolution"]), " | ", e > c ? "yes" : "no", " |\n");
     PlotLabels labels;
     labels.title = absl::StrCat(robot, ": best distance so far");
-    if (auto s = PlotLines(lines, labels, absl::StrCat(flags.out, "/", robot, ".png")); !s.ok()) {
-      std::signal(SIGINT, previous);
-      return ReportError(s);
-    }
+    if (auto s = PlotLines(lines, labels, absl::StrCat(flags.out, "/", robot, ".png")); !s.ok()) return ReportError(s);
   }
-  std::signal(SIGINT, previous);
   const std::string doc = absl::StrCat(
       "# The paper's table, measured\n\nBest distance (cm) of the best individual at the end of each run, median ",
       "and interquartile range over seeds 1..", flags.seeds, "; ", flags.generations, " generations of ",
@@ -207,8 +214,7 @@ int RunCompare(const CompareFlags& flags) {
   if (flags.evaluations < 1) return ReportError(absl::InvalidArgumentError("--evaluations: must be at least 1"));
   if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
   const std::vector<std::string> algorithms = absl::StrSplit(flags.algorithms, ',', absl::SkipEmpty());
-  g_stop.store(false);
-  auto previous = std::signal(SIGINT, OnStudyInterrupt);
+  InterruptGuard interrupts;
   std::string table = absl::StrCat(
       "| algorithm | final best, median [IQR] (cm) | runs reaching ", flags.target,
       " cm | evaluations to reach it, median |\n|---|---:|---:|---:|\n");
@@ -237,11 +243,7 @@ int RunCompare(const CompareFlags& flags) {
       if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
       physics = api::ResolveSpec(spec).physics();
       auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads);
-      if (!curve.ok()) {
-        std::signal(SIGINT, previous);
-        return curve.status().code() == absl::StatusCode::kCancelled ? (ReportError(curve.status()), kExitInterrupted)
-                                                                     : ReportError(curve.status());
-      }
+      if (!curve.ok()) return StudyStopped(curve.status());
       finals.push_back(curve->summary.best_distance_cm());
       for (size_t g = 0; g < curve->best_so_far.size(); ++g) {
         if (curve->best_so_far[g] >= flags.target) {
@@ -258,7 +260,6 @@ int RunCompare(const CompareFlags& flags) {
                     " | ", to_target.empty() ? std::string("-") : absl::StrCat(Quantile(to_target, 0.5)), " |\n");
     lines.push_back(MedianSeries(algorithm, curves, x));
   }
-  std::signal(SIGINT, previous);
   PlotLabels labels;
   labels.title = absl::StrCat(flags.robot, ", controllers only: best distance so far (median of ", flags.seeds, ")");
   labels.x = "evaluations";

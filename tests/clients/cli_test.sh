@@ -122,5 +122,19 @@ check "plot draws a PNG of the best distance per generation" \
            [ \"\$(head -c 8 '$work/fitness.png' | od -An -tx1 | tr -d ' ')\" = 89504e470d0a1a0a ]"
 refuses "plotting a directory without results" "not a run directory with results" plot "$work"
 
+# coevo paper and coevo compare, at toy budgets.
+"$coevo" paper --seeds 2 --generations 2 --population 4 --steps 8 --robots worm5 --out "$work/paper" >/dev/null 2>&1
+check "paper writes the table beside the paper's figures, and a plot" \
+  bash -c "grep -qE '^\| worm5 \| 20.96 \| [0-9.]+ \[[0-9., ]+\] \| 54.48 \|' '$work/paper/paper.md' && [ -s '$work/paper/worm5.png' ] && \
+           [ \$(ls -d '$work/paper'/worm5-* | wc -l) -eq 4 ]"
+check "paper reuses completed runs" \
+  bash -c "'$coevo' paper --seeds 2 --generations 2 --population 4 --steps 8 --robots worm5 --out '$work/paper' 2>&1 >/dev/null | grep -c reusing | grep -qx 4"
+"$coevo" compare --algorithms ga,LN_COBYLA --evaluations 16 --population 4 --seeds 2 --steps 8 --target 0.5 \
+  --out "$work/compare" >/dev/null 2>&1
+check "compare writes final distances, evaluations to the target and convergence curves" \
+  bash -c "grep -qE '^\| ga \| [0-9.]+ \[' '$work/compare/compare.md' && grep -qE '^\| LN_COBYLA \| ' '$work/compare/compare.md' && \
+           [ -s '$work/compare/compare.png' ]"
+refuses "compare with an unknown algorithm" "nlopt.algorithm" compare --algorithms GN_NOPE --evaluations 4 --out "$work/cmp2"
+
 [ $failures -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
 echo "all CLI checks passed"
