@@ -28,11 +28,12 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
   const std::string tmp = tmpl;
   const std::string partial = png + ".tmp";
   std::ostringstream script;
-  script << "set terminal pngcairo size 900,560 font 'sans,11'\n"
+  // noenhanced: names such as GN_CRS2_LM are text, not subscripts.
+  script << "set terminal pngcairo size 900,560 font 'sans,11' noenhanced\n"
          << "set output " << Quote(partial) << "\n"
          << "set title " << Quote(labels.title) << "\n"
          << "set xlabel " << Quote(labels.x) << "\nset ylabel " << Quote(labels.y) << "\n"
-         << "set grid\nset key left top\nset yrange [0:*]\nplot ";
+         << "set grid\nset key left top reverse Left\nset yrange [0:*]\nplot ";
   absl::Status status;
   for (size_t i = 0; i < series.size() && status.ok(); ++i) {
     const std::string data = absl::StrCat(tmp, "/series", i, ".dat");
@@ -41,7 +42,9 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
       absl::StrAppend(&text, series[i].x[k], " ", series[i].y[k], "\n");
     }
     status = io::WriteFileAtomically(data, text);
-    script << (i ? ", " : "") << Quote(data) << " using 1:2 with lines linewidth 2 title " << Quote(series[i].label);
+    // gnuplot cycles 8 colours: later series get a dash pattern of their own.
+    script << (i ? ", " : "") << Quote(data) << " using 1:2 with lines linewidth 2 linecolor " << (i % 8 + 1)
+           << " dashtype " << (i / 8 + 1) << " title " << Quote(series[i].label);
   }
   script << "\n";
   const std::string script_path = tmp + "/plot.gp";
