@@ -15,7 +15,7 @@ void LeasePool::Remove(std::uint64_t id) {
   if (it->second.client.empty()) {
     free_.erase(id);
   } else {
-    held_[it->second.client].erase(id);
+    Release(it->second.client, id);
   }
   entries_.erase(it);
 }
@@ -34,18 +34,25 @@ bool LeasePool::ReclaimExpired(Clock::time_point now) {
     auto it = entries_.find(id);
     // Skip deadlines that a renewal or a tell made stale.
     if (it == entries_.end() || it->second.client.empty() || it->second.expiry != expiry) continue;
-    held_[it->second.client].erase(id);
+    Release(it->second.client, id);
     it->second.client.clear();
     free_.insert(id);
   }
   return !free_.empty();
 }
 
+void LeasePool::Release(const std::string& client, std::uint64_t id) {
+  auto it = held_.find(client);
+  if (it == held_.end()) return;
+  it->second.erase(id);
+  if (it->second.empty()) held_.erase(it);  // one-off keys do not pile up
+}
+
 void LeasePool::Take(std::uint64_t id, Entry& entry, const std::string& client, Clock::time_point expiry) {
   if (entry.client.empty()) {
     free_.erase(id);
   } else if (entry.client != client) {
-    held_[entry.client].erase(id);
+    Release(entry.client, id);
   }
   entry.client = client;
   entry.expiry = expiry;

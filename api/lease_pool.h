@@ -43,6 +43,7 @@ class LeasePool {
     Clock::time_point expiry;
   };
   void Take(std::uint64_t id, Entry& entry, const std::string& client, Clock::time_point expiry);
+  void Release(const std::string& client, std::uint64_t id);
 
   std::map<std::uint64_t, Entry> entries_;
   std::set<std::uint64_t> free_;

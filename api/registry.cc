@@ -75,6 +75,7 @@ struct Registry::Live {
   std::set<std::uint64_t> lost;  // tickets of a failed commit whose callers have not yet heard
   absl::Status failure;
   bool committing = false;
+  bool stale = false;  // a failed commit could not be undone yet: refuse everything until it is
   bool deleted = false;
   bool driving = false;
   std::thread driver;
@@ -153,7 +154,10 @@ absl::StatusOr<std::shared_ptr<Registry::Live>> Registry::Load(StoredExperiment 
     }
   }
   e->stored = std::move(stored);
-  if (e->stored.state == v1::CANCELLED) e->run->Cancel();
+  if (Terminal(e->stored.state)) {
+    if (e->run->running()) e->run->Cancel();  // CANCELLED or FAILED: nothing more is handed out
+    return e;
+  }
   for (const auto& c : e->run->PendingPairs()) e->pool.Add(c);
   PullLocked(*e);
   return e;
@@ -198,10 +202,9 @@ std::uint64_t Registry::EnqueueLocked(Live& e, std::vector<StoredTell> records, 
 
 absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket) {
   for (;;) {
-    if (auto it = e.lost.find(ticket); it != e.lost.end()) {
-      e.lost.erase(it);
-      return e.failure;
-    }
+    // Several callers may wait on one ticket (a duplicate waits on the first tell's): a lost
+    // ticket stays lost for all of them.
+    if (e.lost.count(ticket)) return e.failure;
     if (ticket <= e.durable) return absl::OkStatus();
     if (e.committing || e.queue.empty()) {
       e.committed.wait(lock);
@@ -232,7 +235,7 @@ absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>&
       for (const auto& p : batch) e.lost.insert(p.ticket);
       for (const auto& p : e.queue) e.lost.insert(p.ticket);
       e.queue.clear();
-      if (!e.deleted) ReloadLocked(e);
+      if (!e.deleted) (void)ReloadLocked(e);
     }
     e.committed.notify_all();
   }
@@ -242,21 +245,33 @@ absl::Status Registry::CommitStateLocked(Live& e, std::unique_lock<std::mutex>& 
   return AwaitDurableLocked(e, lock, EnqueueLocked(e, {}, std::nullopt));
 }
 
-void Registry::ReloadLocked(Live& e) {
+bool Registry::ReloadLocked(Live& e) {
+  e.stale = true;  // until the store has been read back
   auto all = store_->LoadAll();
-  if (!all.ok()) return;
+  if (!all.ok()) return false;
   for (auto& stored : *all) {
     if (stored.id != e.stored.id) continue;
     auto fresh = Load(std::move(stored));
-    if (!fresh.ok()) return;
+    if (!fresh.ok()) return false;
     Live& f = **fresh;
     e.stored = f.stored;
     e.run = std::move(f.run);
     e.pool = std::move(f.pool);
     e.told = std::move(f.told);
     e.seq = f.seq;
-    return;
+    e.stale = false;
+    return true;
   }
+  return false;
+}
+
+absl::Status Registry::FreshLocked(Live& e) {
+  if (e.deleted) return absl::NotFoundError(absl::StrCat("experiment_id: experiment ", e.stored.id, " was deleted"));
+  if (e.stale && !ReloadLocked(e)) {
+    return absl::UnavailableError(
+        absl::StrCat("experiment ", e.stored.id, ": the store cannot be read back after a failed commit"));
+  }
+  return absl::OkStatus();
 }
 
 absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) {
@@ -270,18 +285,30 @@ absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) 
       std::lock_guard<std::mutex> el(e->mu);
       active += !Terminal(e->stored.state);
     }
-    if (active >= options_.max_experiments) {
-      return absl::ResourceExhaustedError(absl::StrCat("experiments: ", active,
+    if (active + creating_ >= options_.max_experiments) {
+      return absl::ResourceExhaustedError(absl::StrCat("experiments: ", active + creating_,
                                                        " are created or running, the limit of this server"));
     }
+    ++creating_;  // a slot held until the experiment is in experiments_
   }
+  auto release = [this] {
+    std::lock_guard<std::mutex> lock(mutex_);
+    --creating_;
+  };
   StoredExperiment stored;
   stored.spec = prepared->spec;
   stored.state = v1::CREATED;
-  if (auto s = store_->Create(&stored); !s.ok()) return s;
+  if (auto s = store_->Create(&stored); !s.ok()) {
+    release();
+    return s;
+  }
   auto live = Load(std::move(stored));
-  if (!live.ok()) return live.status();
+  if (!live.ok()) {
+    release();
+    return live.status();
+  }
   std::lock_guard<std::mutex> lock(mutex_);
+  --creating_;
   experiments_[(*live)->stored.id] = *live;
   std::lock_guard<std::mutex> el((*live)->mu);
   return SnapshotLocked(**live, false);
@@ -291,6 +318,7 @@ absl::StatusOr<v1::Experiment> Registry::Get(const std::string& id, bool include
   auto e = Find(id);
   if (!e.ok()) return e.status();
   std::lock_guard<std::mutex> lock((*e)->mu);
+  if (auto s = FreshLocked(**e); !s.ok()) return s;
   return SnapshotLocked(**e, include_history);
 }
 
@@ -300,12 +328,14 @@ std::vector<v1::Experiment> Registry::List() {
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& [id, e] : experiments_) all.push_back(e);
   }
-  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a->stored.created < b->stored.created; });
-  std::vector<v1::Experiment> out;
+  std::vector<std::pair<std::int64_t, v1::Experiment>> snapshots;
   for (auto& e : all) {
     std::lock_guard<std::mutex> lock(e->mu);
-    out.push_back(SnapshotLocked(*e, false));
+    snapshots.emplace_back(e->stored.created, SnapshotLocked(*e, false));
   }
+  std::sort(snapshots.begin(), snapshots.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<v1::Experiment> out;
+  for (auto& [created, snapshot] : snapshots) out.push_back(std::move(snapshot));
   return out;
 }
 
@@ -314,6 +344,7 @@ absl::StatusOr<v1::Experiment> Registry::Cancel(const std::string& id) {
   if (!found.ok()) return found.status();
   Live& e = **found;
   std::unique_lock<std::mutex> lock(e.mu);
+  if (auto s = FreshLocked(e); !s.ok()) return s;
   if (Terminal(e.stored.state)) {
     if (e.stored.state == v1::CANCELLED) return SnapshotLocked(e, false);  // idempotent
     return absl::FailedPreconditionError(
@@ -332,19 +363,22 @@ absl::Status Registry::Delete(const std::string& id) {
   auto found = Find(id);
   if (!found.ok()) return found.status();
   std::shared_ptr<Live> e = *found;
+  std::thread driver;
   {
     std::lock_guard<std::mutex> lock(e->mu);
+    if (e->deleted) return absl::NotFoundError(absl::StrCat("experiment_id: no experiment '", id, "'"));
     if (auto s = store_->Delete(id); !s.ok()) return s;
     e->deleted = true;
     e->run->Cancel();
     e->pool.Clear();
     e->changed.notify_all();
+    driver.swap(e->driver);
   }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     experiments_.erase(id);
   }
-  if (e->driver.joinable() && e->driver.get_id() != std::this_thread::get_id()) e->driver.join();
+  if (driver.joinable()) driver.join();
   return absl::OkStatus();
 }
 
@@ -363,20 +397,26 @@ absl::StatusOr<v1::AskResponse> Registry::Ask(const std::string& id, v1::Populat
   if (!found.ok()) return found.status();
   Live& e = **found;
   std::unique_lock<std::mutex> lock(e.mu);
+  if (auto s = FreshLocked(e); !s.ok()) return s;
   if (population == v1::POPULATION_CONFIGURATION && e.prepared.spec.mode() == v1::MODE_CONTROLLERS) {
     return absl::FailedPreconditionError(
         "population: a controllers-mode experiment has no configuration population");
   }
+  v1::AskResponse response;
+  if (Terminal(e.stored.state)) {  // nothing more to hand out
+    response.set_state(e.stored.state);
+    return response;
+  }
   if (e.stored.state == v1::CREATED) {
     e.stored.state = v1::RUNNING;
     if (auto s = CommitStateLocked(e, lock); !s.ok()) return s;
+    if (auto s = FreshLocked(e); !s.ok()) return s;
   }
   const auto now = Clock::now();
   if (!e.pool.ReclaimExpired(now)) PullLocked(e);
   const auto lease = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.lease_s));
   // Anonymous callers each get a key of their own, so that they never share pending pairs.
   const std::string key = client_key.empty() ? absl::StrCat("\x02anonymous-", ++anonymous_) : client_key;
-  v1::AskResponse response;
   for (const auto& c : e.pool.Lease(key, count, now, lease, [&](const opt::PairCandidate& c) {
          return population == v1::POPULATION_UNSPECIFIED || c.population == population;
        })) {
@@ -395,6 +435,7 @@ absl::StatusOr<v1::TellResponse> Registry::Tell(const std::string& id, const std
   if (!found.ok()) return found.status();
   Live& e = **found;
   std::unique_lock<std::mutex> lock(e.mu);
+  if (auto s = FreshLocked(e); !s.ok()) return s;
   return TellLocked(e, lock, results);
 }
 
@@ -425,18 +466,19 @@ absl::StatusOr<v1::TellResponse> Registry::TellLocked(Live& e, std::unique_lock<
       continue;
     }
     if (auto seen = in_batch.find(r.id()); seen != in_batch.end()) {
-      if (seen->second->failed() != r.failed() || seen->second->distance_cm() != r.distance_cm()) {
+      const double earlier = seen->second->failed() ? 0.0 : seen->second->distance_cm();
+      if (seen->second->failed() != r.failed() || earlier != value) {
         return absl::FailedPreconditionError(
             absl::StrCat("results[", i, "]: pair ", r.id(), " appears twice with different values"));
       }
       ++duplicates;
       continue;
     }
+    if (Terminal(e.stored.state)) {
+      return absl::FailedPreconditionError(absl::StrCat("experiment_id: experiment ", e.stored.id, " is ",
+                                                        StateName(e.stored.state)));
+    }
     if (!e.pool.Contains(r.id())) {
-      if (Terminal(e.stored.state)) {
-        return absl::FailedPreconditionError(absl::StrCat("experiment_id: experiment ", e.stored.id, " is ",
-                                                          StateName(e.stored.state)));
-      }
       return absl::NotFoundError(absl::StrCat("results[", i, "].id: no pending pair ", r.id(), " in experiment ",
                                               e.stored.id));
     }
@@ -558,6 +600,7 @@ absl::StatusOr<v1::GetBestResponse> Registry::GetBest(const std::string& id) {
   auto found = Find(id);
   if (!found.ok()) return found.status();
   std::lock_guard<std::mutex> lock((*found)->mu);
+  if (auto s = FreshLocked(**found); !s.ok()) return s;
   v1::GetBestResponse response;
   if (const auto& best = (*found)->run->best_pair()) {
     auto* b = response.mutable_best();
@@ -579,11 +622,24 @@ absl::Status Registry::StartRun(const std::string& id) {
   e->stored.server_driven = true;
   if (e->stored.state == v1::CREATED) e->stored.state = v1::RUNNING;
   if (auto s = CommitStateLocked(*e, lock); !s.ok()) return s;
-  if (e->driving || Terminal(e->stored.state)) return absl::OkStatus();  // decided while committing
+  // The lock was released while committing: the experiment may have been deleted, or a driver
+  // started, meanwhile.
+  if (auto s = FreshLocked(*e); !s.ok()) return s;
+  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
+  if (e->driving || Terminal(e->stored.state)) return absl::OkStatus();
   e->driving = true;
   if (e->driver.joinable()) e->driver.join();
   e->driver = std::thread(&Registry::Drive, this, e);
   return absl::OkStatus();
+}
+
+void Registry::FailLocked(Live& e, std::unique_lock<std::mutex>& lock, const std::string& message) {
+  e.stored.state = v1::FAILED;
+  e.stored.status_message = message;
+  e.run->Cancel();
+  e.pool.Clear();
+  e.changed.notify_all();
+  (void)CommitStateLocked(e, lock);
 }
 
 // A server-driven run, on a thread of its own: take every free pair, simulate, tell.
@@ -593,7 +649,12 @@ void Registry::Drive(std::shared_ptr<Live> e) {
     eval::BulletEvaluator* evaluator = nullptr;
     {
       std::unique_lock<std::mutex> lock(e->mu);
-      if (shutting_down_.load() || e->deleted || Terminal(e->stored.state) || !e->run->running()) break;
+      if (shutting_down_.load() || e->deleted) break;
+      if (!FreshLocked(*e).ok()) {  // the store is failing: try again shortly
+        e->changed.wait_for(lock, std::chrono::milliseconds(200));
+        continue;
+      }
+      if (Terminal(e->stored.state) || !e->run->running()) break;
       const auto now = Clock::now();
       if (!e->pool.ReclaimExpired(now)) PullLocked(*e);
       const auto lease = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.lease_s));
@@ -605,26 +666,28 @@ void Registry::Drive(std::shared_ptr<Live> e) {
       }
       auto made = EvaluatorLocked(*e);
       if (!made.ok()) {
-        e->stored.state = v1::FAILED;
-        e->stored.status_message = std::string(made.status().message());
-        (void)CommitStateLocked(*e, lock);
-        e->changed.notify_all();
+        FailLocked(*e, lock, std::string(made.status().message()));
         break;
       }
       evaluator = *made;
     }
     std::vector<v1::EvaluationPair> pairs;
     for (const auto& c : batch) pairs.push_back(c.pair);
-    auto evaluations = evaluator->Evaluate(pairs);
+    absl::StatusOr<std::vector<v1::Evaluation>> evaluations;
+    try {
+      evaluations = evaluator->Evaluate(pairs);
+    } catch (const std::exception& ex) {
+      evaluations = absl::InternalError(absl::StrCat("the evaluator threw: ", ex.what()));
+    } catch (...) {
+      evaluations = absl::InternalError("the evaluator threw");
+    }
     std::unique_lock<std::mutex> lock(e->mu);
+    if (shutting_down_.load() || e->deleted) break;
     if (!evaluations.ok()) {
-      e->stored.state = v1::FAILED;
-      e->stored.status_message = std::string(evaluations.status().message());
-      (void)CommitStateLocked(*e, lock);
-      e->changed.notify_all();
+      FailLocked(*e, lock, std::string(evaluations.status().message()));
       break;
     }
-    if (shutting_down_.load() || e->deleted) break;
+    if (e->stale || Terminal(e->stored.state)) continue;  // reloaded or ended meanwhile
     std::vector<opt::PairResult> fresh;
     for (size_t i = 0; i < batch.size(); ++i) {
       // A client may have told some of these meanwhile.
@@ -669,10 +732,13 @@ absl::Status Registry::Watch(const std::string& id, const std::function<bool(con
     bool done = false;
     {
       std::unique_lock<std::mutex> lock(e->mu);
-      const auto& history = e->run->history();
-      if (sent == history.size() && !Terminal(e->stored.state) && !e->deleted && !shutting_down_.load()) {
+      if (sent == e->run->history().size() && !Terminal(e->stored.state) && !e->deleted &&
+          !shutting_down_.load()) {
         e->changed.wait_for(lock, std::chrono::milliseconds(200));
       }
+      // Read the history only now: a reload during the wait may have replaced (and shortened) it.
+      const auto& history = e->run->history();
+      sent = std::min(sent, history.size());
       for (; sent < history.size(); ++sent) {
         v1::Progress p;
         *p.mutable_row() = opt::ToProto(history[sent]);

@@ -95,9 +95,14 @@ class Registry {
   std::uint64_t EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint);
   absl::Status AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket);
   absl::Status CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock);
-  // After a failed commit: back to what the store holds.
-  void ReloadLocked(Live& e);
+  // After a failed commit: back to what the store holds. False (and the experiment stale) if the
+  // store cannot be read.
+  bool ReloadLocked(Live& e);
+  // OK unless the experiment was deleted or is stale and still cannot be reloaded.
+  absl::Status FreshLocked(Live& e);
   void Drive(std::shared_ptr<Live> e);
+  // The optimizers cannot go on: FAILED, nothing more handed out or accepted.
+  void FailLocked(Live& e, std::unique_lock<std::mutex>& lock, const std::string& message);
   absl::StatusOr<eval::BulletEvaluator*> EvaluatorLocked(Live& e);
 
   ExperimentStore* store_;
@@ -107,6 +112,7 @@ class Registry {
   std::map<std::string, std::shared_ptr<Live>> experiments_;
   std::atomic<bool> shutting_down_{false};
   std::atomic<std::uint64_t> anonymous_{0};
+  int creating_ = 0;  // Creates between their limit check and their insert (guarded by mutex_)
 };
 
 }  // namespace coevo::api

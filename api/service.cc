@@ -1,6 +1,8 @@
 #include "api/service.h"
 
+#include <algorithm>
 #include <exception>
+#include <limits>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -25,6 +27,11 @@ grpc::Status Reply(absl::StatusOr<T> result, Out* out) {
   if (!result.ok()) return ToGrpc(result.status());
   *out = *std::move(result);
   return grpc::Status::OK;
+}
+
+// A count beyond int stays beyond every limit instead of wrapping negative.
+int ClampedCount(std::uint32_t count) {
+  return static_cast<int>(std::min<std::uint32_t>(count, std::numeric_limits<int>::max()));
 }
 
 }  // namespace
@@ -68,7 +75,7 @@ grpc::Status CoevoService::Ask(grpc::ServerContext*, const v1::AskRequest* reque
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "population: Ask needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS (or use AskPairs)");
     }
-    return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
+    return Reply(registry_->Ask(request->experiment_id(), request->population(), ClampedCount(request->count()),
                                 request->client_key()),
                  response);
   });
@@ -77,7 +84,7 @@ grpc::Status CoevoService::Ask(grpc::ServerContext*, const v1::AskRequest* reque
 grpc::Status CoevoService::AskPairs(grpc::ServerContext*, const v1::AskRequest* request, v1::AskResponse* response) {
   return Guarded([&] {
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
-                                static_cast<int>(request->count()), request->client_key()),
+                                ClampedCount(request->count()), request->client_key()),
                  response);
   });
 }

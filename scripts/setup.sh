@@ -12,7 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev
   python3 gnuplot-nox
   python3-grpcio python3-protobuf python3-pytest python3-optuna
-  chromium nodejs
+  chromium nodejs ca-certificates
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -10,3 +10,4 @@ add_dependencies(api_crash_recovery_test coevo)
 gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo" TIMEOUT 300)
 coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api)
+coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api)
