@@ -297,23 +297,15 @@ absl::Status Coevolution::ValidateTell(absl::Span<const PairResult> results) con
     return absl::FailedPreconditionError(absl::StrCat(
         "the run has stopped (", StopReasonName(stop_reason_), "); it takes no more results"));
   }
-  std::vector<bool> seen(tasks_.size(), false);
+  std::vector<std::uint64_t> ids;
+  for (const PairResult& r : results) ids.push_back(r.id);
+  if (auto s = CheckTellIds(ids, first_id_, tasks_.size(), "pair", [&](std::size_t t) { return tasks_[t].asked; },
+                            [&](std::size_t t) { return tasks_[t].told; });
+      !s.ok()) {
+    return s;
+  }
   for (std::size_t i = 0; i < results.size(); ++i) {
     const PairResult& r = results[i];
-    const std::string where = absl::StrCat("results[", i, "].id: pair ", r.id);
-    if (r.id < first_id_) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(where, " is not pending: its generation is over, its result was told"));
-    }
-    const std::uint64_t t = r.id - first_id_;
-    if (t >= tasks_.size() || !tasks_[t].asked) {
-      return absl::InvalidArgumentError(absl::StrCat(where, " is unknown: never handed out"));
-    }
-    if (tasks_[t].told) return absl::InvalidArgumentError(absl::StrCat(where, " was already told"));
-    if (seen[t]) {
-      return absl::InvalidArgumentError(absl::StrCat(where, " is repeated in this batch"));
-    }
-    seen[t] = true;
     if (!r.evaluation.failed() && !std::isfinite(r.evaluation.distance_cm())) {
       return absl::InvalidArgumentError(absl::StrCat(
           "results[", i, "].evaluation.distance_cm: ", r.evaluation.distance_cm(),

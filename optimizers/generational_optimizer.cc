@@ -82,25 +82,15 @@ absl::Status GenerationalOptimizer::ValidateTell(absl::Span<const Result> result
                                                       StopReasonName(stop_reason_),
                                                       "); it takes no more results"));
   }
-  std::vector<bool> seen(slots_.size(), false);
+  std::vector<std::uint64_t> ids;
+  for (const Result& r : results) ids.push_back(r.id);
+  if (auto s = CheckTellIds(ids, first_id_, slots_.size(), "candidate", [&](std::size_t j) { return slots_[j].asked; },
+                            [&](std::size_t j) { return slots_[j].told; });
+      !s.ok()) {
+    return s;
+  }
   for (std::size_t i = 0; i < results.size(); ++i) {
     const Result& r = results[i];
-    const std::string where = absl::StrCat("results[", i, "].id: candidate ", r.id);
-    if (r.id < first_id_) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(where, " is not pending: its generation is over, its result was told"));
-    }
-    const std::uint64_t j = r.id - first_id_;
-    if (j >= slots_.size() || !slots_[j].asked) {
-      return absl::InvalidArgumentError(absl::StrCat(where, " is unknown: never handed out"));
-    }
-    if (slots_[j].told) {
-      return absl::InvalidArgumentError(absl::StrCat(where, " was already told"));
-    }
-    if (seen[j]) {
-      return absl::InvalidArgumentError(absl::StrCat(where, " is repeated in this batch"));
-    }
-    seen[j] = true;
     if (!r.failed && !std::isfinite(r.fitness)) {
       return absl::InvalidArgumentError(
           absl::StrCat("results[", i, "].fitness: ", r.fitness,

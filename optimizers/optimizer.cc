@@ -112,4 +112,25 @@ std::string PopulationName(v1::Population population) {
   return absl::AsciiStrToLower(name);
 }
 
+absl::Status CheckTellIds(const std::vector<std::uint64_t>& ids, std::uint64_t first_id, std::size_t slots,
+                          const char* noun, const std::function<bool(std::size_t)>& asked,
+                          const std::function<bool(std::size_t)>& told) {
+  std::vector<bool> seen(slots, false);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::string where = absl::StrCat("results[", i, "].id: ", noun, " ", ids[i]);
+    if (ids[i] < first_id) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, " is not pending: its generation is over, its result was told"));
+    }
+    const std::uint64_t j = ids[i] - first_id;
+    if (j >= slots || !asked(j)) {
+      return absl::InvalidArgumentError(absl::StrCat(where, " is unknown: never handed out"));
+    }
+    if (told(j)) return absl::InvalidArgumentError(absl::StrCat(where, " was already told"));
+    if (seen[j]) return absl::InvalidArgumentError(absl::StrCat(where, " is repeated in this batch"));
+    seen[j] = true;
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace coevo::opt

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -112,6 +113,13 @@ class Optimizer {
   // (INVALID_ARGUMENT) or one that does not replay (FAILED_PRECONDITION).
   virtual absl::Status RestoreState(const v1::OptimizerState& state) = 0;
 };
+
+// Checks the ids of a tell batch against the current generation, whose slot j has id
+// first_id + j: each must have been handed out (asked(j)), not told yet (told(j)), and appear
+// once. Messages name "results[i].id: <noun> <id>". Shared by every optimizer's Tell.
+absl::Status CheckTellIds(const std::vector<std::uint64_t>& ids, std::uint64_t first_id, std::size_t slots,
+                          const char* noun, const std::function<bool(std::size_t)>& asked,
+                          const std::function<bool(std::size_t)>& told);
 
 // Fills `stats` (population, generation and evaluations already set) from the fitness of the
 // individuals that have a result; `best_so_far`/`has_best_so_far` carry the running best.
