@@ -64,7 +64,21 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
   return store;
 }
 
-SqliteStore::~SqliteStore() { sqlite3_close(db_); }
+SqliteStore::~SqliteStore() {
+  for (sqlite3_stmt* st : {insert_tell_, update_row_, update_row_checkpoint_}) sqlite3_finalize(st);
+  sqlite3_close(db_);
+}
+
+absl::StatusOr<sqlite3_stmt*> SqliteStore::Cached(sqlite3_stmt** slot, const char* sql) {
+  if (*slot == nullptr &&
+      sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, slot, nullptr) != SQLITE_OK) {
+    *slot = nullptr;
+    return Error(db_, "prepare");
+  }
+  sqlite3_reset(*slot);
+  sqlite3_clear_bindings(*slot);
+  return *slot;
+}
 
 absl::Status SqliteStore::Exec(const char* sql) {
   char* message = nullptr;
@@ -105,7 +119,12 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
     (void)Exec("ROLLBACK");
     return s;
   }
-  return Exec("COMMIT");
+  if (auto s = Exec("COMMIT"); !s.ok()) {
+    (void)Exec("ROLLBACK");
+    return s;
+  }
+  rows_[e->id] = Row{e->state, e->status_message, e->server_driven};
+  return absl::OkStatus();
 }
 
 absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
@@ -135,6 +154,8 @@ absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
     out.push_back(std::move(e));
   }
   if (rc != SQLITE_DONE) return Error(db_, "load experiments");
+  rows_.clear();
+  for (const auto& e : out) rows_[e.id] = Row{e.state, e.status_message, e.server_driven};
   return out;
 }
 
@@ -161,41 +182,51 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
                                  const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
                                  const std::string& status_message, bool server_driven) {
   std::lock_guard<std::mutex> lock(mutex_);
+  auto known = rows_.find(id);
+  if (known == rows_.end()) return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
+  const Row row{state, status_message, server_driven};
+  const bool update_row = checkpoint.has_value() || !(known->second == row);
+  if (tells.empty() && !update_row) return absl::OkStatus();  // nothing changes
   if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
   auto fail = [&](const std::string& what) {
     absl::Status s = Error(db_, what);
     (void)Exec("ROLLBACK");
     return s;
   };
-  {
-    Statement st(db_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
+  if (!tells.empty()) {
+    auto st = Cached(&insert_tell_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
     if (!st.ok()) return fail("prepare");
+    std::string blob;
     for (const auto& t : tells) {
-      sqlite3_reset(st.get());
-      st.Text(1, id);
-      st.Int(2, t.seq);
-      st.Int(3, static_cast<std::int64_t>(t.pair_id));
-      st.Blob(4, t.evaluation.SerializeAsString());
-      if (st.Step() != SQLITE_DONE) return fail("record tell");
+      sqlite3_reset(*st);
+      sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
+      sqlite3_bind_int64(*st, 2, t.seq);
+      sqlite3_bind_int64(*st, 3, static_cast<std::int64_t>(t.pair_id));
+      t.evaluation.SerializeToString(&blob);
+      sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+      if (sqlite3_step(*st) != SQLITE_DONE) return fail("record tell");
     }
   }
-  {
-    Statement st(db_,
-                 checkpoint ? "UPDATE experiments SET state = ?, status_message = ?, server_driven = ?, "
-                              "checkpoint = ?, checkpoint_seq = ? WHERE id = ?"
-                            : "UPDATE experiments SET state = ?, status_message = ?, server_driven = ? WHERE id = ?");
+  if (update_row) {
+    auto st = checkpoint ? Cached(&update_row_checkpoint_,
+                                  "UPDATE experiments SET state = ?, status_message = ?, server_driven = ?, "
+                                  "checkpoint = ?, checkpoint_seq = ? WHERE id = ?")
+                         : Cached(&update_row_,
+                                  "UPDATE experiments SET state = ?, status_message = ?, server_driven = ? WHERE id = ?");
     if (!st.ok()) return fail("prepare");
-    st.Int(1, state);
-    st.Text(2, status_message);
-    st.Int(3, server_driven);
+    sqlite3_bind_int64(*st, 1, state);
+    sqlite3_bind_text(*st, 2, status_message.data(), static_cast<int>(status_message.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(*st, 3, server_driven);
+    std::string blob;
     if (checkpoint) {
-      st.Blob(4, checkpoint->state.SerializeAsString());
-      st.Int(5, checkpoint->after_seq);
-      st.Text(6, id);
+      checkpoint->state.SerializeToString(&blob);
+      sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+      sqlite3_bind_int64(*st, 5, checkpoint->after_seq);
+      sqlite3_bind_text(*st, 6, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
     } else {
-      st.Text(4, id);
+      sqlite3_bind_text(*st, 4, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
     }
-    if (st.Step() != SQLITE_DONE) return fail("update experiment");
+    if (sqlite3_step(*st) != SQLITE_DONE) return fail("update experiment");
     if (sqlite3_changes(db_) != 1) {
       (void)Exec("ROLLBACK");
       return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
@@ -205,6 +236,7 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
     (void)Exec("ROLLBACK");
     return s;
   }
+  known->second = row;
   return absl::OkStatus();
 }
 
@@ -214,6 +246,7 @@ absl::Status SqliteStore::Delete(const std::string& id) {
   if (!st.ok()) return Error(db_, "prepare");
   st.Text(1, id);
   if (st.Step() != SQLITE_DONE) return Error(db_, "delete experiment");
+  rows_.erase(id);
   return absl::OkStatus();
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -19,6 +20,7 @@
 #include "coevo/v1/sim.pb.h"
 
 struct sqlite3;
+struct sqlite3_stmt;
 
 namespace coevo::api {
 
@@ -74,10 +76,28 @@ class SqliteStore : public ExperimentStore {
   absl::Status Delete(const std::string& id) override;
 
  private:
+  // The experiment row's mutable columns as last committed: a commit that changes none of them
+  // and brings no checkpoint leaves the row alone (rewriting it would put its spec and checkpoint
+  // blobs in the WAL again at every tell).
+  struct Row {
+    v1::ExperimentState state;
+    std::string status_message;
+    bool server_driven;
+    bool operator==(const Row& o) const {
+      return state == o.state && status_message == o.status_message && server_driven == o.server_driven;
+    }
+  };
+
   explicit SqliteStore(sqlite3* db) : db_(db) {}
   absl::Status Exec(const char* sql);
+  // A statement prepared once and kept for the life of the connection (reset before each use).
+  absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql);
   std::mutex mutex_;  // one connection, used by one thread at a time
   sqlite3* db_;
+  std::map<std::string, Row> rows_;  // guarded by mutex_
+  sqlite3_stmt* insert_tell_ = nullptr;
+  sqlite3_stmt* update_row_ = nullptr;
+  sqlite3_stmt* update_row_checkpoint_ = nullptr;
 };
 
 }  // namespace coevo::api

@@ -2,7 +2,12 @@
 // concurrent clients, with SQLite durability (WAL, synchronous=FULL); and the overhead of
 // driving an experiment over gRPC (Run) against running it in process (RunLocally).
 //
-// Usage: coevo_bench_service [--iterations N] [--overhead-generations G]
+// Usage: coevo_bench_service [--iterations N] [--clients LIST] [--overhead-generations G]
+//   --iterations N: round trips of the single client (8 clients do N/4 each, 64 do N/20)
+//   --clients LIST: comma-separated client counts (default 1,8,64)
+//   --think-ms T: each client pauses T ms between Ask and Tell (default 0: a closed loop); the
+//                 pause is not counted in the latencies
+//   --overhead-generations G: generations of the gRPC-against-in-process run (0: skip it)
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,7 +42,9 @@ std::string TempDb() {
   return std::string(tmpl) + "/coevo.db";
 }
 
-void Latency(int clients, int iterations) {
+// `think_ms`: each client pauses this long between its Ask and its Tell, as a client that
+// evaluates its pair itself does; 0 is a closed loop that saturates the machine.
+void Latency(int clients, int iterations, double think_ms) {
   api::ServeOptions options;
   options.listen = "127.0.0.1:0";
   options.db = TempDb();
@@ -53,7 +60,8 @@ void Latency(int clients, int iterations) {
   spec.set_generations(100);
   auto e = admin.CreateExperiment(spec);
   if (!e.ok()) std::exit(1);
-  std::vector<std::vector<double>> per_client(clients);
+  // Per client: Ask, Tell and the round trip, in ms.
+  std::vector<std::vector<double>> per_client(clients), asks(clients), tells(clients);
   std::atomic<int> errors{0};
   const auto start = Clock::now();
   std::vector<std::thread> threads;
@@ -68,20 +76,32 @@ void Latency(int clients, int iterations) {
           ++errors;
           continue;
         }
+        const auto asked = Clock::now();
+        if (think_ms > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(think_ms));
+        const auto t1 = Clock::now();
         v1::PairFitness r;
         r.set_id((*tasks)[0].id());
         r.set_distance_cm(1.0);
         if (!c.Tell(e->id(), {r}).ok()) ++errors;
-        per_client[k].push_back(Ms(Clock::now() - t0));
+        const auto t2 = Clock::now();
+        asks[k].push_back(Ms(asked - t0));
+        tells[k].push_back(Ms(t2 - t1));
+        per_client[k].push_back(Ms(asked - t0) + Ms(t2 - t1));
       }
     });
   }
   for (auto& t : threads) t.join();
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  std::vector<double> all;
-  for (auto& v : per_client) all.insert(all.end(), v.begin(), v.end());
-  std::printf("| %d | %zu | %.3f | %.3f | %.0f | %d |\n", clients, all.size(), Quantile(all, 0.5), Quantile(all, 0.99),
-              all.size() / wall, errors.load());
+  auto flatten = [](const std::vector<std::vector<double>>& per) {
+    std::vector<double> all;
+    for (auto& v : per) all.insert(all.end(), v.begin(), v.end());
+    return all;
+  };
+  const auto all = flatten(per_client), ask = flatten(asks), tell = flatten(tells);
+  std::printf("| %d | %g | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f | %d |\n", clients, think_ms,
+              all.size(),
+              Quantile(all, 0.5), Quantile(all, 0.99), Quantile(ask, 0.5), Quantile(ask, 0.99), Quantile(tell, 0.5),
+              Quantile(tell, 0.99), all.size() / wall, errors.load());
   std::fflush(stdout);
 }
 
@@ -121,15 +141,42 @@ void Overhead(int generations) {
 int main(int argc, char** argv) {
   int iterations = 200;
   int generations = 10;
+  std::vector<int> client_counts = {1, 8, 64};
+  double think_ms = 0;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = std::atoi(argv[++i]);
-    if (!std::strcmp(argv[i], "--overhead-generations") && i + 1 < argc) generations = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) {
+      iterations = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--overhead-generations") && i + 1 < argc) {
+      generations = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--think-ms") && i + 1 < argc) {
+      think_ms = std::atof(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--clients") && i + 1 < argc) {
+      client_counts.clear();
+      for (const char* p = argv[++i]; *p;) {
+        char* end = nullptr;
+        const long n = std::strtol(p, &end, 10);
+        if (end == p || n < 1) {
+          std::fprintf(stderr, "--clients: expected comma-separated positive counts, got '%s'\n", argv[i]);
+          return 2;
+        }
+        client_counts.push_back(static_cast<int>(n));
+        p = *end == ',' ? end + 1 : end;
+      }
+    } else {
+      std::fprintf(stderr, "usage: coevo_bench_service [--iterations N] [--clients 1,8,64] [--think-ms T] "
+                           "[--overhead-generations G]\n");
+      return 2;
+    }
   }
-  std::printf("Ask(1) + Tell(1) round trips on loopback, SQLite WAL synchronous=FULL.\n\n");
-  std::printf("| clients | round trips | median ms | p99 ms | round trips/s | errors |\n|---:|---:|---:|---:|---:|---:|\n");
-  Latency(1, iterations);
-  Latency(8, std::max(1, iterations / 4));
-  Latency(64, std::max(1, iterations / 20));
-  Overhead(generations);
+  std::printf("Ask(1) + Tell(1) round trips on loopback, SQLite WAL synchronous=FULL; latencies exclude the "
+              "think time.\n\n");
+  std::printf("| clients | think ms | round trips | Ask+Tell median ms | Ask+Tell p99 ms | Ask median ms | Ask p99 ms | "
+              "Tell median ms | Tell p99 ms | round trips/s | errors |\n"
+              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (int clients : client_counts) {
+    Latency(clients, std::max(1, clients >= 64 ? iterations / 20 : clients >= 8 ? iterations / 4 : iterations),
+            think_ms);
+  }
+  if (generations > 0) Overhead(generations);
   return 0;
 }

@@ -148,6 +148,8 @@ void Coevolution::StartGeneration(int generation) {
   generation_ = generation;
   first_evaluation_ = evaluations_;
   tasks_.clear();
+  ask_from_ = 0;
+  pull_needed_[kConfiguration] = pull_needed_[kControllers] = true;
   const int c = collaborators_per_individual();
   for (int p : {kControllers, kConfiguration}) {  // controllers' pairs first
     members_[p].clear();
@@ -181,7 +183,8 @@ void Coevolution::PullMembers() {
   for (int p : {kConfiguration, kControllers}) {
     if (!present(p)) continue;
     Optimizer& optimizer = *optimizers_[p];
-    if (!optimizer.running() || optimizer.generation() != generation_) continue;
+    if (!pull_needed_[p] || !optimizer.running() || optimizer.generation() != generation_) continue;
+    pull_needed_[p] = false;
     for (Candidate& candidate : optimizer.Ask(std::numeric_limits<int>::max())) {
       members_[p][candidate.index].candidate = std::move(candidate);
     }
@@ -269,7 +272,9 @@ std::vector<PairCandidate> Coevolution::AskPairs(int max_count) {
     askable = static_cast<int>(std::clamp<std::int64_t>(
         options_.budget.max_evaluations - first_evaluation_, 0, total));
   }
-  for (int t = 0; t < askable && static_cast<int>(out.size()) < max_count && running(); ++t) {
+  while (ask_from_ < tasks_.size() && (tasks_[ask_from_].asked || tasks_[ask_from_].skipped)) ++ask_from_;
+  for (int t = static_cast<int>(ask_from_); t < askable && static_cast<int>(out.size()) < max_count && running();
+       ++t) {
     Task& task = tasks_[t];
     if (task.asked || task.skipped) continue;
     if (!Resolve(task)) continue;
@@ -317,6 +322,7 @@ absl::Status Coevolution::ValidateTell(absl::Span<const PairResult> results) con
 
 absl::Status Coevolution::TellPairs(absl::Span<const PairResult> results) {
   if (absl::Status status = ValidateTell(results); !status.ok()) return status;
+  settled_ = false;
   for (const PairResult& r : results) {
     Task& task = tasks_[r.id - first_id_];
     task.told = true;
@@ -383,6 +389,7 @@ void Coevolution::TellSequentialMembers() {
       member.told = true;
     }
     if (results.empty()) continue;
+    pull_needed_[p] = true;
     if (absl::Status status = optimizer.Tell(results); !status.ok()) {
       Stop(v1::STOP_REASON_ERROR, absl::StrCat(PopulationName(PopulationOf(p)),
                                                " optimizer refused a result: ", status.message()));
@@ -404,6 +411,8 @@ void Coevolution::MarkSkipped() {
 }
 
 void Coevolution::Progress() {
+  if (settled_) return;
+  settled_ = true;  // this call handles every change up to now, and the ones it makes itself
   while (running()) {
     PullMembers();
     TellSequentialMembers();
@@ -441,6 +450,7 @@ void Coevolution::FinishGeneration() {
       results.push_back(Result{member.candidate->id, credit.value_or(0.0), !credit.has_value()});
       member.told = true;
     }
+    pull_needed_[p] = true;
     if (absl::Status status = optimizer.Tell(results); !status.ok()) {
       Stop(v1::STOP_REASON_ERROR, absl::StrCat(PopulationName(PopulationOf(p)),
                                                " optimizer refused a result: ", status.message()));
@@ -683,6 +693,9 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
   evaluations_ = static_cast<std::int64_t>(state.evaluations());
   first_evaluation_ = static_cast<std::int64_t>(state.first_evaluation());
   ever_asked_ = state.ever_asked();
+  settled_ = false;
+  ask_from_ = 0;
+  pull_needed_[kConfiguration] = pull_needed_[kControllers] = true;
   for (int p : {kConfiguration, kControllers}) {
     const auto& members =
         p == kConfiguration ? state.configuration_members() : state.controller_members();

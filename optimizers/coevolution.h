@@ -208,6 +208,12 @@ class Coevolution {
   std::int64_t evaluations_ = 0;
   std::int64_t first_evaluation_ = 0;
   bool ever_asked_ = false;
+  // Progress has seen every change since the last tell or restore (asks change nothing it reads).
+  bool settled_ = false;
+  // An optimizer may have new candidates: it started a generation, was told or was restored.
+  bool pull_needed_[2] = {true, true};
+  // Every task before this one is asked or skipped (both are final within a generation).
+  std::size_t ask_from_ = 0;
   std::vector<Member> members_[2];
   std::vector<Task> tasks_;
   std::optional<v1::Genome> previous_best_[2];

@@ -28,11 +28,12 @@ void AddFrame(const SimWorld& world, int step, double time_s, const Eigen::Vecto
 }  // namespace
 
 v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, ControlPolicy& policy,
-                       const v1::SimulationParams& params, v1::Trajectory* trajectory) {
+                       const v1::SimulationParams& params, v1::Trajectory* trajectory,
+                       const BuildOptions& build) {
   v1::Evaluation eval;
   *eval.mutable_params() = params;
   eval.set_module_count(robot.module_count());
-  auto world = SimWorld::Build(robot, pose, params);
+  auto world = SimWorld::Build(robot, pose, params, build);
 
   const int settle_steps = static_cast<int>(std::lround(params.settle_time_s() / params.timestep_s()));
   const int substeps = SubstepsPerControlStep(params);

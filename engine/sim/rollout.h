@@ -7,6 +7,7 @@
 #include "coevo/v1/sim.pb.h"
 #include "model/controller.h"
 #include "model/robot.h"
+#include "sim/world.h"
 
 namespace coevo::sim {
 
@@ -41,8 +42,10 @@ class NeuralPolicy : public ControlPolicy {
 
 // `params` must be resolved and valid. Fills distance_cm, peak_contact_impulse, simulated_s,
 // failed, failure_reason, module_count and params of the evaluation; if `trajectory` is not
-// null, also a frame per control step (frame 0 is the settled start).
+// null, also a frame per control step (frame 0 is the settled start). `build` changes how the
+// world computes, never its results.
 v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, ControlPolicy& policy,
-                       const v1::SimulationParams& params, v1::Trajectory* trajectory = nullptr);
+                       const v1::SimulationParams& params, v1::Trajectory* trajectory = nullptr,
+                       const BuildOptions& build = {});
 
 }  // namespace coevo::sim

@@ -1,5 +1,7 @@
 #include "sim/world.h"
 
+#include <BulletCollision/NarrowPhaseCollision/btGjkPairDetector.h>
+#include <BulletCollision/NarrowPhaseCollision/btVoronoiSimplexSolver.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -58,6 +60,130 @@ class NeighbourFilter : public btOverlapFilterCallback {
   std::vector<char> blocked_;
 };
 
+// Bullet's narrowphase runs GJK for every pair whose axis-aligned boxes overlap, and the boxes of
+// rotated halves overlap far more often than the halves come near each other: in spider17 about
+// 80 such pairs a step, of which about 11 touch. This dispatcher skips the narrowphase of a pair
+// that provably has no contact point to add or keep, and empties its manifold, which is what the
+// full test concludes:
+//  - bounding spheres: two halves farther apart than twice a half's reach (a half whose centroid
+//    is higher than its reach, for the ground);
+//  - coherence: two halves whose distance GJK measured at D, and whose points have moved by less
+//    than the slack D - 2 * threshold since (a bound from the centroids' displacement and the
+//    rotations' chords), are still apart; a pair found near is measured again 8 steps later.
+// A pair seen for the first time always takes the full test, so that its algorithm and manifold
+// are created in the same order as without the shortcuts: results are bit-identical to Bullet's
+// own narrowphase (sim_world_test checks it); only the work differs.
+class HalfDispatcher : public btCollisionDispatcher {
+ public:
+  // radius_cm: a half's bounding radius about its centroid (the body origin), margin included;
+  // threshold_cm: the contact breaking threshold of two halves.
+  // bodies: the number of half bodies (user index 2 of each); coherence is kept for up to
+  // kMaxCoherentBodies of them, a table over all pairs.
+  HalfDispatcher(btCollisionConfiguration* configuration, int bodies, double radius_cm, double threshold_cm,
+                 bool shortcuts)
+      : btCollisionDispatcher(configuration),
+        radius_(radius_cm),
+        threshold_(threshold_cm),
+        reach_(btScalar(radius_cm + threshold_cm + 1e-3)) {
+    if (!shortcuts) return;
+    setNearCallback(&HalfDispatcher::NearCallback);
+    if (bodies <= kMaxCoherentBodies) coherence_.resize(std::size_t(bodies) * (bodies - 1) / 2);
+  }
+
+  void NextStep() { ++step_; }
+
+ private:
+  // What GJK last said about a pair of bodies.
+  struct Coherence {
+    std::int64_t recheck_step = -1;  // near: take the full test until this step
+    double slack = -1;               // apart: by this much more than needed, at these poses
+    btVector3 origin_a, origin_b;
+    btQuaternion rotation_a, rotation_b;
+  };
+
+  static void Empty(btBroadphasePair& pair) {
+    btManifoldArray manifolds;
+    pair.m_algorithm->getAllContactManifolds(manifolds);
+    for (int i = 0; i < manifolds.size(); ++i) manifolds[i]->clearManifold();
+  }
+
+  // An upper bound on how far any point of a body moved between two poses.
+  double Moved(const btVector3& origin0, const btQuaternion& rotation0, const btTransform& now) const {
+    const btQuaternion r = rotation0.inverse() * now.getRotation();
+    const double chord = 2.0 * std::sqrt(double(r.x()) * r.x() + double(r.y()) * r.y() + double(r.z()) * r.z());
+    return double((now.getOrigin() - origin0).length()) + chord * radius_;
+  }
+
+  // The distance between two halves' surfaces (margins included), or -1 if they touch or overlap.
+  static double Distance(const btCollisionObject* a, const btCollisionObject* b) {
+    struct Closest : btDiscreteCollisionDetectorInterface::Result {
+      double distance = -1;
+      void setShapeIdentifiersA(int, int) override {}
+      void setShapeIdentifiersB(int, int) override {}
+      void addContactPoint(const btVector3&, const btVector3&, btScalar depth) override { distance = depth; }
+    } closest;
+    btVoronoiSimplexSolver simplex;
+    btGjkPairDetector gjk(static_cast<const btConvexShape*>(a->getCollisionShape()),
+                          static_cast<const btConvexShape*>(b->getCollisionShape()), &simplex, nullptr);
+    btGjkPairDetector::ClosestPointInput input;
+    input.m_transformA = a->getWorldTransform();
+    input.m_transformB = b->getWorldTransform();
+    gjk.getClosestPoints(input, closest, nullptr);
+    return closest.distance > 0 ? closest.distance : -1;
+  }
+
+  // True if the pair's full test would find no contact point.
+  bool Apart(const btCollisionObject* a, const btCollisionObject* b) {
+    const bool a_ground = a->getUserIndex() < 0, b_ground = b->getUserIndex() < 0;
+    if (a_ground && b_ground) return false;
+    if (a_ground || b_ground) return (a_ground ? b : a)->getWorldTransform().getOrigin().z() > reach_;
+    const btTransform& ta = a->getWorldTransform();
+    const btTransform& tb = b->getWorldTransform();
+    if ((ta.getOrigin() - tb.getOrigin()).length2() > 4 * reach_ * reach_) return true;
+    if (coherence_.empty()) return false;
+    if (a->getUserIndex2() < b->getUserIndex2()) std::swap(a, b);
+    const std::size_t i = a->getUserIndex2(), j = b->getUserIndex2();  // i > j
+    Coherence& c = coherence_[i * (i - 1) / 2 + j];
+    if (c.slack > 0 &&
+        Moved(c.origin_a, c.rotation_a, a->getWorldTransform()) +
+                Moved(c.origin_b, c.rotation_b, b->getWorldTransform()) < c.slack) {
+      return true;
+    }
+    if (step_ < c.recheck_step) return false;
+    const double d = Distance(a, b);
+    // Points that survive a manifold refresh are within sqrt(2) thresholds: keep two, plus the
+    // tolerance of GJK's single-precision result.
+    const double slack = d - 2 * threshold_ - 1e-3 - 1e-3 * d;
+    if (slack <= 0) {
+      c.slack = -1;
+      c.recheck_step = step_ + 8;
+      return false;
+    }
+    c.slack = slack;
+    c.origin_a = a->getWorldTransform().getOrigin();
+    c.origin_b = b->getWorldTransform().getOrigin();
+    c.rotation_a = a->getWorldTransform().getRotation();
+    c.rotation_b = b->getWorldTransform().getRotation();
+    return true;
+  }
+
+  static void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher, const btDispatcherInfo& info) {
+    auto& self = static_cast<HalfDispatcher&>(dispatcher);
+    if (pair.m_algorithm != nullptr &&
+        self.Apart(static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject),
+                   static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject))) {
+      return Empty(pair);
+    }
+    btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
+  }
+
+  double radius_, threshold_;
+  btScalar reach_;
+  std::int64_t step_ = 0;
+  static constexpr int kMaxCoherentBodies = 256;
+  std::vector<Coherence> coherence_;  // pair (i, j), i > j, at i * (i - 1) / 2 + j
+};
+
 struct Joint {
   btHingeConstraint* hinge;
   int module_a, connector_a;  // connector_a 0: internal joint of module_a
@@ -73,7 +199,7 @@ struct SimWorld::Impl {
   v1::SimulationParams params;
   model::Robot robot;
   std::unique_ptr<btDefaultCollisionConfiguration> configuration;
-  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<HalfDispatcher> dispatcher;
   std::unique_ptr<btBroadphaseInterface> broadphase;
   std::unique_ptr<NeighbourFilter> filter;
   std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
@@ -81,7 +207,6 @@ struct SimWorld::Impl {
   std::unique_ptr<btCollisionShape> ground_shape;
   std::unique_ptr<btRigidBody> ground;
   std::unique_ptr<btConvexHullShape> half_shape[2];
-  std::vector<std::unique_ptr<btDefaultMotionState>> motion_states;
   std::vector<std::unique_ptr<btRigidBody>> bodies;
   std::vector<std::unique_ptr<btHingeConstraint>> hinges;
   std::vector<Joint> joints;
@@ -108,12 +233,32 @@ SimWorld::SimWorld(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SimWorld::~SimWorld() = default;
 
 std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model::Pose& pose,
-                                          const v1::SimulationParams& params) {
+                                          const v1::SimulationParams& params, const BuildOptions& options) {
   auto w = std::make_unique<Impl>();
   w->params = params;
   w->robot = robot;
   w->configuration = std::make_unique<btDefaultCollisionConfiguration>();
-  w->dispatcher = std::make_unique<btCollisionDispatcher>(w->configuration.get());
+  // Each half is its convex polyhedron, shrunk by the collision margin that Bullet adds back
+  // around it, in a body frame at the half's centroid.
+  const double margin = params.collision_margin_cm();
+  const double shrink = 1.0 - margin / model::kHalfExtentCm;
+  double radius = 0;  // of the shrunk polyhedron about its centroid (the halves are mirror images)
+  for (Half h : {Half::kA, Half::kB}) {
+    auto shape = std::make_unique<btConvexHullShape>();
+    for (const auto& v : model::HalfVertices(h)) {
+      const Eigen::Vector3d p = v * shrink - model::HalfCentroid(h);
+      shape->addPoint(ToBt(p), false);
+      radius = std::max(radius, p.norm());
+    }
+    shape->recalcLocalAabb();
+    shape->setMargin(btScalar(margin));
+    w->half_shape[static_cast<int>(h)] = std::move(shape);
+  }
+  // The contact breaking threshold that Bullet derives for the shape.
+  const double threshold = w->half_shape[0]->getContactBreakingThreshold(gContactBreakingThreshold);
+  w->dispatcher =
+      std::make_unique<HalfDispatcher>(w->configuration.get(), 2 * robot.module_count(), radius + margin, threshold,
+                                       options.narrowphase_shortcuts);
   w->broadphase = std::make_unique<btDbvtBroadphase>();
   w->filter = std::make_unique<NeighbourFilter>(robot, params.self_collision());
   w->broadphase->getOverlappingPairCache()->setOverlapFilterCallback(w->filter.get());
@@ -133,20 +278,6 @@ std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model
   w->ground->setRestitution(btScalar(params.restitution()));
   w->world->addRigidBody(w->ground.get());
 
-  // Each half is its convex polyhedron, shrunk by the collision margin that Bullet adds back
-  // around it, in a body frame at the half's centroid.
-  const double margin = params.collision_margin_cm();
-  const double shrink = 1.0 - margin / model::kHalfExtentCm;
-  for (Half h : {Half::kA, Half::kB}) {
-    auto shape = std::make_unique<btConvexHullShape>();
-    for (const auto& v : model::HalfVertices(h)) {
-      shape->addPoint(ToBt(v * shrink - model::HalfCentroid(h)), false);
-    }
-    shape->recalcLocalAabb();
-    shape->setMargin(btScalar(margin));
-    w->half_shape[static_cast<int>(h)] = std::move(shape);
-  }
-
   const double half_mass = params.module_mass_kg() / 2;
   btVector3 inertia[2];
   for (int h = 0; h < 2; ++h) w->half_shape[h]->calculateLocalInertia(btScalar(half_mass), inertia[h]);
@@ -158,18 +289,20 @@ std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model
     frame.pretranslate(lift);
     frame.translate(model::HalfCentroid(h));
     body_frames.push_back(ToBt(frame));
-    auto state = std::make_unique<btDefaultMotionState>(body_frames.back());
-    btRigidBody::btRigidBodyConstructionInfo ci(btScalar(half_mass), state.get(),
+    // No motion state: poses are read from the bodies, and Bullet then skips copying every pose
+    // into one after each step.
+    btRigidBody::btRigidBodyConstructionInfo ci(btScalar(half_mass), nullptr,
                                                 w->half_shape[static_cast<int>(h)].get(), inertia[i % 2]);
+    ci.m_startWorldTransform = body_frames.back();
     ci.m_friction = btScalar(params.friction());
     ci.m_restitution = btScalar(params.restitution());
     ci.m_linearDamping = btScalar(params.linear_damping());
     ci.m_angularDamping = btScalar(params.angular_damping());
     auto body = std::make_unique<btRigidBody>(ci);
     body->setUserIndex(i / 2);
+    body->setUserIndex2(i);
     body->setActivationState(DISABLE_DEACTIVATION);
     w->world->addRigidBody(body.get());
-    w->motion_states.push_back(std::move(state));
     w->bodies.push_back(std::move(body));
   }
 
@@ -236,6 +369,7 @@ void SimWorld::Step() {
   const btScalar dt = btScalar(w.params.timestep_s());
   // maxSubSteps = 0: exactly one step of dt, no interpolation, no accumulated remainder.
   w.world->stepSimulation(dt, 0, dt);
+  w.dispatcher->NextStep();
   btDispatcher* dispatcher = w.world->getDispatcher();
   for (int i = 0, count = dispatcher->getNumManifolds(); i < count; ++i) {
     const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(i);

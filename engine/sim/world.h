@@ -14,11 +14,18 @@
 
 namespace coevo::sim {
 
+// How the world computes, never what: every choice here gives bit-identical results.
+struct BuildOptions {
+  // Skip Bullet's narrowphase for pairs that provably have no contact (see HalfDispatcher in
+  // world.cc); off only to check that this changes nothing.
+  bool narrowphase_shortcuts = true;
+};
+
 class SimWorld {
  public:
   // `params` must be resolved and valid; `pose` is ComputePose(robot).
   static std::unique_ptr<SimWorld> Build(const model::Robot& robot, const model::Pose& pose,
-                                         const v1::SimulationParams& params);
+                                         const v1::SimulationParams& params, const BuildOptions& options = {});
   ~SimWorld();
   SimWorld(const SimWorld&) = delete;
   SimWorld& operator=(const SimWorld&) = delete;

@@ -33,6 +33,14 @@ class WavePolicy : public ControlPolicy {
   }
 };
 
+// Every connector in turn, swinging wide: legs sweep past each other and the body.
+class FlailPolicy : public ControlPolicy {
+ public:
+  model::ControllerDecision Decide(const ModuleInput& in) override {
+    return {(in.step + in.module_id) % 7, 120.0 * std::sin(2 * kPi * in.step / 7.0 + in.module_id)};
+  }
+};
+
 struct Setup {
   model::Robot robot;
   model::Pose pose;
@@ -140,6 +148,32 @@ TEST(Rollout, SameInputsGiveIdenticalBits) {
   const auto second = Rollout(s.robot, s.pose, b, params);
   EXPECT_EQ(first.SerializeAsString(), second.SerializeAsString());
 }
+
+// The narrowphase shortcuts (bounding spheres, coherence) skip only pairs that cannot touch:
+// every pose of every body at every control step is the same bit for bit without them.
+class NarrowphaseShortcuts : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(NarrowphaseShortcuts, ChangeNoBitOfTheTrajectory) {
+  auto s = Load(GetParam());
+  const auto params = ResolveParams({});
+  FlailPolicy a, b;
+  v1::Trajectory with, without;
+  BuildOptions full;
+  full.narrowphase_shortcuts = false;
+  const auto fast = Rollout(s.robot, s.pose, a, params, &with, {});
+  const auto slow = Rollout(s.robot, s.pose, b, params, &without, full);
+  EXPECT_FALSE(fast.failed()) << fast.failure_reason();
+  EXPECT_GT(std::abs(fast.distance_cm()) + fast.peak_contact_impulse(), 0.0);  // something happened
+  EXPECT_TRUE(fast.SerializeAsString() == slow.SerializeAsString())
+      << "distance " << fast.distance_cm() << " with the shortcuts, " << slow.distance_cm() << " without";
+  ASSERT_EQ(with.frames_size(), without.frames_size());
+  for (int f = 0; f < with.frames_size(); ++f) {
+    ASSERT_TRUE(with.frames(f).SerializeAsString() == without.frames(f).SerializeAsString())
+        << "the bodies' poses differ from control step " << f;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, NarrowphaseShortcuts, ::testing::Values("quadruped16", "spider17", "linear7"));
 
 }  // namespace
 }  // namespace coevo::sim
