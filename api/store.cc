@@ -56,7 +56,7 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
       "CREATE TABLE IF NOT EXISTS tells ("
       "  experiment_id TEXT NOT NULL REFERENCES experiments(id) ON DELETE CASCADE,"
       "  seq INTEGER NOT NULL, pair_id INTEGER NOT NULL, evaluation BLOB NOT NULL,"
-      "  PRIMARY KEY (experiment_id, seq), UNIQUE (experiment_id, pair_id))",
+      "  PRIMARY KEY (experiment_id, seq), UNIQUE (experiment_id, pair_id)) WITHOUT ROWID",
   };
   for (const char* sql : schema) {
     if (auto s = store->Exec(sql); !s.ok()) return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));

@@ -8,6 +8,7 @@
 //   --think-ms T: each client pauses T ms between Ask and Tell (default 0: a closed loop); the
 //                 pause is not counted in the latencies
 //   --overhead-generations G: generations of the gRPC-against-in-process run (0: skip it)
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -105,6 +106,55 @@ void Latency(int clients, int iterations, double think_ms) {
   std::fflush(stdout);
 }
 
+// The floors under Ask + Tell on this machine: a gRPC round trip that touches no disk
+// (GetExperiment) with 1 and with `clients` clients, and a 4 KiB write + fdatasync next to the
+// database (what a durable commit cannot go below).
+void Floors(int clients, int iterations) {
+  api::ServeOptions options;
+  options.listen = "127.0.0.1:0";
+  options.db = TempDb();
+  auto server = api::Server::Start(options);
+  if (!server.ok()) std::exit(1);
+  const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
+  client::Client admin(target);
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  auto e = admin.CreateExperiment(spec);
+  if (!e.ok()) std::exit(1);
+  for (int n : {1, clients}) {
+    std::vector<std::vector<double>> per(n);
+    std::vector<std::thread> threads;
+    for (int k = 0; k < n; ++k) {
+      threads.emplace_back([&, k] {
+        client::Client c(target);
+        for (int i = 0; i < iterations; ++i) {
+          const auto t0 = Clock::now();
+          if (c.GetExperiment(e->id()).ok()) per[k].push_back(Ms(Clock::now() - t0));
+        }
+      });
+    }
+    for (auto& t : threads) t.join();
+    std::vector<double> all;
+    for (auto& v : per) all.insert(all.end(), v.begin(), v.end());
+    std::printf("GetExperiment round trip (no disk), %d client%s: median %.3f ms, p99 %.3f ms\n", n, n > 1 ? "s" : "",
+                Quantile(all, 0.5), Quantile(all, 0.99));
+  }
+  const std::string path = options.db + ".fsync-probe";
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  if (fd < 0) std::exit(1);
+  std::vector<double> syncs;
+  char page[4096] = {};
+  for (int i = 0; i < iterations; ++i) {
+    const auto t0 = Clock::now();
+    if (::pwrite(fd, page, sizeof page, 0) != static_cast<ssize_t>(sizeof page) || ::fdatasync(fd) != 0) std::exit(1);
+    syncs.push_back(Ms(Clock::now() - t0));
+  }
+  ::close(fd);
+  ::unlink(path.c_str());
+  std::printf("4 KiB write + fdatasync next to the database: median %.3f ms, p99 %.3f ms\n\n", Quantile(syncs, 0.5),
+              Quantile(syncs, 0.99));
+}
+
 void Overhead(int generations) {
   v1::ExperimentSpec spec;
   spec.set_robot("worm5");
@@ -170,6 +220,7 @@ int main(int argc, char** argv) {
   }
   std::printf("Ask(1) + Tell(1) round trips on loopback, SQLite WAL synchronous=FULL; latencies exclude the "
               "think time.\n\n");
+  Floors(8, std::max(1, iterations / 4));
   std::printf("| clients | think ms | round trips | Ask+Tell median ms | Ask+Tell p99 ms | Ask median ms | Ask p99 ms | "
               "Tell median ms | Tell p99 ms | round trips/s | errors |\n"
               "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
