@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <utility>
 #include <string>
 #include <thread>
 #include <vector>
@@ -42,9 +44,7 @@ std::vector<v1::EvaluationPair> Pairs(const model::Robot& robot, int count) {
   return pairs;
 }
 
-// Median wall time of evaluating `pairs` with `threads` threads.
-double TimeBatch(const model::Robot& robot, const std::vector<v1::EvaluationPair>& pairs, int threads,
-                 int repetitions) {
+std::unique_ptr<eval::BulletEvaluator> MakeEvaluator(const model::Robot& robot, int threads) {
   eval::EvaluatorOptions options;
   options.max_threads = threads;
   auto evaluator = eval::BulletEvaluator::Create(robot, {}, options);
@@ -52,14 +52,28 @@ double TimeBatch(const model::Robot& robot, const std::vector<v1::EvaluationPair
     std::fprintf(stderr, "%s\n", std::string(evaluator.status().message()).c_str());
     std::exit(1);
   }
-  std::vector<double> times;
+  return *std::move(evaluator);
+}
+
+double TimeOnce(eval::BulletEvaluator& evaluator, const std::vector<v1::EvaluationPair>& pairs) {
+  const auto start = Clock::now();
+  auto results = evaluator.Evaluate(pairs);
+  const double s = Seconds(start);
+  if (!results.ok()) std::exit(1);
+  return s;
+}
+
+// Median wall times of evaluating `pairs` with 1 thread and with `threads` threads. The two
+// alternate, repetition by repetition, so that a slow spell of a shared machine weighs on both.
+std::pair<double, double> TimeBatches(const model::Robot& robot, const std::vector<v1::EvaluationPair>& pairs,
+                                      int threads, int repetitions) {
+  auto serial = MakeEvaluator(robot, 1), parallel = MakeEvaluator(robot, threads);
+  std::vector<double> serial_s, parallel_s;
   for (int r = 0; r < repetitions; ++r) {
-    const auto start = Clock::now();
-    auto results = (*evaluator)->Evaluate(pairs);
-    times.push_back(Seconds(start));
-    if (!results.ok()) std::exit(1);
+    serial_s.push_back(TimeOnce(*serial, pairs));
+    parallel_s.push_back(TimeOnce(*parallel, pairs));
   }
-  return Median(times);
+  return {Median(serial_s), Median(parallel_s)};
 }
 
 // Median time of building and destroying one world, over many.
@@ -109,8 +123,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     const auto pairs = Pairs(*robot, pairs_per_thread * threads);
-    const double serial = TimeBatch(*robot, pairs, 1, repetitions);
-    const double parallel = TimeBatch(*robot, pairs, threads, repetitions);
+    const auto [serial, parallel] = TimeBatches(*robot, pairs, threads, repetitions);
     const double per_eval = serial / pairs.size();
     const double build = TimeBuild(*robot, repetitions);
     const int bodies = 2 * robot->module_count();

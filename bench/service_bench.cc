@@ -57,7 +57,15 @@ void Latency(int clients, int iterations, double think_ms) {
   v1::ExperimentSpec spec;
   spec.set_robot("worm5");
   spec.set_mode(v1::MODE_CONTROLLERS);
-  spec.mutable_controller_ga()->set_population_size(5000);
+  // One generation holds every round trip: an Ask never waits at a generation boundary for the
+  // other clients' last tells (it would get no pair, which this loop counts as an error).
+  const int population = std::max(1, clients * iterations);
+  if (population > options.server.limits.max_population) {
+    std::fprintf(stderr, "--iterations: %d clients x %d round trips is more than a population of %d\n", clients,
+                 iterations, options.server.limits.max_population);
+    std::exit(2);
+  }
+  spec.mutable_controller_ga()->set_population_size(population);
   spec.set_generations(100);
   auto e = admin.CreateExperiment(spec);
   if (!e.ok()) std::exit(1);

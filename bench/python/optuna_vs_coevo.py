@@ -6,7 +6,7 @@ Optuna: optuna.storages.RDBStorage on sqlite:///<dir>/optuna.db; per trial study
 trial's parameters suggested (--params of them), study.tell() with a trivial objective.
 coevo: a `coevo serve` with its SQLite store in the same <dir> (WAL, synchronous=FULL: a tell is
 acknowledged once committed); an experiment in controllers mode whose population is the number of
-trials (or --population, then several generations); per trial ask one candidate, tell a fake
+trials (or --population, then several generations); per trial ask one candidate, tell a trivial
 fitness computed from its weights at once. No simulation on either side: this is the service
 round trip with durability.
 

@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include "absl/strings/str_cat.h"
@@ -70,16 +71,21 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
   std::vector<v1::Evaluation> results(pairs.size());
   std::vector<absl::Status> errors(pairs.size());
   auto work = [&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 1), [&](const auto& range) {
-      for (size_t i = range.begin(); i != range.end(); ++i) {
-        auto eval = EvaluatePair(base_, pairs[i], params_, options_.reconfiguration);
-        if (eval.ok()) {
-          results[i] = *std::move(eval);
-        } else {
-          errors[i] = eval.status();
-        }
-      }
-    });
+    // One task per pair (simple_partitioner, grain 1): pairs cost from milliseconds to a second,
+    // and a thread must never sit idle at the end of a batch while another runs a chunk of them.
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, pairs.size(), 1),
+        [&](const auto& range) {
+          for (size_t i = range.begin(); i != range.end(); ++i) {
+            auto eval = EvaluatePair(base_, pairs[i], params_, options_.reconfiguration);
+            if (eval.ok()) {
+              results[i] = *std::move(eval);
+            } else {
+              errors[i] = eval.status();
+            }
+          }
+        },
+        tbb::simple_partitioner());
   };
   if (options_.max_threads > 0) {
     tbb::task_arena arena(options_.max_threads);
