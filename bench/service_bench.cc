@@ -8,6 +8,7 @@
 //   --think-ms T: each client pauses T ms between Ask and Tell (default 0: a closed loop); the
 //                 pause is not counted in the latencies
 //   --overhead-generations G: generations of the gRPC-against-in-process run (0: skip it)
+//   --overhead-repetitions R: runs of each, alternating (default 3)
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -28,6 +29,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace coevo;
+
+[[noreturn]] void Die(const char* what, const absl::Status& status) {
+  std::fprintf(stderr, "%s: %s\n", what, std::string(status.message()).c_str());
+  std::exit(1);
+}
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
@@ -51,7 +57,7 @@ void Latency(int clients, int iterations, double think_ms) {
   options.db = TempDb();
   options.server.max_experiments = 4;
   auto server = api::Server::Start(options);
-  if (!server.ok()) std::exit(1);
+  if (!server.ok()) Die("server", server.status());
   const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
   client::Client admin(target);
   v1::ExperimentSpec spec;
@@ -59,7 +65,7 @@ void Latency(int clients, int iterations, double think_ms) {
   spec.set_mode(v1::MODE_CONTROLLERS);
   // One generation holds every round trip: an Ask never waits at a generation boundary for the
   // other clients' last tells (it would get no pair, which this loop counts as an error).
-  const int population = std::max(1, clients * iterations);
+  const int population = std::max(2, clients * iterations);
   if (population > options.server.limits.max_population) {
     std::fprintf(stderr, "--iterations: %d clients x %d round trips is more than a population of %d\n", clients,
                  iterations, options.server.limits.max_population);
@@ -68,7 +74,7 @@ void Latency(int clients, int iterations, double think_ms) {
   spec.mutable_controller_ga()->set_population_size(population);
   spec.set_generations(100);
   auto e = admin.CreateExperiment(spec);
-  if (!e.ok()) std::exit(1);
+  if (!e.ok()) Die("CreateExperiment", e.status());
   // Per client: Ask, Tell and the round trip, in ms.
   std::vector<std::vector<double>> per_client(clients), asks(clients), tells(clients);
   std::atomic<int> errors{0};
@@ -122,13 +128,13 @@ void Floors(int clients, int iterations) {
   options.listen = "127.0.0.1:0";
   options.db = TempDb();
   auto server = api::Server::Start(options);
-  if (!server.ok()) std::exit(1);
+  if (!server.ok()) Die("server", server.status());
   const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
   client::Client admin(target);
   v1::ExperimentSpec spec;
   spec.set_robot("worm5");
   auto e = admin.CreateExperiment(spec);
-  if (!e.ok()) std::exit(1);
+  if (!e.ok()) Die("CreateExperiment", e.status());
   for (int n : {1, clients}) {
     std::vector<std::vector<double>> per(n);
     std::vector<std::thread> threads;
@@ -149,12 +155,14 @@ void Floors(int clients, int iterations) {
   }
   const std::string path = options.db + ".fsync-probe";
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  if (fd < 0) std::exit(1);
+  if (fd < 0) Die("open", absl::UnavailableError(path));
   std::vector<double> syncs;
   char page[4096] = {};
   for (int i = 0; i < iterations; ++i) {
     const auto t0 = Clock::now();
-    if (::pwrite(fd, page, sizeof page, 0) != static_cast<ssize_t>(sizeof page) || ::fdatasync(fd) != 0) std::exit(1);
+    if (::pwrite(fd, page, sizeof page, 0) != static_cast<ssize_t>(sizeof page) || ::fdatasync(fd) != 0) {
+      Die("write + fdatasync", absl::UnavailableError(path));
+    }
     syncs.push_back(Ms(Clock::now() - t0));
   }
   ::close(fd);
@@ -163,35 +171,39 @@ void Floors(int clients, int iterations) {
               Quantile(syncs, 0.99));
 }
 
-void Overhead(int generations) {
+// Alternates in-process and gRPC runs, `repetitions` of each, so that a slow spell of a shared
+// machine weighs on both; reports the medians.
+void Overhead(int generations, int repetitions) {
   v1::ExperimentSpec spec;
   spec.set_robot("worm5");
   spec.set_generations(generations);
   spec.mutable_configuration_ga()->set_population_size(20);
   spec.mutable_controller_ga()->set_population_size(20);
   spec.set_seed(4);
-  double local_s = 0, remote_s = 0;
-  {
-    const auto t0 = Clock::now();
-    auto local = api::RunLocally(spec, {});
-    if (!local.ok()) std::exit(1);
-    local_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  }
-  {
+  std::vector<double> local_s, remote_s;
+  for (int r = 0; r < repetitions; ++r) {
+    {
+      const auto t0 = Clock::now();
+      auto local = api::RunLocally(spec, {});
+      if (!local.ok()) Die("RunLocally", local.status());
+      local_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
     api::ServeOptions options;
     options.listen = "127.0.0.1:0";
     options.db = TempDb();
     auto server = api::Server::Start(options);
-    if (!server.ok()) std::exit(1);
+    if (!server.ok()) Die("server", server.status());
     client::Client c("127.0.0.1:" + std::to_string((*server)->port()));
     const auto t0 = Clock::now();
     auto e = c.CreateExperiment(spec);
-    if (!e.ok() || !c.Run(e->id(), [](const v1::Progress&) { return true; }).ok()) std::exit(1);
-    remote_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!e.ok()) Die("CreateExperiment", e.status());
+    if (auto s = c.Run(e->id(), [](const v1::Progress&) { return true; }); !s.ok()) Die("Run", s);
+    remote_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
   }
-  std::printf("\nworm5 co-evolution, %d generations of 20 per population, default physics: in process %.2f s, "
-              "over gRPC (Run, SQLite) %.2f s: %+.2f%%\n",
-              generations, local_s, remote_s, 100 * (remote_s / local_s - 1));
+  const double local = Quantile(local_s, 0.5), remote = Quantile(remote_s, 0.5);
+  std::printf("\nworm5 co-evolution, %d generations of 20 per population, default physics, median of %d: in process "
+              "%.2f s, over gRPC (Run, SQLite) %.2f s: %+.2f%%\n",
+              generations, repetitions, local, remote, 100 * (remote / local - 1));
 }
 
 }  // namespace
@@ -201,11 +213,14 @@ int main(int argc, char** argv) {
   int generations = 10;
   std::vector<int> client_counts = {1, 8, 64};
   double think_ms = 0;
+  int repetitions = 3;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) {
       iterations = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--overhead-generations") && i + 1 < argc) {
       generations = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--overhead-repetitions") && i + 1 < argc) {
+      repetitions = std::max(1, std::atoi(argv[++i]));
     } else if (!std::strcmp(argv[i], "--think-ms") && i + 1 < argc) {
       think_ms = std::atof(argv[++i]);
     } else if (!std::strcmp(argv[i], "--clients") && i + 1 < argc) {
@@ -222,7 +237,7 @@ int main(int argc, char** argv) {
       }
     } else {
       std::fprintf(stderr, "usage: coevo_bench_service [--iterations N] [--clients 1,8,64] [--think-ms T] "
-                           "[--overhead-generations G]\n");
+                           "[--overhead-generations G] [--overhead-repetitions R]\n");
       return 2;
     }
   }
@@ -236,6 +251,6 @@ int main(int argc, char** argv) {
     Latency(clients, std::max(1, clients >= 64 ? iterations / 20 : clients >= 8 ? iterations / 4 : iterations),
             think_ms);
   }
-  if (generations > 0) Overhead(generations);
+  if (generations > 0) Overhead(generations, repetitions);
   return 0;
 }
