@@ -23,6 +23,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& option
   builder.RegisterService(s->service_.get());
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
+  // Two threads always polling (gRPC's default is one): the thread that picks up a call runs it,
+  // and a Tell runs until its commit is durable; with a second poller ready the next call needs
+  // no thread woken or started first (1 client: 0.78 -> 0.68 ms per Ask + Tell, PERFORMANCE.md).
+  builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MIN_POLLERS, 2);
+  builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MAX_POLLERS, 4);
   s->server_ = builder.BuildAndStart();
   if (!s->server_ || s->port_ == 0) {
     return absl::UnavailableError(absl::StrCat("--listen ", options.listen, ": cannot listen there"));
