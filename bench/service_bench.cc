@@ -49,16 +49,28 @@ std::string TempDb() {
   return std::string(tmpl) + "/coevo.db";
 }
 
-// `think_ms`: each client pauses this long between its Ask and its Tell, as a client that
-// evaluates its pair itself does; 0 is a closed loop that saturates the machine.
-void Latency(int clients, int iterations, double think_ms) {
+// A server on a free loopback port with a fresh database of its own.
+struct BenchServer {
+  std::unique_ptr<api::Server> server;
+  std::string db, target;
+};
+
+BenchServer StartServer() {
   api::ServeOptions options;
   options.listen = "127.0.0.1:0";
   options.db = TempDb();
-  options.server.max_experiments = 4;
   auto server = api::Server::Start(options);
   if (!server.ok()) Die("server", server.status());
-  const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
+  BenchServer out{*std::move(server), options.db, ""};
+  out.target = "127.0.0.1:" + std::to_string(out.server->port());
+  return out;
+}
+
+// `think_ms`: each client pauses this long between its Ask and its Tell, as a client that
+// evaluates its pair itself does; 0 is a closed loop that saturates the machine.
+void Latency(int clients, int iterations, double think_ms) {
+  const BenchServer server = StartServer();
+  const std::string& target = server.target;
   client::Client admin(target);
   v1::ExperimentSpec spec;
   spec.set_robot("worm5");
@@ -66,9 +78,9 @@ void Latency(int clients, int iterations, double think_ms) {
   // One generation holds every round trip: an Ask never waits at a generation boundary for the
   // other clients' last tells (it would get no pair, which this loop counts as an error).
   const int population = std::max(2, clients * iterations);
-  if (population > options.server.limits.max_population) {
+  if (population > api::SpecLimits{}.max_population) {
     std::fprintf(stderr, "--iterations: %d clients x %d round trips is more than a population of %d\n", clients,
-                 iterations, options.server.limits.max_population);
+                 iterations, api::SpecLimits{}.max_population);
     std::exit(2);
   }
   spec.mutable_controller_ga()->set_population_size(population);
@@ -124,12 +136,8 @@ void Latency(int clients, int iterations, double think_ms) {
 // (GetExperiment) with 1 and with `clients` clients, and a 4 KiB write + fdatasync next to the
 // database (what a durable commit cannot go below).
 void Floors(int clients, int iterations) {
-  api::ServeOptions options;
-  options.listen = "127.0.0.1:0";
-  options.db = TempDb();
-  auto server = api::Server::Start(options);
-  if (!server.ok()) Die("server", server.status());
-  const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
+  const BenchServer server = StartServer();
+  const std::string& target = server.target;
   client::Client admin(target);
   v1::ExperimentSpec spec;
   spec.set_robot("worm5");
@@ -153,7 +161,7 @@ void Floors(int clients, int iterations) {
     std::printf("GetExperiment round trip (no disk), %d client%s: median %.3f ms, p99 %.3f ms\n", n, n > 1 ? "s" : "",
                 Quantile(all, 0.5), Quantile(all, 0.99));
   }
-  const std::string path = options.db + ".fsync-probe";
+  const std::string path = server.db + ".fsync-probe";
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
   if (fd < 0) Die("open", absl::UnavailableError(path));
   std::vector<double> syncs;
@@ -188,12 +196,8 @@ void Overhead(int generations, int repetitions) {
       if (!local.ok()) Die("RunLocally", local.status());
       local_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
     }
-    api::ServeOptions options;
-    options.listen = "127.0.0.1:0";
-    options.db = TempDb();
-    auto server = api::Server::Start(options);
-    if (!server.ok()) Die("server", server.status());
-    client::Client c("127.0.0.1:" + std::to_string((*server)->port()));
+    const BenchServer server = StartServer();
+    client::Client c(server.target);
     const auto t0 = Clock::now();
     auto e = c.CreateExperiment(spec);
     if (!e.ok()) Die("CreateExperiment", e.status());
