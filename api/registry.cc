@@ -1,6 +1,7 @@
 #include "api/registry.h"
 
 #include <cmath>
+#include <future>
 #include <limits>
 #include <set>
 
@@ -43,7 +44,7 @@ v1::PairTask ToTask(const opt::PairCandidate& c, double lease_s) {
 
 }  // namespace
 
-struct Registry::Live {
+struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
   std::mutex mu;
   std::condition_variable changed;    // a tell, a state change: watchers and drivers wake up
   std::condition_variable committed;  // a group commit finished
@@ -72,9 +73,14 @@ struct Registry::Live {
   std::vector<Pending> queue;
   std::uint64_t issued = 0;   // last ticket handed out
   std::uint64_t durable = 0;  // every ticket up to this one is committed, but those in `lost`
-  std::set<std::uint64_t> lost;  // tickets of a failed commit whose callers have not yet heard
+  std::set<std::uint64_t> lost;  // tickets of a failed commit
   absl::Status failure;
-  bool committing = false;
+  bool commit_requested = false;  // in the committer's queue
+  struct Waiter {  // an asynchronous tell, answered once its ticket is durable or lost
+    Applied applied;
+    TellDone done;
+  };
+  std::vector<Waiter> waiters;
   bool stale = false;  // a failed commit could not be undone yet: refuse everything until it is
   bool deleted = false;
   bool driving = false;
@@ -82,7 +88,7 @@ struct Registry::Live {
 };
 
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
-    : store_(store), options_(options), executor_(options.engine_workers) {}
+    : store_(store), options_(options), executor_(options.engine_workers), committer_(&Registry::CommitLoop, this) {}
 
 Registry::~Registry() {
   Shutdown();
@@ -94,6 +100,13 @@ Registry::~Registry() {
   for (auto& e : all) {
     if (e->driver.joinable()) e->driver.join();
   }
+  // The committer goes last: the drivers and any tell still in flight wait for it.
+  {
+    std::lock_guard<std::mutex> lock(commit_mu_);
+    committer_stop_ = true;
+  }
+  commit_cv_.notify_all();
+  committer_.join();
 }
 
 void Registry::Shutdown() {
@@ -201,19 +214,46 @@ std::uint64_t Registry::EnqueueLocked(Live& e, std::vector<StoredTell> records, 
 }
 
 absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket) {
+  RequestCommitLocked(e);
+  // Several callers may wait on one ticket (a duplicate waits on the first tell's): a lost
+  // ticket stays lost for all of them.
+  e.committed.wait(lock, [&] { return e.lost.count(ticket) > 0 || ticket <= e.durable; });
+  if (e.lost.count(ticket)) return e.failure;
+  return absl::OkStatus();
+}
+
+void Registry::RequestCommitLocked(Live& e) {
+  if (e.commit_requested) return;
+  e.commit_requested = true;
+  {
+    std::lock_guard<std::mutex> lock(commit_mu_);
+    commit_requests_.push_back(e.shared_from_this());
+  }
+  commit_cv_.notify_one();
+}
+
+void Registry::CommitLoop() {
   for (;;) {
-    // Several callers may wait on one ticket (a duplicate waits on the first tell's): a lost
-    // ticket stays lost for all of them.
-    if (e.lost.count(ticket)) return e.failure;
-    if (ticket <= e.durable) return absl::OkStatus();
-    if (e.committing || e.queue.empty()) {
-      e.committed.wait(lock);
-      continue;
+    std::shared_ptr<Live> e;
+    {
+      std::unique_lock<std::mutex> lock(commit_mu_);
+      commit_cv_.wait(lock, [&] { return committer_stop_ || !commit_requests_.empty(); });
+      if (commit_requests_.empty()) return;  // stopping, and nothing is left to commit
+      e = std::move(commit_requests_.front());
+      commit_requests_.pop_front();
     }
-    // Lead: commit everything queued so far in one transaction, without holding the lock.
+    CommitQueued(*e);
+  }
+}
+
+void Registry::CommitQueued(Live& e) {
+  std::unique_lock<std::mutex> lock(e.mu);
+  e.commit_requested = false;
+  while (!e.queue.empty()) {
+    // Everything queued so far in one transaction, without holding the lock: asks and tells go
+    // on meanwhile and queue up for the next one.
     std::vector<Live::Pending> batch;
     batch.swap(e.queue);
-    e.committing = true;
     lock.unlock();
     std::vector<StoredTell> records;
     std::optional<Checkpoint> checkpoint;
@@ -225,7 +265,6 @@ absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>&
     const absl::Status status =
         store_->Commit(e.stored.id, records, checkpoint, last.state, last.message, last.server_driven);
     lock.lock();
-    e.committing = false;
     if (status.ok()) {
       e.durable = last.ticket;
     } else {
@@ -238,6 +277,24 @@ absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>&
       if (!e.deleted) (void)ReloadLocked(e);
     }
     e.committed.notify_all();
+    e.changed.notify_all();
+    // Answer the tells whose fate is known, outside the lock.
+    std::vector<std::pair<TellDone, absl::StatusOr<v1::TellResponse>>> answers;
+    std::vector<Live::Waiter> still;
+    for (auto& w : e.waiters) {
+      if (e.lost.count(w.applied.ticket)) {
+        answers.emplace_back(std::move(w.done), e.failure);
+      } else if (w.applied.ticket <= e.durable) {
+        answers.emplace_back(std::move(w.done), TellResponseLocked(e, w.applied));
+      } else {
+        still.push_back(std::move(w));
+      }
+    }
+    e.waiters.swap(still);
+    if (answers.empty()) continue;
+    lock.unlock();
+    for (auto& [done, answer] : answers) done(std::move(answer));
+    lock.lock();
   }
 }
 
@@ -427,20 +484,40 @@ absl::StatusOr<v1::AskResponse> Registry::Ask(const std::string& id, v1::Populat
 }
 
 absl::StatusOr<v1::TellResponse> Registry::Tell(const std::string& id, const std::vector<v1::PairFitness>& results) {
-  if (static_cast<int>(results.size()) > options_.max_pairs_per_request) {
-    return absl::ResourceExhaustedError(absl::StrCat("results: ", results.size(), " is more than the limit of ",
-                                                     options_.max_pairs_per_request));
-  }
-  auto found = Find(id);
-  if (!found.ok()) return found.status();
-  Live& e = **found;
-  std::unique_lock<std::mutex> lock(e.mu);
-  if (auto s = FreshLocked(e); !s.ok()) return s;
-  return TellLocked(e, lock, results);
+  std::promise<absl::StatusOr<v1::TellResponse>> answer;
+  auto future = answer.get_future();
+  TellAsync(id, results, [&answer](absl::StatusOr<v1::TellResponse> r) { answer.set_value(std::move(r)); });
+  return future.get();
 }
 
-absl::StatusOr<v1::TellResponse> Registry::TellLocked(Live& e, std::unique_lock<std::mutex>& lock,
-                                                     const std::vector<v1::PairFitness>& results) {
+void Registry::TellAsync(const std::string& id, const std::vector<v1::PairFitness>& results, TellDone done) {
+  if (static_cast<int>(results.size()) > options_.max_pairs_per_request) {
+    return done(absl::ResourceExhaustedError(absl::StrCat("results: ", results.size(), " is more than the limit of ",
+                                                          options_.max_pairs_per_request)));
+  }
+  auto found = Find(id);
+  if (!found.ok()) return done(found.status());
+  Live& e = **found;
+  std::unique_lock<std::mutex> lock(e.mu);
+  const absl::Status fresh = FreshLocked(e);
+  absl::StatusOr<Applied> applied = fresh.ok() ? TellLocked(e, results) : absl::StatusOr<Applied>(fresh);
+  if (!applied.ok()) {
+    lock.unlock();
+    return done(applied.status());
+  }
+  if (applied->ticket > 0 && !e.lost.count(applied->ticket) && applied->ticket > e.durable) {
+    e.waiters.push_back({*applied, std::move(done)});
+    RequestCommitLocked(e);
+    return;
+  }
+  // Nothing to wait for (duplicates of durable tells), or a duplicate of a tell already lost.
+  absl::StatusOr<v1::TellResponse> answer =
+      e.lost.count(applied->ticket) ? absl::StatusOr<v1::TellResponse>(e.failure) : TellResponseLocked(e, *applied);
+  lock.unlock();
+  done(std::move(answer));
+}
+
+absl::StatusOr<Registry::Applied> Registry::TellLocked(Live& e, const std::vector<v1::PairFitness>& results) {
   // Check the whole batch before applying any of it.
   std::vector<const v1::PairFitness*> fresh;
   std::unordered_map<std::uint64_t, const v1::PairFitness*> in_batch;
@@ -495,12 +572,17 @@ absl::StatusOr<v1::TellResponse> Registry::TellLocked(Live& e, std::unique_lock<
     if (r->failed()) pr.evaluation.set_failure_reason("told failed by a client");
     apply.push_back(std::move(pr));
   }
-  return ApplyLocked(e, lock, std::move(apply), duplicates, wait_for);
+  Applied applied;
+  applied.accepted = static_cast<std::uint32_t>(apply.size());
+  applied.duplicates = duplicates;
+  auto ticket = ApplyLocked(e, std::move(apply), wait_for);
+  if (!ticket.ok()) return ticket.status();
+  applied.ticket = *ticket;
+  return applied;
 }
 
-absl::StatusOr<v1::TellResponse> Registry::ApplyLocked(Live& e, std::unique_lock<std::mutex>& lock,
-                                                      std::vector<opt::PairResult> fresh, int duplicates,
-                                                      std::uint64_t wait_for) {
+absl::StatusOr<std::uint64_t> Registry::ApplyLocked(Live& e, std::vector<opt::PairResult> fresh,
+                                                   std::uint64_t wait_for) {
   std::uint64_t ticket = wait_for;
   if (!fresh.empty()) {
     const int generation_before = e.run->generation();
@@ -526,13 +608,13 @@ absl::StatusOr<v1::TellResponse> Registry::ApplyLocked(Live& e, std::unique_lock
     for (const auto& r : fresh) e.told[r.id] = {r.evaluation.distance_cm(), r.evaluation.failed(), ticket};
     PullLocked(e);
   }
-  if (ticket > 0) {
-    if (auto s = AwaitDurableLocked(e, lock, ticket); !s.ok()) return s;
-  }
-  e.changed.notify_all();
+  return ticket;
+}
+
+v1::TellResponse Registry::TellResponseLocked(const Live& e, const Applied& applied) const {
   v1::TellResponse response;
-  response.set_accepted(static_cast<std::uint32_t>(fresh.size()));
-  response.set_duplicates(duplicates);
+  response.set_accepted(applied.accepted);
+  response.set_duplicates(applied.duplicates);
   *response.mutable_experiment() = SnapshotLocked(e, false);
   return response;
 }
@@ -701,7 +783,8 @@ void Registry::Drive(std::shared_ptr<Live> e) {
       fresh.push_back({batch[i].id, std::move(evaluation)});
     }
     if (!fresh.empty()) {
-      auto told = ApplyLocked(*e, lock, std::move(fresh), 0, 0);
+      absl::StatusOr<std::uint64_t> ticket = ApplyLocked(*e, std::move(fresh), 0);
+      absl::Status told = ticket.ok() ? AwaitDurableLocked(*e, lock, *ticket) : ticket.status();
       if (!told.ok()) {
         lock.unlock();
         std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the store may recover

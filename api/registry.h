@@ -5,13 +5,15 @@
 // Concurrency: one mutex per experiment serializes its asks and tells; a tell is acknowledged
 // only once committed to the store, and committed in the order it was applied, so a restart
 // (restore the last checkpoint, replay the tells after it) rebuilds exactly the acknowledged
-// state. Simulations run on the engine's own threads (an executor for Evaluate, a thread per
+// state. One committer thread makes every commit, each holding all that was queued meanwhile
+// (group commit), so that a caller never has to block a thread of its own on the disk (TellAsync). Simulations run on the engine's own threads (an executor for Evaluate, a thread per
 // server-driven Run), never on the caller's.
 #pragma once
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -59,6 +61,11 @@ class Registry {
   absl::StatusOr<v1::AskResponse> Ask(const std::string& id, v1::Population population, int count,
                                       const std::string& client_key);
   absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
+  // Tell without waiting: `done` is called exactly once, with the response once the tell is
+  // durable or with the error, on the caller's thread (an error found before anything is
+  // applied) or on the committer's.
+  using TellDone = std::function<void(absl::StatusOr<v1::TellResponse>)>;
+  void TellAsync(const std::string& id, const std::vector<v1::PairFitness>& results, TellDone done);
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
 
@@ -80,20 +87,29 @@ class Registry {
   Registry(ExperimentStore* store, const ServerOptions& options);
   absl::StatusOr<std::shared_ptr<Live>> Find(const std::string& id);
   absl::StatusOr<std::shared_ptr<Live>> Load(StoredExperiment stored);
-  absl::StatusOr<v1::TellResponse> TellLocked(Live& e, std::unique_lock<std::mutex>& lock,
-                                             const std::vector<v1::PairFitness>& results);
-  // Applies checked results, queues them (and a checkpoint at a generation boundary) for the
-  // group commit and returns once they are durable; a failed commit undoes everything since the
-  // last durable one. `wait_for` is the ticket of already-applied duplicates to wait for too.
-  absl::StatusOr<v1::TellResponse> ApplyLocked(Live& e, std::unique_lock<std::mutex>& lock,
-                                              std::vector<opt::PairResult> fresh, int duplicates,
-                                              std::uint64_t wait_for);
+  struct Applied {
+    std::uint64_t ticket = 0;  // durable once this one is (0: nothing to wait for)
+    std::uint32_t accepted = 0;
+    int duplicates = 0;
+  };
+  // Checks a client's results and applies them.
+  absl::StatusOr<Applied> TellLocked(Live& e, const std::vector<v1::PairFitness>& results);
+  // Applies checked results and queues them (and a checkpoint at a generation boundary) for the
+  // group commit; returns the ticket to wait for (`wait_for`, the ticket of already-applied
+  // duplicates, if nothing is fresh). A failed commit undoes everything since the last durable one.
+  absl::StatusOr<std::uint64_t> ApplyLocked(Live& e, std::vector<opt::PairResult> fresh, std::uint64_t wait_for);
+  v1::TellResponse TellResponseLocked(const Live& e, const Applied& applied) const;
   void PullLocked(Live& e);
   v1::Experiment SnapshotLocked(const Live& e, bool include_history) const;
   // Group commit: queue a change (records, checkpoint, the experiment's current state) and get
-  // its ticket; wait until the ticket is durable (leading the commit if nobody is).
+  // its ticket; wait until the ticket is durable.
   std::uint64_t EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint);
   absl::Status AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket);
+  // Hands the experiment to the committer (once until it has been served).
+  void RequestCommitLocked(Live& e);
+  void CommitLoop();
+  // Commits everything queued for `e`, again until nothing is, and completes the waiting tells.
+  void CommitQueued(Live& e);
   absl::Status CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock);
   // After a failed commit: back to what the store holds. False (and the experiment stale) if the
   // store cannot be read.
@@ -113,6 +129,13 @@ class Registry {
   std::atomic<bool> shutting_down_{false};
   std::atomic<std::uint64_t> anonymous_{0};
   int creating_ = 0;  // Creates between their limit check and their insert (guarded by mutex_)
+  // The committer: experiments with queued changes, served in order. Lock order: an
+  // experiment's mutex, then commit_mu_.
+  std::mutex commit_mu_;
+  std::condition_variable commit_cv_;
+  std::deque<std::shared_ptr<Live>> commit_requests_;
+  bool committer_stop_ = false;
+  std::thread committer_;  // last member: started once the rest is constructed
 };
 
 }  // namespace coevo::api

@@ -22,6 +22,14 @@ grpc::Status Guarded(F body) {
   }
 }
 
+// A callback-API call answered at once: runs `body` like Guarded and finishes the call with it.
+template <typename F>
+grpc::ServerUnaryReactor* FinishNow(grpc::CallbackServerContext* context, F body) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(Guarded(body));
+  return reactor;
+}
+
 template <typename T, typename Out>
 grpc::Status Reply(absl::StatusOr<T> result, Out* out) {
   if (!result.ok()) return ToGrpc(result.status());
@@ -46,14 +54,16 @@ grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::Crea
   return Guarded([&] { return Reply(registry_->Create(request->spec()), response); });
 }
 
-grpc::Status CoevoService::GetExperiment(grpc::ServerContext*, const v1::GetExperimentRequest* request,
-                                         v1::Experiment* response) {
-  return Guarded([&] { return Reply(registry_->Get(request->experiment_id(), request->include_history()), response); });
+grpc::ServerUnaryReactor* CoevoService::GetExperiment(grpc::CallbackServerContext* context,
+                                                      const v1::GetExperimentRequest* request,
+                                                      v1::Experiment* response) {
+  return FinishNow(context, [&] { return Reply(registry_->Get(request->experiment_id(), request->include_history()), response); });
 }
 
-grpc::Status CoevoService::ListExperiments(grpc::ServerContext*, const v1::ListExperimentsRequest*,
-                                           v1::ListExperimentsResponse* response) {
-  return Guarded([&] {
+grpc::ServerUnaryReactor* CoevoService::ListExperiments(grpc::CallbackServerContext* context,
+                                                        const v1::ListExperimentsRequest*,
+                                                        v1::ListExperimentsResponse* response) {
+  return FinishNow(context, [&] {
     for (auto& e : registry_->List()) *response->add_experiments() = std::move(e);
     return grpc::Status::OK;
   });
@@ -69,8 +79,9 @@ grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext*, const v1::Dele
   return Guarded([&] { return ToGrpc(registry_->Delete(request->experiment_id())); });
 }
 
-grpc::Status CoevoService::Ask(grpc::ServerContext*, const v1::AskRequest* request, v1::AskResponse* response) {
-  return Guarded([&] {
+grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context, const v1::AskRequest* request,
+                                            v1::AskResponse* response) {
+  return FinishNow(context, [&] {
     if (request->population() == v1::POPULATION_UNSPECIFIED) {
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "population: Ask needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS (or use AskPairs)");
@@ -81,19 +92,30 @@ grpc::Status CoevoService::Ask(grpc::ServerContext*, const v1::AskRequest* reque
   });
 }
 
-grpc::Status CoevoService::AskPairs(grpc::ServerContext*, const v1::AskRequest* request, v1::AskResponse* response) {
-  return Guarded([&] {
+grpc::ServerUnaryReactor* CoevoService::AskPairs(grpc::CallbackServerContext* context, const v1::AskRequest* request,
+                                                 v1::AskResponse* response) {
+  return FinishNow(context, [&] {
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
                                 ClampedCount(request->count()), request->client_key()),
                  response);
   });
 }
 
-grpc::Status CoevoService::Tell(grpc::ServerContext*, const v1::TellRequest* request, v1::TellResponse* response) {
-  return Guarded([&] {
+grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* context, const v1::TellRequest* request,
+                                             v1::TellResponse* response) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  // The registry calls `done` exactly once, here or on its committer once the tell is durable.
+  auto done = [reactor, response](absl::StatusOr<v1::TellResponse> told) {
+    reactor->Finish(Guarded([&] { return Reply(std::move(told), response); }));
+  };
+  try {
     std::vector<v1::PairFitness> results(request->results().begin(), request->results().end());
-    return Reply(registry_->Tell(request->experiment_id(), results), response);
-  });
+    registry_->TellAsync(request->experiment_id(), results, std::move(done));
+  } catch (const std::exception& e) {
+    // Only the copy above can throw (out of memory): the registry has not seen the call.
+    reactor->Finish(grpc::Status(grpc::StatusCode::INTERNAL, absl::StrCat("internal error: ", e.what())));
+  }
+  return reactor;
 }
 
 grpc::Status CoevoService::Evaluate(grpc::ServerContext*, const v1::EvaluateRequest* request,
@@ -125,9 +147,9 @@ grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRe
   return Guarded([&] { return Stream(context, request->experiment_id(), writer); });
 }
 
-grpc::Status CoevoService::GetBest(grpc::ServerContext*, const v1::GetBestRequest* request,
-                                   v1::GetBestResponse* response) {
-  return Guarded([&] { return Reply(registry_->GetBest(request->experiment_id()), response); });
+grpc::ServerUnaryReactor* CoevoService::GetBest(grpc::CallbackServerContext* context,
+                                                const v1::GetBestRequest* request, v1::GetBestResponse* response) {
+  return FinishNow(context, [&] { return Reply(registry_->GetBest(request->experiment_id()), response); });
 }
 
 }  // namespace coevo::api

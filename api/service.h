@@ -1,5 +1,12 @@
 // The gRPC face of the registry: each handler converts, calls the registry, maps the status with
 // ToGrpc, and lets no exception out.
+//
+// The calls that never wait for the disk or a simulation (Ask, AskPairs, GetExperiment,
+// ListExperiments, GetBest) and Tell use gRPC's callback API: they run on gRPC's own threads and
+// Tell hands its reply to the registry's committer, which finishes it once durable, so no thread
+// is parked per call in flight (8 clients on 2 cores: see docs/PERFORMANCE.md). The calls that do
+// wait (Create, Cancel, Delete commit; Evaluate simulates; Run and Watch stream) stay synchronous,
+// on the sync server's own thread pool.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -13,24 +20,31 @@ namespace coevo::api {
 // absl codes are the google.rpc codes, so the cast is exact.
 grpc::Status ToGrpc(const absl::Status& status);
 
-class CoevoService final : public v1::CoevoService::Service {
+using CoevoServiceBase = v1::CoevoService::WithCallbackMethod_GetExperiment<
+    v1::CoevoService::WithCallbackMethod_ListExperiments<v1::CoevoService::WithCallbackMethod_Ask<
+        v1::CoevoService::WithCallbackMethod_AskPairs<v1::CoevoService::WithCallbackMethod_Tell<
+            v1::CoevoService::WithCallbackMethod_GetBest<v1::CoevoService::Service>>>>>>;
+
+class CoevoService final : public CoevoServiceBase {
  public:
   explicit CoevoService(Registry* registry) : registry_(registry) {}
 
   grpc::Status CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest*, v1::Experiment*) override;
-  grpc::Status GetExperiment(grpc::ServerContext*, const v1::GetExperimentRequest*, v1::Experiment*) override;
-  grpc::Status ListExperiments(grpc::ServerContext*, const v1::ListExperimentsRequest*,
-                               v1::ListExperimentsResponse*) override;
+  grpc::ServerUnaryReactor* GetExperiment(grpc::CallbackServerContext*, const v1::GetExperimentRequest*,
+                                          v1::Experiment*) override;
+  grpc::ServerUnaryReactor* ListExperiments(grpc::CallbackServerContext*, const v1::ListExperimentsRequest*,
+                                            v1::ListExperimentsResponse*) override;
   grpc::Status CancelExperiment(grpc::ServerContext*, const v1::CancelExperimentRequest*, v1::Experiment*) override;
   grpc::Status DeleteExperiment(grpc::ServerContext*, const v1::DeleteExperimentRequest*,
                                 v1::DeleteExperimentResponse*) override;
-  grpc::Status Ask(grpc::ServerContext*, const v1::AskRequest*, v1::AskResponse*) override;
-  grpc::Status AskPairs(grpc::ServerContext*, const v1::AskRequest*, v1::AskResponse*) override;
-  grpc::Status Tell(grpc::ServerContext*, const v1::TellRequest*, v1::TellResponse*) override;
+  grpc::ServerUnaryReactor* Ask(grpc::CallbackServerContext*, const v1::AskRequest*, v1::AskResponse*) override;
+  grpc::ServerUnaryReactor* AskPairs(grpc::CallbackServerContext*, const v1::AskRequest*, v1::AskResponse*) override;
+  grpc::ServerUnaryReactor* Tell(grpc::CallbackServerContext*, const v1::TellRequest*, v1::TellResponse*) override;
   grpc::Status Evaluate(grpc::ServerContext*, const v1::EvaluateRequest*, v1::EvaluateResponse*) override;
   grpc::Status Run(grpc::ServerContext*, const v1::RunRequest*, grpc::ServerWriter<v1::Progress>*) override;
   grpc::Status Watch(grpc::ServerContext*, const v1::WatchRequest*, grpc::ServerWriter<v1::Progress>*) override;
-  grpc::Status GetBest(grpc::ServerContext*, const v1::GetBestRequest*, v1::GetBestResponse*) override;
+  grpc::ServerUnaryReactor* GetBest(grpc::CallbackServerContext*, const v1::GetBestRequest*,
+                                    v1::GetBestResponse*) override;
 
  private:
   grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);

@@ -136,6 +136,63 @@ TEST(Registry, ADuplicateOfATellLostToAFailedCommitIsNeverAcknowledged) {
   EXPECT_TRUE(registry->Tell(e.id(), {Fitness(p2, 3)}).ok());
 }
 
+TEST(Registry, AnAsynchronousTellIsAnsweredOnlyOnceDurableAndExactlyOnce) {
+  FaultyStore store;
+  auto registry = *Registry::Open(&store, {});
+  const auto e = *registry->Create(SmallSpec());
+  const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
+  ASSERT_GE(asked.tasks_size(), 2);
+
+  store.HoldNextCommit();
+  std::atomic<int> answers{0};
+  std::promise<absl::StatusOr<v1::TellResponse>> answer;
+  registry->TellAsync(e.id(), {Fitness(asked.tasks(0).id(), 1)}, [&](absl::StatusOr<v1::TellResponse> r) {
+    if (++answers == 1) answer.set_value(std::move(r));
+  });
+  store.WaitUntilHolding();  // the committer has the tell, TellAsync has returned
+  std::this_thread::sleep_for(kSettle);
+  EXPECT_EQ(answers.load(), 0);  // not durable yet: no answer
+  store.Release();
+  auto told = answer.get_future().get();
+  ASSERT_TRUE(told.ok()) << told.status();
+  EXPECT_EQ(told->accepted(), 1u);
+  const auto stored = store.inner().LoadTells(e.id(), 0);
+  ASSERT_TRUE(stored.ok());
+  ASSERT_EQ(stored->size(), 1u);
+  EXPECT_EQ((*stored)[0].pair_id, asked.tasks(0).id());
+
+  // An error found before anything is applied is answered at once, on the caller's thread.
+  bool refused = false;
+  registry->TellAsync(e.id(), {Fitness(987654321, 1)}, [&](absl::StatusOr<v1::TellResponse> r) {
+    refused = r.status().code() == absl::StatusCode::kNotFound;
+    ++answers;
+  });
+  EXPECT_TRUE(refused);
+  std::this_thread::sleep_for(kSettle);
+  EXPECT_EQ(answers.load(), 2);
+}
+
+TEST(Registry, ATellInFlightWhenTheRegistryStopsIsStillCommittedAndAnswered) {
+  FaultyStore store;
+  auto registry = *Registry::Open(&store, {});
+  const auto e = *registry->Create(SmallSpec());
+  const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
+  store.HoldNextCommit();
+  std::promise<absl::Status> answer;
+  registry->TellAsync(e.id(), {Fitness(asked.tasks(0).id(), 1)},
+                      [&](absl::StatusOr<v1::TellResponse> r) { answer.set_value(r.status()); });
+  store.WaitUntilHolding();
+  registry->Shutdown();  // as the server does before it stops gRPC
+  auto stopped = std::async(std::launch::async, [&] { registry.reset(); });
+  std::this_thread::sleep_for(kSettle);
+  store.Release();
+  EXPECT_TRUE(answer.get_future().get().ok());
+  ASSERT_EQ(stopped.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  const auto stored = store.inner().LoadTells(e.id(), 0);
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->size(), 1u);
+}
+
 TEST(Registry, AWatcherSurvivesTheReloadAfterAFailedCommit) {
   FaultyStore store;
   auto registry = *Registry::Open(&store, {});
