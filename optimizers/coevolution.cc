@@ -149,6 +149,8 @@ void Coevolution::StartGeneration(int generation) {
   first_evaluation_ = evaluations_;
   tasks_.clear();
   ask_from_ = 0;
+  open_from_ = 0;
+  skips_stale_ = true;
   pull_needed_[kConfiguration] = pull_needed_[kControllers] = true;
   const int c = collaborators_per_individual();
   for (int p : {kControllers, kConfiguration}) {  // controllers' pairs first
@@ -185,6 +187,7 @@ void Coevolution::PullMembers() {
     Optimizer& optimizer = *optimizers_[p];
     if (!pull_needed_[p] || !optimizer.running() || optimizer.generation() != generation_) continue;
     pull_needed_[p] = false;
+    skips_stale_ = true;
     for (Candidate& candidate : optimizer.Ask(std::numeric_limits<int>::max())) {
       members_[p][candidate.index].candidate = std::move(candidate);
     }
@@ -390,6 +393,7 @@ void Coevolution::TellSequentialMembers() {
     }
     if (results.empty()) continue;
     pull_needed_[p] = true;
+    skips_stale_ = true;
     if (absl::Status status = optimizer.Tell(results); !status.ok()) {
       Stop(v1::STOP_REASON_ERROR, absl::StrCat(PopulationName(PopulationOf(p)),
                                                " optimizer refused a result: ", status.message()));
@@ -399,6 +403,8 @@ void Coevolution::TellSequentialMembers() {
 }
 
 void Coevolution::MarkSkipped() {
+  if (!skips_stale_) return;
+  skips_stale_ = false;
   for (Task& task : tasks_) {
     if (task.asked || task.skipped) continue;
     if (MemberSkipped(task.population, task.index)) {
@@ -426,9 +432,8 @@ void Coevolution::Progress() {
            absl::StrCat(evaluations_, " evaluations, the budget"));
       return;
     }
-    const bool complete = std::all_of(tasks_.begin(), tasks_.end(),
-                                      [](const Task& t) { return t.told || t.skipped; });
-    if (!complete) return;
+    while (open_from_ < tasks_.size() && (tasks_[open_from_].told || tasks_[open_from_].skipped)) ++open_from_;
+    if (open_from_ < tasks_.size()) return;
     FinishGeneration();
   }
 }
@@ -695,6 +700,8 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
   ever_asked_ = state.ever_asked();
   settled_ = false;
   ask_from_ = 0;
+  open_from_ = 0;
+  skips_stale_ = true;
   pull_needed_[kConfiguration] = pull_needed_[kControllers] = true;
   for (int p : {kConfiguration, kControllers}) {
     const auto& members =

@@ -214,6 +214,12 @@ class Coevolution {
   bool pull_needed_[2] = {true, true};
   // Every task before this one is asked or skipped (both are final within a generation).
   std::size_t ask_from_ = 0;
+  // Every task before this one is told or skipped (final too): the generation is complete when
+  // it reaches the end. Keeps a tell from rescanning the generation.
+  std::size_t open_from_ = 0;
+  // What MarkSkipped reads (members, the optimizers' state, the generation) may have changed
+  // since it last ran; without such a change it would mark nothing new.
+  bool skips_stale_ = true;
   std::vector<Member> members_[2];
   std::vector<Task> tasks_;
   std::optional<v1::Genome> previous_best_[2];
