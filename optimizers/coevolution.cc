@@ -342,24 +342,37 @@ absl::Status Coevolution::TellPairs(absl::Span<const PairResult> results) {
   return absl::OkStatus();
 }
 
-std::optional<double> Coevolution::Credit(int population, int index, bool own_pairs_only) const {
-  int count = 0;
-  double best = 0;
-  double sum = 0;
+std::vector<std::optional<double>> Coevolution::Credits(int population, bool own_pairs_only) const {
+  struct Acc {
+    int count = 0;
+    double best = 0, sum = 0;
+  };
+  std::vector<Acc> acc(members_[population].size());
   for (const Task& task : tasks_) {  // in pair order, so that the mean is order-independent
     if (!task.told || task.evaluation.failed()) continue;
-    const bool own = task.population == population && task.index == index;
-    const bool as_partner = !own_pairs_only && task.population != population &&
-                            task.partner == v1::CoevolutionTask::PARTNER_RANDOM &&
-                            task.partner_index == index;
-    if (!own && !as_partner) continue;
+    int index = -1;
+    if (task.population == population) {
+      index = task.index;
+    } else if (!own_pairs_only && task.partner == v1::CoevolutionTask::PARTNER_RANDOM) {
+      index = task.partner_index;
+    }
+    if (index < 0 || index >= static_cast<int>(acc.size())) continue;
+    Acc& a = acc[index];
     const double d = task.evaluation.distance_cm();
-    best = count == 0 ? d : std::max(best, d);
-    sum += d;
-    ++count;
+    a.best = a.count == 0 ? d : std::max(a.best, d);
+    a.sum += d;
+    ++a.count;
   }
-  if (count == 0) return std::nullopt;
-  return options_.credit == CreditPolicy::kMax ? best : sum / count;
+  std::vector<std::optional<double>> out(acc.size());
+  for (size_t i = 0; i < acc.size(); ++i) {
+    if (acc[i].count == 0) continue;
+    out[i] = options_.credit == CreditPolicy::kMax ? acc[i].best : acc[i].sum / acc[i].count;
+  }
+  return out;
+}
+
+std::optional<double> Coevolution::Credit(int population, int index, bool own_pairs_only) const {
+  return Credits(population, own_pairs_only)[index];
 }
 
 std::optional<double> Coevolution::CreditOf(v1::Population population, int index) const {
@@ -384,10 +397,12 @@ void Coevolution::TellSequentialMembers() {
       if (task.population == p && !task.told && !task.skipped) ready[task.index] = false;
     }
     std::vector<Result> results;
+    std::vector<std::optional<double>> credits;  // computed once a member is ready
     for (int i = 0; i < static_cast<int>(members_[p].size()); ++i) {
       Member& member = members_[p][i];
       if (!member.candidate.has_value() || member.told || !ready[i]) continue;
-      const std::optional<double> credit = Credit(p, i, /*own_pairs_only=*/true);
+      if (credits.empty()) credits = Credits(p, /*own_pairs_only=*/true);
+      const std::optional<double> credit = credits[i];
       results.push_back(Result{member.candidate->id, credit.value_or(0.0), !credit.has_value()});
       member.told = true;
     }
@@ -448,10 +463,11 @@ void Coevolution::FinishGeneration() {
       continue;
     }
     std::vector<Result> results;
+    const std::vector<std::optional<double>> credits = Credits(p, /*own_pairs_only=*/false);
     for (int i = 0; i < static_cast<int>(members_[p].size()); ++i) {
       Member& member = members_[p][i];
       if (!member.candidate.has_value() || member.told) continue;
-      const std::optional<double> credit = Credit(p, i, /*own_pairs_only=*/false);
+      const std::optional<double> credit = credits[i];
       results.push_back(Result{member.candidate->id, credit.value_or(0.0), !credit.has_value()});
       member.told = true;
     }
@@ -497,9 +513,10 @@ void Coevolution::CloseGeneration() {
     std::vector<bool> failed;
     int best_index = -1;
     double best = 0;
+    const std::vector<std::optional<double>> credits = Credits(p, own_pairs_only);
     for (int i = 0; i < static_cast<int>(members_[p].size()); ++i) {
       if (!evaluated[i]) continue;
-      const std::optional<double> credit = Credit(p, i, own_pairs_only);
+      const std::optional<double> credit = credits[i];
       fitness.push_back(credit.value_or(0.0));
       failed.push_back(!credit.has_value());
       if (credit.has_value() && (best_index < 0 || *credit > best)) {

@@ -196,6 +196,9 @@ class Coevolution {
   std::vector<int> Pool(int population) const;
   bool Resolve(Task& task);
   std::optional<double> Credit(int population, int index, bool own_pairs_only) const;
+  // Credit of every member of `population` in one pass over the tasks (Credit member by member
+  // would rescan the generation for each: quadratic in the population).
+  std::vector<std::optional<double>> Credits(int population, bool own_pairs_only) const;
   PairCandidate MakePairCandidate(const Task& task) const;
   absl::Status ValidateTell(absl::Span<const PairResult> results) const;
 
