@@ -87,7 +87,10 @@ class HalfDispatcher : public btCollisionDispatcher {
         reach_(btScalar(radius_cm + threshold_cm + 1e-3)) {
     if (!shortcuts) return;
     setNearCallback(&HalfDispatcher::NearCallback);
-    if (bodies <= kMaxCoherentBodies) coherence_.resize(std::size_t(bodies) * (bodies - 1) / 2);
+    if (bodies <= kMaxCoherentBodies) {
+      coherence_.resize(std::size_t(bodies) * (bodies - 1) / 2);
+      rotations_.resize(bodies);
+    }
   }
 
   void NextStep() { ++step_; }
@@ -101,17 +104,28 @@ class HalfDispatcher : public btCollisionDispatcher {
     btQuaternion rotation_a, rotation_b;
   };
 
-  static void Empty(btBroadphasePair& pair) {
-    btManifoldArray manifolds;
-    pair.m_algorithm->getAllContactManifolds(manifolds);
-    for (int i = 0; i < manifolds.size(); ++i) manifolds[i]->clearManifold();
+  void Empty(btBroadphasePair& pair) {
+    manifolds_.resize(0);  // keeps its capacity: no allocation per pair and step
+    pair.m_algorithm->getAllContactManifolds(manifolds_);
+    for (int i = 0; i < manifolds_.size(); ++i) manifolds_[i]->clearManifold();
+  }
+
+  // A body's orientation at this step, computed once per body and step (bodies move only inside
+  // stepSimulation, after its collision detection, and NextStep follows every stepSimulation).
+  const btQuaternion& Rotation(const btCollisionObject* body) {
+    Pose& pose = rotations_[body->getUserIndex2()];
+    if (pose.step != step_) {
+      pose.rotation = body->getWorldTransform().getRotation();
+      pose.step = step_;
+    }
+    return pose.rotation;
   }
 
   // An upper bound on how far any point of a body moved between two poses.
-  double Moved(const btVector3& origin0, const btQuaternion& rotation0, const btTransform& now) const {
-    const btQuaternion r = rotation0.inverse() * now.getRotation();
+  double Moved(const btVector3& origin0, const btQuaternion& rotation0, const btCollisionObject* body) {
+    const btQuaternion r = rotation0.inverse() * Rotation(body);
     const double chord = 2.0 * std::sqrt(double(r.x()) * r.x() + double(r.y()) * r.y() + double(r.z()) * r.z());
-    return double((now.getOrigin() - origin0).length()) + chord * radius_;
+    return double((body->getWorldTransform().getOrigin() - origin0).length()) + chord * radius_;
   }
 
   // The distance between two halves' surfaces (margins included), or -1 if they touch or overlap.
@@ -145,8 +159,7 @@ class HalfDispatcher : public btCollisionDispatcher {
     const std::size_t i = a->getUserIndex2(), j = b->getUserIndex2();  // i > j
     Coherence& c = coherence_[i * (i - 1) / 2 + j];
     if (c.slack > 0 &&
-        Moved(c.origin_a, c.rotation_a, a->getWorldTransform()) +
-                Moved(c.origin_b, c.rotation_b, b->getWorldTransform()) < c.slack) {
+        Moved(c.origin_a, c.rotation_a, a) + Moved(c.origin_b, c.rotation_b, b) < c.slack) {
       return true;
     }
     if (step_ < c.recheck_step) return false;
@@ -162,8 +175,8 @@ class HalfDispatcher : public btCollisionDispatcher {
     c.slack = slack;
     c.origin_a = a->getWorldTransform().getOrigin();
     c.origin_b = b->getWorldTransform().getOrigin();
-    c.rotation_a = a->getWorldTransform().getRotation();
-    c.rotation_b = b->getWorldTransform().getRotation();
+    c.rotation_a = Rotation(a);
+    c.rotation_b = Rotation(b);
     return true;
   }
 
@@ -172,7 +185,7 @@ class HalfDispatcher : public btCollisionDispatcher {
     if (pair.m_algorithm != nullptr &&
         self.Apart(static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject),
                    static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject))) {
-      return Empty(pair);
+      return self.Empty(pair);
     }
     btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
   }
@@ -182,6 +195,12 @@ class HalfDispatcher : public btCollisionDispatcher {
   std::int64_t step_ = 0;
   static constexpr int kMaxCoherentBodies = 256;
   std::vector<Coherence> coherence_;  // pair (i, j), i > j, at i * (i - 1) / 2 + j
+  struct Pose {
+    std::int64_t step = -1;
+    btQuaternion rotation;
+  };
+  std::vector<Pose> rotations_;  // by body (user index 2)
+  btManifoldArray manifolds_;
 };
 
 struct Joint {
