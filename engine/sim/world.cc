@@ -146,8 +146,18 @@ class HalfDispatcher : public btCollisionDispatcher {
     return closest.distance > 0 ? closest.distance : -1;
   }
 
+  // True if the pair's manifold holds contact points from its last full test.
+  bool Touching(btBroadphasePair& pair) {
+    manifolds_.resize(0);
+    pair.m_algorithm->getAllContactManifolds(manifolds_);
+    for (int i = 0; i < manifolds_.size(); ++i) {
+      if (manifolds_[i]->getNumContacts() > 0) return true;
+    }
+    return false;
+  }
+
   // True if the pair's full test would find no contact point.
-  bool Apart(const btCollisionObject* a, const btCollisionObject* b) {
+  bool Apart(btBroadphasePair& pair, const btCollisionObject* a, const btCollisionObject* b) {
     const bool a_ground = a->getUserIndex() < 0, b_ground = b->getUserIndex() < 0;
     if (a_ground && b_ground) return false;
     if (a_ground || b_ground) return (a_ground ? b : a)->getWorldTransform().getOrigin().z() > reach_;
@@ -163,6 +173,12 @@ class HalfDispatcher : public btCollisionDispatcher {
       return true;
     }
     if (step_ < c.recheck_step) return false;
+    // A pair in contact at the last step is near: no need to measure it (the full test decides).
+    if (Touching(pair)) {
+      c.slack = -1;
+      c.recheck_step = step_ + 8;
+      return false;
+    }
     const double d = Distance(a, b);
     // Points that survive a manifold refresh are within sqrt(2) thresholds: keep two, plus the
     // tolerance of GJK's single-precision result.
@@ -183,7 +199,7 @@ class HalfDispatcher : public btCollisionDispatcher {
   static void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher, const btDispatcherInfo& info) {
     auto& self = static_cast<HalfDispatcher&>(dispatcher);
     if (pair.m_algorithm != nullptr &&
-        self.Apart(static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject),
+        self.Apart(pair, static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject),
                    static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject))) {
       return self.Empty(pair);
     }
