@@ -1,8 +1,24 @@
 #include "cpp/client.h"
 
 #include <chrono>
+#include <future>
 
 namespace coevo::client {
+namespace {
+
+// A unary call made through the stub's callback interface and waited for here. The blocking stub
+// builds and polls a completion queue of its own for every call; this one leaves the transport to
+// gRPC's threads and only waits to be woken (8 clients on 2 cores: an Ask took 0.37-0.62 ms
+// blocking and 0.27-0.35 ms this way, docs/PERFORMANCE.md).
+template <typename Start>
+grpc::Status Await(Start start) {
+  std::promise<grpc::Status> done;
+  std::future<grpc::Status> status = done.get_future();
+  start([&done](grpc::Status s) { done.set_value(std::move(s)); });
+  return status.get();
+}
+
+}  // namespace
 
 absl::Status FromGrpc(const grpc::Status& status) {
   if (status.ok()) return absl::OkStatus();
@@ -28,7 +44,10 @@ absl::StatusOr<v1::Experiment> Client::CreateExperiment(const v1::ExperimentSpec
   *request.mutable_spec() = spec;
   v1::Experiment response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->CreateExperiment(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->CreateExperiment(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return response;
 }
 
@@ -38,14 +57,21 @@ absl::StatusOr<v1::Experiment> Client::GetExperiment(const std::string& id, bool
   request.set_include_history(include_history);
   v1::Experiment response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->GetExperiment(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->GetExperiment(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return response;
 }
 
 absl::StatusOr<std::vector<v1::Experiment>> Client::ListExperiments() {
   v1::ListExperimentsResponse response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->ListExperiments(context.get(), {}, &response)); !s.ok()) return s;
+  v1::ListExperimentsRequest request;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->ListExperiments(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return std::vector<v1::Experiment>(response.experiments().begin(), response.experiments().end());
 }
 
@@ -54,7 +80,10 @@ absl::StatusOr<v1::Experiment> Client::CancelExperiment(const std::string& id) {
   request.set_experiment_id(id);
   v1::Experiment response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->CancelExperiment(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->CancelExperiment(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return response;
 }
 
@@ -63,7 +92,9 @@ absl::Status Client::DeleteExperiment(const std::string& id) {
   request.set_experiment_id(id);
   v1::DeleteExperimentResponse response;
   auto context = Context();
-  return FromGrpc(stub_->DeleteExperiment(context.get(), request, &response));
+  return FromGrpc(Await([&](auto done) {
+    stub_->async()->DeleteExperiment(context.get(), &request, &response, std::move(done));
+  }));
 }
 
 absl::StatusOr<std::vector<v1::PairTask>> Client::Ask(const std::string& id, v1::Population population, int count,
@@ -75,7 +106,10 @@ absl::StatusOr<std::vector<v1::PairTask>> Client::Ask(const std::string& id, v1:
   request.set_client_key(client_key);
   v1::AskResponse response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->Ask(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->Ask(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return std::vector<v1::PairTask>(response.tasks().begin(), response.tasks().end());
 }
 
@@ -87,7 +121,10 @@ absl::StatusOr<std::vector<v1::PairTask>> Client::AskPairs(const std::string& id
   request.set_client_key(client_key);
   v1::AskResponse response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->AskPairs(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->AskPairs(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return std::vector<v1::PairTask>(response.tasks().begin(), response.tasks().end());
 }
 
@@ -97,14 +134,20 @@ absl::StatusOr<v1::TellResponse> Client::Tell(const std::string& id, const std::
   for (const auto& r : results) *request.add_results() = r;
   v1::TellResponse response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->Tell(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->Tell(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return response;
 }
 
 absl::StatusOr<std::vector<v1::Evaluation>> Client::Evaluate(const v1::EvaluateRequest& request) {
   v1::EvaluateResponse response;
   auto context = Context(/*streaming=*/true);  // simulations take as long as they take
-  if (auto s = FromGrpc(stub_->Evaluate(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->Evaluate(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return std::vector<v1::Evaluation>(response.evaluations().begin(), response.evaluations().end());
 }
 
@@ -113,7 +156,10 @@ absl::StatusOr<v1::GetBestResponse> Client::GetBest(const std::string& id) {
   request.set_experiment_id(id);
   v1::GetBestResponse response;
   auto context = Context();
-  if (auto s = FromGrpc(stub_->GetBest(context.get(), request, &response)); !s.ok()) return s;
+  const grpc::Status status = Await([&](auto done) {
+    stub_->async()->GetBest(context.get(), &request, &response, std::move(done));
+  });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
   return response;
 }
 
