@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
+#include <mutex>
 #include <regex>
 #include <thread>
 
@@ -54,12 +56,14 @@ class ServerProcess {
     EXPECT_NE(port_, 0) << "the server did not start";
   }
   ~ServerProcess() { Kill(SIGTERM); }
-  void Kill(int signal) {
-    if (pid_ <= 0) return;
+  // Returns the wait status.
+  int Kill(int signal) {
+    if (pid_ <= 0) return 0;
     ::kill(pid_, signal);
     int status = 0;
     ::waitpid(pid_, &status, 0);
     pid_ = 0;
+    return status;
   }
   std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
 
@@ -147,6 +151,60 @@ TEST(CrashRecovery, EveryAcknowledgedTellSurvivesASigkill) {
   ASSERT_TRUE(e.ok()) << e.status();
   EXPECT_EQ(e->evaluations(), acknowledged.size());
   // Telling them again is a duplicate every time: each was recorded once.
+  auto again = c.Tell(id, acknowledged);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->accepted(), 0u);
+  EXPECT_EQ(again->duplicates(), acknowledged.size());
+}
+
+TEST(CrashRecovery, ASigtermWhileClientsTellLosesNoAcknowledgedTellAndExitsCleanly) {
+  const std::string db = TempDir() + "/coevo.db";
+  std::string id;
+  std::mutex mu;
+  std::vector<v1::PairFitness> acknowledged;
+  {
+    ServerProcess server(db);
+    client::Client admin(server.target());
+    v1::ExperimentSpec spec = Spec();
+    spec.mutable_configuration_ga()->set_population_size(200);
+    spec.mutable_controller_ga()->set_population_size(200);
+    auto e = admin.CreateExperiment(spec);
+    ASSERT_TRUE(e.ok());
+    id = e->id();
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> clients;
+    for (int k = 0; k < 4; ++k) {
+      clients.emplace_back([&, k] {
+        client::Client c(server.target(), /*timeout_s=*/5);
+        while (!stop) {
+          auto tasks = c.AskPairs(id, 1, "client-" + std::to_string(k));
+          if (!tasks.ok()) return;  // the server is going away
+          if (tasks->empty()) {     // the others hold the rest of the generation
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            continue;
+          }
+          v1::PairFitness r;
+          r.set_id((*tasks)[0].id());
+          r.set_distance_cm(2.0);
+          if (!c.Tell(id, {r}).ok()) return;
+          std::lock_guard<std::mutex> lock(mu);
+          acknowledged.push_back(r);
+        }
+      });
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // tells in flight
+    const int status = server.Kill(SIGTERM);
+    stop = true;
+    for (auto& t : clients) t.join();
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "wait status " << status;
+  }
+  ASSERT_GE(acknowledged.size(), 20u) << "too few tells before the SIGTERM to test anything";
+  ServerProcess restarted(db);
+  client::Client c(restarted.target());
+  auto e = c.GetExperiment(id);
+  ASSERT_TRUE(e.ok()) << e.status();
+  // Every acknowledged tell is stored; a tell cut off by the shutdown may be stored too.
+  EXPECT_GE(e->evaluations(), acknowledged.size());
   auto again = c.Tell(id, acknowledged);
   ASSERT_TRUE(again.ok()) << again.status();
   EXPECT_EQ(again->accepted(), 0u);
