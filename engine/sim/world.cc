@@ -219,6 +219,21 @@ class HalfDispatcher : public btCollisionDispatcher {
   btManifoldArray manifolds_;
 };
 
+// Bullet's world without continuous collision detection's per-step prediction: no body here has a
+// CCD motion threshold, so Bullet's createPredictiveContacts only predicts every body's transform
+// to throw it away (about 1% of a spider17 evaluation); what it does observe (no predictive
+// manifolds, every hit fraction 1) stays.
+class CoevoDynamicsWorld : public btDiscreteDynamicsWorld {
+ public:
+  using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
+
+ protected:
+  void createPredictiveContacts(btScalar) override {
+    releasePredictiveContacts();
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) m_nonStaticRigidBodies[i]->setHitFraction(1);
+  }
+};
+
 struct Joint {
   btHingeConstraint* hinge;
   int module_a, connector_a;  // connector_a 0: internal joint of module_a
@@ -298,8 +313,8 @@ std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model
   w->filter = std::make_unique<NeighbourFilter>(robot, params.self_collision());
   w->broadphase->getOverlappingPairCache()->setOverlapFilterCallback(w->filter.get());
   w->solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-  w->world = std::make_unique<btDiscreteDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(),
-                                                       w->solver.get(), w->configuration.get());
+  w->world = std::make_unique<CoevoDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
+                                                  w->configuration.get());
   w->world->setGravity(btVector3(0, 0, btScalar(-params.gravity_cm_s2())));
   auto& info = w->world->getSolverInfo();
   info.m_numIterations = static_cast<int>(params.solver_iterations());
