@@ -23,9 +23,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& option
   builder.RegisterService(s->service_.get());
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
-  // Two threads always polling (gRPC's default is one): the thread that picks up a call runs it,
-  // and a Tell runs until its commit is durable; with a second poller ready the next call needs
-  // no thread woken or started first (1 client: 0.78 -> 0.68 ms per Ask + Tell, PERFORMANCE.md).
+  // The synchronous methods (those that commit, simulate or stream; service.h) run on the thread
+  // that picked the call up: two threads always polling (gRPC's default is one) so that a call
+  // arriving while one of them waits needs no thread woken or started first. Measured when Tell
+  // was synchronous: 1 client 0.78 -> 0.68 ms per Ask + Tell; with Tell on the callback API one
+  // poller or two make no difference beyond the noise.
   builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MIN_POLLERS, 2);
   builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MAX_POLLERS, 4);
   s->server_ = builder.BuildAndStart();
