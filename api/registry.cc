@@ -60,8 +60,8 @@ struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
   };
   std::unordered_map<std::uint64_t, Told> told;  // every applied tell, for idempotency
   std::int64_t seq = 0;                          // the last applied tell
-  // Group commit: applied changes wait in `queue`; one caller at a time commits all of them in
-  // one transaction while the others wait for their ticket.
+  // Group commit: applied changes wait in `queue`; the committer commits all of them in one
+  // transaction while the callers wait for their ticket (or, for TellAsync, are answered later).
   struct Pending {
     std::uint64_t ticket;
     std::vector<StoredTell> records;
