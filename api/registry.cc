@@ -224,11 +224,11 @@ absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>&
 
 void Registry::RequestCommitLocked(Live& e) {
   if (e.commit_requested) return;
-  e.commit_requested = true;
   {
     std::lock_guard<std::mutex> lock(commit_mu_);
     commit_requests_.push_back(e.shared_from_this());
   }
+  e.commit_requested = true;  // only once queued: if the push threw, the next request pushes again
   commit_cv_.notify_one();
 }
 
@@ -242,19 +242,21 @@ void Registry::CommitLoop() {
       e = std::move(commit_requests_.front());
       commit_requests_.pop_front();
     }
-    CommitQueued(*e);
+    CommitQueued(*e);  // an exception here (out of memory) ends the process: the store is intact
   }
 }
 
 void Registry::CommitQueued(Live& e) {
   std::unique_lock<std::mutex> lock(e.mu);
   e.commit_requested = false;
-  while (!e.queue.empty()) {
-    // Everything queued so far in one transaction, without holding the lock: asks and tells go
-    // on meanwhile and queue up for the next one.
-    std::vector<Live::Pending> batch;
-    batch.swap(e.queue);
-    lock.unlock();
+  if (e.queue.empty()) return;
+  // Everything queued so far in one transaction, without holding the lock: asks and tells go
+  // on meanwhile and queue up for the next one.
+  std::vector<Live::Pending> batch;
+  batch.swap(e.queue);
+  lock.unlock();
+  absl::Status status;
+  try {
     std::vector<StoredTell> records;
     std::optional<Checkpoint> checkpoint;
     for (auto& p : batch) {
@@ -262,40 +264,52 @@ void Registry::CommitQueued(Live& e) {
       if (p.checkpoint) checkpoint = std::move(p.checkpoint);
     }
     const Live::Pending& last = batch.back();
-    const absl::Status status =
-        store_->Commit(e.stored.id, records, checkpoint, last.state, last.message, last.server_driven);
-    lock.lock();
-    if (status.ok()) {
-      e.durable = last.ticket;
-    } else {
-      // Nothing of this batch, nor of what was applied after it, is acknowledged: go back to what
-      // the store holds.
-      e.failure = status;
-      for (const auto& p : batch) e.lost.insert(p.ticket);
-      for (const auto& p : e.queue) e.lost.insert(p.ticket);
-      e.queue.clear();
-      if (!e.deleted) (void)ReloadLocked(e);
-    }
-    e.committed.notify_all();
-    e.changed.notify_all();
-    // Answer the tells whose fate is known, outside the lock.
-    std::vector<std::pair<TellDone, absl::StatusOr<v1::TellResponse>>> answers;
-    std::vector<Live::Waiter> still;
-    for (auto& w : e.waiters) {
-      if (e.lost.count(w.applied.ticket)) {
-        answers.emplace_back(std::move(w.done), e.failure);
-      } else if (w.applied.ticket <= e.durable) {
-        answers.emplace_back(std::move(w.done), TellResponseLocked(e, w.applied));
-      } else {
-        still.push_back(std::move(w));
-      }
-    }
-    e.waiters.swap(still);
-    if (answers.empty()) continue;
-    lock.unlock();
-    for (auto& [done, answer] : answers) done(std::move(answer));
-    lock.lock();
+    status = store_->Commit(e.stored.id, records, checkpoint, last.state, last.message, last.server_driven);
+  } catch (const std::exception& ex) {  // out of memory: a failed commit like any other
+    status = absl::InternalError(absl::StrCat("commit: ", ex.what()));
   }
+  const Live::Pending& last = batch.back();
+  lock.lock();
+  if (status.ok()) {
+    e.durable = last.ticket;
+  } else {
+    // Nothing of this batch, nor of what was applied after it, is acknowledged: go back to what
+    // the store holds.
+    e.failure = status;
+    for (const auto& p : batch) e.lost.insert(p.ticket);
+    for (const auto& p : e.queue) e.lost.insert(p.ticket);
+    e.queue.clear();
+    try {
+      if (!e.deleted) (void)ReloadLocked(e);
+    } catch (const std::exception&) {
+      // Still stale: the next call that finds it (FreshLocked) reloads it.
+    }
+  }
+  e.committed.notify_all();
+  e.changed.notify_all();
+  // Answer the tells whose fate is known, outside the lock.
+  std::vector<std::pair<TellDone, absl::StatusOr<v1::TellResponse>>> answers;
+  std::vector<Live::Waiter> still;
+  for (auto& w : e.waiters) {
+    if (e.lost.count(w.applied.ticket)) {
+      answers.emplace_back(std::move(w.done), e.failure);
+    } else if (w.applied.ticket <= e.durable) {
+      absl::StatusOr<v1::TellResponse> response;
+      try {
+        response = TellResponseLocked(e, w.applied);
+      } catch (const std::exception& ex) {
+        response = absl::InternalError(absl::StrCat("internal error: ", ex.what()));
+      }
+      answers.emplace_back(std::move(w.done), std::move(response));
+    } else {
+      still.push_back(std::move(w));
+    }
+  }
+  e.waiters.swap(still);
+  // One batch per turn: the other experiments' commits come before this one's next.
+  if (!e.queue.empty()) RequestCommitLocked(e);
+  lock.unlock();
+  for (auto& [done, answer] : answers) done(std::move(answer));
 }
 
 absl::Status Registry::CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock) {
@@ -491,30 +505,43 @@ absl::StatusOr<v1::TellResponse> Registry::Tell(const std::string& id, const std
 }
 
 void Registry::TellAsync(const std::string& id, const std::vector<v1::PairFitness>& results, TellDone done) {
-  if (static_cast<int>(results.size()) > options_.max_pairs_per_request) {
-    return done(absl::ResourceExhaustedError(absl::StrCat("results: ", results.size(), " is more than the limit of ",
-                                                          options_.max_pairs_per_request)));
-  }
-  auto found = Find(id);
-  if (!found.ok()) return done(found.status());
-  Live& e = **found;
-  std::unique_lock<std::mutex> lock(e.mu);
-  const absl::Status fresh = FreshLocked(e);
-  absl::StatusOr<Applied> applied = fresh.ok() ? TellLocked(e, results) : absl::StatusOr<Applied>(fresh);
-  if (!applied.ok()) {
+  // `done` is called or handed to the committer exactly once; an exception before that (out of
+  // memory) is answered INTERNAL here.
+  bool handed = false;
+  auto answer = [&](absl::StatusOr<v1::TellResponse> r) {
+    handed = true;
+    done(std::move(r));
+  };
+  try {
+    if (static_cast<int>(results.size()) > options_.max_pairs_per_request) {
+      return answer(absl::ResourceExhaustedError(absl::StrCat(
+          "results: ", results.size(), " is more than the limit of ", options_.max_pairs_per_request)));
+    }
+    auto found = Find(id);
+    if (!found.ok()) return answer(found.status());
+    Live& e = **found;
+    std::unique_lock<std::mutex> lock(e.mu);
+    const absl::Status fresh = FreshLocked(e);
+    absl::StatusOr<Applied> applied = fresh.ok() ? TellLocked(e, results) : absl::StatusOr<Applied>(fresh);
+    if (!applied.ok()) {
+      lock.unlock();
+      return answer(applied.status());
+    }
+    if (applied->ticket > 0 && !e.lost.count(applied->ticket) && applied->ticket > e.durable) {
+      e.waiters.reserve(e.waiters.size() + 1);  // so that the push below cannot throw
+      e.waiters.push_back({*applied, std::move(done)});
+      handed = true;
+      RequestCommitLocked(e);
+      return;
+    }
+    // Nothing to wait for (duplicates of durable tells), or a duplicate of a tell already lost.
+    absl::StatusOr<v1::TellResponse> response =
+        e.lost.count(applied->ticket) ? absl::StatusOr<v1::TellResponse>(e.failure) : TellResponseLocked(e, *applied);
     lock.unlock();
-    return done(applied.status());
+    answer(std::move(response));
+  } catch (const std::exception& ex) {
+    if (!handed) done(absl::InternalError(absl::StrCat("internal error: ", ex.what())));
   }
-  if (applied->ticket > 0 && !e.lost.count(applied->ticket) && applied->ticket > e.durable) {
-    e.waiters.push_back({*applied, std::move(done)});
-    RequestCommitLocked(e);
-    return;
-  }
-  // Nothing to wait for (duplicates of durable tells), or a duplicate of a tell already lost.
-  absl::StatusOr<v1::TellResponse> answer =
-      e.lost.count(applied->ticket) ? absl::StatusOr<v1::TellResponse>(e.failure) : TellResponseLocked(e, *applied);
-  lock.unlock();
-  done(std::move(answer));
 }
 
 absl::StatusOr<Registry::Applied> Registry::TellLocked(Live& e, const std::vector<v1::PairFitness>& results) {

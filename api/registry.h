@@ -62,8 +62,8 @@ class Registry {
                                       const std::string& client_key);
   absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
   // Tell without waiting: `done` is called exactly once, with the response once the tell is
-  // durable or with the error, on the caller's thread (an error found before anything is
-  // applied) or on the committer's.
+  // durable or with the error: on the caller's thread when there is nothing to wait for (an
+  // error, or duplicates of durable tells only), else on the committer's.
   using TellDone = std::function<void(absl::StatusOr<v1::TellResponse>)>;
   void TellAsync(const std::string& id, const std::vector<v1::PairFitness>& results, TellDone done);
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
@@ -108,7 +108,9 @@ class Registry {
   // Hands the experiment to the committer (once until it has been served).
   void RequestCommitLocked(Live& e);
   void CommitLoop();
-  // Commits everything queued for `e`, again until nothing is, and completes the waiting tells.
+  // Commits everything queued for `e` in one transaction and answers the tells whose fate it
+  // decided; what was queued meanwhile goes to the back of the committer's queue, so that a busy
+  // experiment cannot hold the others' commits up.
   void CommitQueued(Live& e);
   absl::Status CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock);
   // After a failed commit: back to what the store holds. False (and the experiment stale) if the

@@ -108,13 +108,14 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
   auto done = [reactor, response](absl::StatusOr<v1::TellResponse> told) {
     reactor->Finish(Guarded([&] { return Reply(std::move(told), response); }));
   };
+  std::vector<v1::PairFitness> results;
   try {
-    std::vector<v1::PairFitness> results(request->results().begin(), request->results().end());
-    registry_->TellAsync(request->experiment_id(), results, std::move(done));
-  } catch (const std::exception& e) {
-    // Only the copy above can throw (out of memory): the registry has not seen the call.
+    results.assign(request->results().begin(), request->results().end());
+  } catch (const std::exception& e) {  // out of memory: the registry has not seen the call
     reactor->Finish(grpc::Status(grpc::StatusCode::INTERNAL, absl::StrCat("internal error: ", e.what())));
+    return reactor;
   }
+  registry_->TellAsync(request->experiment_id(), results, std::move(done));  // answers exactly once
   return reactor;
 }
 

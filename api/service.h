@@ -1,10 +1,12 @@
 // The gRPC face of the registry: each handler converts, calls the registry, maps the status with
 // ToGrpc, and lets no exception out.
 //
-// The calls that never wait for the disk or a simulation (Ask, AskPairs, GetExperiment,
+// The calls that wait for neither a commit nor a simulation (Ask, AskPairs, GetExperiment,
 // ListExperiments, GetBest) and Tell use gRPC's callback API: they run on gRPC's own threads and
 // Tell hands its reply to the registry's committer, which finishes it once durable, so no thread
-// is parked per call in flight (8 clients on 2 cores: see docs/PERFORMANCE.md). The calls that do
+// is parked per call in flight (8 clients on 2 cores: see docs/PERFORMANCE.md). Two rare cases
+// do touch the disk on such a thread: the first Ask of an experiment commits its RUNNING state,
+// and the first call after a failed commit reads the experiment back from the store. The calls that do
 // wait (Create, Cancel, Delete commit; Evaluate simulates; Run and Watch stream) stay synchronous,
 // on the sync server's own thread pool.
 #pragma once
