@@ -291,12 +291,10 @@ void Registry::CommitQueued(Live& e) {
   std::vector<std::pair<TellDone, absl::StatusOr<v1::TellResponse>>> answers;
   std::vector<Live::Waiter> still;
   for (auto& w : e.waiters) {
-    if (e.lost.count(w.applied.ticket)) {
-      answers.emplace_back(std::move(w.done), e.failure);
-    } else if (w.applied.ticket <= e.durable) {
+    if (e.lost.count(w.applied.ticket) || w.applied.ticket <= e.durable) {
       absl::StatusOr<v1::TellResponse> response;
       try {
-        response = TellResponseLocked(e, w.applied);
+        response = AnswerLocked(e, w.applied);
       } catch (const std::exception& ex) {
         response = absl::InternalError(absl::StrCat("internal error: ", ex.what()));
       }
@@ -535,8 +533,7 @@ void Registry::TellAsync(const std::string& id, const std::vector<v1::PairFitnes
       return;
     }
     // Nothing to wait for (duplicates of durable tells), or a duplicate of a tell already lost.
-    absl::StatusOr<v1::TellResponse> response =
-        e.lost.count(applied->ticket) ? absl::StatusOr<v1::TellResponse>(e.failure) : TellResponseLocked(e, *applied);
+    absl::StatusOr<v1::TellResponse> response = AnswerLocked(e, *applied);
     lock.unlock();
     answer(std::move(response));
   } catch (const std::exception& ex) {
@@ -638,7 +635,8 @@ absl::StatusOr<std::uint64_t> Registry::ApplyLocked(Live& e, std::vector<opt::Pa
   return ticket;
 }
 
-v1::TellResponse Registry::TellResponseLocked(const Live& e, const Applied& applied) const {
+absl::StatusOr<v1::TellResponse> Registry::AnswerLocked(const Live& e, const Applied& applied) const {
+  if (e.lost.count(applied.ticket)) return e.failure;
   v1::TellResponse response;
   response.set_accepted(applied.accepted);
   response.set_duplicates(applied.duplicates);

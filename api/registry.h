@@ -98,7 +98,8 @@ class Registry {
   // group commit; returns the ticket to wait for (`wait_for`, the ticket of already-applied
   // duplicates, if nothing is fresh). A failed commit undoes everything since the last durable one.
   absl::StatusOr<std::uint64_t> ApplyLocked(Live& e, std::vector<opt::PairResult> fresh, std::uint64_t wait_for);
-  v1::TellResponse TellResponseLocked(const Live& e, const Applied& applied) const;
+  // The answer to a tell whose ticket is durable or lost.
+  absl::StatusOr<v1::TellResponse> AnswerLocked(const Live& e, const Applied& applied) const;
   void PullLocked(Live& e);
   v1::Experiment SnapshotLocked(const Live& e, bool include_history) const;
   // Group commit: queue a change (records, checkpoint, the experiment's current state) and get

@@ -104,10 +104,16 @@ class HalfDispatcher : public btCollisionDispatcher {
     btQuaternion rotation_a, rotation_b;
   };
 
-  void Empty(btBroadphasePair& pair) {
-    manifolds_.resize(0);  // keeps its capacity: no allocation per pair and step
+  // The pair's manifolds, in an array reused from call to call (no allocation per pair and step).
+  const btManifoldArray& Manifolds(btBroadphasePair& pair) {
+    manifolds_.resize(0);  // keeps its capacity
     pair.m_algorithm->getAllContactManifolds(manifolds_);
-    for (int i = 0; i < manifolds_.size(); ++i) manifolds_[i]->clearManifold();
+    return manifolds_;
+  }
+
+  void Empty(btBroadphasePair& pair) {
+    const btManifoldArray& manifolds = Manifolds(pair);
+    for (int i = 0; i < manifolds.size(); ++i) manifolds[i]->clearManifold();
   }
 
   // A body's orientation at this step, computed once per body and step (bodies move only inside
@@ -148,10 +154,9 @@ class HalfDispatcher : public btCollisionDispatcher {
 
   // True if the pair's manifold holds contact points from its last full test.
   bool Touching(btBroadphasePair& pair) {
-    manifolds_.resize(0);
-    pair.m_algorithm->getAllContactManifolds(manifolds_);
-    for (int i = 0; i < manifolds_.size(); ++i) {
-      if (manifolds_[i]->getNumContacts() > 0) return true;
+    const btManifoldArray& manifolds = Manifolds(pair);
+    for (int i = 0; i < manifolds.size(); ++i) {
+      if (manifolds[i]->getNumContacts() > 0) return true;
     }
     return false;
   }
