@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "eval/bullet_evaluator.h"
 #include "io/message_file.h"
+#include "sim/params.h"
 
 namespace coevo::api {
 namespace {
@@ -56,7 +57,26 @@ std::string ControllerOptimizerLabel(const v1::ExperimentSpec& spec) {
   return spec.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT ? spec.nlopt().algorithm() : "ga";
 }
 
+v1::RunBest BestRecord(const opt::BestPair& pair) {
+  v1::RunBest best;
+  best.set_id(pair.id);
+  best.set_generation(pair.generation);
+  *best.mutable_pair() = pair.pair;
+  *best.mutable_evaluation() = pair.evaluation;
+  return best;
+}
+
 }  // namespace
+
+absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::SimulationParams& physics,
+                                          const opt::BestPair& pair) {
+  v1::RunBest best = BestRecord(pair);
+  auto check = eval::EvaluatePair(base, pair.pair, sim::CheckParams(physics));
+  if (!check.ok()) return check.status();
+  *best.mutable_check() = *check;
+  if (pair.evaluation.distance_cm() > 0) best.set_kept_fraction(check->distance_cm() / pair.evaluation.distance_cm());
+  return best;
+}
 
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history) {
   std::string out = absl::StrCat(kHistoryCsvHeader, "\n");
@@ -110,19 +130,13 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
     for (const auto& row : run.history()) generations = std::max(generations, row.generation + 1);
     summary.set_generations(generations);
     summary.set_best_distance_cm(run.best_pair() ? run.best_pair()->evaluation.distance_cm() : 0.0);
+    summary.set_best_peak_contact_impulse(run.best_pair() ? run.best_pair()->evaluation.peak_contact_impulse() : 0.0);
     summary.set_wall_s(std::chrono::duration<double>(Clock::now() - start).count());
     summary.set_evaluator_s(timed.seconds());
     summary.set_evaluations_per_s(summary.wall_s() > 0 ? run.evaluations() / summary.wall_s() : 0);
     if (dir.empty() || !write_error.ok()) return;
     absl::Status s = io::WriteFileAtomically(dir + "/history.csv", HistoryCsv(run.history()));
-    if (s.ok() && run.best_pair()) {
-      v1::RunBest best;
-      best.set_id(run.best_pair()->id);
-      best.set_generation(run.best_pair()->generation);
-      *best.mutable_pair() = run.best_pair()->pair;
-      *best.mutable_evaluation() = run.best_pair()->evaluation;
-      s = io::WriteMessageFile(dir + "/best.json", best);
-    }
+    if (s.ok() && run.best_pair()) s = io::WriteMessageFile(dir + "/best.json", BestRecord(*run.best_pair()));
     if (s.ok()) s = io::WriteMessageFile(dir + "/summary.json", summary);
     write_error = s;
   };
@@ -137,6 +151,17 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   absl::Status status = run.Run(timed, run_options);
   update(run);
   if (!status.ok()) return status;
+  if (run.best_pair() && !(options.cancel != nullptr && options.cancel->load())) {
+    // Every result checked: the best pair again at the finer check physics.
+    auto check = CheckBestPair(prepared->robot, result.spec.physics(), *run.best_pair());
+    if (!check.ok()) return check.status();
+    summary.set_best_check_distance_cm(check->check().distance_cm());
+    if (check->has_kept_fraction()) summary.set_best_kept_fraction(check->kept_fraction());
+    if (!dir.empty() && write_error.ok()) {
+      write_error = io::WriteMessageFile(dir + "/best.json", *check);
+      if (write_error.ok()) write_error = io::WriteMessageFile(dir + "/summary.json", summary);
+    }
+  }
   if (!write_error.ok()) return write_error;
   result.history = run.history();
   result.best = run.best_pair();

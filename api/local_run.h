@@ -2,7 +2,8 @@
 // run directory consistent at every generation:
 //   spec.json     the resolved spec, every default filled in (written first)
 //   history.csv   a row per generation and population (rewritten after each generation)
-//   best.json     the best pair so far with its evaluation (RunBest)
+//   best.json     the best pair so far with its evaluation (RunBest); when the run ends, also
+//                 the pair re-simulated at the finer check physics and the share it keeps
 //   summary.json  stop reason, counts, best distance, timings (RunSummary)
 // Every file is replaced atomically, so a reader (or a Ctrl-C) never sees half a file. The same
 // spec and seed give the same spec.json, history.csv and best.json byte for byte, whatever the
@@ -38,6 +39,11 @@ struct LocalRunResult {
 };
 
 absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& spec, const LocalRunOptions& options);
+
+// The best pair's record for best.json, with the pair re-simulated at sim::CheckParams(physics)
+// (resolved) and the share of its distance it keeps there.
+absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::SimulationParams& physics,
+                                          const opt::BestPair& pair);
 
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history);
 inline constexpr char kHistoryCsvHeader[] =

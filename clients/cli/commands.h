@@ -27,6 +27,7 @@ void RegisterCompare(CLI::App& app, int* exit_code);
 void RegisterReplay(CLI::App& app, int* exit_code);
 void RegisterReport(CLI::App& app, int* exit_code);
 void RegisterSnapshot(CLI::App& app, int* exit_code);
+void RegisterPhysicsCheck(CLI::App& app, int* exit_code);
 // serve, submit, status, watch, best, cancel
 void RegisterService(CLI::App& app, int* exit_code);
 

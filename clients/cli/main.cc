@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   coevo::cli::RegisterReplay(app, &exit_code);
   coevo::cli::RegisterReport(app, &exit_code);
   coevo::cli::RegisterSnapshot(app, &exit_code);
+  coevo::cli::RegisterPhysicsCheck(app, &exit_code);
   coevo::cli::RegisterService(app, &exit_code);
   try {
     app.parse(argc, argv);

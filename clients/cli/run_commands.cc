@@ -9,6 +9,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "api/local_run.h"
 #include "cli/commands.h"
 #include "io/message_file.h"
@@ -105,10 +106,18 @@ int RunRun(const RunFlags& flags) {
   if (terminal && !flags.quiet) std::fprintf(stderr, "\n");
   if (!result.ok()) return ReportError(result.status());
   const auto& s = result->summary;
-  std::printf("%s %s on %s: %s after %u generations, %llu evaluations; best %.3f cm; %.1f s (%.1f eval/s)%s%s\n",
+  const std::string check =
+      s.has_best_check_distance_cm()
+          ? absl::StrFormat(" (%.3f cm at the check physics%s), peak contact impulse %.3g kg*cm/s",
+                            s.best_check_distance_cm(),
+                            s.has_best_kept_fraction() ? absl::StrFormat(": %.0f%% kept", 100 * s.best_kept_fraction())
+                                                       : std::string(),
+                            s.best_peak_contact_impulse())
+          : std::string();
+  std::printf("%s %s on %s: %s after %u generations, %llu evaluations; best %.3f cm%s; %.1f s (%.1f eval/s)%s%s\n",
               s.mode().c_str(), s.controller_optimizer().c_str(), s.robot().c_str(), s.stop_reason().c_str(),
-              s.generations(), static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), s.wall_s(),
-              s.evaluations_per_s(), flags.out.empty() ? "" : "; results in ", flags.out.c_str());
+              s.generations(), static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), check.c_str(),
+              s.wall_s(), s.evaluations_per_s(), flags.out.empty() ? "" : "; results in ", flags.out.c_str());
   return g_interrupted.load() ? kExitInterrupted : kExitOk;
 }
 

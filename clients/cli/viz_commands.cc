@@ -432,6 +432,15 @@ int RunReport(const ReportFlags& flags) {
   h += Row("distance", absl::StrFormat("%.3f cm", eval.distance_cm()));
   h += Row("recorded distance", absl::StrFormat("%.3f cm", run->best.evaluation().distance_cm()));
   h += Row("peak contact impulse", absl::StrFormat("%.4g kg&middot;cm/s", eval.peak_contact_impulse()));
+  if (run->best.has_check()) {
+    const auto& c = run->best.check().params();
+    h += Row("at the check physics",
+             absl::StrFormat("%.3f cm%s (timestep %.4g s, %d solver iterations)", run->best.check().distance_cm(),
+                             run->best.has_kept_fraction()
+                                 ? absl::StrFormat(", %.0f%% kept", 100 * run->best.kept_fraction())
+                                 : std::string(),
+                             c.timestep_s(), c.solver_iterations()));
+  }
   h += Row("actions applied", absl::StrCat(eval.actions_applied()));
   h += Row("actions skipped", absl::StrCat(eval.actions_skipped()));
   h += Row("simulated", absl::StrFormat("%.2f s", eval.simulated_s()));

@@ -1,6 +1,8 @@
 #include "sim/params.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -17,20 +19,21 @@ absl::Status Check(bool ok, const char* field, double value, const char* reason)
 
 }  // namespace
 
+// The defaults were chosen by the convergence study of docs/PHYSICS.md (`coevo physics-check`).
 v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   v1::SimulationParams p = in;
-  if (!p.has_timestep_s()) p.set_timestep_s(1.0 / 240.0);
+  if (!p.has_timestep_s()) p.set_timestep_s(1.0 / 480.0);
   if (!p.has_control_period_s()) p.set_control_period_s(0.1);
   if (!p.has_control_steps()) p.set_control_steps(100);
   if (!p.has_settle_time_s()) p.set_settle_time_s(0.5);
-  if (!p.has_solver_iterations()) p.set_solver_iterations(10);
+  if (!p.has_solver_iterations()) p.set_solver_iterations(60);
   if (!p.has_erp()) p.set_erp(0.8);
   if (!p.has_friction()) p.set_friction(0.8);
   if (!p.has_restitution()) p.set_restitution(0.0);
   if (!p.has_module_mass_kg()) p.set_module_mass_kg(0.05);
   if (!p.has_gravity_cm_s2()) p.set_gravity_cm_s2(981.0);
   if (!p.has_servo_gain_per_s()) p.set_servo_gain_per_s(20.0);
-  if (!p.has_servo_max_speed_deg_s()) p.set_servo_max_speed_deg_s(300.0);
+  if (!p.has_servo_max_speed_deg_s()) p.set_servo_max_speed_deg_s(120.0);
   if (!p.has_servo_max_torque_ncm()) p.set_servo_max_torque_ncm(10.0);
   if (!p.has_collision_margin_cm()) p.set_collision_margin_cm(0.05);
   if (!p.has_joint_tolerance_cm()) p.set_joint_tolerance_cm(0.5);
@@ -38,6 +41,11 @@ v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   if (!p.has_drop_height_cm()) p.set_drop_height_cm(0.0);
   if (!p.has_linear_damping()) p.set_linear_damping(0.05);
   if (!p.has_angular_damping()) p.set_angular_damping(0.05);
+  if (!p.has_contact_erp()) p.set_contact_erp(0.2);
+  if (!p.has_split_impulse_depth_cm()) p.set_split_impulse_depth_cm(0.0);
+  if (!p.has_max_contact_impulse()) p.set_max_contact_impulse(0.0);
+  if (!p.has_contact_stiffness()) p.set_contact_stiffness(0.0);
+  if (!p.has_contact_damping()) p.set_contact_damping(0.0);
   return p;
 }
 
@@ -60,7 +68,12 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
                 {"joint_tolerance_cm", p.joint_tolerance_cm()},
                 {"drop_height_cm", p.drop_height_cm()},
                 {"linear_damping", p.linear_damping()},
-                {"angular_damping", p.angular_damping()}};
+                {"angular_damping", p.angular_damping()},
+                {"contact_erp", p.contact_erp()},
+                {"split_impulse_depth_cm", p.split_impulse_depth_cm()},
+                {"max_contact_impulse", p.max_contact_impulse()},
+                {"contact_stiffness", p.contact_stiffness()},
+                {"contact_damping", p.contact_damping()}};
   for (const auto& f : finite) {
     if (auto s = Check(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
   }
@@ -73,6 +86,14 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
       Check(p.solver_iterations() >= 1 && p.solver_iterations() <= 1000, "solver_iterations",
             p.solver_iterations(), "must be in 1..1000"),
       Check(p.erp() > 0 && p.erp() <= 1, "erp", p.erp(), "must be in (0, 1]"),
+      Check(p.contact_erp() > 0 && p.contact_erp() <= 1, "contact_erp", p.contact_erp(), "must be in (0, 1]"),
+      Check(p.max_contact_impulse() >= 0, "max_contact_impulse", p.max_contact_impulse(),
+            "must not be negative (0: no limit)"),
+      Check(p.split_impulse_depth_cm() >= 0, "split_impulse_depth_cm", p.split_impulse_depth_cm(),
+            "must not be negative"),
+      Check(p.contact_stiffness() >= 0, "contact_stiffness", p.contact_stiffness(),
+            "must not be negative (0: rigid)"),
+      Check(p.contact_damping() >= 0, "contact_damping", p.contact_damping(), "must not be negative"),
       Check(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
       Check(p.restitution() >= 0 && p.restitution() <= 1, "restitution", p.restitution(),
             "must be in [0, 1]"),
@@ -103,6 +124,13 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
         " s at timestep ", p.timestep_s(), " s is more than ", kMaxPhysicsSteps, " physics steps"));
   }
   return absl::OkStatus();
+}
+
+v1::SimulationParams CheckParams(const v1::SimulationParams& resolved) {
+  v1::SimulationParams p = resolved;
+  p.set_timestep_s(resolved.timestep_s() / 2);
+  p.set_solver_iterations(std::min<std::uint32_t>(3 * resolved.solver_iterations(), 1000));
+  return p;
 }
 
 int SubstepsPerControlStep(const v1::SimulationParams& p) {

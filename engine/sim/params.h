@@ -14,6 +14,11 @@ v1::SimulationParams ResolveParams(const v1::SimulationParams& params);
 // absurd but well-formed values pass: they show up as failed evaluations instead.
 absl::Status ValidateParams(const v1::SimulationParams& resolved);
 
+// The finer physics every result is checked against: half the timestep and three times the
+// solver iterations (at most 1000), everything else the same. A distance that does not survive it
+// is the solver's error, not the robot's.
+v1::SimulationParams CheckParams(const v1::SimulationParams& resolved);
+
 // Physics steps per control step: control_period_s / timestep_s, rounded, at least 1.
 int SubstepsPerControlStep(const v1::SimulationParams& resolved);
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "model/geometry.h"
 #include "sim/params.h"
 #include "sim/world.h"
@@ -77,7 +78,12 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
     }
     for (int s = 0; s < substeps; ++s, ++steps_done) world->Step();
     peak = std::max(peak, world->TakePeakContactImpulse());
-    if (auto reason = world->CheckHealth(); !reason.empty()) {
+    std::string reason = world->CheckHealth();
+    if (reason.empty() && params.max_contact_impulse() > 0 && peak > params.max_contact_impulse()) {
+      reason = absl::StrCat("peak contact impulse ", peak, " kg*cm/s over the tolerated ",
+                            params.max_contact_impulse(), " (params.max_contact_impulse)");
+    }
+    if (!reason.empty()) {
       fail("at control step " + std::to_string(step) + ": " + reason);
       eval.set_peak_contact_impulse(std::isfinite(peak) ? peak : 0);
       eval.set_simulated_s(simulated());

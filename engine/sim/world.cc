@@ -27,13 +27,6 @@ btTransform ToBt(const Eigen::Isometry3d& t) {
                      ToBt(t.translation()));
 }
 
-double Wrap(double rad) {
-  constexpr double kPi = 3.14159265358979323846;
-  double w = std::fmod(rad + kPi, 2 * kPi);
-  if (w < 0) w += 2 * kPi;
-  return w - kPi;
-}
-
 // Bodies carry their module id as user index (the ground carries -1). Halves of one module and
 // halves of neighbouring modules never collide with each other; everything else does, unless
 // self-collision is off, in which case only the ground does.
@@ -239,12 +232,29 @@ class CoevoDynamicsWorld : public btDiscreteDynamicsWorld {
   }
 };
 
+constexpr double kPi = 3.14159265358979323846;
+
+// A connection hinge's angle is the sum of its two connectors' angles plus the mating
+// orientation, so it ranges over 480 degrees: more than a hinge's measured angle, which wraps at
+// +-180. The world therefore tracks it unwrapped and keeps the hinge's frame A turned to the
+// angle of the last step, so that the measured angle is the small change since then and the
+// nearer of the two limits can be given to Bullet as a hard limit (a motor weaker than the load
+// cannot be pushed past it either).
+constexpr double kRecentredLimitRad = 3.0;  // a limit further than this is out of one step's reach
+// Hard stops: the whole range (Bullet's default softness 0.9 starts braking short of the stop) and
+// a strong correction of an overshoot (Bullet's default bias 0.3 let a strong servo push 2 degrees
+// through).
+constexpr btScalar kLimitSoftness = 1.0f;
+constexpr btScalar kLimitBias = 0.8f;
+
 struct Joint {
   btHingeConstraint* hinge;
   int module_a, connector_a;  // connector_a 0: internal joint of module_a
   int module_b, connector_b;  // connection joints only
   double orientation_rad;
-  bool wraps;                 // connection hinges turn freely; their error is wrapped
+  bool connection;            // a connection hinge: angle tracked unwrapped, frame A recentred
+  double angle_rad;           // connection: the unwrapped angle at the last recentring
+  btTransform frame_a;        // connection: frame A at angle 0, in body A
 };
 
 }  // namespace
@@ -278,9 +288,23 @@ struct SimWorld::Impl {
   }
 
   double TargetRad(const Joint& j) const {
-    if (!j.wraps) return model::DegToRad(targets[j.module_a][0]);
-    return Wrap(model::DegToRad(targets[j.module_a][j.connector_a] + targets[j.module_b][j.connector_b]) +
-                j.orientation_rad);
+    if (!j.connection) return model::DegToRad(targets[j.module_a][0]);
+    return model::DegToRad(targets[j.module_a][j.connector_a] + targets[j.module_b][j.connector_b]) +
+           j.orientation_rad;
+  }
+
+  // The connection's unwrapped angle now: the last one plus the measured change since.
+  static double ConnectionAngleRad(const Joint& j) { return j.angle_rad + double(j.hinge->getHingeAngle()); }
+
+  // Turns frame A to the connection's present angle and gives Bullet the limits relative to it.
+  void Recentre(Joint& j, double angle_rad) const {
+    j.angle_rad = angle_rad;
+    const btTransform turn(btQuaternion(btVector3(0, 0, 1), btScalar(angle_rad)));
+    j.hinge->setFrames(j.frame_a * turn, j.hinge->getFrameOffsetB());
+    const double limit = model::DegToRad(2 * model::kJointLimitDeg);
+    const double low = std::max(j.orientation_rad - limit - angle_rad, -kRecentredLimitRad);
+    const double high = std::min(j.orientation_rad + limit - angle_rad, kRecentredLimitRad);
+    j.hinge->setLimit(btScalar(std::min(low, high)), btScalar(std::max(low, high)), kLimitSoftness, kLimitBias);
   }
 };
 
@@ -323,8 +347,13 @@ std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model
   w->world->setGravity(btVector3(0, 0, btScalar(-params.gravity_cm_s2())));
   auto& info = w->world->getSolverInfo();
   info.m_numIterations = static_cast<int>(params.solver_iterations());
-  info.m_erp = btScalar(params.erp());
-  info.m_erp2 = btScalar(params.erp());
+  // Joints carry their own ERP (below); the solver-wide ERPs are the contacts'. Bullet corrects a
+  // penetration shallower than the split depth by adding velocity at m_erp (which can push a
+  // robot along), and a deeper one by a position-only pass at m_erp2, which adds no velocity.
+  info.m_erp = btScalar(params.contact_erp());
+  info.m_erp2 = 0.8f;
+  info.m_splitImpulse = 1;
+  info.m_splitImpulsePenetrationThreshold = btScalar(-params.split_impulse_depth_cm());
 
   w->ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0);
   w->ground = std::make_unique<btRigidBody>(0, nullptr, w->ground_shape.get());
@@ -357,6 +386,10 @@ std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model
     body->setUserIndex(i / 2);
     body->setUserIndex2(i);
     body->setActivationState(DISABLE_DEACTIVATION);
+    if (params.contact_stiffness() > 0) {
+      // A compliant contact: Bullet turns the spring and damper into the contact's ERP and CFM.
+      body->setContactStiffnessAndDamping(btScalar(params.contact_stiffness()), btScalar(params.contact_damping()));
+    }
     w->world->addRigidBody(body.get());
     w->bodies.push_back(std::move(body));
   }
@@ -388,17 +421,22 @@ std::unique_ptr<SimWorld> SimWorld::Build(const model::Robot& robot, const model
     axis.rotate(to_diagonal);
     auto* hinge = add_hinge(2 * m, 2 * m + 1, axis, model::DegToRad(robot.joints[m][0]));
     const btScalar limit = btScalar(model::DegToRad(model::kJointLimitDeg));
-    hinge->setLimit(-limit, limit);
-    w->joints.push_back({hinge, m, 0, m, 0, 0.0, false});
+    hinge->setLimit(-limit, limit, kLimitSoftness, kLimitBias);
+    w->joints.push_back({hinge, m, 0, m, 0, 0.0, false, 0.0, btTransform::getIdentity()});
   }
   for (const auto& c : robot.connections) {
     const int body_a = 2 * c.module_a + static_cast<int>(model::FaceHalf(c.face_a));
     const int body_b = 2 * c.module_b + static_cast<int>(model::FaceHalf(c.face_b));
     Eigen::Isometry3d face = pose.halves[body_a] * model::FaceFrame(c.face_a);
     face.pretranslate(lift);
-    auto* hinge = add_hinge(body_a, body_b, face, model::DegToRad(model::ConnectionAngleDeg(robot, c)));
-    w->joints.push_back({hinge, c.module_a, c.face_a, c.module_b, c.face_b,
-                         model::DegToRad(90.0 * c.orientation), true});
+    // Frame A at angle 0 and frame B at the connection's angle, so the measured angle is the
+    // model's (wrapped); Recentre then turns frame A to it, leaving a measured angle of 0.
+    const double angle = model::DegToRad(model::ConnectionAngleDeg(robot, c));
+    auto* hinge = add_hinge(body_a, body_b, face, angle);
+    Joint joint{hinge,  c.module_a, c.face_a, c.module_b, c.face_b, model::DegToRad(90.0 * c.orientation),
+                true,   angle,      hinge->getFrameOffsetA()};
+    w->Recentre(joint, angle);
+    w->joints.push_back(joint);
   }
   w->max_impulse = params.servo_max_torque_ncm() * kNcmToKgCm2PerS2 * params.timestep_s();
   w->max_speed_rad = model::DegToRad(params.servo_max_speed_deg_s());
@@ -414,10 +452,13 @@ double SimWorld::Target(int module, int connector) const { return impl_->targets
 void SimWorld::Step() {
   Impl& w = *impl_;
   const double gain = w.params.servo_gain_per_s();
-  for (const Joint& j : w.joints) {
-    const double angle = j.hinge->getHingeAngle();
-    double error = w.TargetRad(j) - angle;
-    if (j.wraps) error = Wrap(error);
+  for (Joint& j : w.joints) {
+    double angle = j.hinge->getHingeAngle();
+    if (j.connection) {
+      angle = Impl::ConnectionAngleRad(j);
+      w.Recentre(j, angle);
+    }
+    const double error = w.TargetRad(j) - angle;
     const double velocity = std::clamp(gain * error, -w.max_speed_rad, w.max_speed_rad);
     j.hinge->enableAngularMotor(true, btScalar(velocity), btScalar(w.max_impulse));
   }
@@ -468,7 +509,7 @@ std::string SimWorld::CheckHealth() const {
     const btVector3 pb = b.getCenterOfMassTransform() * j.hinge->getFrameOffsetB().getOrigin();
     const double gap = (pa - pb).length();
     if (!(gap <= w.params.joint_tolerance_cm())) {
-      return j.wraps ? absl::StrCat("joint between modules ", j.module_a, " and ", j.module_b,
+      return j.connection ? absl::StrCat("joint between modules ", j.module_a, " and ", j.module_b,
                                     " pulled apart by ", gap, " cm")
                      : absl::StrCat("internal joint of module ", j.module_a, " pulled apart by ", gap, " cm");
     }
@@ -491,6 +532,11 @@ void SimWorld::AppendBodyPoses(v1::TrajectoryFrame* frame) const {
 
 double SimWorld::MeasuredInternalAngleDeg(int module) const {
   return model::RadToDeg(impl_->joints[module].hinge->getHingeAngle());
+}
+
+double SimWorld::MeasuredConnectionAngleDeg(int connection) const {
+  const Joint& j = impl_->joints[impl_->robot.module_count() + connection];
+  return model::RadToDeg(Impl::ConnectionAngleRad(j) - j.orientation_rad);
 }
 
 int SimWorld::body_count() const { return static_cast<int>(impl_->bodies.size()); }

@@ -45,8 +45,11 @@ class SimWorld {
   std::string CheckHealth() const;
   // Appends the pose of every body (module i: bodies 2i, 2i+1) to `frame`.
   void AppendBodyPoses(v1::TrajectoryFrame* frame) const;
-  // The measured angle of a joint in degrees (connection hinges: combined angle, wrapped).
+  // The measured angle of a module's internal joint in degrees.
   double MeasuredInternalAngleDeg(int module) const;
+  // The measured angle of connection `connection` (robot.connections' order) in degrees, unwrapped:
+  // the sum of its two connectors' angles, within [-240, 240] (the mating orientation left out).
+  double MeasuredConnectionAngleDeg(int connection) const;
   int body_count() const;
 
  private:

@@ -1,5 +1,5 @@
 coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coevo_experiment coevo_io)
-coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_io)
+coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
 coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client)
 
 # Kills a real `coevo serve` process: needs the binary.
@@ -11,3 +11,5 @@ gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo" TIMEOUT 300)
 coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api)
 coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api)
+coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
+coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)

@@ -8,7 +8,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "eval/bullet_evaluator.h"
 #include "io/message_file.h"
+#include "model/builtin_robots.h"
 
 namespace coevo::api {
 namespace {
@@ -56,6 +58,32 @@ TEST(RunLocally, WritesTheRunDirectory) {
   EXPECT_EQ(summary.generations(), 2u);
   EXPECT_EQ(summary.evaluations(), 16u);
   EXPECT_LE(summary.evaluator_s(), summary.wall_s());
+}
+
+TEST(RunLocally, ChecksTheBestPairAtTheFinerPhysicsWhenTheRunEnds) {
+  const std::string dir = TempDir() + "/checked";
+  auto result = RunLocally(Small(), {dir, 1, nullptr, nullptr});
+  ASSERT_TRUE(result.ok()) << result.status();
+  v1::RunBest best;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/best.json", &best).ok());
+  ASSERT_TRUE(best.has_check());
+  const auto& physics = result->spec.physics();
+  EXPECT_DOUBLE_EQ(best.check().params().timestep_s(), physics.timestep_s() / 2);
+  EXPECT_EQ(best.check().params().solver_iterations(), 3 * physics.solver_iterations());
+  // The check is the same pair simulated again, independently of the run.
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto again = eval::EvaluatePair(*robot, best.pair(), best.check().params());
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(best.check().distance_cm(), again->distance_cm());
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  EXPECT_EQ(summary.best_check_distance_cm(), best.check().distance_cm());
+  EXPECT_EQ(summary.best_peak_contact_impulse(), best.evaluation().peak_contact_impulse());
+  if (best.evaluation().distance_cm() > 0) {
+    EXPECT_DOUBLE_EQ(summary.best_kept_fraction(), best.check().distance_cm() / best.evaluation().distance_cm());
+    EXPECT_DOUBLE_EQ(best.kept_fraction(), summary.best_kept_fraction());
+  }
 }
 
 TEST(RunLocally, GivesTheSameCsvByteForByteWithOneAndTwoThreads) {

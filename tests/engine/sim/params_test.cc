@@ -13,15 +13,32 @@ using ::testing::HasSubstr;
 
 TEST(SimulationParams, DefaultsAreTheDocumentedOnesAndValid) {
   const auto p = ResolveParams({});
-  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 240.0);
+  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 480.0);
+  EXPECT_EQ(p.solver_iterations(), 60u);
+  EXPECT_DOUBLE_EQ(p.servo_max_speed_deg_s(), 120.0);  // a Molecube's speed, not a hobby servo's
+  EXPECT_DOUBLE_EQ(p.split_impulse_depth_cm(), 0.0);
+  EXPECT_DOUBLE_EQ(p.max_contact_impulse(), 0.0);
   EXPECT_DOUBLE_EQ(p.control_period_s(), 0.1);
   EXPECT_EQ(p.control_steps(), 100u);
   EXPECT_DOUBLE_EQ(p.erp(), 0.8);
   EXPECT_DOUBLE_EQ(p.collision_margin_cm(), 0.05);
   EXPECT_TRUE(p.self_collision());
-  EXPECT_EQ(SubstepsPerControlStep(p), 24);
+  EXPECT_EQ(SubstepsPerControlStep(p), 48);
   const auto status = ValidateParams(p);
   EXPECT_TRUE(status.ok()) << status;
+}
+
+TEST(SimulationParams, TheCheckPhysicsHalvesTheTimestepAndTriplesTheIterations) {
+  v1::SimulationParams in;
+  in.set_friction(0.4);
+  const auto p = ResolveParams(in);
+  const auto check = CheckParams(p);
+  EXPECT_DOUBLE_EQ(check.timestep_s(), p.timestep_s() / 2);
+  EXPECT_EQ(check.solver_iterations(), 3 * p.solver_iterations());
+  EXPECT_DOUBLE_EQ(check.friction(), 0.4);
+  EXPECT_TRUE(ValidateParams(check).ok());
+  in.set_solver_iterations(900);
+  EXPECT_EQ(CheckParams(ResolveParams(in)).solver_iterations(), 1000u);  // the validated maximum
 }
 
 TEST(SimulationParams, SetFieldsAreKeptWhenResolving) {
@@ -63,6 +80,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"collision_margin_cm", [](v1::SimulationParams& p) { p.set_collision_margin_cm(2); }},
         BadCase{"servo_gain_per_s",
                 [](v1::SimulationParams& p) { p.set_servo_gain_per_s(std::numeric_limits<double>::infinity()); }},
+        BadCase{"contact_erp", [](v1::SimulationParams& p) { p.set_contact_erp(0); }},
+        BadCase{"split_impulse_depth_cm", [](v1::SimulationParams& p) { p.set_split_impulse_depth_cm(-0.1); }},
+        BadCase{"max_contact_impulse", [](v1::SimulationParams& p) { p.set_max_contact_impulse(-1); }},
+        BadCase{"contact_stiffness", [](v1::SimulationParams& p) { p.set_contact_stiffness(-5); }},
+        BadCase{"contact_damping",
+                [](v1::SimulationParams& p) { p.set_contact_damping(std::numeric_limits<double>::quiet_NaN()); }},
         BadCase{"control_steps", [](v1::SimulationParams& p) { p.set_control_steps(4000000000u); }}));
 
 }  // namespace

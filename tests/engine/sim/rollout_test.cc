@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "model/builtin_robots.h"
@@ -93,6 +94,26 @@ TEST(Rollout, TravellingWaveMovesTheWormByAClearMargin) {
   EXPECT_GT(moving.distance_cm(), 3.0);
   EXPECT_GT(moving.distance_cm(), 20 * still.distance_cm());
   EXPECT_GT(moving.peak_contact_impulse(), 0.0);
+}
+
+TEST(Rollout, APairOverTheToleratedContactImpulseFailsSayingWhy) {
+  auto s = Load("worm5");
+  WavePolicy wave;
+  v1::SimulationParams p;
+  p.set_control_steps(30);
+  const auto free = Rollout(s.robot, s.pose, wave, ResolveParams(p));
+  ASSERT_FALSE(free.failed()) << free.failure_reason();
+  ASSERT_GT(free.peak_contact_impulse(), 0.0);
+  p.set_max_contact_impulse(2 * free.peak_contact_impulse());
+  const auto tolerated = Rollout(s.robot, s.pose, wave, ResolveParams(p));
+  EXPECT_FALSE(tolerated.failed()) << tolerated.failure_reason();
+  EXPECT_EQ(tolerated.distance_cm(), free.distance_cm());
+  p.set_max_contact_impulse(free.peak_contact_impulse() / 2);
+  const auto refused = Rollout(s.robot, s.pose, wave, ResolveParams(p));
+  EXPECT_TRUE(refused.failed());
+  EXPECT_THAT(refused.failure_reason(), ::testing::HasSubstr("params.max_contact_impulse"));
+  EXPECT_EQ(refused.distance_cm(), 0.0);
+  EXPECT_GT(refused.peak_contact_impulse(), p.max_contact_impulse());
 }
 
 TEST(Rollout, ReportsSimulatedTimeAndEchoesItsParameters) {

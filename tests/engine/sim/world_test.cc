@@ -2,6 +2,9 @@
 // end up where the model's kinematics puts the halves.
 #include "sim/world.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "model/builtin_robots.h"
@@ -99,9 +102,89 @@ TEST(SimWorld, ServoSpeedIsLimited) {
   params.set_servo_max_speed_deg_s(60);
   auto world = SimWorld::Build(*robot, *pose, params);
   world->SetTarget(0, 0, 100.0);
-  for (int i = 0; i < 240; ++i) world->Step();  // one second at 60 deg/s
+  const int one_second = static_cast<int>(std::lround(1.0 / params.timestep_s()));
+  for (int i = 0; i < one_second; ++i) world->Step();  // one second at 60 deg/s
   EXPECT_LT(world->MeasuredInternalAngleDeg(0), 60.0 + kAngleToleranceDeg);
   EXPECT_GT(world->MeasuredInternalAngleDeg(0), 20.0);
+}
+
+
+// The connection on robot.connections[0]: its connectors' targets, and the world after `steps`.
+struct ConnectionDrive {
+  const model::Connection& c;
+  SimWorld& world;
+  void Set(double a_deg, double b_deg) {
+    world.SetTarget(c.module_a, c.face_a, a_deg);
+    world.SetTarget(c.module_b, c.face_b, b_deg);
+  }
+};
+
+TEST(SimWorld, AConnectionTurnsTheLongWayToASumBeyond180Degrees) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok());
+  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  ConnectionDrive drive{robot->connections[0], *world};
+  drive.Set(120, 80);  // 200 degrees: not the same as -160
+  for (int i = 0; i < 1200; ++i) world->Step();
+  EXPECT_NEAR(world->MeasuredConnectionAngleDeg(0), 200.0, kAngleToleranceDeg);
+  EXPECT_EQ(world->CheckHealth(), "");
+}
+
+// The policy that turned worm5's first connection like a wheel (1544 degrees in 10 s) when the
+// connection angle wrapped: 0/0 -> 120/0 -> 120/120 -> 0/0, over and over, with gravity, ground
+// contact and servos far stronger than the default, so that only the limits can hold it.
+TEST(SimWorld, NoPolicyTurnsAConnectionBeyondTheSumOfItsConnectorsLimits) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok());
+  v1::SimulationParams params;
+  params.set_servo_max_torque_ncm(100);
+  params.set_servo_max_speed_deg_s(600);
+  params = ResolveParams(params);
+  auto world = SimWorld::Build(*robot, *pose, params);
+  for (int connection = 0; connection < static_cast<int>(robot->connections.size()); ++connection) {
+    ConnectionDrive drive{robot->connections[connection], *world};
+    const double cycle[][2] = {{0, 0}, {120, 0}, {120, 120}, {0, 0}, {-120, 0}, {-120, -120}};
+    double lowest = 0, highest = 0;
+    for (int round = 0; round < 4; ++round) {
+      for (const auto& targets : cycle) {
+        drive.Set(targets[0], targets[1]);
+        for (int i = 0; i < 120; ++i) {
+          world->Step();
+          const double angle = world->MeasuredConnectionAngleDeg(connection);
+          lowest = std::min(lowest, angle);
+          highest = std::max(highest, angle);
+        }
+      }
+    }
+    EXPECT_LE(highest, 2 * model::kJointLimitDeg + kAngleToleranceDeg) << "connection " << connection;
+    EXPECT_GE(lowest, -2 * model::kJointLimitDeg - kAngleToleranceDeg) << "connection " << connection;
+    EXPECT_GT(highest, 200.0) << "connection " << connection << " should reach towards +240";
+    EXPECT_LT(lowest, -200.0) << "connection " << connection << " should reach towards -240";
+  }
+  EXPECT_EQ(world->CheckHealth(), "");
+}
+
+// A servo too weak for its load cannot be pushed through the hard stop either: the connection's
+// limit is Bullet's, not only the servo's target.
+TEST(SimWorld, AConnectionHeldAtItsLimitStaysThereUnderAnExternalLoad) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  auto pose = model::ComputePose(*robot);
+  ASSERT_TRUE(pose.ok());
+  auto params = Weightless();
+  params.set_servo_max_torque_ncm(1000);
+  params.set_servo_max_speed_deg_s(2000);
+  params.set_servo_gain_per_s(200);
+  auto world = SimWorld::Build(*robot, *pose, params);
+  ConnectionDrive drive{robot->connections[0], *world};
+  // Both connectors at +120 and a servo that is asked to overshoot: the stop at 240 holds.
+  drive.Set(120, 120);
+  for (int i = 0; i < 960; ++i) world->Step();
+  EXPECT_NEAR(world->MeasuredConnectionAngleDeg(0), 240.0, kAngleToleranceDeg);
 }
 
 }  // namespace
