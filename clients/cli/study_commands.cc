@@ -63,6 +63,14 @@ std::string MedianIqr(const std::vector<double>& v) {
   return buf;
 }
 
+// The median in `format`, or "-" for no values (runs made before the field existed).
+std::string MedianOf(const std::vector<double>& v, const char* format) {
+  if (v.empty()) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, Quantile(v, 0.5));
+  return buf;
+}
+
 bool Completed(const std::string& dir) {
   v1::RunSummary summary;
   if (!io::ReadMessageFile(dir + "/summary.json", &summary).ok()) return false;
@@ -115,7 +123,8 @@ Series MedianSeries(const std::string& label, const std::vector<std::vector<doub
 std::string PhysicsLine(const v1::SimulationParams& p) {
   return absl::StrCat("timestep ", p.timestep_s(), " s, ", p.control_steps(), " control steps of ",
                       p.control_period_s(), " s, settle ", p.settle_time_s(), " s, ", p.solver_iterations(),
-                      " solver iterations, ERP ", p.erp(), ", friction ", p.friction(), ", module mass ",
+                      " solver iterations, joint ERP ", p.erp(), ", penetration split below ",
+                      p.split_impulse_depth_cm(), " cm, friction ", p.friction(), ", module mass ",
                       p.module_mass_kg(), " kg, servo ", p.servo_max_torque_ncm(), " N*cm / ",
                       p.servo_max_speed_deg_s(), " deg/s / gain ", p.servo_gain_per_s(),
                       " 1/s, self-collision ", p.self_collision() ? "on" : "off");
@@ -147,12 +156,13 @@ int RunPaper(const PaperFlags& flags) {
   InterruptGuard interrupts;
   std::string table =
       "| robot | controllers (paper) | controllers, median [IQR] | coevolution (paper) | "
-      "coevolution, median [IQR] | coevolution > controllers |\n|---|---:|---:|---:|---:|---|\n";
+      "coevolution, median [IQR] | coevolution > controllers | peak contact impulse, controllers / coevolution | "
+      "kept at the check physics, controllers / coevolution |\n|---|---:|---:|---:|---:|---|---:|---:|\n";
   v1::SimulationParams physics;
   for (const auto& robot : flags.robots) {
     const PaperFigure* paper = nullptr;
     for (const auto& f : kPaper) paper = robot == f.robot ? &f : paper;
-    std::map<std::string, std::vector<double>> finals;
+    std::map<std::string, std::vector<double>> finals, impulses, kept;
     std::vector<Series> lines;
     for (const char* mode : {"controllers", "coevolution"}) {
       std::vector<std::vector<double>> curves;
@@ -170,6 +180,8 @@ int RunPaper(const PaperFlags& flags) {
         auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads);
         if (!curve.ok()) return StudyStopped(curve.status());
         finals[mode].push_back(curve->summary.best_distance_cm());
+        impulses[mode].push_back(curve->summary.best_peak_contact_impulse());
+        if (curve->summary.has_best_kept_fraction()) kept[mode].push_back(curve->summary.best_kept_fraction());
         curves.push_back(curve->best_so_far);
       }
       std::vector<double> x;
@@ -179,7 +191,9 @@ int RunPaper(const PaperFlags& flags) {
     const double c = Quantile(finals["controllers"], 0.5), e = Quantile(finals["coevolution"], 0.5);
     absl::StrAppend(&table, "| ", robot, " | ", paper ? absl::StrCat(paper->controllers_cm) : "-", " | ",
                     MedianIqr(finals["controllers"]), " | ", paper ? absl::StrCat(paper->coevolution_cm) : "-",
-                    " | ", MedianIqr(finals["coevolution"]), " | ", e > c ? "yes" : "no", " |\n");
+                    " | ", MedianIqr(finals["coevolution"]), " | ", e > c ? "yes" : "no", " | ",
+                    MedianOf(impulses["controllers"], "%.3g"), " / ", MedianOf(impulses["coevolution"], "%.3g"), " | ",
+                    MedianOf(kept["controllers"], "%.2f"), " / ", MedianOf(kept["coevolution"], "%.2f"), " |\n");
     PlotLabels labels;
     labels.title = absl::StrCat(robot, ": best distance so far");
     if (auto s = PlotLines(lines, labels, absl::StrCat(flags.out, "/", robot, ".png")); !s.ok()) return ReportError(s);
@@ -187,7 +201,10 @@ int RunPaper(const PaperFlags& flags) {
   const std::string doc = absl::StrCat(
       "# The paper's table, measured\n\nBest distance (cm) of the best individual at the end of each run, median ",
       "and interquartile range over seeds 1..", flags.seeds, "; ", flags.generations, " generations of ",
-      flags.population, " per population (the paper: 100 of 60). The paper's figures are single runs in ",
+      flags.population, " per population (the paper: 100 of 60). Beside them, medians over seeds of the best ",
+      "pair's peak contact impulse (kg*cm/s, the largest single contact impulse of a physics step) and of the share ",
+      "of its distance it keeps at the check physics (half the timestep, three times the solver iterations). ",
+      "The paper's figures are single runs in ",
       "PhysX; ours are in Bullet with: ", PhysicsLine(physics), ".\n\n", table,
       "\nPlots: ", absl::StrJoin(flags.robots, ", ", [](std::string* o, const std::string& r) {
         absl::StrAppend(o, "`", r, ".png`");

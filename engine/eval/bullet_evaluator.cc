@@ -5,6 +5,8 @@
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 #include "model/controller.h"
 #include "sim/params.h"
@@ -40,6 +42,25 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
   }
   sim::NeuralPolicy policy(*controller);
   v1::Evaluation eval = sim::Rollout(reconfigured->robot, reconfigured->pose, policy, params, trajectory);
+  if (params.robust_samples() > 1) {
+    // Robust fitness: the mean distance over the samples; a failure under any sample fails the
+    // pair (a gait that breaks under a 10% change of the physics is not a sound one).
+    double sum = eval.distance_cm();
+    eval.add_sample_distances_cm(eval.distance_cm());
+    for (int k = 1; k < static_cast<int>(params.robust_samples()); ++k) {
+      const v1::Evaluation sample =
+          sim::Rollout(reconfigured->robot, reconfigured->pose, policy, sim::RobustSampleParams(params, k));
+      sum += sample.distance_cm();
+      eval.add_sample_distances_cm(sample.distance_cm());
+      eval.set_peak_contact_impulse(std::max(eval.peak_contact_impulse(), sample.peak_contact_impulse()));
+      eval.set_simulated_s(eval.simulated_s() + sample.simulated_s());
+      if (sample.failed() && !eval.failed()) {
+        eval.set_failed(true);
+        eval.set_failure_reason(absl::StrCat("robust sample ", k, ": ", sample.failure_reason()));
+      }
+    }
+    eval.set_distance_cm(eval.failed() ? 0.0 : sum / params.robust_samples());
+  }
   eval.set_actions_applied(reconfigured->applied);
   eval.set_actions_skipped(reconfigured->skipped);
   for (auto& outcome : reconfigured->outcomes) *eval.add_action_outcomes() = std::move(outcome);

@@ -6,11 +6,13 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "model/random.h"
 
 namespace coevo::sim {
 namespace {
 
 constexpr double kMaxPhysicsSteps = 5e6;  // one evaluation: about 5 minutes of spider17
+constexpr std::uint32_t kMaxRobustSamples = 64;
 
 absl::Status Check(bool ok, const char* field, double value, const char* reason) {
   if (ok) return absl::OkStatus();
@@ -46,6 +48,11 @@ v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   if (!p.has_max_contact_impulse()) p.set_max_contact_impulse(0.0);
   if (!p.has_contact_stiffness()) p.set_contact_stiffness(0.0);
   if (!p.has_contact_damping()) p.set_contact_damping(0.0);
+  if (!p.has_robust_samples()) p.set_robust_samples(1);
+  if (!p.has_robust_friction_spread()) p.set_robust_friction_spread(0.2);
+  if (!p.has_robust_mass_spread()) p.set_robust_mass_spread(0.1);
+  if (!p.has_robust_timestep_spread()) p.set_robust_timestep_spread(0.1);
+  if (!p.has_robust_seed()) p.set_robust_seed(1);
   return p;
 }
 
@@ -73,7 +80,10 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
                 {"split_impulse_depth_cm", p.split_impulse_depth_cm()},
                 {"max_contact_impulse", p.max_contact_impulse()},
                 {"contact_stiffness", p.contact_stiffness()},
-                {"contact_damping", p.contact_damping()}};
+                {"contact_damping", p.contact_damping()},
+                {"robust_friction_spread", p.robust_friction_spread()},
+                {"robust_mass_spread", p.robust_mass_spread()},
+                {"robust_timestep_spread", p.robust_timestep_spread()}};
   for (const auto& f : finite) {
     if (auto s = Check(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
   }
@@ -94,6 +104,14 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
       Check(p.contact_stiffness() >= 0, "contact_stiffness", p.contact_stiffness(),
             "must not be negative (0: rigid)"),
       Check(p.contact_damping() >= 0, "contact_damping", p.contact_damping(), "must not be negative"),
+      Check(p.robust_samples() >= 1 && p.robust_samples() <= kMaxRobustSamples, "robust_samples",
+            p.robust_samples(), "must be in 1..64"),
+      Check(p.robust_friction_spread() >= 0 && p.robust_friction_spread() < 1, "robust_friction_spread",
+            p.robust_friction_spread(), "must be in [0, 1)"),
+      Check(p.robust_mass_spread() >= 0 && p.robust_mass_spread() < 1, "robust_mass_spread",
+            p.robust_mass_spread(), "must be in [0, 1)"),
+      Check(p.robust_timestep_spread() >= 0 && p.robust_timestep_spread() < 1, "robust_timestep_spread",
+            p.robust_timestep_spread(), "must be in [0, 1)"),
       Check(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
       Check(p.restitution() >= 0 && p.restitution() <= 1, "restitution", p.restitution(),
             "must be in [0, 1]"),
@@ -117,11 +135,15 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
   for (const auto& s : checks) {
     if (!s.ok()) return s;
   }
-  const double steps = (p.settle_time_s() + p.control_steps() * p.control_period_s()) / p.timestep_s();
+  // The shortest timestep a robust sample may take bounds the work of one evaluation.
+  const double shortest = p.timestep_s() * (p.robust_samples() > 1 ? 1 - p.robust_timestep_spread() : 1);
+  const double steps =
+      p.robust_samples() * (p.settle_time_s() + p.control_steps() * p.control_period_s()) / shortest;
   if (steps > kMaxPhysicsSteps) {
     return absl::InvalidArgumentError(absl::StrCat(
         "params.control_steps: ", p.control_steps(), " control steps of ", p.control_period_s(),
-        " s at timestep ", p.timestep_s(), " s is more than ", kMaxPhysicsSteps, " physics steps"));
+        " s at timestep ", p.timestep_s(), " s", p.robust_samples() > 1 ? absl::StrCat(" in ", p.robust_samples(), " robust samples") : "",
+        " is more than ", kMaxPhysicsSteps, " physics steps"));
   }
   return absl::OkStatus();
 }
@@ -130,6 +152,17 @@ v1::SimulationParams CheckParams(const v1::SimulationParams& resolved) {
   v1::SimulationParams p = resolved;
   p.set_timestep_s(resolved.timestep_s() / 2);
   p.set_solver_iterations(std::min<std::uint32_t>(3 * resolved.solver_iterations(), 1000));
+  return p;
+}
+
+v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k) {
+  if (k == 0) return resolved;
+  v1::SimulationParams p = resolved;
+  model::Rng rng(model::DeriveSeed({resolved.robust_seed(), static_cast<std::uint64_t>(k)}));
+  auto scale = [&](double spread) { return rng.Uniform(1 - spread, 1 + spread); };
+  p.set_friction(resolved.friction() * scale(resolved.robust_friction_spread()));
+  p.set_module_mass_kg(resolved.module_mass_kg() * scale(resolved.robust_mass_spread()));
+  p.set_timestep_s(resolved.timestep_s() * scale(resolved.robust_timestep_spread()));
   return p;
 }
 

@@ -19,6 +19,9 @@ absl::Status ValidateParams(const v1::SimulationParams& resolved);
 // is the solver's error, not the robot's.
 v1::SimulationParams CheckParams(const v1::SimulationParams& resolved);
 
+// Sample k of a robust evaluation (see robust_samples in sim.proto): k = 0 is `resolved` itself.
+v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k);
+
 // Physics steps per control step: control_period_s / timestep_s, rounded, at least 1.
 int SubstepsPerControlStep(const v1::SimulationParams& resolved);
 

@@ -136,5 +136,24 @@ check "compare writes final distances, evaluations to the target and convergence
            [ -s '$work/compare/compare.png' ]"
 refuses "compare with an unknown algorithm" "nlopt.algorithm" compare --algorithms GN_NOPE --evaluations 4 --out "$work/cmp2"
 
+# coevo physics-check, on a tiny ladder.
+cat >"$work/ladder.json" <<'LADDER'
+{"rungs": [{"name": "coarse", "params": {"solverIterations": 5}}],
+ "reference": {"name": "fine", "params": {"solverIterations": 20}}}
+LADDER
+echo '{"controlSteps": 8}' >"$work/short_physics.json"
+"$coevo" physics-check --robot worm5 --random-pairs 4 --ladder "$work/ladder.json" --base "$work/short_physics.json" \
+  --run "$work/run1" --out "$work/physics" >/dev/null 2>&1
+check "physics-check writes its tables and plot, with the run's best pair" \
+  bash -c "grep -qE '^\| worm5 \| coarse \| [0-9.]+ \|' '$work/physics/rungs.md' && [ -s '$work/physics/rungs.png' ] && \
+           grep -q '^worm5,$work/run1,0,\"coarse\",' '$work/physics/evaluations.csv' && \
+           [ \$(grep -c '^worm5,random,' '$work/physics/evaluations.csv') -eq 8 ]"
+check "a run's best.json holds the check at the finer physics" \
+  bash -c "grep -q '\"check\"' '$work/run1/best.json' && grep -q best_check_distance_cm '$work/run1/summary.json'"
+echo '{"rungs": [{"name": "bad", "params": {"solverIterations": 0}}], "reference": {"name": "r"}}' >"$work/bad_ladder.json"
+refuses "a ladder rung with no solver iterations" "ladder.rungs[0] (bad): params.solver_iterations" \
+  physics-check --robot worm5 --random-pairs 1 --ladder "$work/bad_ladder.json" --out "$work/physics2"
+refuses "physics-check of a directory that holds no run" "not a run directory" physics-check --run "$work" --out "$work/physics3"
+
 [ $failures -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
 echo "all CLI checks passed"

@@ -135,5 +135,52 @@ TEST(BulletEvaluator, EchoesTheResolvedParametersWithEveryResult) {
   }
 }
 
+
+std::unique_ptr<BulletEvaluator> MakeRobust(int threads, int samples) {
+  auto robot = model::BuiltinRobot("worm5");
+  EXPECT_TRUE(robot.ok());
+  v1::SimulationParams params;
+  params.set_control_steps(20);
+  params.set_robust_samples(samples);
+  EvaluatorOptions options;
+  options.max_threads = threads;
+  auto evaluator = BulletEvaluator::Create(*robot, params, options);
+  EXPECT_TRUE(evaluator.ok()) << evaluator.status();
+  return *std::move(evaluator);
+}
+
+TEST(BulletEvaluator, ARobustFitnessIsTheMeanOverSamplesTheFirstBeingTheNominalPhysics) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  const auto pairs = RandomPairs(*robot, 3, 21);
+  auto nominal = MakeRobust(1, 1)->Evaluate(pairs);
+  auto robust = MakeRobust(1, 4)->Evaluate(pairs);
+  ASSERT_TRUE(nominal.ok() && robust.ok());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const auto& e = (*robust)[i];
+    EXPECT_TRUE((*nominal)[i].sample_distances_cm().empty());
+    ASSERT_EQ(e.sample_distances_cm_size(), 4);
+    EXPECT_EQ(e.sample_distances_cm(0), (*nominal)[i].distance_cm());
+    if (e.failed()) continue;
+    double sum = 0;
+    for (double d : e.sample_distances_cm()) sum += d;
+    EXPECT_DOUBLE_EQ(e.distance_cm(), sum / 4);
+    EXPECT_NE(e.sample_distances_cm(1), e.sample_distances_cm(0)) << "the samples perturb the physics";
+    EXPECT_NEAR(e.simulated_s(), 4 * (*nominal)[i].simulated_s(), 0.05);
+  }
+}
+
+TEST(BulletEvaluator, GivesIdenticalRobustBitsWithOneAndTwoThreads) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  const auto pairs = RandomPairs(*robot, 4, 22);
+  auto one = MakeRobust(1, 3)->Evaluate(pairs);
+  auto two = MakeRobust(2, 3)->Evaluate(pairs);
+  ASSERT_TRUE(one.ok() && two.ok());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_EQ((*one)[i].SerializeAsString(), (*two)[i].SerializeAsString()) << "pair " << i;
+  }
+}
+
 }  // namespace
 }  // namespace coevo::eval

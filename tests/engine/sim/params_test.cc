@@ -41,6 +41,24 @@ TEST(SimulationParams, TheCheckPhysicsHalvesTheTimestepAndTriplesTheIterations) 
   EXPECT_EQ(CheckParams(ResolveParams(in)).solver_iterations(), 1000u);  // the validated maximum
 }
 
+TEST(SimulationParams, RobustSamplesPerturbWithinTheirSpreadsTheSameWayEveryTime) {
+  v1::SimulationParams in;
+  in.set_robust_samples(5);
+  const auto p = ResolveParams(in);
+  EXPECT_EQ(RobustSampleParams(p, 0).SerializeAsString(), p.SerializeAsString());
+  for (int k = 1; k < 5; ++k) {
+    const auto s = RobustSampleParams(p, k);
+    EXPECT_EQ(s.SerializeAsString(), RobustSampleParams(p, k).SerializeAsString());
+    EXPECT_NEAR(s.friction(), p.friction(), p.friction() * p.robust_friction_spread());
+    EXPECT_NEAR(s.module_mass_kg(), p.module_mass_kg(), p.module_mass_kg() * p.robust_mass_spread());
+    EXPECT_NEAR(s.timestep_s(), p.timestep_s(), p.timestep_s() * p.robust_timestep_spread());
+    EXPECT_NE(s.friction(), p.friction());
+    EXPECT_TRUE(ValidateParams(s).ok());
+  }
+  in.set_robust_seed(2);
+  EXPECT_NE(RobustSampleParams(ResolveParams(in), 1).friction(), RobustSampleParams(p, 1).friction());
+}
+
 TEST(SimulationParams, SetFieldsAreKeptWhenResolving) {
   v1::SimulationParams in;
   in.set_friction(0.3);
@@ -86,6 +104,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"contact_stiffness", [](v1::SimulationParams& p) { p.set_contact_stiffness(-5); }},
         BadCase{"contact_damping",
                 [](v1::SimulationParams& p) { p.set_contact_damping(std::numeric_limits<double>::quiet_NaN()); }},
+        BadCase{"robust_samples", [](v1::SimulationParams& p) { p.set_robust_samples(0); }},
+        BadCase{"robust_samples", [](v1::SimulationParams& p) { p.set_robust_samples(65); }},
+        BadCase{"robust_friction_spread", [](v1::SimulationParams& p) { p.set_robust_friction_spread(1.0); }},
+        BadCase{"robust_timestep_spread", [](v1::SimulationParams& p) { p.set_robust_timestep_spread(-0.1); }},
         BadCase{"control_steps", [](v1::SimulationParams& p) { p.set_control_steps(4000000000u); }}));
 
 }  // namespace
