@@ -134,6 +134,8 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
     labels.title = absl::StrCat("rank correlation with the reference (", options.ladder.reference().name(), ")");
     labels.x = "CPU ms per evaluation";
     labels.y = "Spearman rho";
+    labels.y_range = "[-1:1]";
+    labels.points = true;
     if (auto s = PlotLines(series, labels, flags.out + "/rungs.png"); !s.ok()) return ReportError(s);
   }
   std::printf("%s", markdown.c_str());

@@ -33,7 +33,7 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
          << "set output " << Quote(partial) << "\n"
          << "set title " << Quote(labels.title) << "\n"
          << "set xlabel " << Quote(labels.x) << "\nset ylabel " << Quote(labels.y) << "\n"
-         << "set grid\nset key left top reverse Left\nset yrange [0:*]\nplot ";
+         << "set grid\nset key left top reverse Left\nset yrange " << labels.y_range << "\nplot ";
   absl::Status status;
   for (size_t i = 0; i < series.size() && status.ok(); ++i) {
     const std::string data = absl::StrCat(tmp, "/series", i, ".dat");
@@ -43,7 +43,8 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
     }
     status = io::WriteFileAtomically(data, text);
     // gnuplot cycles 8 colours: later series get a dash pattern of their own.
-    script << (i ? ", " : "") << Quote(data) << " using 1:2 with lines linewidth 2 linecolor " << (i % 8 + 1)
+    script << (i ? ", " : "") << Quote(data) << " using 1:2 with " << (labels.points ? "linespoints pointtype 7" : "lines")
+           << " linewidth 2 linecolor " << (i % 8 + 1)
            << " dashtype " << (i / 8 + 1) << " title " << Quote(series[i].label);
   }
   script << "\n";

@@ -18,6 +18,8 @@ struct PlotLabels {
   std::string title;
   std::string x = "generation";
   std::string y = "distance (cm)";
+  std::string y_range = "[0:*]";  // gnuplot's syntax
+  bool points = false;            // mark every point, not only the lines between them
 };
 
 // FAILED_PRECONDITION when gnuplot is missing or fails; nothing is left at `png` then.
