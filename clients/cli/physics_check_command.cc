@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -117,7 +118,7 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
   // Rank correlation against cost, a line per robot through its rungs in order of cost.
   std::map<std::string, std::vector<std::pair<double, double>>> points;
   for (const auto& s : result->rungs) {
-    if (s.rung != "reference" && s.spearman == s.spearman) points[s.robot].push_back({s.cpu_ms_per_evaluation, s.spearman});
+    if (s.rung != "reference" && !std::isnan(s.spearman)) points[s.robot].push_back({s.cpu_ms_per_evaluation, s.spearman});
   }
   std::vector<Series> series;
   for (auto& [robot, p] : points) {
