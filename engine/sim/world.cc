@@ -232,15 +232,14 @@ class CoevoDynamicsWorld : public btDiscreteDynamicsWorld {
   }
 };
 
-constexpr double kPi = 3.14159265358979323846;
-
 // A connection hinge's angle is the sum of its two connectors' angles plus the mating
 // orientation, so it ranges over 480 degrees: more than a hinge's measured angle, which wraps at
 // +-180. The world therefore tracks it unwrapped and keeps the hinge's frame A turned to the
 // angle of the last step, so that the measured angle is the small change since then and the
 // nearer of the two limits can be given to Bullet as a hard limit (a motor weaker than the load
 // cannot be pushed past it either).
-constexpr double kRecentredLimitRad = 3.0;  // a limit further than this is out of one step's reach
+// A limit further than this is out of one step's reach (and within the +-pi a measured angle spans).
+constexpr double kRecentredLimitRad = 3.0;
 // Hard stops: the whole range (Bullet's default softness 0.9 starts braking short of the stop) and
 // a strong correction of an overshoot (Bullet's default bias 0.3 let a strong servo push 2 degrees
 // through).
