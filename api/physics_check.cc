@@ -1,5 +1,6 @@
 #include "api/physics_check.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
