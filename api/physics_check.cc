@@ -32,6 +32,16 @@ struct Group {
   std::vector<size_t> pairs;
 };
 
+// The median and the smallest share kept by best pairs; NaN for none.
+struct KeptShares {
+  double median = std::numeric_limits<double>::quiet_NaN();
+  double min = std::numeric_limits<double>::quiet_NaN();
+};
+KeptShares Kept(const std::vector<double>& kept) {
+  if (kept.empty()) return {};
+  return {Median(kept), *std::min_element(kept.begin(), kept.end())};
+}
+
 std::string Number(double x) {
   if (std::isnan(x)) return "";
   char buf[32];
@@ -182,13 +192,11 @@ std::string RungSummariesCsv(const PhysicsCheckResult& result) {
       "robot,rung,timestep_s,solver_iterations,cpu_ms_per_evaluation,random_pairs,failed,spearman,moving_pairs,"
       "median_relative_error,best_pairs,kept_median,kept_min\n";
   for (const auto& s : result.rungs) {
-    const double kept_min = s.kept.empty() ? std::numeric_limits<double>::quiet_NaN()
-                                           : *std::min_element(s.kept.begin(), s.kept.end());
+    const KeptShares kept = Kept(s.kept);
     absl::StrAppend(&out, s.robot, ",\"", s.rung, "\",", Number(s.timestep_s), ",", s.solver_iterations, ",",
                     Number(s.cpu_ms_per_evaluation), ",", s.random_pairs, ",", s.failed, ",", Number(s.spearman), ",",
                     s.moving_pairs, ",", Number(s.median_relative_error), ",", s.kept.size(), ",",
-                    Number(s.kept.empty() ? std::numeric_limits<double>::quiet_NaN() : Median(s.kept)), ",",
-                    Number(kept_min), "\n");
+                    Number(kept.median), ",", Number(kept.min), "\n");
   }
   return out;
 }
@@ -200,9 +208,9 @@ std::string RungSummariesMarkdown(const PhysicsCheckResult& result) {
   for (const auto& s : result.rungs) {
     std::string kept = "";
     if (!s.kept.empty()) {
+      const KeptShares shares = Kept(s.kept);
       char buf[64];
-      std::snprintf(buf, sizeof buf, "%.0f%%, %.0f%% (%zu)", 100 * Median(s.kept),
-                    100 * *std::min_element(s.kept.begin(), s.kept.end()), s.kept.size());
+      std::snprintf(buf, sizeof buf, "%.0f%%, %.0f%% (%zu)", 100 * shares.median, 100 * shares.min, s.kept.size());
       kept = buf;
     }
     char row[256];

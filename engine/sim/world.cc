@@ -452,11 +452,9 @@ void SimWorld::Step() {
   Impl& w = *impl_;
   const double gain = w.params.servo_gain_per_s();
   for (Joint& j : w.joints) {
-    double angle = j.hinge->getHingeAngle();
-    if (j.connection) {
-      angle = Impl::ConnectionAngleRad(j);
-      w.Recentre(j, angle);
-    }
+    // A connection's hinge measures the change since the last recentring (see Recentre).
+    const double angle = j.connection ? Impl::ConnectionAngleRad(j) : double(j.hinge->getHingeAngle());
+    if (j.connection) w.Recentre(j, angle);
     const double error = w.TargetRad(j) - angle;
     const double velocity = std::clamp(gain * error, -w.max_speed_rad, w.max_speed_rad);
     j.hinge->enableAngularMotor(true, btScalar(velocity), btScalar(w.max_impulse));

@@ -26,11 +26,12 @@ std::vector<v1::EvaluationPair> RandomPairs(const model::Robot& robot, int count
   return pairs;
 }
 
-std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps = 30) {
+std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps = 30, int robust_samples = 1) {
   auto robot = model::BuiltinRobot(name);
   EXPECT_TRUE(robot.ok());
   v1::SimulationParams params;
   params.set_control_steps(steps);
+  params.set_robust_samples(robust_samples);
   EvaluatorOptions options;
   options.max_threads = threads;
   auto evaluator = BulletEvaluator::Create(*robot, params, options);
@@ -136,25 +137,12 @@ TEST(BulletEvaluator, EchoesTheResolvedParametersWithEveryResult) {
 }
 
 
-std::unique_ptr<BulletEvaluator> MakeRobust(int threads, int samples) {
-  auto robot = model::BuiltinRobot("worm5");
-  EXPECT_TRUE(robot.ok());
-  v1::SimulationParams params;
-  params.set_control_steps(20);
-  params.set_robust_samples(samples);
-  EvaluatorOptions options;
-  options.max_threads = threads;
-  auto evaluator = BulletEvaluator::Create(*robot, params, options);
-  EXPECT_TRUE(evaluator.ok()) << evaluator.status();
-  return *std::move(evaluator);
-}
-
 TEST(BulletEvaluator, ARobustFitnessIsTheMeanOverSamplesTheFirstBeingTheNominalPhysics) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   const auto pairs = RandomPairs(*robot, 3, 21);
-  auto nominal = MakeRobust(1, 1)->Evaluate(pairs);
-  auto robust = MakeRobust(1, 4)->Evaluate(pairs);
+  auto nominal = Make("worm5", 1, 20, 1)->Evaluate(pairs);
+  auto robust = Make("worm5", 1, 20, 4)->Evaluate(pairs);
   ASSERT_TRUE(nominal.ok() && robust.ok());
   for (size_t i = 0; i < pairs.size(); ++i) {
     const auto& e = (*robust)[i];
@@ -174,8 +162,8 @@ TEST(BulletEvaluator, GivesIdenticalRobustBitsWithOneAndTwoThreads) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   const auto pairs = RandomPairs(*robot, 4, 22);
-  auto one = MakeRobust(1, 3)->Evaluate(pairs);
-  auto two = MakeRobust(2, 3)->Evaluate(pairs);
+  auto one = Make("worm5", 1, 20, 3)->Evaluate(pairs);
+  auto two = Make("worm5", 2, 20, 3)->Evaluate(pairs);
   ASSERT_TRUE(one.ok() && two.ok());
   for (size_t i = 0; i < pairs.size(); ++i) {
     EXPECT_EQ((*one)[i].SerializeAsString(), (*two)[i].SerializeAsString()) << "pair " << i;
