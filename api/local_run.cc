@@ -8,7 +8,6 @@
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
-#include "eval/bullet_evaluator.h"
 #include "io/message_file.h"
 #include "sim/params.h"
 
@@ -69,12 +68,18 @@ v1::RunBest BestRecord(const opt::BestPair& pair) {
 }  // namespace
 
 absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::SimulationParams& physics,
-                                          const opt::BestPair& pair) {
+                                          const opt::BestPair& pair, const eval::EvaluatorFactory& evaluators) {
   v1::RunBest best = BestRecord(pair);
-  auto check = eval::EvaluatePair(base, pair.pair, sim::CheckParams(physics));
+  eval::EvaluatorOptions one_thread;  // a single pair
+  one_thread.max_threads = 1;
+  auto evaluator = evaluators(base, sim::CheckParams(physics), one_thread);
+  if (!evaluator.ok()) return evaluator.status();
+  auto check = (*evaluator)->Evaluate({pair.pair});
   if (!check.ok()) return check.status();
-  *best.mutable_check() = *check;
-  if (pair.evaluation.distance_cm() > 0) best.set_kept_fraction(check->distance_cm() / pair.evaluation.distance_cm());
+  *best.mutable_check() = check->at(0);
+  if (pair.evaluation.distance_cm() > 0) {
+    best.set_kept_fraction(best.check().distance_cm() / pair.evaluation.distance_cm());
+  }
   return best;
 }
 
@@ -108,7 +113,7 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
 
   eval::EvaluatorOptions eval_options;
   eval_options.max_threads = options.threads;
-  auto evaluator = eval::BulletEvaluator::Create(prepared->robot, result.spec.physics(), eval_options);
+  auto evaluator = options.evaluators(prepared->robot, result.spec.physics(), eval_options);
   if (!evaluator.ok()) return evaluator.status();
   TimedEvaluator timed(**evaluator);
   auto coevolution = opt::Coevolution::Create(prepared->options);
@@ -153,7 +158,7 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   if (!status.ok()) return status;
   if (run.best_pair() && !(options.cancel != nullptr && options.cancel->load())) {
     // Every result checked: the best pair again at the finer check physics.
-    auto check = CheckBestPair(prepared->robot, result.spec.physics(), *run.best_pair());
+    auto check = CheckBestPair(prepared->robot, result.spec.physics(), *run.best_pair(), options.evaluators);
     if (!check.ok()) return check.status();
     summary.set_best_check_distance_cm(check->check().distance_cm());
     if (check->has_kept_fraction()) summary.set_best_kept_fraction(check->kept_fraction());

@@ -19,6 +19,7 @@
 #include "absl/status/statusor.h"
 #include "api/experiment_spec.h"
 #include "coevo/v1/experiment.pb.h"
+#include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
 
 namespace coevo::api {
@@ -29,6 +30,7 @@ struct LocalRunOptions {
   // After every generation and population row, with the row and the run so far.
   std::function<void(const opt::GenerationStats&, const v1::RunSummary&)> on_row;
   const std::atomic<bool>* cancel = nullptr;  // checked between batches
+  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
 };
 
 struct LocalRunResult {
@@ -43,7 +45,8 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& spec, const 
 // The best pair's record for best.json, with the pair re-simulated at sim::CheckParams(physics)
 // (resolved) and the share of its distance it keeps there.
 absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::SimulationParams& physics,
-                                          const opt::BestPair& pair);
+                                          const opt::BestPair& pair,
+                                          const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history);
 inline constexpr char kHistoryCsvHeader[] =

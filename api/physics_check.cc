@@ -9,7 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "api/statistics.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/evaluator.h"
 #include "sim/params.h"
 
 namespace coevo::api {
@@ -106,7 +106,7 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
       params.MergeFrom(rungs[r].params());
       eval::EvaluatorOptions eval_options;
       eval_options.max_threads = options.threads;
-      auto evaluator = eval::BulletEvaluator::Create(options.pairs[g.pairs[0]].base, params, eval_options);
+      auto evaluator = options.evaluators(options.pairs[g.pairs[0]].base, params, eval_options);
       const std::string where = r + 1 < rungs.size() ? absl::StrCat("ladder.rungs[", r, "] (", rungs[r].name(), ")")
                                                      : std::string("ladder.reference");
       if (!evaluator.ok()) {
@@ -121,7 +121,7 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
         return absl::Status(evaluations.status().code(), absl::StrCat(where, ": ", evaluations.status().message()));
       }
       cpu_s[{r, g.robot}] += seconds;
-      shown.emplace(std::make_pair(r, g.robot), (*evaluator)->params());
+      shown.emplace(std::make_pair(r, g.robot), sim::ResolveParams(params));
       for (size_t k = 0; k < g.pairs.size(); ++k) {
         const v1::Evaluation& e = (*evaluations)[k];
         const size_t i = g.pairs[k];

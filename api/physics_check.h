@@ -13,6 +13,7 @@
 
 #include "absl/status/statusor.h"
 #include "coevo/v1/sim.pb.h"
+#include "eval/evaluator.h"
 #include "model/robot.h"
 
 namespace coevo::api {
@@ -33,6 +34,7 @@ struct PhysicsCheckOptions {
   int threads = 0;  // 0: all cores
   std::function<void(const std::string&)> progress;  // a line per batch evaluated
   const std::atomic<bool>* cancel = nullptr;         // checked between batches
+  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
 };
 
 // One evaluation of one pair under one rung ("reference" for the reference).

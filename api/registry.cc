@@ -51,7 +51,7 @@ struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
   StoredExperiment stored;
   PreparedExperiment prepared;
   std::unique_ptr<opt::Coevolution> run;
-  std::unique_ptr<eval::BulletEvaluator> evaluator;  // created on first use
+  std::unique_ptr<eval::Evaluator> evaluator;  // created on first use
   LeasePool pool;  // asked from the co-evolution, not yet told
   struct Told {
     double distance_cm;
@@ -644,11 +644,11 @@ absl::StatusOr<v1::TellResponse> Registry::AnswerLocked(const Live& e, const App
   return response;
 }
 
-absl::StatusOr<eval::BulletEvaluator*> Registry::EvaluatorLocked(Live& e) {
+absl::StatusOr<eval::Evaluator*> Registry::EvaluatorLocked(Live& e) {
   if (!e.evaluator) {
     eval::EvaluatorOptions options;
     options.max_threads = options_.threads;
-    auto evaluator = eval::BulletEvaluator::Create(e.prepared.robot, e.prepared.spec.physics(), options);
+    auto evaluator = options_.evaluators(e.prepared.robot, e.prepared.spec.physics(), options);
     if (!evaluator.ok()) return evaluator.status();
     e.evaluator = *std::move(evaluator);
   }
@@ -662,7 +662,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::Evaluat
                                                      options_.max_pairs_per_request));
   }
   std::vector<v1::EvaluationPair> pairs(request.pairs().begin(), request.pairs().end());
-  std::shared_ptr<eval::BulletEvaluator> evaluator;
+  std::shared_ptr<eval::Evaluator> evaluator;
   if (!request.experiment_id().empty()) {
     auto found = Find(request.experiment_id());
     if (!found.ok()) return found.status();
@@ -670,7 +670,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::Evaluat
     std::lock_guard<std::mutex> lock((*found)->mu);
     eval::EvaluatorOptions options;
     options.max_threads = options_.threads;
-    auto created = eval::BulletEvaluator::Create((*found)->prepared.robot, (*found)->prepared.spec.physics(), options);
+    auto created = options_.evaluators((*found)->prepared.robot, (*found)->prepared.spec.physics(), options);
     if (!created.ok()) return created.status();
     evaluator = std::move(*created);
   } else {
@@ -694,7 +694,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::Evaluat
     }
     eval::EvaluatorOptions options;
     options.max_threads = options_.threads;
-    auto created = eval::BulletEvaluator::Create(*robot, physics, options);
+    auto created = options_.evaluators(*robot, physics, options);
     if (!created.ok()) return absl::Status(created.status().code(), absl::StrCat("physics: ", created.status().message()));
     evaluator = std::move(*created);
   }
@@ -753,7 +753,7 @@ void Registry::FailLocked(Live& e, std::unique_lock<std::mutex>& lock, const std
 void Registry::Drive(std::shared_ptr<Live> e) {
   for (;;) {
     std::vector<opt::PairCandidate> batch;
-    eval::BulletEvaluator* evaluator = nullptr;
+    eval::Evaluator* evaluator = nullptr;
     {
       std::unique_lock<std::mutex> lock(e->mu);
       if (shutting_down_.load() || e->deleted) break;
@@ -778,34 +778,20 @@ void Registry::Drive(std::shared_ptr<Live> e) {
       }
       evaluator = *made;
     }
-    std::vector<v1::EvaluationPair> pairs;
-    for (const auto& c : batch) pairs.push_back(c.pair);
-    absl::StatusOr<std::vector<v1::Evaluation>> evaluations;
-    try {
-      evaluations = evaluator->Evaluate(pairs);
-    } catch (const std::exception& ex) {
-      evaluations = absl::InternalError(absl::StrCat("the evaluator threw: ", ex.what()));
-    } catch (...) {
-      evaluations = absl::InternalError("the evaluator threw");
-    }
+    absl::StatusOr<std::vector<opt::PairResult>> results = opt::EvaluateCandidates(*evaluator, batch);
     std::unique_lock<std::mutex> lock(e->mu);
     if (shutting_down_.load() || e->deleted) break;
-    if (!evaluations.ok()) {
-      FailLocked(*e, lock, std::string(evaluations.status().message()));
+    if (!results.ok()) {
+      FailLocked(*e, lock, std::string(results.status().message()));
       break;
     }
     if (e->stale || Terminal(e->stored.state)) continue;  // reloaded or ended meanwhile
     std::vector<opt::PairResult> fresh;
-    for (size_t i = 0; i < batch.size(); ++i) {
+    for (auto& result : *results) {
       // A client may have told some of these meanwhile.
-      if (!e->pool.Contains(batch[i].id) || e->told.count(batch[i].id)) continue;
-      v1::Evaluation evaluation = (*evaluations)[i];
-      evaluation.clear_params();  // the experiment's physics, stored once in its spec
-      if (!std::isfinite(evaluation.distance_cm())) {
-        evaluation.set_failed(true);
-        evaluation.set_distance_cm(0);
-      }
-      fresh.push_back({batch[i].id, std::move(evaluation)});
+      if (!e->pool.Contains(result.id) || e->told.count(result.id)) continue;
+      result.evaluation.clear_params();  // the experiment's physics, stored once in its spec
+      fresh.push_back(std::move(result));
     }
     if (!fresh.empty()) {
       absl::StatusOr<std::uint64_t> ticket = ApplyLocked(*e, std::move(fresh), 0);

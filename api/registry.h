@@ -31,7 +31,7 @@
 #include "api/experiment_spec.h"
 #include "api/store.h"
 #include "coevo/v1/service.pb.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
 
 namespace coevo::api {
@@ -43,6 +43,7 @@ struct ServerOptions {
   int threads = 0;                 // evaluation threads; 0 = all cores
   int engine_workers = 2;          // concurrent Evaluate requests
   SpecLimits limits;
+  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
 };
 
 class Registry {
@@ -122,7 +123,7 @@ class Registry {
   void Drive(std::shared_ptr<Live> e);
   // The optimizers cannot go on: FAILED, nothing more handed out or accepted.
   void FailLocked(Live& e, std::unique_lock<std::mutex>& lock, const std::string& message);
-  absl::StatusOr<eval::BulletEvaluator*> EvaluatorLocked(Live& e);
+  absl::StatusOr<eval::Evaluator*> EvaluatorLocked(Live& e);
 
   ExperimentStore* store_;
   ServerOptions options_;

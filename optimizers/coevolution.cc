@@ -546,6 +546,40 @@ void Coevolution::Stop(v1::StopReason reason, std::string message) {
 
 void Coevolution::Cancel() { Stop(v1::STOP_REASON_CANCELLED, "cancelled"); }
 
+absl::StatusOr<std::vector<PairResult>> EvaluateCandidates(eval::Evaluator& evaluator,
+                                                           absl::Span<const PairCandidate> batch) {
+  std::vector<v1::EvaluationPair> pairs;
+  pairs.reserve(batch.size());
+  for (const PairCandidate& c : batch) pairs.push_back(c.pair);
+  absl::StatusOr<std::vector<v1::Evaluation>> evaluations;
+  try {
+    evaluations = evaluator.Evaluate(pairs);
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat("the evaluator threw: ", e.what()));
+  } catch (...) {
+    return absl::InternalError("the evaluator threw a non-standard exception");
+  }
+  if (!evaluations.ok()) return evaluations.status();
+  if (evaluations->size() != pairs.size()) {
+    return absl::InternalError(absl::StrCat("the evaluator returned ", evaluations->size(), " evaluations for ",
+                                            pairs.size(), " pairs"));
+  }
+  std::vector<PairResult> results(batch.size());
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    results[i].id = batch[i].id;
+    results[i].evaluation = std::move((*evaluations)[i]);
+    v1::Evaluation& e = results[i].evaluation;
+    if (!std::isfinite(e.distance_cm())) {
+      if (!e.failed()) {
+        e.set_failed(true);
+        e.set_failure_reason("non_finite_distance");
+      }
+      e.set_distance_cm(0);
+    }
+  }
+  return results;
+}
+
 absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run) {
   std::size_t reported = history_.size();
   const auto report = [&] {
@@ -569,41 +603,13 @@ absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run)
       if (!running()) break;
       return absl::InternalError("the run is not over, yet it has no pair to evaluate");
     }
-    std::vector<v1::EvaluationPair> pairs;
-    pairs.reserve(batch.size());
-    for (const PairCandidate& c : batch) pairs.push_back(c.pair);
-    absl::StatusOr<std::vector<v1::Evaluation>> evaluations;
-    try {
-      evaluations = evaluator.Evaluate(pairs);
-    } catch (const std::exception& e) {
-      return absl::InternalError(
-          absl::StrCat("the evaluator threw: ", e.what(), "; the batch stays pending"));
-    } catch (...) {
-      return absl::InternalError(
-          "the evaluator threw a non-standard exception; the batch stays pending");
+    absl::StatusOr<std::vector<PairResult>> results = EvaluateCandidates(evaluator, batch);
+    if (!results.ok()) {
+      return absl::Status(results.status().code(),
+                          absl::StrCat("evaluating generation ", generation_, ": ", results.status().message(),
+                                       "; the batch stays pending"));
     }
-    if (!evaluations.ok()) {
-      return absl::Status(evaluations.status().code(),
-                          absl::StrCat("evaluating generation ", generation_, ": ",
-                                       evaluations.status().message()));
-    }
-    if (evaluations->size() != pairs.size()) {
-      return absl::InternalError(absl::StrCat("the evaluator returned ", evaluations->size(),
-                                              " evaluations for ", pairs.size(), " pairs"));
-    }
-    std::vector<PairResult> results(batch.size());
-    for (std::size_t i = 0; i < batch.size(); ++i) {
-      results[i].id = batch[i].id;
-      results[i].evaluation = std::move((*evaluations)[i]);
-      v1::Evaluation& e = results[i].evaluation;
-      if (!e.failed() && !std::isfinite(e.distance_cm())) {
-        // A failed evaluation never yields a NaN or a reward (DESIGN.md).
-        e.set_failed(true);
-        e.set_failure_reason("non_finite_distance");
-        e.set_distance_cm(0);
-      }
-    }
-    if (absl::Status status = TellPairs(results); !status.ok()) return status;
+    if (absl::Status status = TellPairs(*results); !status.ok()) return status;
     report();
   }
   report();

@@ -120,6 +120,14 @@ struct RunOptions {
   const std::atomic<bool>* cancel = nullptr;  // checked between batches; cancels the run
 };
 
+// The evaluation step of every driver loop (Coevolution::Run here, the server's driven runs in
+// api/): one Evaluate call for the batch, result i for candidate i. An evaluator error or
+// exception, or a wrong number of results, is an error and nothing is told; a non-finite distance
+// becomes 0 and its evaluation failed, with reason "non_finite_distance" unless it had failed
+// already (DESIGN.md: a failed evaluation never yields a NaN or a reward).
+absl::StatusOr<std::vector<PairResult>> EvaluateCandidates(eval::Evaluator& evaluator,
+                                                           absl::Span<const PairCandidate> batch);
+
 class Coevolution {
  public:
   static absl::StatusOr<std::unique_ptr<Coevolution>> Create(const CoevolutionOptions& options);

@@ -120,4 +120,13 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
   return results;
 }
 
+EvaluatorFactory DefaultEvaluatorFactory() {
+  return [](const model::Robot& base, const v1::SimulationParams& params,
+            const EvaluatorOptions& options) -> absl::StatusOr<std::unique_ptr<Evaluator>> {
+    auto evaluator = BulletEvaluator::Create(base, params, options);
+    if (!evaluator.ok()) return evaluator.status();
+    return std::unique_ptr<Evaluator>(*std::move(evaluator));
+  };
+}
+
 }  // namespace coevo::eval

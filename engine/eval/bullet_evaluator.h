@@ -14,11 +14,6 @@
 
 namespace coevo::eval {
 
-struct EvaluatorOptions {
-  int max_threads = 0;  // 0: all cores
-  model::ReconfigurationOptions reconfiguration;
-};
-
 // Evaluates one pair on the calling thread. `params` must be resolved and valid.
 absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::EvaluationPair& pair,
                                             const v1::SimulationParams& params,

@@ -1,12 +1,21 @@
 // The one interface between the optimizers and the engine: (motion sequence, controller) pairs
 // in, evaluations out. Nothing outside engine/eval may assume that an evaluation runs in this
 // process; a cluster backend implements the same interface.
+//
+// The back end is chosen in one place, an EvaluatorFactory, which every user of evaluations (the
+// registry, local runs, the physics check, the CLI) takes in its options and defaults to
+// DefaultEvaluatorFactory() (in-process Bullet), in the way LevelDB defaults Options::env to
+// Env::Default(). A new back end is its own files plus a factory.
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "coevo/v1/sim.pb.h"
+#include "model/motion.h"
+#include "model/robot.h"
 
 namespace coevo::eval {
 
@@ -15,8 +24,22 @@ class Evaluator {
   virtual ~Evaluator() = default;
   // Result i belongs to pair i. An invalid genome fails the whole batch with INVALID_ARGUMENT
   // naming pairs[i] and the field; a simulation that fails is a result with `failed` set.
+  // Bit-identical results for the same pairs whatever the back end's threads or ranks.
   virtual absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(
       const std::vector<v1::EvaluationPair>& pairs) = 0;
 };
+
+struct EvaluatorOptions {
+  int max_threads = 0;  // 0: all cores
+  model::ReconfigurationOptions reconfiguration;
+};
+
+// Makes an evaluator of pairs on `base` under `params`. A factory resolves `params` (unset
+// fields take their defaults) and validates them and the robot: INVALID_ARGUMENT names the field.
+using EvaluatorFactory = std::function<absl::StatusOr<std::unique_ptr<Evaluator>>(
+    const model::Robot& base, const v1::SimulationParams& params, const EvaluatorOptions& options)>;
+
+// In-process Bullet, oneTBB-parallel (BulletEvaluator).
+EvaluatorFactory DefaultEvaluatorFactory();
 
 }  // namespace coevo::eval

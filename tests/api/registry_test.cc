@@ -4,6 +4,8 @@
 #include "api/registry.h"
 
 #include <atomic>
+#include <cmath>
+#include <limits>
 #include <condition_variable>
 #include <future>
 #include <mutex>
@@ -241,6 +243,55 @@ TEST(Registry, ACancelledExperimentHandsOutAndAcceptsNothing) {
   EXPECT_EQ(after.state(), v1::CANCELLED);
   EXPECT_EQ(registry->Tell(e.id(), {Fitness(asked.tasks(0).id(), 1)}).status().code(),
             absl::StatusCode::kFailedPrecondition);
+}
+
+// A back end that moves nothing anywhere: every distance NaN. Counts the pairs it was given.
+class NanEvaluator : public eval::Evaluator {
+ public:
+  explicit NanEvaluator(std::atomic<int>* pairs) : pairs_(pairs) {}
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const std::vector<v1::EvaluationPair>& pairs) override {
+    *pairs_ += static_cast<int>(pairs.size());
+    std::vector<v1::Evaluation> out(pairs.size());
+    for (auto& e : out) e.set_distance_cm(std::numeric_limits<double>::quiet_NaN());
+    return out;
+  }
+
+ private:
+  std::atomic<int>* pairs_;
+};
+
+TEST(Registry, AServerDrivenRunEvaluatesThroughTheInjectedBackEndAndFailsNonFiniteDistances) {
+  FaultyStore store;
+  std::atomic<int> evaluated{0};
+  ServerOptions options;
+  options.evaluators = [&](const model::Robot&, const v1::SimulationParams&,
+                           const eval::EvaluatorOptions&) -> absl::StatusOr<std::unique_ptr<eval::Evaluator>> {
+    return std::make_unique<NanEvaluator>(&evaluated);
+  };
+  auto registry = *Registry::Open(&store, options);
+  const auto e = *registry->Create(SmallSpec());
+  ASSERT_TRUE(registry->StartRun(e.id()).ok());
+  v1::Experiment last;
+  ASSERT_TRUE(registry->Watch(e.id(), [&](const v1::Progress& p) { last = p.experiment(); return true; },
+                              [] { return false; }).ok());
+  EXPECT_EQ(last.state(), v1::COMPLETED);
+  EXPECT_EQ(evaluated.load(), last.evaluations());
+  EXPECT_GT(evaluated.load(), 0);
+  // Every pair failed (as Coevolution::Run marks them): no best, every row all failed, no NaN.
+  EXPECT_FALSE(registry->GetBest(e.id())->has_best());
+  const auto full = *registry->Get(e.id(), true);
+  ASSERT_FALSE(full.history().empty());
+  for (const auto& row : full.history()) {
+    EXPECT_EQ(row.failed(), row.individuals());
+    EXPECT_TRUE(std::isfinite(row.best()) && std::isfinite(row.mean()));
+  }
+  // The stateless Evaluate goes through the same back end.
+  v1::EvaluateRequest request;
+  request.set_robot("worm5");
+  request.add_pairs();
+  const int before = evaluated.load();
+  ASSERT_TRUE(registry->Evaluate(request).ok());
+  EXPECT_EQ(evaluated.load(), before + 1);
 }
 
 }  // namespace
