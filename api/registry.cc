@@ -88,7 +88,11 @@ struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
 };
 
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
-    : store_(store), options_(options), executor_(options.engine_workers), committer_(&Registry::CommitLoop, this) {}
+    : store_(store),
+      options_(options),
+      evaluations_({options.threads, options.engine_workers, options.max_pairs_per_request, options.limits,
+                    options.evaluators}),
+      committer_(&Registry::CommitLoop, this) {}
 
 Registry::~Registry() {
   Shutdown();
@@ -656,51 +660,20 @@ absl::StatusOr<eval::Evaluator*> Registry::EvaluatorLocked(Live& e) {
 }
 
 absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request) {
-  if (request.pairs_size() == 0) return absl::InvalidArgumentError("pairs: at least one pair is needed");
-  if (request.pairs_size() > options_.max_pairs_per_request) {
-    return absl::ResourceExhaustedError(absl::StrCat("pairs: ", request.pairs_size(), " is more than the limit of ",
-                                                     options_.max_pairs_per_request));
-  }
-  std::vector<v1::EvaluationPair> pairs(request.pairs().begin(), request.pairs().end());
-  std::shared_ptr<eval::Evaluator> evaluator;
-  if (!request.experiment_id().empty()) {
-    auto found = Find(request.experiment_id());
-    if (!found.ok()) return found.status();
-    // A private evaluator with the experiment's robot and physics: no lock held while simulating.
-    std::lock_guard<std::mutex> lock((*found)->mu);
-    eval::EvaluatorOptions options;
-    options.max_threads = options_.threads;
-    auto created = options_.evaluators((*found)->prepared.robot, (*found)->prepared.spec.physics(), options);
-    if (!created.ok()) return created.status();
-    evaluator = std::move(*created);
-  } else {
-    if (!request.robot().empty() && request.has_configuration()) {
-      return absl::InvalidArgumentError("robot: give a built-in robot or a configuration, not both");
-    }
-    model::ValidationOptions validation;
-    validation.max_modules = options_.limits.max_modules;
-    absl::StatusOr<model::Robot> robot =
-        request.has_configuration() ? model::RobotFromProto(request.configuration(), validation)
-                                    : model::BuiltinRobot(request.robot().empty() ? "worm5" : request.robot());
-    if (!robot.ok()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(request.has_configuration() ? "configuration." : "", robot.status().message()));
-    }
-    const auto physics = sim::ResolveParams(request.physics());
-    if (physics.control_steps() > static_cast<uint32_t>(options_.limits.max_control_steps)) {
-      return absl::ResourceExhaustedError(absl::StrCat("physics.control_steps: ", physics.control_steps(),
-                                                       " is more than the limit of ",
-                                                       options_.limits.max_control_steps));
-    }
-    eval::EvaluatorOptions options;
-    options.max_threads = options_.threads;
-    auto created = options_.evaluators(*robot, physics, options);
-    if (!created.ok()) return absl::Status(created.status().code(), absl::StrCat("physics: ", created.status().message()));
-    evaluator = std::move(*created);
-  }
+  if (auto s = evaluations_.CheckCount(request); !s.ok()) return s;
   if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
-  auto future = executor_.Submit([evaluator, pairs = std::move(pairs)] { return evaluator->Evaluate(pairs); });
-  return future.get();
+  if (request.experiment_id().empty()) return evaluations_.Evaluate(request);
+  auto found = Find(request.experiment_id());
+  if (!found.ok()) return found.status();
+  // The experiment's robot and physics, copied: no lock held while simulating.
+  model::Robot robot;
+  v1::SimulationParams physics;
+  {
+    std::lock_guard<std::mutex> lock((*found)->mu);
+    robot = (*found)->prepared.robot;
+    physics = (*found)->prepared.spec.physics();
+  }
+  return evaluations_.Evaluate(request, robot, physics);
 }
 
 absl::StatusOr<v1::GetBestResponse> Registry::GetBest(const std::string& id) {

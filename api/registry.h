@@ -26,7 +26,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "api/executor.h"
+#include "api/evaluation_service.h"
 #include "api/lease_pool.h"
 #include "api/experiment_spec.h"
 #include "api/store.h"
@@ -127,7 +127,7 @@ class Registry {
 
   ExperimentStore* store_;
   ServerOptions options_;
-  Executor executor_;
+  EvaluationService evaluations_;  // the stateless Evaluate
   std::mutex mutex_;  // guards experiments_
   std::map<std::string, std::shared_ptr<Live>> experiments_;
   std::atomic<bool> shutting_down_{false};

@@ -1,0 +1,45 @@
+// Stateless evaluations (the Evaluate RPC): pairs on a built-in robot or a given configuration,
+// or on an experiment's robot and physics, simulated on the engine's own threads (an Executor),
+// never on the caller's. Knows the back end only through its EvaluatorFactory.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "api/executor.h"
+#include "api/experiment_spec.h"
+#include "coevo/v1/service.pb.h"
+#include "eval/evaluator.h"
+
+namespace coevo::api {
+
+struct EvaluationServiceOptions {
+  int threads = 0;                   // evaluation threads per request; 0 = all cores
+  int workers = 2;                   // concurrent requests
+  int max_pairs_per_request = 4096;
+  SpecLimits limits;                 // modules and control steps of a request
+  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();
+};
+
+class EvaluationService {
+ public:
+  explicit EvaluationService(const EvaluationServiceOptions& options);
+
+  // `request` names no experiment: its robot (or configuration) and physics, validated here;
+  // the message names the field.
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
+  // The pairs of `request` on `robot` under `physics` (an experiment's, already valid).
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request, const model::Robot& robot,
+                                                       const v1::SimulationParams& physics);
+  // The pair count against the limits (also checked by both Evaluates).
+  absl::Status CheckCount(const v1::EvaluateRequest& request) const;
+
+ private:
+  absl::StatusOr<std::vector<v1::Evaluation>> Run(std::shared_ptr<eval::Evaluator> evaluator,
+                                                  const v1::EvaluateRequest& request);
+  EvaluationServiceOptions options_;
+  Executor executor_;
+};
+
+}  // namespace coevo::api
