@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <memory>
@@ -51,7 +52,44 @@ struct ServeFlags {
   api::ServeOptions options;
 };
 
+// The longest --lease-s taken: a week. A longer one is more likely a slip than a plan, and the
+// registry keeps a lease as nanoseconds of a steady clock, which overflow past 292 years.
+constexpr double kMaxLeaseS = 7 * 24 * 3600;
+
+// Every flag of `coevo serve`, checked before the store is opened or a port bound. The server
+// takes its options as given: a negative spec limit is compared as unsigned (no limit at all), a
+// negative --threads fails every Evaluate, --max-experiments 0 refuses every experiment.
+absl::Status ValidateServe(const api::ServeOptions& o) {
+  auto at_least_1 = [](const char* flag, int value) {
+    return value >= 1 ? absl::OkStatus() : absl::InvalidArgumentError(absl::StrCat(flag, ": ", value, " must be >= 1"));
+  };
+  if (o.listen.empty()) return absl::InvalidArgumentError("--listen: must not be empty");
+  if (o.db.empty()) return absl::InvalidArgumentError("--db: must not be empty");
+  if (o.server.threads < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("--threads: ", o.server.threads, " must be >= 0 (0 = all cores)"));
+  }
+  if (!std::isfinite(o.server.lease_s)) {
+    return absl::InvalidArgumentError(absl::StrCat("--lease-s: ", o.server.lease_s, " is not finite"));
+  }
+  if (o.server.lease_s <= 0) {
+    return absl::InvalidArgumentError(absl::StrCat("--lease-s: ", o.server.lease_s, " must be > 0"));
+  }
+  if (o.server.lease_s > kMaxLeaseS) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--lease-s: ", o.server.lease_s, " must be at most ", kMaxLeaseS, " (a week)"));
+  }
+  for (auto s : {at_least_1("--max-experiments", o.server.max_experiments),
+                 at_least_1("--max-population", o.server.limits.max_population),
+                 at_least_1("--max-control-steps", o.server.limits.max_control_steps),
+                 at_least_1("--max-hidden", o.server.limits.max_hidden_size),
+                 at_least_1("--max-message-bytes", o.max_message_bytes)}) {
+    if (!s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
 int RunServe(const ServeFlags& flags) {
+  if (auto s = ValidateServe(flags.options); !s.ok()) return ReportError(s);
   auto server = api::Server::Start(flags.options);
   if (!server.ok()) return ReportError(server.status());
   std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s\n", (*server)->port(),

@@ -39,62 +39,63 @@ std::unique_ptr<grpc::ClientContext> Client::Context(bool streaming) const {
   return context;
 }
 
+// Defined here, not in the header: only this file instantiates them.
+template <typename Request, typename Response>
+absl::StatusOr<Response> Client::Unary(UnaryMethod<Request, Response> method, const Request& request, bool deadline) {
+  Response response;
+  auto context = Context(/*streaming=*/!deadline);
+  Async* async = stub_->async();
+  const grpc::Status status =
+      Await([&](auto done) { (async->*method)(context.get(), &request, &response, std::move(done)); });
+  if (auto s = FromGrpc(status); !s.ok()) return s;
+  return response;
+}
+
+template <typename Request>
+absl::Status Client::Stream(StreamMethod<Request> method, const Request& request,
+                            const std::function<bool(const v1::Progress&)>& on_progress) {
+  auto context = Context(/*streaming=*/true);
+  auto reader = (stub_.get()->*method)(context.get(), request);
+  v1::Progress progress;
+  while (reader->Read(&progress)) {
+    if (!on_progress(progress)) {
+      context->TryCancel();
+      (void)reader->Finish();
+      return absl::OkStatus();
+    }
+  }
+  return FromGrpc(reader->Finish());
+}
+
 absl::StatusOr<v1::Experiment> Client::CreateExperiment(const v1::ExperimentSpec& spec) {
   v1::CreateExperimentRequest request;
   *request.mutable_spec() = spec;
-  v1::Experiment response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->CreateExperiment(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return response;
+  return Unary(&Async::CreateExperiment, request);
 }
 
 absl::StatusOr<v1::Experiment> Client::GetExperiment(const std::string& id, bool include_history) {
   v1::GetExperimentRequest request;
   request.set_experiment_id(id);
   request.set_include_history(include_history);
-  v1::Experiment response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->GetExperiment(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return response;
+  return Unary(&Async::GetExperiment, request);
 }
 
 absl::StatusOr<std::vector<v1::Experiment>> Client::ListExperiments() {
-  v1::ListExperimentsResponse response;
-  auto context = Context();
-  v1::ListExperimentsRequest request;
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->ListExperiments(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return std::vector<v1::Experiment>(response.experiments().begin(), response.experiments().end());
+  auto response = Unary(&Async::ListExperiments, v1::ListExperimentsRequest());
+  if (!response.ok()) return response.status();
+  return std::vector<v1::Experiment>(response->experiments().begin(), response->experiments().end());
 }
 
 absl::StatusOr<v1::Experiment> Client::CancelExperiment(const std::string& id) {
   v1::CancelExperimentRequest request;
   request.set_experiment_id(id);
-  v1::Experiment response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->CancelExperiment(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return response;
+  return Unary(&Async::CancelExperiment, request);
 }
 
 absl::Status Client::DeleteExperiment(const std::string& id) {
   v1::DeleteExperimentRequest request;
   request.set_experiment_id(id);
-  v1::DeleteExperimentResponse response;
-  auto context = Context();
-  return FromGrpc(Await([&](auto done) {
-    stub_->async()->DeleteExperiment(context.get(), &request, &response, std::move(done));
-  }));
+  return Unary(&Async::DeleteExperiment, request).status();
 }
 
 absl::StatusOr<std::vector<v1::PairTask>> Client::Ask(const std::string& id, v1::Population population, int count,
@@ -104,13 +105,9 @@ absl::StatusOr<std::vector<v1::PairTask>> Client::Ask(const std::string& id, v1:
   request.set_population(population);
   request.set_count(count);
   request.set_client_key(client_key);
-  v1::AskResponse response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->Ask(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return std::vector<v1::PairTask>(response.tasks().begin(), response.tasks().end());
+  auto response = Unary(&Async::Ask, request);
+  if (!response.ok()) return response.status();
+  return std::vector<v1::PairTask>(response->tasks().begin(), response->tasks().end());
 }
 
 absl::StatusOr<std::vector<v1::PairTask>> Client::AskPairs(const std::string& id, int count,
@@ -119,82 +116,41 @@ absl::StatusOr<std::vector<v1::PairTask>> Client::AskPairs(const std::string& id
   request.set_experiment_id(id);
   request.set_count(count);
   request.set_client_key(client_key);
-  v1::AskResponse response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->AskPairs(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return std::vector<v1::PairTask>(response.tasks().begin(), response.tasks().end());
+  auto response = Unary(&Async::AskPairs, request);
+  if (!response.ok()) return response.status();
+  return std::vector<v1::PairTask>(response->tasks().begin(), response->tasks().end());
 }
 
 absl::StatusOr<v1::TellResponse> Client::Tell(const std::string& id, const std::vector<v1::PairFitness>& results) {
   v1::TellRequest request;
   request.set_experiment_id(id);
   for (const auto& r : results) *request.add_results() = r;
-  v1::TellResponse response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->Tell(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return response;
+  return Unary(&Async::Tell, request);
 }
 
 absl::StatusOr<std::vector<v1::Evaluation>> Client::Evaluate(const v1::EvaluateRequest& request) {
-  v1::EvaluateResponse response;
-  auto context = Context(/*streaming=*/true);  // simulations take as long as they take
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->Evaluate(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return std::vector<v1::Evaluation>(response.evaluations().begin(), response.evaluations().end());
+  // No deadline: simulations take as long as they take.
+  auto response = Unary(&Async::Evaluate, request, /*deadline=*/false);
+  if (!response.ok()) return response.status();
+  return std::vector<v1::Evaluation>(response->evaluations().begin(), response->evaluations().end());
 }
 
 absl::StatusOr<v1::GetBestResponse> Client::GetBest(const std::string& id) {
   v1::GetBestRequest request;
   request.set_experiment_id(id);
-  v1::GetBestResponse response;
-  auto context = Context();
-  const grpc::Status status = Await([&](auto done) {
-    stub_->async()->GetBest(context.get(), &request, &response, std::move(done));
-  });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
-  return response;
+  return Unary(&Async::GetBest, request);
 }
-
-namespace {
-
-template <typename Reader>
-absl::Status Drain(grpc::ClientContext& context, Reader& reader,
-                   const std::function<bool(const v1::Progress&)>& on_progress) {
-  v1::Progress progress;
-  while (reader->Read(&progress)) {
-    if (!on_progress(progress)) {
-      context.TryCancel();
-      (void)reader->Finish();
-      return absl::OkStatus();
-    }
-  }
-  return FromGrpc(reader->Finish());
-}
-
-}  // namespace
 
 absl::Status Client::Run(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress) {
   v1::RunRequest request;
   request.set_experiment_id(id);
-  auto context = Context(/*streaming=*/true);
-  auto reader = stub_->Run(context.get(), request);
-  return Drain(*context, reader, on_progress);
+  return Stream(&v1::CoevoService::StubInterface::Run, request, on_progress);
 }
 
 absl::Status Client::Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress) {
   v1::WatchRequest request;
   request.set_experiment_id(id);
-  auto context = Context(/*streaming=*/true);
-  auto reader = stub_->Watch(context.get(), request);
-  return Drain(*context, reader, on_progress);
+  return Stream(&v1::CoevoService::StubInterface::Watch, request, on_progress);
 }
 
 }  // namespace coevo::client

@@ -38,7 +38,27 @@ class Client {
   absl::Status Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress);
 
  private:
+  // A unary RPC is named by its member of the async stub, &Async::Tell (the overload that takes
+  // a callback; the one that takes a reactor does not match), a stream by its member of the stub.
+  using Async = v1::CoevoService::StubInterface::async_interface;
+  template <typename Request, typename Response>
+  using UnaryMethod = void (Async::*)(grpc::ClientContext*, const Request*, Response*,
+                                      std::function<void(grpc::Status)>);
+  template <typename Request>
+  using StreamMethod = std::unique_ptr<grpc::ClientReaderInterface<v1::Progress>> (
+      v1::CoevoService::StubInterface::*)(grpc::ClientContext*, const Request&);
+
   std::unique_ptr<grpc::ClientContext> Context(bool streaming = false) const;
+  // Every unary RPC: calls `method` with the client's deadline (none if `deadline` is false),
+  // waits for it, and returns the response or the server's status (FromGrpc).
+  template <typename Request, typename Response>
+  absl::StatusOr<Response> Unary(UnaryMethod<Request, Response> method, const Request& request, bool deadline = true);
+  // Run and Watch: no deadline; hands each Progress to `on_progress` until it returns false
+  // (the call is cancelled, OK) or the stream ends (its status).
+  template <typename Request>
+  absl::Status Stream(StreamMethod<Request> method, const Request& request,
+                      const std::function<bool(const v1::Progress&)>& on_progress);
+
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::CoevoService::Stub> stub_;
   double timeout_s_;

@@ -155,5 +155,49 @@ refuses "a ladder rung with no solver iterations" "ladder.rungs[0] (bad): params
   physics-check --robot worm5 --random-pairs 1 --ladder "$work/bad_ladder.json" --out "$work/physics2"
 refuses "physics-check of a directory that holds no run" "not a run directory" physics-check --run "$work" --out "$work/physics3"
 
+# coevo serve checks every flag before it opens the store or listens.
+# refuses_to_serve NAME EXPECTED_MESSAGE ARGS...: `coevo serve ARGS` must exit 2 at once with the
+# message on stderr, having created no store and listened nowhere (a server that started would
+# still be running when timeout stops it: exit 124).
+refuses_to_serve() {
+  local name=$1 expected=$2; shift 2
+  rm -f "$work/serve.db"
+  timeout 10 "$coevo" serve "$@" >"$work/out" 2>"$work/err"
+  local rc=$?
+  if [ $rc -eq 2 ] && grep -qF -- "$expected" "$work/err" && ! grep -q listening "$work/err" &&
+     [ ! -e "$work/serve.db" ]; then
+    echo "ok   serve refuses $name"
+  else
+    echo "FAIL serve refuses $name: exit $rc, stderr: $(cat "$work/err")"
+    failures=$((failures + 1))
+  fi
+}
+at=(--listen 127.0.0.1:0 --db "$work/serve.db")
+refuses_to_serve "an empty listen address" "--listen: must not be empty" --listen "" --db "$work/serve.db"
+refuses_to_serve "an empty database path" "--db: must not be empty" --listen 127.0.0.1:0 --db ""
+refuses_to_serve "negative threads" "--threads: -3 must be >= 0" "${at[@]}" --threads -3
+refuses_to_serve "a negative lease" "--lease-s: -5 must be > 0" "${at[@]}" --lease-s -5
+refuses_to_serve "a zero lease" "--lease-s: 0 must be > 0" "${at[@]}" --lease-s 0
+refuses_to_serve "a NaN lease" "--lease-s: nan is not finite" "${at[@]}" --lease-s nan
+refuses_to_serve "an infinite lease" "--lease-s: inf is not finite" "${at[@]}" --lease-s inf
+refuses_to_serve "a lease over a week" "--lease-s: 1e+09 must be at most 604800" "${at[@]}" --lease-s 1e9
+refuses_to_serve "a lease that is not a number" "--lease-s" "${at[@]}" --lease-s soon
+refuses_to_serve "no experiments at once" "--max-experiments: 0 must be >= 1" "${at[@]}" --max-experiments 0
+refuses_to_serve "a negative population limit" "--max-population: -1 must be >= 1" "${at[@]}" --max-population -1
+refuses_to_serve "a zero control-step limit" "--max-control-steps: 0 must be >= 1" "${at[@]}" --max-control-steps 0
+refuses_to_serve "a zero hidden-layer limit" "--max-hidden: 0 must be >= 1" "${at[@]}" --max-hidden 0
+refuses_to_serve "a zero message size" "--max-message-bytes: 0 must be >= 1" "${at[@]}" --max-message-bytes 0
+refuses_to_serve "a message size over an int" "--max-message-bytes" "${at[@]}" --max-message-bytes 99999999999
+refuses_to_serve "several bad flags, naming the first" "--threads: -3 must be >= 0" \
+  "${at[@]}" --lease-s -5 --max-experiments 0 --threads -3
+# The smallest values allowed start a server, which SIGTERM stops cleanly.
+"$coevo" serve "${at[@]}" --threads 0 --lease-s 0.001 --max-experiments 1 --max-population 1 --max-control-steps 1 \
+  --max-hidden 1 --max-message-bytes 1 2>"$work/serve.err" &
+pid=$!
+for _ in $(seq 50); do grep -q listening "$work/serve.err" && break; sleep 0.2; done
+kill -TERM $pid; wait $pid; rc=$?
+check "serve starts with the smallest values allowed and stops on SIGTERM" \
+  bash -c "[ $rc -eq 0 ] && grep -q listening '$work/serve.err' && [ -e '$work/serve.db' ]"
+
 [ $failures -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
 echo "all CLI checks passed"

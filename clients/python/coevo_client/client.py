@@ -162,19 +162,19 @@ class Client:
         are encoded by hand: Debian's python3-grpcio ships no grpc_health module.)"""
         name = service.encode()
         request = (b"\x0a" + _varint(len(name)) + name) if name else b""
-        check = self._channel.unary_unary("/grpc.health.v1.Health/Check")
-        try:
-            reply = check(request, timeout=self.timeout_s)
-        except grpc.RpcError as e:
-            raise errors.from_rpc_error(e) from None
+        reply = self._call(self._channel.unary_unary("/grpc.health.v1.Health/Check"), request)
         status = 0
         if len(reply) >= 2 and reply[0] == 0x08:
             status = reply[1]
         return self._HEALTH_STATUS.get(status, str(status))
 
-    def _call(self, name, request, timeout_s=None):
+    def _call(self, rpc, request, timeout_s=None):
+        """Every unary call goes through here: `rpc` is a CoevoService method's name ("Tell") or
+        a multi-callable of the channel; the deadline is `timeout_s`, else the client's; a
+        grpc.RpcError is raised as its CoevoError (errors.from_rpc_error)."""
+        method = getattr(self._stub, rpc) if isinstance(rpc, str) else rpc
         try:
-            return getattr(self._stub, name)(request, timeout=self.timeout_s if timeout_s is None else timeout_s)
+            return method(request, timeout=self.timeout_s if timeout_s is None else timeout_s)
         except grpc.RpcError as e:
             raise errors.from_rpc_error(e) from None
 
