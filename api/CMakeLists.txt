@@ -6,7 +6,7 @@ target_link_libraries(coevo_experiment PUBLIC coevo_optimizers coevo_model coevo
 
 # The gRPC service: the registry of experiments, the SQLite store, the server.
 find_package(SQLite3 REQUIRED)
-add_library(coevo_api store.cc executor.cc evaluation_service.cc lease_pool.cc registry.cc service.cc server.cc)
+add_library(coevo_api store.cc commit_log.cc executor.cc evaluation_service.cc lease_pool.cc registry.cc service.cc server.cc)
 target_include_directories(coevo_api PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto gRPC::grpc++
                                 PRIVATE coevo_sim SQLite::SQLite3 absl::strings Threads::Threads)

@@ -44,10 +44,10 @@ v1::PairTask ToTask(const opt::PairCandidate& c, double lease_s) {
 
 }  // namespace
 
-struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
-  std::mutex mu;
+struct Registry::Live : Journal {
+  Live(Registry* registry, const std::string& id) : Journal(id), registry(registry) {}
+  Registry* registry;
   std::condition_variable changed;    // a tell, a state change: watchers and drivers wake up
-  std::condition_variable committed;  // a group commit finished
   StoredExperiment stored;
   PreparedExperiment prepared;
   std::unique_ptr<opt::Coevolution> run;
@@ -60,22 +60,6 @@ struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
   };
   std::unordered_map<std::uint64_t, Told> told;  // every applied tell, for idempotency
   std::int64_t seq = 0;                          // the last applied tell
-  // Group commit: applied changes wait in `queue`; the committer commits all of them in one
-  // transaction while the callers wait for their ticket (or, for TellAsync, are answered later).
-  struct Pending {
-    std::uint64_t ticket;
-    std::vector<StoredTell> records;
-    std::optional<Checkpoint> checkpoint;
-    v1::ExperimentState state;
-    std::string message;
-    bool server_driven;
-  };
-  std::vector<Pending> queue;
-  std::uint64_t issued = 0;   // last ticket handed out
-  std::uint64_t durable = 0;  // every ticket up to this one is committed, but those in `lost`
-  std::set<std::uint64_t> lost;  // tickets of a failed commit
-  absl::Status failure;
-  bool commit_requested = false;  // in the committer's queue
   struct Waiter {  // an asynchronous tell, answered once its ticket is durable or lost
     Applied applied;
     TellDone done;
@@ -85,6 +69,11 @@ struct Registry::Live : std::enable_shared_from_this<Registry::Live> {
   bool deleted = false;
   bool driving = false;
   std::thread driver;
+
+ protected:
+  std::vector<std::function<void()>> OnCommitted(const absl::Status& status) override {
+    return registry->CommittedLocked(*this, status);
+  }
 };
 
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
@@ -92,7 +81,7 @@ Registry::Registry(ExperimentStore* store, const ServerOptions& options)
       options_(options),
       evaluations_({options.threads, options.engine_workers, options.max_pairs_per_request, options.limits,
                     options.evaluators}),
-      committer_(&Registry::CommitLoop, this) {}
+      commit_log_(store) {}
 
 Registry::~Registry() {
   Shutdown();
@@ -104,13 +93,8 @@ Registry::~Registry() {
   for (auto& e : all) {
     if (e->driver.joinable()) e->driver.join();
   }
-  // The committer goes last: the drivers and any tell still in flight wait for it.
-  {
-    std::lock_guard<std::mutex> lock(commit_mu_);
-    committer_stop_ = true;
-  }
-  commit_cv_.notify_all();
-  committer_.join();
+  // The commit log goes last (a member destroyed first): the drivers and any tell still in
+  // flight wait for it.
 }
 
 void Registry::Shutdown() {
@@ -141,7 +125,7 @@ absl::StatusOr<std::unique_ptr<Registry>> Registry::Open(ExperimentStore* store,
 // Rebuilds an experiment from its record: the last checkpoint, then every tell after it, replayed
 // in the order it was acknowledged.
 absl::StatusOr<std::shared_ptr<Registry::Live>> Registry::Load(StoredExperiment stored) {
-  auto e = std::make_shared<Live>();
+  auto e = std::make_shared<Live>(this, stored.id);
   auto prepared = PrepareExperiment(stored.spec, options_.limits);
   if (!prepared.ok()) {
     return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": stored spec no longer valid: ",
@@ -211,111 +195,45 @@ v1::Experiment Registry::SnapshotLocked(const Live& e, bool include_history) con
 }
 
 std::uint64_t Registry::EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint) {
-  const std::uint64_t ticket = ++e.issued;
-  e.queue.push_back({ticket, std::move(records), std::move(checkpoint), e.stored.state, e.stored.status_message,
-                     e.stored.server_driven});
-  return ticket;
+  return e.Enqueue({std::move(records), std::move(checkpoint), e.stored.state, e.stored.status_message,
+                    e.stored.server_driven});
 }
 
-absl::Status Registry::AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket) {
-  RequestCommitLocked(e);
-  // Several callers may wait on one ticket (a duplicate waits on the first tell's): a lost
-  // ticket stays lost for all of them.
-  e.committed.wait(lock, [&] { return e.lost.count(ticket) > 0 || ticket <= e.durable; });
-  if (e.lost.count(ticket)) return e.failure;
-  return absl::OkStatus();
-}
-
-void Registry::RequestCommitLocked(Live& e) {
-  if (e.commit_requested) return;
-  {
-    std::lock_guard<std::mutex> lock(commit_mu_);
-    commit_requests_.push_back(e.shared_from_this());
-  }
-  e.commit_requested = true;  // only once queued: if the push threw, the next request pushes again
-  commit_cv_.notify_one();
-}
-
-void Registry::CommitLoop() {
-  for (;;) {
-    std::shared_ptr<Live> e;
-    {
-      std::unique_lock<std::mutex> lock(commit_mu_);
-      commit_cv_.wait(lock, [&] { return committer_stop_ || !commit_requests_.empty(); });
-      if (commit_requests_.empty()) return;  // stopping, and nothing is left to commit
-      e = std::move(commit_requests_.front());
-      commit_requests_.pop_front();
-    }
-    CommitQueued(*e);  // an exception here (out of memory) ends the process: the store is intact
-  }
-}
-
-void Registry::CommitQueued(Live& e) {
-  std::unique_lock<std::mutex> lock(e.mu);
-  e.commit_requested = false;
-  if (e.queue.empty()) return;
-  // Everything queued so far in one transaction, without holding the lock: asks and tells go
-  // on meanwhile and queue up for the next one.
-  std::vector<Live::Pending> batch;
-  batch.swap(e.queue);
-  lock.unlock();
-  absl::Status status;
-  try {
-    std::vector<StoredTell> records;
-    std::optional<Checkpoint> checkpoint;
-    for (auto& p : batch) {
-      for (auto& r : p.records) records.push_back(std::move(r));
-      if (p.checkpoint) checkpoint = std::move(p.checkpoint);
-    }
-    const Live::Pending& last = batch.back();
-    status = store_->Commit(e.stored.id, records, checkpoint, last.state, last.message, last.server_driven);
-  } catch (const std::exception& ex) {  // out of memory: a failed commit like any other
-    status = absl::InternalError(absl::StrCat("commit: ", ex.what()));
-  }
-  const Live::Pending& last = batch.back();
-  lock.lock();
-  if (status.ok()) {
-    e.durable = last.ticket;
-  } else {
-    // Nothing of this batch, nor of what was applied after it, is acknowledged: go back to what
+std::vector<std::function<void()>> Registry::CommittedLocked(Live& e, const absl::Status& status) {
+  if (!status.ok()) {
+    // Nothing of the batch, nor of what was applied after it, is acknowledged: go back to what
     // the store holds.
-    e.failure = status;
-    for (const auto& p : batch) e.lost.insert(p.ticket);
-    for (const auto& p : e.queue) e.lost.insert(p.ticket);
-    e.queue.clear();
     try {
       if (!e.deleted) (void)ReloadLocked(e);
     } catch (const std::exception&) {
       // Still stale: the next call that finds it (FreshLocked) reloads it.
     }
   }
-  e.committed.notify_all();
   e.changed.notify_all();
-  // Answer the tells whose fate is known, outside the lock.
-  std::vector<std::pair<TellDone, absl::StatusOr<v1::TellResponse>>> answers;
+  // Answer the tells whose fate is known, once the lock is released.
+  std::vector<std::function<void()>> answers;
   std::vector<Live::Waiter> still;
   for (auto& w : e.waiters) {
-    if (e.lost.count(w.applied.ticket) || w.applied.ticket <= e.durable) {
+    if (e.Settled(w.applied.ticket)) {
       absl::StatusOr<v1::TellResponse> response;
       try {
         response = AnswerLocked(e, w.applied);
       } catch (const std::exception& ex) {
         response = absl::InternalError(absl::StrCat("internal error: ", ex.what()));
       }
-      answers.emplace_back(std::move(w.done), std::move(response));
+      answers.push_back([done = std::move(w.done), response = std::move(response)]() mutable {
+        done(std::move(response));
+      });
     } else {
       still.push_back(std::move(w));
     }
   }
   e.waiters.swap(still);
-  // One batch per turn: the other experiments' commits come before this one's next.
-  if (!e.queue.empty()) RequestCommitLocked(e);
-  lock.unlock();
-  for (auto& [done, answer] : answers) done(std::move(answer));
+  return answers;
 }
 
 absl::Status Registry::CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock) {
-  return AwaitDurableLocked(e, lock, EnqueueLocked(e, {}, std::nullopt));
+  return commit_log_.Await(e, lock, EnqueueLocked(e, {}, std::nullopt));
 }
 
 bool Registry::ReloadLocked(Live& e) {
@@ -529,11 +447,11 @@ void Registry::TellAsync(const std::string& id, const std::vector<v1::PairFitnes
       lock.unlock();
       return answer(applied.status());
     }
-    if (applied->ticket > 0 && !e.lost.count(applied->ticket) && applied->ticket > e.durable) {
+    if (applied->ticket > 0 && !e.Settled(applied->ticket)) {
       e.waiters.reserve(e.waiters.size() + 1);  // so that the push below cannot throw
       e.waiters.push_back({*applied, std::move(done)});
       handed = true;
-      RequestCommitLocked(e);
+      commit_log_.Request(e);
       return;
     }
     // Nothing to wait for (duplicates of durable tells), or a duplicate of a tell already lost.
@@ -640,7 +558,7 @@ absl::StatusOr<std::uint64_t> Registry::ApplyLocked(Live& e, std::vector<opt::Pa
 }
 
 absl::StatusOr<v1::TellResponse> Registry::AnswerLocked(const Live& e, const Applied& applied) const {
-  if (e.lost.count(applied.ticket)) return e.failure;
+  if (e.Lost(applied.ticket)) return e.failure();
   v1::TellResponse response;
   response.set_accepted(applied.accepted);
   response.set_duplicates(applied.duplicates);
@@ -768,7 +686,7 @@ void Registry::Drive(std::shared_ptr<Live> e) {
     }
     if (!fresh.empty()) {
       absl::StatusOr<std::uint64_t> ticket = ApplyLocked(*e, std::move(fresh), 0);
-      absl::Status told = ticket.ok() ? AwaitDurableLocked(*e, lock, *ticket) : ticket.status();
+      absl::Status told = ticket.ok() ? commit_log_.Await(*e, lock, *ticket) : ticket.status();
       if (!told.ok()) {
         lock.unlock();
         std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the store may recover

@@ -2,12 +2,17 @@
 // leases, its durable record, and its watchers. The service (service.cc) is a thin layer over
 // this; everything here returns absl::Status with the field named, never throws.
 //
+// In parts: the group commit is the CommitLog (commit_log.h, which knows only the store), the
+// stateless Evaluate the EvaluationService (evaluation_service.h), the evaluation step of a
+// server-driven run the one Coevolution::Run uses (opt::EvaluateCandidates); what stays here is
+// the experiment table and its limits, load and replay, leases and idempotent tells.
+//
 // Concurrency: one mutex per experiment serializes its asks and tells; a tell is acknowledged
 // only once committed to the store, and committed in the order it was applied, so a restart
 // (restore the last checkpoint, replay the tells after it) rebuilds exactly the acknowledged
-// state. One committer thread makes every commit, each holding all that was queued meanwhile
-// (group commit), so that a caller never has to block a thread of its own on the disk (TellAsync). Simulations run on the engine's own threads (an executor for Evaluate, a thread per
-// server-driven Run), never on the caller's.
+// state. A caller never blocks a thread of its own on the disk (TellAsync). Simulations run on
+// the engine's own threads (an executor for Evaluate, a thread per server-driven Run), never on
+// the caller's.
 #pragma once
 
 #include <atomic>
@@ -26,6 +31,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "api/commit_log.h"
 #include "api/evaluation_service.h"
 #include "api/lease_pool.h"
 #include "api/experiment_spec.h"
@@ -103,17 +109,11 @@ class Registry {
   absl::StatusOr<v1::TellResponse> AnswerLocked(const Live& e, const Applied& applied) const;
   void PullLocked(Live& e);
   v1::Experiment SnapshotLocked(const Live& e, bool include_history) const;
-  // Group commit: queue a change (records, checkpoint, the experiment's current state) and get
-  // its ticket; wait until the ticket is durable.
+  // Queues a change (records, checkpoint, the experiment's current state) for the commit log.
   std::uint64_t EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint);
-  absl::Status AwaitDurableLocked(Live& e, std::unique_lock<std::mutex>& lock, std::uint64_t ticket);
-  // Hands the experiment to the committer (once until it has been served).
-  void RequestCommitLocked(Live& e);
-  void CommitLoop();
-  // Commits everything queued for `e` in one transaction and answers the tells whose fate it
-  // decided; what was queued meanwhile goes to the back of the committer's queue, so that a busy
-  // experiment cannot hold the others' commits up.
-  void CommitQueued(Live& e);
+  // After each of `e`'s commits (the commit log calls it with e.mu held): reloads after a failure,
+  // wakes watchers, and returns the answers to the asynchronous tells whose fate it decided.
+  std::vector<std::function<void()>> CommittedLocked(Live& e, const absl::Status& status);
   absl::Status CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock);
   // After a failed commit: back to what the store holds. False (and the experiment stale) if the
   // store cannot be read.
@@ -133,13 +133,7 @@ class Registry {
   std::atomic<bool> shutting_down_{false};
   std::atomic<std::uint64_t> anonymous_{0};
   int creating_ = 0;  // Creates between their limit check and their insert (guarded by mutex_)
-  // The committer: experiments with queued changes, served in order. Lock order: an
-  // experiment's mutex, then commit_mu_.
-  std::mutex commit_mu_;
-  std::condition_variable commit_cv_;
-  std::deque<std::shared_ptr<Live>> commit_requests_;
-  bool committer_stop_ = false;
-  std::thread committer_;  // last member: started once the rest is constructed
+  CommitLog commit_log_;  // last member, destroyed first: drivers and tells in flight wait for it
 };
 
 }  // namespace coevo::api

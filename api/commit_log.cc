@@ -1,0 +1,94 @@
+#include "api/commit_log.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace coevo::api {
+
+std::uint64_t Journal::Enqueue(Change change) {
+  const std::uint64_t ticket = ++issued_;
+  queue_.emplace_back(ticket, std::move(change));
+  return ticket;
+}
+
+CommitLog::CommitLog(ExperimentStore* store) : store_(store), thread_(&CommitLog::Loop, this) {}
+
+CommitLog::~CommitLog() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void CommitLog::Request(Journal& journal) {
+  if (journal.requested_) return;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    requests_.push_back(journal.shared_from_this());
+  }
+  journal.requested_ = true;  // only once queued: if the push threw, the next request pushes again
+  cv_.notify_one();
+}
+
+absl::Status CommitLog::Await(Journal& journal, std::unique_lock<std::mutex>& lock, std::uint64_t ticket) {
+  Request(journal);
+  // A lost ticket stays lost for every caller waiting on it.
+  journal.committed.wait(lock, [&] { return journal.Settled(ticket); });
+  if (journal.Lost(ticket)) return journal.failure_;
+  return absl::OkStatus();
+}
+
+void CommitLog::Loop() {
+  for (;;) {
+    std::shared_ptr<Journal> journal;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return stop_ || !requests_.empty(); });
+      if (requests_.empty()) return;  // stopping, and nothing is left to commit
+      journal = std::move(requests_.front());
+      requests_.pop_front();
+    }
+    Serve(*journal);  // an exception here (out of memory) ends the process: the store is intact
+  }
+}
+
+void CommitLog::Serve(Journal& j) {
+  std::unique_lock<std::mutex> lock(j.mu);
+  j.requested_ = false;
+  if (j.queue_.empty()) return;
+  std::vector<std::pair<std::uint64_t, Change>> batch;
+  batch.swap(j.queue_);
+  lock.unlock();
+  absl::Status status;
+  try {
+    std::vector<StoredTell> records;
+    std::optional<Checkpoint> checkpoint;
+    for (auto& [ticket, change] : batch) {
+      for (auto& r : change.records) records.push_back(std::move(r));
+      if (change.checkpoint) checkpoint = std::move(change.checkpoint);
+    }
+    const Change& last = batch.back().second;
+    status = store_->Commit(j.id_, records, checkpoint, last.state, last.message, last.server_driven);
+  } catch (const std::exception& ex) {  // out of memory: a failed commit like any other
+    status = absl::InternalError(absl::StrCat("commit: ", ex.what()));
+  }
+  lock.lock();
+  if (status.ok()) {
+    j.durable_ = batch.back().first;
+  } else {
+    // Nothing of this batch, nor of what was queued after it, is acknowledged.
+    j.failure_ = status;
+    for (const auto& entry : batch) j.lost_.insert(entry.first);
+    for (const auto& entry : j.queue_) j.lost_.insert(entry.first);
+    j.queue_.clear();
+  }
+  std::vector<std::function<void()>> after = j.OnCommitted(status);
+  j.committed.notify_all();
+  // One batch per turn: the other journals' commits come before this one's next.
+  if (!j.queue_.empty()) Request(j);
+  lock.unlock();
+  for (auto& f : after) f();
+}
+
+}  // namespace coevo::api
