@@ -1,7 +1,6 @@
 #include "api/evaluation_service.h"
 
 #include "absl/strings/str_cat.h"
-#include "model/builtin_robots.h"
 #include "sim/params.h"
 
 namespace coevo::api {
@@ -31,18 +30,9 @@ absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Evaluate(const v1
 
 absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Evaluate(const v1::EvaluateRequest& request) {
   if (auto s = CheckCount(request); !s.ok()) return s;
-  if (!request.robot().empty() && request.has_configuration()) {
-    return absl::InvalidArgumentError("robot: give a built-in robot or a configuration, not both");
-  }
-  model::ValidationOptions validation;
-  validation.max_modules = options_.limits.max_modules;
-  absl::StatusOr<model::Robot> robot =
-      request.has_configuration() ? model::RobotFromProto(request.configuration(), validation)
-                                  : model::BuiltinRobot(request.robot().empty() ? "worm5" : request.robot());
-  if (!robot.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(request.has_configuration() ? "configuration." : "", robot.status().message()));
-  }
+  auto robot = ResolveRobot(request.robot(), request.has_configuration() ? &request.configuration() : nullptr,
+                           options_.limits, "");
+  if (!robot.ok()) return robot.status();
   const auto physics = sim::ResolveParams(request.physics());
   if (physics.control_steps() > static_cast<uint32_t>(options_.limits.max_control_steps)) {
     return absl::ResourceExhaustedError(absl::StrCat("physics.control_steps: ", physics.control_steps(),

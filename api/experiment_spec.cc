@@ -25,9 +25,27 @@ std::string ModeName(v1::ExperimentMode mode) {
   return mode == v1::MODE_CONTROLLERS ? "controllers" : "coevolution";
 }
 
+absl::StatusOr<model::Robot> ResolveRobot(const std::string& robot, const v1::Configuration* configuration,
+                                          const SpecLimits& limits, const std::string& prefix) {
+  if (!robot.empty() && configuration != nullptr) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix, "robot: give a built-in robot or a configuration, not both"));
+  }
+  if (configuration != nullptr) {
+    model::ValidationOptions validation;
+    validation.max_modules = limits.max_modules;
+    auto resolved = model::RobotFromProto(*configuration, validation);
+    if (!resolved.ok()) return absl::InvalidArgumentError(absl::StrCat(prefix, "configuration.", resolved.status().message()));
+    return resolved;
+  }
+  auto resolved = model::BuiltinRobot(robot.empty() ? kDefaultRobot : robot);
+  if (!resolved.ok()) return absl::InvalidArgumentError(absl::StrCat(prefix, resolved.status().message()));
+  return resolved;
+}
+
 v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
   v1::ExperimentSpec s = in;
-  if (s.robot().empty() && !s.has_configuration()) s.set_robot("worm5");
+  if (s.robot().empty() && !s.has_configuration()) s.set_robot(kDefaultRobot);
   if (s.mode() == v1::MODE_UNSPECIFIED) s.set_mode(v1::MODE_COEVOLUTION);
   if (s.collaborators() == v1::COLLABORATORS_UNSPECIFIED) s.set_collaborators(v1::COLLABORATORS_RANDOM);
   if (s.credit() == v1::CREDIT_UNSPECIFIED) s.set_credit(v1::CREDIT_MAX);
@@ -78,20 +96,9 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   out.spec = ResolveSpec(raw);
   const v1::ExperimentSpec& s = out.spec;
 
-  if (!s.robot().empty() && s.has_configuration()) {
-    return absl::InvalidArgumentError("spec.robot: give a built-in robot or a configuration, not both");
-  }
-  if (s.has_configuration()) {
-    model::ValidationOptions validation;
-    validation.max_modules = limits.max_modules;
-    auto robot = model::RobotFromProto(s.configuration(), validation);
-    if (!robot.ok()) return Prefixed(robot.status(), "spec.configuration.");
-    out.robot = *std::move(robot);
-  } else {
-    auto robot = model::BuiltinRobot(s.robot());
-    if (!robot.ok()) return absl::InvalidArgumentError(absl::StrCat("spec.", robot.status().message()));
-    out.robot = *std::move(robot);
-  }
+  auto robot = ResolveRobot(s.robot(), s.has_configuration() ? &s.configuration() : nullptr, limits, "spec.");
+  if (!robot.ok()) return robot.status();
+  out.robot = *std::move(robot);
   if (auto st = sim::ValidateParams(s.physics()); !st.ok()) return Prefixed(st, "spec.physics: ");
 
   const auto checks = {

@@ -21,6 +21,14 @@ struct SpecLimits {
   int max_modules = 64;
 };
 
+inline constexpr char kDefaultRobot[] = "worm5";
+
+// The base robot of a spec or a request, resolved in one place: the built-in `robot`, or
+// `configuration` (not both; neither: kDefaultRobot), validated against the limits.
+// INVALID_ARGUMENT names the field after `prefix` ("spec.robot: ...", "configuration.connections[0]...").
+absl::StatusOr<model::Robot> ResolveRobot(const std::string& robot, const v1::Configuration* configuration,
+                                          const SpecLimits& limits, const std::string& prefix);
+
 // Returns `spec` with every unset field set to its default, physics included.
 v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& spec);
 

@@ -9,6 +9,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "api/experiment_spec.h"
 #include "cli/commands.h"
 #include "coevo/v1/sim.pb.h"
 #include "eval/bullet_evaluator.h"
@@ -46,12 +47,10 @@ absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::strin
   if (!file.empty()) {
     v1::Configuration config;
     if (auto s = io::ReadMessageFile(file, &config); !s.ok()) return s;
-    auto robot = model::RobotFromProto(config);
-    if (!robot.ok()) return absl::InvalidArgumentError(absl::StrCat(file, ": ", robot.status().message()));
-    return robot;
+    return api::ResolveRobot("", &config, {}, absl::StrCat(file, ": "));
   }
   if (name.empty()) return absl::InvalidArgumentError("--robot NAME or --robot-file FILE is required");
-  return model::BuiltinRobot(name);
+  return api::ResolveRobot(name, nullptr, {}, "");
 }
 
 int RunEvaluate(const EvaluateFlags& flags) {
