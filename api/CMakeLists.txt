@@ -4,9 +4,18 @@ target_include_directories(coevo_experiment PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(coevo_experiment PUBLIC coevo_optimizers coevo_model coevo_proto
                                        PRIVATE coevo_eval coevo_sim coevo_io absl::strings)
 
-# The gRPC service: the registry of experiments, the SQLite store, the server.
+# The store interface alone (store.h): what the registry sees of storage, no SQLite, no gRPC.
+add_library(coevo_store INTERFACE)
+target_include_directories(coevo_store INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(coevo_store INTERFACE coevo_proto absl::status absl::statusor)
+
+# Its SQLite implementation, the embedded default.
 find_package(SQLite3 REQUIRED)
-add_library(coevo_api store.cc executor.cc lease_pool.cc registry.cc service.cc server.cc)
+add_library(coevo_sqlite_store sqlite_store.cc)
+target_link_libraries(coevo_sqlite_store PUBLIC coevo_store PRIVATE SQLite::SQLite3 absl::strings)
+
+# The gRPC service: the registry of experiments, the server (over the SQLite store).
+add_library(coevo_api executor.cc lease_pool.cc registry.cc service.cc server.cc)
 target_include_directories(coevo_api PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto gRPC::grpc++
-                                PRIVATE coevo_sim SQLite::SQLite3 absl::strings Threads::Threads)
+target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto coevo_sqlite_store gRPC::grpc++
+                                PRIVATE coevo_sim absl::strings Threads::Threads)

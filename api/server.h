@@ -10,7 +10,7 @@
 #include "absl/status/statusor.h"
 #include "api/registry.h"
 #include "api/service.h"
-#include "api/store.h"
+#include "api/sqlite_store.h"
 
 namespace coevo::api {
 

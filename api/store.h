@@ -1,13 +1,48 @@
 // Durable storage of experiments behind one interface (DESIGN.md, "Service"): the spec, the state,
-// the co-evolution's checkpoint at generation boundaries and every acknowledged tell since.
-// SqliteStore is the embedded default: WAL, synchronous=FULL, so a call that returned OK is on
-// disk.
+// the co-evolution's checkpoint at generation boundaries and every acknowledged tell since. The
+// registry (registry.h) is its user; SqliteStore (sqlite_store.h) is the embedded default. Every
+// store passes the conformance suite of tests/api/store_conformance.h, one test per clause below.
+//
+// Records. A stored experiment is a StoredExperiment: its id and creation number, given by
+// Create; its spec, fixed by Create; its state, status message and server_driven flag, as last
+// committed; and at most one checkpoint, the latest committed. Its tells are StoredTells, each
+// with a seq (the registry numbers them 1, 2, ... in the order it acknowledged them) and the id of
+// the pair it evaluated; within an experiment no two tells share a seq, nor a pair id. The store
+// gives these no meaning: it checks neither states nor a checkpoint's after_seq against the tells.
+// Specs, checkpoints and evaluations round-trip bit for bit, at any size up to 64 MiB each; a
+// status message is UTF-8 text without NUL.
+//
+// Ids. Create names an experiment "exp-N" and sets its `created` to N, where N is 1 for the first
+// experiment on fresh storage and then greater than every N given before on the same storage,
+// deleted experiments and earlier sessions included. An id is never reused, so a client holding
+// the id of a deleted experiment meets NOT_FOUND, never another experiment.
+//
+// Atomicity and durability. Each call that changes something (Create, Commit, Delete) is one
+// transaction: when it returns OK, all of it is durable (for a store on disk, on the disk: a crash
+// or a power cut afterwards loses none of it); when it fails, or the process dies before it
+// returns, none of it is stored. A load sees all of a change or nothing of it.
+//
+// Known experiments. A store knows the experiments it created and those its latest LoadAll
+// returned, until it deletes them. Commit wants a known experiment: a store opened on storage
+// that already holds experiments must LoadAll before it commits to one of them, as Registry::Open
+// does. LoadTells and Delete take any id.
+//
+// Errors. A failed call changes nothing.
+//  - NOT_FOUND: Commit to an experiment the store does not know (never created, deleted, or from
+//    an earlier session and not loaded yet), whatever the commit brings.
+//  - DATA_LOSS: a stored record that does not parse (LoadAll, LoadTells).
+//  - UNAVAILABLE: the storage failed: it cannot be opened, read or written, or stayed busy too long.
+//  - A commit with a tell whose seq or pair id is already stored for the experiment (or repeated
+//    in the commit) fails whole; the registry never sends one (SqliteStore says UNAVAILABLE).
+//  - No error: LoadTells of an id without an experiment (no tells); Delete of one (nothing to do).
+//
+// Threads. Every method may be called from several threads at once (the registry commits from its
+// committer thread while request threads create, delete and reload experiments): the store
+// serializes them, and each call sees every change that returned OK before it began. A store owns
+// its storage: no two stores, in one process or two, use the same storage at once.
 #pragma once
 
 #include <cstdint>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,11 +51,7 @@
 #include "absl/status/statusor.h"
 #include "coevo/v1/experiment.pb.h"
 #include "coevo/v1/optimizer.pb.h"
-#include "coevo/v1/service.pb.h"
 #include "coevo/v1/sim.pb.h"
-
-struct sqlite3;
-struct sqlite3_stmt;
 
 namespace coevo::api {
 
@@ -48,56 +79,31 @@ struct StoredExperiment {
 class ExperimentStore {
  public:
   virtual ~ExperimentStore() = default;
-  // Stores a new experiment and gives it its id ("exp-N", N never reused) and creation number.
+
+  // Stores a new experiment (its spec, state, status message and server_driven) and sets its id
+  // ("exp-N") and `created` (N). A checkpoint in `*experiment` is not stored: the first one comes
+  // with a Commit. On error nothing is stored and the id and `created` are unspecified.
   virtual absl::Status Create(StoredExperiment* experiment) = 0;
-  // Every experiment, in creation order, with its latest checkpoint.
+
+  // Every stored experiment, in creation order, each as last committed and with its latest
+  // checkpoint (none until a commit brought one). The store knows them all from then on.
   virtual absl::StatusOr<std::vector<StoredExperiment>> LoadAll() = 0;
-  // The tells of `id` after `after_seq`, in order.
+
+  // The tells of `id` whose seq is greater than `after_seq`, in increasing seq whatever the order
+  // they were committed in. None (and OK) for an id without an experiment.
   virtual absl::StatusOr<std::vector<StoredTell>> LoadTells(const std::string& id, std::int64_t after_seq) = 0;
-  // One transaction: the tells, a new checkpoint if any, the state. OK means committed.
+
+  // One transaction for the known experiment `id`: adds `tells`; replaces the stored checkpoint
+  // with `checkpoint` when there is one (else keeps it); sets the state, the status message and
+  // server_driven. A commit that brings no tell, no checkpoint and the values already stored
+  // changes nothing and is OK. OK means durable.
   virtual absl::Status Commit(const std::string& id, const std::vector<StoredTell>& tells,
                               const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
                               const std::string& status_message, bool server_driven) = 0;
+
+  // Removes the experiment `id`, its tells and its checkpoint, in one transaction; OK when there
+  // is no such experiment. Its id is not given again.
   virtual absl::Status Delete(const std::string& id) = 0;
-};
-
-class SqliteStore : public ExperimentStore {
- public:
-  // Opens (creating if needed) the database at `path`; ":memory:" for tests.
-  static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path);
-  ~SqliteStore() override;
-
-  absl::Status Create(StoredExperiment* experiment) override;
-  absl::StatusOr<std::vector<StoredExperiment>> LoadAll() override;
-  absl::StatusOr<std::vector<StoredTell>> LoadTells(const std::string& id, std::int64_t after_seq) override;
-  absl::Status Commit(const std::string& id, const std::vector<StoredTell>& tells,
-                      const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
-                      const std::string& status_message, bool server_driven) override;
-  absl::Status Delete(const std::string& id) override;
-
- private:
-  // The experiment row's mutable columns as last committed: a commit that changes none of them
-  // and brings no checkpoint leaves the row alone (rewriting it would put its spec and checkpoint
-  // blobs in the WAL again at every tell).
-  struct Row {
-    v1::ExperimentState state;
-    std::string status_message;
-    bool server_driven;
-    bool operator==(const Row& o) const {
-      return state == o.state && status_message == o.status_message && server_driven == o.server_driven;
-    }
-  };
-
-  explicit SqliteStore(sqlite3* db) : db_(db) {}
-  absl::Status Exec(const char* sql);
-  // A statement prepared once and kept for the life of the connection (reset before each use).
-  absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql);
-  std::mutex mutex_;  // one connection, used by one thread at a time
-  sqlite3* db_;
-  std::map<std::string, Row> rows_;  // guarded by mutex_
-  sqlite3_stmt* insert_tell_ = nullptr;
-  sqlite3_stmt* update_row_ = nullptr;
-  sqlite3_stmt* update_row_checkpoint_ = nullptr;
 };
 
 }  // namespace coevo::api

@@ -11,5 +11,8 @@ gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo" TIMEOUT 300)
 coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api)
 coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api)
+# The store contract (store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
+coevo_add_test(api_store_conformance_test SOURCES store_conformance_test.cc store_conformance.cc
+               LIBS coevo_sqlite_store absl::strings)
 coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
 coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)

@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "api/sqlite_store.h"
+
 namespace coevo::api {
 namespace {
 

@@ -12,7 +12,7 @@ from google.protobuf.message import Message
 from . import errors
 from ._stubs import experiment_pb2, optimizer_pb2, robot_pb2, service_pb2, service_pb2_grpc, sim_pb2
 
-_TERMINAL = (service_pb2.COMPLETED, service_pb2.FAILED, service_pb2.CANCELLED)
+_TERMINAL = (experiment_pb2.COMPLETED, experiment_pb2.FAILED, experiment_pb2.CANCELLED)
 
 _POPULATIONS = {
     "configuration": optimizer_pb2.POPULATION_CONFIGURATION,
@@ -250,7 +250,7 @@ class Experiment:
 
     @property
     def state_name(self):
-        return service_pb2.ExperimentState.Name(self.message.state)
+        return experiment_pb2.ExperimentState.Name(self.message.state)
 
     @property
     def done(self):

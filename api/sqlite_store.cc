@@ -1,4 +1,4 @@
-#include "api/store.h"
+#include "api/sqlite_store.h"
 
 #include <sqlite3.h>
 

@@ -1,0 +1,63 @@
+// The embedded ExperimentStore (store.h, whose contract it keeps): one SQLite database in WAL
+// mode with synchronous=FULL, so a call that returned OK is on disk. An AUTOINCREMENT creation
+// number is what keeps the ids of deleted experiments from coming back; tells go with their
+// experiment (ON DELETE CASCADE). One connection, serialized by a mutex.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "api/store.h"
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace coevo::api {
+
+class SqliteStore : public ExperimentStore {
+ public:
+  // Opens (creating if needed) the database at `path`; ":memory:" for tests.
+  static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path);
+  ~SqliteStore() override;
+
+  absl::Status Create(StoredExperiment* experiment) override;
+  absl::StatusOr<std::vector<StoredExperiment>> LoadAll() override;
+  absl::StatusOr<std::vector<StoredTell>> LoadTells(const std::string& id, std::int64_t after_seq) override;
+  absl::Status Commit(const std::string& id, const std::vector<StoredTell>& tells,
+                      const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
+                      const std::string& status_message, bool server_driven) override;
+  absl::Status Delete(const std::string& id) override;
+
+ private:
+  // The experiment row's mutable columns as last committed: a commit that changes none of them
+  // and brings no checkpoint leaves the row alone (rewriting it would put its spec and checkpoint
+  // blobs in the WAL again at every tell). Its keys are the experiments this store knows.
+  struct Row {
+    v1::ExperimentState state;
+    std::string status_message;
+    bool server_driven;
+    bool operator==(const Row& o) const {
+      return state == o.state && status_message == o.status_message && server_driven == o.server_driven;
+    }
+  };
+
+  explicit SqliteStore(sqlite3* db) : db_(db) {}
+  absl::Status Exec(const char* sql);
+  // A statement prepared once and kept for the life of the connection (reset before each use).
+  absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql);
+  std::mutex mutex_;  // one connection, used by one thread at a time
+  sqlite3* db_;
+  std::map<std::string, Row> rows_;  // guarded by mutex_
+  sqlite3_stmt* insert_tell_ = nullptr;
+  sqlite3_stmt* update_row_ = nullptr;
+  sqlite3_stmt* update_row_checkpoint_ = nullptr;
+};
+
+}  // namespace coevo::api
