@@ -10,7 +10,7 @@ namespace coevo::api {
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& options) {
   std::unique_ptr<Server> s(new Server());
-  auto store = SqliteStore::Open(options.db);
+  auto store = options.stores(options.db);
   if (!store.ok()) return store.status();
   s->store_ = *std::move(store);
   auto registry = Registry::Open(s->store_.get(), options.server);

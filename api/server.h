@@ -16,7 +16,8 @@ namespace coevo::api {
 
 struct ServeOptions {
   std::string listen = "127.0.0.1:50051";  // loopback only unless told otherwise
-  std::string db = "coevo.db";
+  std::string db = "coevo.db";               // where the store keeps the experiments
+  StoreFactory stores = DefaultStoreFactory();  // the store back end (SQLite)
   int max_message_bytes = 16 << 20;
   ServerOptions server;
 };
@@ -32,7 +33,7 @@ class Server {
 
  private:
   Server() = default;
-  std::unique_ptr<SqliteStore> store_;
+  std::unique_ptr<ExperimentStore> store_;
   std::unique_ptr<Registry> registry_;
   std::unique_ptr<CoevoService> service_;
   std::unique_ptr<grpc::Server> server_;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "api/store.h"
+#include "api/sqlite_store.h"
 
 namespace coevo::api {
 

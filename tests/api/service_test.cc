@@ -14,6 +14,7 @@
 
 #include "api/local_run.h"
 #include "api/server.h"
+#include "api/sqlite_store.h"
 #include "cpp/client.h"
 #include "eval/bullet_evaluator.h"
 
@@ -390,6 +391,42 @@ TEST(Service, AnswersTheGrpcHealthCheck) {
   std::string bytes;
   for (const auto& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
   EXPECT_EQ(bytes, std::string("\x08\x01", 2));  // status: SERVING
+}
+
+TEST(Service, KeepsItsExperimentsInTheStoreItsFactoryOpens) {
+  // The store back end is injected: a factory that opens an in-memory SQLite store and remembers it.
+  ExperimentStore* opened = nullptr;
+  std::string location;
+  ServeOptions options;
+  options.db = "the-location-it-is-given";
+  options.stores = [&](const std::string& where) -> absl::StatusOr<std::unique_ptr<ExperimentStore>> {
+    location = where;
+    auto store = SqliteStore::Open(":memory:");
+    if (!store.ok()) return store.status();
+    opened = store->get();
+    return std::unique_ptr<ExperimentStore>(*std::move(store));
+  };
+  TestServer t(options);
+  EXPECT_EQ(location, "the-location-it-is-given");
+  ASSERT_NE(opened, nullptr);
+  auto e = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok()) << e.status();
+  auto stored = opened->LoadAll();
+  ASSERT_TRUE(stored.ok());
+  ASSERT_EQ(stored->size(), 1u);
+  EXPECT_EQ((*stored)[0].id, e->id());
+  EXPECT_NE(::access("the-location-it-is-given", F_OK), 0) << "the default SQLite file was not opened";
+}
+
+TEST(Service, RefusesToStartWhenItsStoreCannotBeOpened) {
+  ServeOptions options;
+  options.listen = "127.0.0.1:0";
+  options.stores = [](const std::string&) -> absl::StatusOr<std::unique_ptr<ExperimentStore>> {
+    return absl::UnavailableError("db: the store is down");
+  };
+  auto server = Server::Start(options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_EQ(server.status().message(), "db: the store is down");
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "api/store.h"
+#include "api/sqlite_store.h"
 
 #include <sqlite3.h>
 
@@ -248,6 +248,14 @@ absl::Status SqliteStore::Delete(const std::string& id) {
   if (st.Step() != SQLITE_DONE) return Error(db_, "delete experiment");
   rows_.erase(id);
   return absl::OkStatus();
+}
+
+StoreFactory DefaultStoreFactory() {
+  return [](const std::string& location) -> absl::StatusOr<std::unique_ptr<ExperimentStore>> {
+    auto store = SqliteStore::Open(location);
+    if (!store.ok()) return store.status();
+    return std::unique_ptr<ExperimentStore>(*std::move(store));
+  };
 }
 
 }  // namespace coevo::api
