@@ -50,40 +50,50 @@ v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
   if (s.collaborators() == v1::COLLABORATORS_UNSPECIFIED) s.set_collaborators(v1::COLLABORATORS_RANDOM);
   if (s.credit() == v1::CREDIT_UNSPECIFIED) s.set_credit(v1::CREDIT_MAX);
   if (s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_UNSPECIFIED) {
-    s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
+    s.set_controller_optimizer(opt::CoevolutionOptions().controller_optimizer);
   }
-  if (!s.has_hidden_size()) s.set_hidden_size(5);
-  if (!s.has_generations()) s.set_generations(100);
-  if (!s.has_evaluations()) s.set_evaluations(0);
-  if (!s.has_seed()) s.set_seed(1);
+  // Every default is the optimizers' own (their option structs); the spec only echoes them.
+  const opt::CoevolutionOptions run;
+  const opt::ConfigurationGaOptions& cd = run.configuration;
+  const opt::ControllerGaOptions& gd = run.controller_ga;
+  const opt::NloptOptions& nd = run.nlopt;
+  if (!s.has_hidden_size()) s.set_hidden_size(gd.hidden_size);
+  if (!s.has_generations()) s.set_generations(run.budget.max_generations);
+  if (!s.has_evaluations()) s.set_evaluations(run.budget.max_evaluations);
+  if (!s.has_seed()) s.set_seed(kDefaultSeed);
 
   auto* c = s.mutable_configuration_ga();
-  if (!c->has_population_size()) c->set_population_size(60);
-  if (!c->has_mutation_rate()) c->set_mutation_rate(0.15);
-  if (!c->has_elite_fraction()) c->set_elite_fraction(0.40);
-  if (!c->has_tournament_size()) c->set_tournament_size(2);
-  if (!c->has_crossover_rate()) c->set_crossover_rate(0.9);
-  if (!c->has_min_length()) c->set_min_length(1);
-  if (!c->has_max_length()) c->set_max_length(32);
-  if (!c->has_initial_max_actions()) c->set_initial_max_actions(10);
+  if (!c->has_population_size()) c->set_population_size(cd.population_size);
+  if (!c->has_mutation_rate()) c->set_mutation_rate(cd.mutation_rate);
+  if (!c->has_elite_fraction()) c->set_elite_fraction(cd.elite_fraction);
+  if (!c->has_tournament_size()) c->set_tournament_size(cd.tournament_size);
+  if (!c->has_crossover_rate()) c->set_crossover_rate(cd.crossover_rate);
+  if (!c->has_min_length()) c->set_min_length(cd.min_length);
+  if (!c->has_max_length()) c->set_max_length(cd.max_length);
+  if (!c->has_initial_max_actions()) c->set_initial_max_actions(cd.initial.max_actions);
 
   auto* g = s.mutable_controller_ga();
-  if (!g->has_population_size()) g->set_population_size(60);
-  if (!g->has_mutation_rate()) g->set_mutation_rate(0);
-  if (!g->has_weight_bound()) g->set_weight_bound(2.0);
-  if (g->centre() == v1::ControllerGaSpec::CENTRE_UNSPECIFIED) g->set_centre(v1::ControllerGaSpec::CENTRE_BEST);
-  if (!g->has_min_stddev()) g->set_min_stddev(0.01);
-  if (!g->has_elite_count()) g->set_elite_count(1);
+  if (!g->has_population_size()) g->set_population_size(gd.population_size);
+  if (!g->has_mutation_rate()) g->set_mutation_rate(gd.mutation_rate);
+  if (!g->has_weight_bound()) g->set_weight_bound(gd.weight_bound);
+  if (g->centre() == v1::ControllerGaSpec::CENTRE_UNSPECIFIED) {
+    g->set_centre(gd.centre == opt::SamplingCentre::kMean ? v1::ControllerGaSpec::CENTRE_MEAN
+                                                          : v1::ControllerGaSpec::CENTRE_BEST);
+  }
+  if (!g->has_min_stddev()) g->set_min_stddev(gd.min_stddev);
+  if (!g->has_elite_count()) g->set_elite_count(gd.elite_count);
 
+  // NLopt's generation and box follow the controller GA's, so that the two compare at equal
+  // budgets by default.
   auto* n = s.mutable_nlopt();
-  if (!n->has_algorithm()) n->set_algorithm("GN_CRS2_LM");
-  if (!n->has_local_algorithm()) n->set_local_algorithm("LN_COBYLA");
-  if (!n->has_instances()) n->set_instances(1);
+  if (!n->has_algorithm()) n->set_algorithm(nd.algorithm);
+  if (!n->has_local_algorithm()) n->set_local_algorithm(nd.local_algorithm);
+  if (!n->has_instances()) n->set_instances(nd.instances);
   if (!n->has_generation_size()) n->set_generation_size(g->population_size());
-  if (!n->has_nlopt_population()) n->set_nlopt_population(0);
-  if (!n->has_xtol_rel()) n->set_xtol_rel(1e-6);
-  if (!n->has_ftol_rel()) n->set_ftol_rel(0);
-  if (!n->has_restart()) n->set_restart(false);
+  if (!n->has_nlopt_population()) n->set_nlopt_population(nd.nlopt_population);
+  if (!n->has_xtol_rel()) n->set_xtol_rel(nd.xtol_rel);
+  if (!n->has_ftol_rel()) n->set_ftol_rel(nd.ftol_rel);
+  if (!n->has_restart()) n->set_restart(nd.restart);
   if (!n->has_weight_bound()) n->set_weight_bound(g->weight_bound());
 
   *s.mutable_physics() = sim::ResolveParams(s.physics());
@@ -148,9 +158,7 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   o.configuration.initial.max_actions = static_cast<int>(c.initial_max_actions());
   o.configuration.module_count = out.robot.module_count();
 
-  o.controller_optimizer = s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT
-                               ? opt::ControllerOptimizerKind::kNlopt
-                               : opt::ControllerOptimizerKind::kGa;
+  o.controller_optimizer = s.controller_optimizer();
   const auto& g = s.controller_ga();
   o.controller_ga.population_size = static_cast<int>(g.population_size());
   o.controller_ga.hidden_size = static_cast<int>(s.hidden_size());

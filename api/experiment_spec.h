@@ -22,6 +22,7 @@ struct SpecLimits {
 };
 
 inline constexpr char kDefaultRobot[] = "worm5";
+inline constexpr std::uint64_t kDefaultSeed = 1;
 
 // The base robot of a spec or a request, resolved in one place: the built-in `robot`, or
 // `configuration` (not both; neither: kDefaultRobot), validated against the limits.

@@ -10,6 +10,7 @@ add_library(coevo_optimizers
   configuration_ga.cc
   controller_ga.cc
   nlopt_optimizer.cc
+  controller_optimizers.cc
   coevolution.cc)
 target_include_directories(coevo_optimizers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(coevo_optimizers

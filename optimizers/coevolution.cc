@@ -23,14 +23,6 @@ int PopulationIndex(v1::Population population) {
   return population == v1::POPULATION_CONFIGURATION ? kConfiguration : kControllers;
 }
 
-// The coordinator owns the budget: its sub-optimizers never stop on their own account.
-Budget Unlimited() {
-  Budget budget;
-  budget.max_generations = std::numeric_limits<int>::max();
-  budget.max_evaluations = 0;
-  return budget;
-}
-
 template <typename Enum>
 absl::StatusOr<Enum> ParseName(const std::string& field, const std::string& name,
                                std::initializer_list<Enum> values,
@@ -60,9 +52,6 @@ std::string CollaboratorPolicyName(CollaboratorPolicy policy) {
 std::string CreditPolicyName(CreditPolicy credit) {
   return credit == CreditPolicy::kMax ? "max" : "mean";
 }
-std::string ControllerOptimizerName(ControllerOptimizerKind kind) {
-  return kind == ControllerOptimizerKind::kGa ? "ga" : "nlopt";
-}
 absl::StatusOr<CoevolutionMode> ParseMode(const std::string& name) {
   return ParseName<CoevolutionMode>(
       "mode", name, {CoevolutionMode::kControllers, CoevolutionMode::kCoevolution}, &ModeName);
@@ -84,22 +73,13 @@ absl::Status CoevolutionOptions::Validate() const {
   if (mode == CoevolutionMode::kCoevolution) {
     ConfigurationGaOptions c = configuration;
     c.seed = seed;
-    c.budget = Unlimited();
+    c.budget = CoordinatedBudget();
     c.population = v1::POPULATION_CONFIGURATION;
     if (absl::Status status = c.Validate(); !status.ok()) return status;
   }
-  if (controller_optimizer == ControllerOptimizerKind::kGa) {
-    ControllerGaOptions c = controller_ga;
-    c.seed = seed;
-    c.budget = Unlimited();
-    c.population = v1::POPULATION_CONTROLLERS;
-    return c.Validate();
-  }
-  NloptOptions n = nlopt;
-  n.seed = seed;
-  n.budget = Unlimited();
-  n.population = v1::POPULATION_CONTROLLERS;
-  return n.Validate();
+  auto controllers = FindControllerOptimizer(controller_optimizer);
+  if (!controllers.ok()) return controllers.status();
+  return (*controllers)->validate(*this);
 }
 
 absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
@@ -109,29 +89,16 @@ absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
   if (options.mode == CoevolutionMode::kCoevolution) {
     ConfigurationGaOptions o = options.configuration;
     o.seed = options.seed;
-    o.budget = Unlimited();
+    o.budget = CoordinatedBudget();
     o.population = v1::POPULATION_CONFIGURATION;
     absl::StatusOr<std::unique_ptr<ConfigurationGa>> ga = ConfigurationGa::Create(o);
     if (!ga.ok()) return ga.status();
     c->optimizers_[kConfiguration] = *std::move(ga);
   }
-  if (options.controller_optimizer == ControllerOptimizerKind::kGa) {
-    ControllerGaOptions o = options.controller_ga;
-    o.seed = options.seed;
-    o.budget = Unlimited();
-    o.population = v1::POPULATION_CONTROLLERS;
-    absl::StatusOr<std::unique_ptr<ControllerGa>> ga = ControllerGa::Create(o);
-    if (!ga.ok()) return ga.status();
-    c->optimizers_[kControllers] = *std::move(ga);
-  } else {
-    NloptOptions o = options.nlopt;
-    o.seed = options.seed;
-    o.budget = Unlimited();
-    o.population = v1::POPULATION_CONTROLLERS;
-    absl::StatusOr<std::unique_ptr<NloptOptimizer>> nlopt = NloptOptimizer::Create(o);
-    if (!nlopt.ok()) return nlopt.status();
-    c->optimizers_[kControllers] = *std::move(nlopt);
-  }
+  absl::StatusOr<std::unique_ptr<Optimizer>> controllers =
+      (*FindControllerOptimizer(options.controller_optimizer))->create(options);  // validated above
+  if (!controllers.ok()) return controllers.status();
+  c->optimizers_[kControllers] = *std::move(controllers);
   c->StartGeneration(0);
   return c;
 }
@@ -622,7 +589,7 @@ v1::CoevolutionState Coevolution::SaveState() const {
   state.set_mode(ModeName(options_.mode));
   state.set_collaborators(CollaboratorPolicyName(options_.collaborators));
   state.set_credit(CreditPolicyName(options_.credit));
-  state.set_controller_optimizer_kind(ControllerOptimizerName(options_.controller_optimizer));
+  state.set_controller_optimizer_kind((*FindControllerOptimizer(options_.controller_optimizer))->name);
   state.set_stop_reason(stop_reason_);
   state.set_stop_message(stop_message_);
   state.set_generation(static_cast<std::uint32_t>(generation_));
@@ -690,9 +657,9 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
   if (state.credit() != CreditPolicyName(options_.credit)) {
     return mismatch("credit", state.credit(), CreditPolicyName(options_.credit));
   }
-  if (state.controller_optimizer_kind() != ControllerOptimizerName(options_.controller_optimizer)) {
-    return mismatch("controller_optimizer_kind", state.controller_optimizer_kind(),
-                    ControllerOptimizerName(options_.controller_optimizer));
+  if (const std::string& kind = (*FindControllerOptimizer(options_.controller_optimizer))->name;
+      state.controller_optimizer_kind() != kind) {
+    return mismatch("controller_optimizer_kind", state.controller_optimizer_kind(), kind);
   }
   const int sizes[2] = {
       present(kConfiguration) ? optimizers_[kConfiguration]->generation_size() : 0,

@@ -57,6 +57,7 @@
 #include "eval/evaluator.h"
 #include "optimizers/configuration_ga.h"
 #include "optimizers/controller_ga.h"
+#include "optimizers/controller_optimizers.h"
 #include "optimizers/nlopt_optimizer.h"
 #include "optimizers/optimizer.h"
 
@@ -65,13 +66,12 @@ namespace coevo::opt {
 enum class CoevolutionMode { kControllers, kCoevolution };
 enum class CollaboratorPolicy { kRandom, kBest, kBestAndRandom };
 enum class CreditPolicy { kMax, kMean };
-enum class ControllerOptimizerKind { kGa, kNlopt };
 
-// "controllers"/"coevolution", "random"/"best"/"best_and_random", "max"/"mean", "ga"/"nlopt".
+// "controllers"/"coevolution", "random"/"best"/"best_and_random", "max"/"mean"; the controller
+// optimizer's name is its row's (controller_optimizers.h).
 std::string ModeName(CoevolutionMode mode);
 std::string CollaboratorPolicyName(CollaboratorPolicy policy);
 std::string CreditPolicyName(CreditPolicy credit);
-std::string ControllerOptimizerName(ControllerOptimizerKind kind);
 absl::StatusOr<CoevolutionMode> ParseMode(const std::string& name);
 absl::StatusOr<CollaboratorPolicy> ParseCollaboratorPolicy(const std::string& name);
 absl::StatusOr<CreditPolicy> ParseCreditPolicy(const std::string& name);
@@ -85,7 +85,8 @@ struct CoevolutionOptions {
   // The sub-optimizers. The coordinator sets their seed, population and budget (it owns the
   // budget); every other field is theirs. `configuration` is unused in controllers mode.
   ConfigurationGaOptions configuration;
-  ControllerOptimizerKind controller_optimizer = ControllerOptimizerKind::kGa;
+  // Selects the row of ControllerOptimizers() whose options below are used.
+  v1::ControllerOptimizer controller_optimizer = v1::CONTROLLER_OPTIMIZER_GA;
   ControllerGaOptions controller_ga;
   NloptOptions nlopt;  // nlopt.algorithm names the algorithm
   absl::Status Validate() const;

@@ -144,10 +144,16 @@ void RegisterRun(CLI::App& app, int* exit_code) {
 void RegisterAlgorithms(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand("algorithms", "List the controller optimizers: the GA and NLopt's algorithms");
   cmd->callback([exit_code] {
-    std::printf("%-22s %s\n", "ga", "the paper's controller GA (Table II, Fig. 4)");
-    for (const auto& a : opt::ListNloptAlgorithms()) {
-      std::printf("%-22s %s%s\n", a.name.c_str(), a.description.c_str(),
-                  a.needs_local_optimizer ? " [uses nlopt.local_algorithm]" : "");
+    for (const auto& row : opt::ControllerOptimizers()) {
+      if (row.kind != v1::CONTROLLER_OPTIMIZER_NLOPT) {
+        std::printf("%-22s %s\n", row.name.c_str(), row.description.c_str());
+        continue;
+      }
+      // NLopt's row is a family: --algorithm takes any of its algorithms by name.
+      for (const auto& a : opt::ListNloptAlgorithms()) {
+        std::printf("%-22s %s%s\n", a.name.c_str(), a.description.c_str(),
+                    a.needs_local_optimizer ? " [uses nlopt.local_algorithm]" : "");
+      }
     }
     std::printf("(NLopt %s)\n", opt::NloptVersion().c_str());
     *exit_code = kExitOk;

@@ -62,7 +62,7 @@ TEST(PrepareExperiment, TranslatesTheSpecIntoTheCoevolutionsOptions) {
   ASSERT_TRUE(p.ok()) << p.status();
   EXPECT_EQ(p->robot.module_count(), 7);
   EXPECT_EQ(p->options.mode, opt::CoevolutionMode::kControllers);
-  EXPECT_EQ(p->options.controller_optimizer, opt::ControllerOptimizerKind::kNlopt);
+  EXPECT_EQ(p->options.controller_optimizer, v1::CONTROLLER_OPTIMIZER_NLOPT);
   EXPECT_EQ(p->options.nlopt.algorithm, "LN_SBPLX");
   EXPECT_EQ(p->options.collaborators, opt::CollaboratorPolicy::kBestAndRandom);
   EXPECT_EQ(p->options.credit, opt::CreditPolicy::kMean);
@@ -133,6 +133,10 @@ INSTANTIATE_TEST_SUITE_P(
                 }, absl::StatusCode::kResourceExhausted, "spec.physics.control_steps"},
         Refusal{"no budget at all", [](v1::ExperimentSpec& s) { s.set_generations(0); },
                 absl::StatusCode::kInvalidArgument, "spec.generations: 0 with no evaluation budget"},
+        Refusal{"unknown controller optimizer", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(static_cast<v1::ControllerOptimizer>(99));
+                }, absl::StatusCode::kInvalidArgument,
+                "spec.controller_optimizer: unknown value 99; expected one of ga (1), nlopt (2)"},
         Refusal{"unknown NLopt algorithm", [](v1::ExperimentSpec& s) {
                   s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
                   s.mutable_nlopt()->set_algorithm("GN_NOPE");

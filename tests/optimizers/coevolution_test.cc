@@ -89,10 +89,38 @@ TEST(CoevolutionOptions, AreRefusedNamingTheField) {
               HasSubstr("module_count"));
   options.mode = CoevolutionMode::kControllers;  // no configuration population: not needed
   EXPECT_TRUE(Coevolution::Create(options).ok());
-  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "LD_MMA";
   EXPECT_THAT(std::string(Coevolution::Create(options).status().message()),
               HasSubstr("gradient"));
+}
+
+TEST(ControllerOptimizers, EveryRowMakesTheControllerOptimizerItsSavedStateNames) {
+  ASSERT_EQ(ControllerOptimizers().size(), 2u);
+  for (const auto& row : ControllerOptimizers()) {
+    CoevolutionOptions options = SmallOptions();
+    options.controller_optimizer = row.kind;
+    auto c = Coevolution::Create(options);
+    ASSERT_TRUE(c.ok()) << row.name << ": " << c.status();
+    EXPECT_EQ((*c)->SaveState().controller_optimizer_kind(), row.name);
+    EXPECT_EQ((*FindControllerOptimizer(row.kind))->name, row.name);
+    // A state saved by one optimizer is refused by a co-evolution of the other.
+    CoevolutionOptions other = options;
+    other.controller_optimizer =
+        row.kind == v1::CONTROLLER_OPTIMIZER_GA ? v1::CONTROLLER_OPTIMIZER_NLOPT : v1::CONTROLLER_OPTIMIZER_GA;
+    auto d = Coevolution::Create(other);
+    ASSERT_TRUE(d.ok());
+    EXPECT_THAT(std::string((*d)->RestoreState((*c)->SaveState()).message()), HasSubstr("controller_optimizer_kind"));
+  }
+  const CoevolutionOptions defaults;
+  EXPECT_EQ(defaults.controller_optimizer, v1::CONTROLLER_OPTIMIZER_GA);
+}
+
+TEST(ControllerOptimizers, AnUnknownKindIsRefusedNamingTheField) {
+  CoevolutionOptions options = SmallOptions();
+  options.controller_optimizer = static_cast<v1::ControllerOptimizer>(7);
+  EXPECT_EQ(std::string(Coevolution::Create(options).status().message()),
+            "controller_optimizer: unknown value 7; expected one of ga (1), nlopt (2)");
 }
 
 TEST(CoevolutionOptions, PolicyNamesRoundTrip) {
@@ -485,7 +513,7 @@ TEST(Coevolution, ARunWithBestAndMeanSavedAndRestoredContinuesBitIdentically) {
 
 TEST(Coevolution, AnNloptRunSavedMidGenerationAndRestoredContinuesBitIdentically) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 5);
-  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "GN_CRS2_LM";
   options.nlopt.instances = 2;
   ExpectRestoredRunContinuesBitIdentically(options, 17);
@@ -503,7 +531,7 @@ TEST(Coevolution, RestoreRefusesAStateFromOtherOptions) {
 
 TEST(Coevolution, ControllersCanUseAnNloptAlgorithm) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kControllers, 8);
-  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "LN_SBPLX";
   auto c = Make(options);
   EXPECT_TRUE(c->controller_optimizer()->sequential());
@@ -519,7 +547,7 @@ TEST(Coevolution, ControllersCanUseAnNloptAlgorithm) {
 
 TEST(Coevolution, CoevolutionWithNloptControllersIsOrderIndependent) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 4);
-  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "GN_ISRES";
   options.nlopt.instances = 3;
   auto in_order = Make(options);
@@ -534,7 +562,7 @@ TEST(Coevolution, CoevolutionWithNloptControllersIsOrderIndependent) {
 
 TEST(Coevolution, AConvergedNloptRunEndsTheRunConverged) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kControllers, 1000);
-  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "LN_BOBYQA";
   auto c = Make(options);
   FakeEvaluator evaluator;
@@ -582,7 +610,7 @@ TEST(Coevolution, AFullSizeNloptControllersRunCompletes) {
   CoevolutionOptions options;
   options.seed = 1;
   options.mode = CoevolutionMode::kControllers;
-  options.controller_optimizer = ControllerOptimizerKind::kNlopt;
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "GN_CRS2_LM";
   auto c = Make(options);
   FakeEvaluator evaluator;
