@@ -23,7 +23,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Evaluate(const v1
   if (auto s = CheckCount(request); !s.ok()) return s;
   eval::EvaluatorOptions options;
   options.max_threads = options_.threads;
-  auto created = options_.evaluators(robot, physics, options);
+  auto created = eval::MakeEvaluator(options_.evaluators, robot, physics, options);
   if (!created.ok()) return created.status();
   return Run(std::move(*created), request);
 }
@@ -40,13 +40,14 @@ absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Evaluate(const v1
   }
   eval::EvaluatorOptions options;
   options.max_threads = options_.threads;
-  auto created = options_.evaluators(*robot, physics, options);
+  auto created = eval::MakeEvaluator(options_.evaluators, *robot, physics, options);
   if (!created.ok()) return absl::Status(created.status().code(), absl::StrCat("physics: ", created.status().message()));
   return Run(std::move(*created), request);
 }
 
 absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Run(std::shared_ptr<eval::Evaluator> evaluator,
                                                                    const v1::EvaluateRequest& request) {
+  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
   std::vector<v1::EvaluationPair> pairs(request.pairs().begin(), request.pairs().end());
   auto future = executor_.Submit([evaluator, pairs = std::move(pairs)] { return evaluator->Evaluate(pairs); });
   return future.get();

@@ -3,6 +3,7 @@
 // never on the caller's. Knows the back end only through its EvaluatorFactory.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <vector>
 
@@ -32,6 +33,8 @@ class EvaluationService {
   // The pairs of `request` on `robot` under `physics` (an experiment's, already valid).
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request, const model::Robot& robot,
                                                        const v1::SimulationParams& physics);
+  // From now on, requests are refused (UNAVAILABLE) once checked, instead of simulated.
+  void Shutdown() { shutting_down_.store(true); }
   // The pair count against the limits (also checked by both Evaluates).
   absl::Status CheckCount(const v1::EvaluateRequest& request) const;
 
@@ -39,6 +42,7 @@ class EvaluationService {
   absl::StatusOr<std::vector<v1::Evaluation>> Run(std::shared_ptr<eval::Evaluator> evaluator,
                                                   const v1::EvaluateRequest& request);
   EvaluationServiceOptions options_;
+  std::atomic<bool> shutting_down_{false};
   Executor executor_;
 };
 

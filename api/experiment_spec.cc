@@ -110,6 +110,11 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   if (!robot.ok()) return robot.status();
   out.robot = *std::move(robot);
   if (auto st = sim::ValidateParams(s.physics()); !st.ok()) return Prefixed(st, "spec.physics: ");
+  // Every run ends by re-simulating its best pair at the check physics: refused now, not after
+  // the whole run, if that would exceed the limits (twice the steps of the spec's own physics).
+  if (auto st = sim::ValidateParams(sim::CheckParams(s.physics())); !st.ok()) {
+    return Prefixed(st, "spec.physics: at the check physics (half the timestep, 3x the iterations): ");
+  }
 
   const auto checks = {
       Limit(s.configuration_ga().population_size() <= static_cast<uint32_t>(limits.max_population),

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -72,11 +73,14 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
   v1::RunBest best = BestRecord(pair);
   eval::EvaluatorOptions one_thread;  // a single pair
   one_thread.max_threads = 1;
-  auto evaluator = evaluators(base, sim::CheckParams(physics), one_thread);
+  auto evaluator = eval::MakeEvaluator(evaluators, base, sim::CheckParams(physics), one_thread);
   if (!evaluator.ok()) return evaluator.status();
   auto check = (*evaluator)->Evaluate({pair.pair});
   if (!check.ok()) return check.status();
-  *best.mutable_check() = check->at(0);
+  if (check->size() != 1 || !std::isfinite(check->front().distance_cm())) {
+    return absl::InternalError("the check evaluator returned no finite distance for the best pair");
+  }
+  *best.mutable_check() = check->front();
   if (pair.evaluation.distance_cm() > 0) {
     best.set_kept_fraction(best.check().distance_cm() / pair.evaluation.distance_cm());
   }
@@ -97,6 +101,7 @@ std::string HistoryCsv(const std::vector<opt::GenerationStats>& history) {
 }
 
 absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const LocalRunOptions& options) {
+  if (!options.evaluators) return absl::InvalidArgumentError("evaluators: no evaluator factory given");
   auto prepared = PrepareExperiment(raw);
   if (!prepared.ok()) return prepared.status();
   LocalRunResult result;
@@ -113,7 +118,7 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
 
   eval::EvaluatorOptions eval_options;
   eval_options.max_threads = options.threads;
-  auto evaluator = options.evaluators(prepared->robot, result.spec.physics(), eval_options);
+  auto evaluator = eval::MakeEvaluator(options.evaluators, prepared->robot, result.spec.physics(), eval_options);
   if (!evaluator.ok()) return evaluator.status();
   TimedEvaluator timed(**evaluator);
   auto coevolution = opt::Coevolution::Create(prepared->options);

@@ -106,7 +106,7 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
       params.MergeFrom(rungs[r].params());
       eval::EvaluatorOptions eval_options;
       eval_options.max_threads = options.threads;
-      auto evaluator = options.evaluators(options.pairs[g.pairs[0]].base, params, eval_options);
+      auto evaluator = eval::MakeEvaluator(options.evaluators, options.pairs[g.pairs[0]].base, params, eval_options);
       const std::string where = r + 1 < rungs.size() ? absl::StrCat("ladder.rungs[", r, "] (", rungs[r].name(), ")")
                                                      : std::string("ladder.reference");
       if (!evaluator.ok()) {

@@ -99,11 +99,13 @@ Registry::~Registry() {
 
 void Registry::Shutdown() {
   shutting_down_.store(true);
+  evaluations_.Shutdown();
   std::lock_guard<std::mutex> lock(mutex_);
   for (auto& [id, e] : experiments_) e->changed.notify_all();
 }
 
 absl::StatusOr<std::unique_ptr<Registry>> Registry::Open(ExperimentStore* store, const ServerOptions& options) {
+  if (!options.evaluators) return absl::InvalidArgumentError("evaluators: no evaluator factory given");
   std::unique_ptr<Registry> registry(new Registry(store, options));
   auto stored = store->LoadAll();
   if (!stored.ok()) return stored.status();
@@ -570,7 +572,7 @@ absl::StatusOr<eval::Evaluator*> Registry::EvaluatorLocked(Live& e) {
   if (!e.evaluator) {
     eval::EvaluatorOptions options;
     options.max_threads = options_.threads;
-    auto evaluator = options_.evaluators(e.prepared.robot, e.prepared.spec.physics(), options);
+    auto evaluator = eval::MakeEvaluator(options_.evaluators, e.prepared.robot, e.prepared.spec.physics(), options);
     if (!evaluator.ok()) return evaluator.status();
     e.evaluator = *std::move(evaluator);
   }
@@ -579,7 +581,6 @@ absl::StatusOr<eval::Evaluator*> Registry::EvaluatorLocked(Live& e) {
 
 absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request) {
   if (auto s = evaluations_.CheckCount(request); !s.ok()) return s;
-  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
   if (request.experiment_id().empty()) return evaluations_.Evaluate(request);
   auto found = Find(request.experiment_id());
   if (!found.ok()) return found.status();

@@ -9,6 +9,7 @@
 namespace coevo::api {
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& options) {
+  if (!options.stores) return absl::InvalidArgumentError("stores: no store factory given");
   std::unique_ptr<Server> s(new Server());
   auto store = options.stores(options.db);
   if (!store.ok()) return store.status();

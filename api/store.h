@@ -113,7 +113,8 @@ class ExperimentStore {
 // Options::env to Env::Default().
 using StoreFactory = std::function<absl::StatusOr<std::unique_ptr<ExperimentStore>>(const std::string& location)>;
 
-// SqliteStore (sqlite_store.h): `location` is the database file, ":memory:" for none.
+// SqliteStore (sqlite_store.h): `location` is the database file, ":memory:" for none. Declared
+// here so that options can default to it; defined in the coevo_sqlite_store library.
 StoreFactory DefaultStoreFactory();
 
 }  // namespace coevo::api

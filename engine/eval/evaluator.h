@@ -39,7 +39,13 @@ struct EvaluatorOptions {
 using EvaluatorFactory = std::function<absl::StatusOr<std::unique_ptr<Evaluator>>(
     const model::Robot& base, const v1::SimulationParams& params, const EvaluatorOptions& options)>;
 
-// In-process Bullet, oneTBB-parallel (BulletEvaluator).
+// In-process Bullet, oneTBB-parallel (BulletEvaluator). Declared here so that options can default
+// to it; defined in the coevo_eval library (bullet_evaluator.cc), which users of the default link.
 EvaluatorFactory DefaultEvaluatorFactory();
+
+// Calls `factory`: an empty one, one that throws or one that returns null is an error, never a crash.
+absl::StatusOr<std::unique_ptr<Evaluator>> MakeEvaluator(const EvaluatorFactory& factory, const model::Robot& base,
+                                                         const v1::SimulationParams& params,
+                                                         const EvaluatorOptions& options);
 
 }  // namespace coevo::eval

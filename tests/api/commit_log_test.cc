@@ -23,9 +23,15 @@ class RecordingJournal : public Journal {
   std::vector<std::function<void()>> OnCommitted(const absl::Status& status) override {
     outcomes.push_back(status);
     return {[this] {
-      if (mu.try_lock()) {
-        ++answered_unlocked;
-        mu.unlock();
+      // The test's own thread may hold mu for a moment: retry, a bounded number of times (a
+      // committer that ran this under the lock would fail every try).
+      for (int attempt = 0; attempt < 1000; ++attempt) {
+        if (mu.try_lock()) {
+          ++answered_unlocked;
+          mu.unlock();
+          return;
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
       }
     }};
   }

@@ -133,6 +133,11 @@ INSTANTIATE_TEST_SUITE_P(
                 }, absl::StatusCode::kResourceExhausted, "spec.physics.control_steps"},
         Refusal{"no budget at all", [](v1::ExperimentSpec& s) { s.set_generations(0); },
                 absl::StatusCode::kInvalidArgument, "spec.generations: 0 with no evaluation budget"},
+        Refusal{"check physics over the step limit", [](v1::ExperimentSpec& s) {
+                  s.mutable_physics()->set_robust_samples(16);
+                  s.mutable_physics()->set_control_steps(3000);
+                }, absl::StatusCode::kInvalidArgument,
+                "spec.physics: at the check physics (half the timestep, 3x the iterations): params.control_steps"},
         Refusal{"unknown controller optimizer", [](v1::ExperimentSpec& s) {
                   s.set_controller_optimizer(static_cast<v1::ControllerOptimizer>(99));
                 }, absl::StatusCode::kInvalidArgument,

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <future>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -224,6 +225,33 @@ TEST(Registry, AServerDrivenRunEvaluatesThroughTheInjectedBackEndAndFailsNonFini
   const int before = evaluated.load();
   ASSERT_TRUE(registry->Evaluate(request).ok());
   EXPECT_EQ(evaluated.load(), before + 1);
+}
+
+TEST(Registry, AnEvaluatorFactoryThatThrowsFailsTheRunWithItsMessageNotTheServer) {
+  FaultyStore store;
+  ServerOptions options;
+  options.evaluators = [](const model::Robot&, const v1::SimulationParams&,
+                          const eval::EvaluatorOptions&) -> absl::StatusOr<std::unique_ptr<eval::Evaluator>> {
+    throw std::runtime_error("no cluster today");
+  };
+  auto registry = *Registry::Open(&store, options);
+  const auto e = *registry->Create(SmallSpec());
+  ASSERT_TRUE(registry->StartRun(e.id()).ok());
+  v1::Experiment last;
+  ASSERT_TRUE(registry->Watch(e.id(), [&](const v1::Progress& p) { last = p.experiment(); return true; },
+                              [] { return false; }).ok());
+  EXPECT_EQ(last.state(), v1::FAILED);
+  EXPECT_EQ(last.status_message(), "the evaluator factory threw: no cluster today");
+  v1::EvaluateRequest request;
+  request.add_pairs();
+  EXPECT_EQ(registry->Evaluate(request).status().code(), absl::StatusCode::kInternal);
+}
+
+TEST(Registry, RefusesToOpenWithoutAnEvaluatorFactory) {
+  FaultyStore store;
+  ServerOptions options;
+  options.evaluators = nullptr;
+  EXPECT_EQ(Registry::Open(&store, options).status().message(), "evaluators: no evaluator factory given");
 }
 
 }  // namespace
