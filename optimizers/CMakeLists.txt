@@ -6,6 +6,7 @@ find_package(Threads REQUIRED)
 
 add_library(coevo_optimizers
   optimizer.cc
+  generation_ledger.cc
   generational_optimizer.cc
   configuration_ga.cc
   controller_ga.cc

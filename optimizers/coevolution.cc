@@ -103,7 +103,7 @@ absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
   return c;
 }
 
-Coevolution::Coevolution(const CoevolutionOptions& options) : options_(options) {}
+Coevolution::Coevolution(const CoevolutionOptions& options) : options_(options), ledger_(options.budget) {}
 
 int Coevolution::collaborators_per_individual() const {
   if (options_.mode == CoevolutionMode::kControllers) return 1;
@@ -111,9 +111,7 @@ int Coevolution::collaborators_per_individual() const {
 }
 
 void Coevolution::StartGeneration(int generation) {
-  first_id_ += tasks_.size();
-  generation_ = generation;
-  first_evaluation_ = evaluations_;
+  ledger_.StartGeneration(generation, tasks_.size());
   tasks_.clear();
   ask_from_ = 0;
   open_from_ = 0;
@@ -128,7 +126,7 @@ void Coevolution::StartGeneration(int generation) {
     for (int i = 0; i < size; ++i) {
       for (int k = 0; k < c; ++k) {
         Task task;
-        task.id = first_id_ + tasks_.size();
+        task.id = ledger_.first_id() + tasks_.size();
         task.population = p;
         task.index = i;
         task.k = k;
@@ -152,7 +150,7 @@ void Coevolution::PullMembers() {
   for (int p : {kConfiguration, kControllers}) {
     if (!present(p)) continue;
     Optimizer& optimizer = *optimizers_[p];
-    if (!pull_needed_[p] || !optimizer.running() || optimizer.generation() != generation_) continue;
+    if (!pull_needed_[p] || !optimizer.running() || optimizer.generation() != ledger_.generation()) continue;
     pull_needed_[p] = false;
     skips_stale_ = true;
     for (Candidate& candidate : optimizer.Ask(std::numeric_limits<int>::max())) {
@@ -164,7 +162,7 @@ void Coevolution::PullMembers() {
 bool Coevolution::MemberSkipped(int population, int index) const {
   if (members_[population][index].candidate.has_value()) return false;
   const Optimizer& optimizer = *optimizers_[population];
-  return !optimizer.running() || optimizer.generation() > generation_;
+  return !optimizer.running() || optimizer.generation() > ledger_.generation();
 }
 
 bool Coevolution::PoolComplete(int population) const {
@@ -201,7 +199,7 @@ bool Coevolution::Resolve(Task& task) {
       if (pool.empty()) return false;  // MarkSkipped skips it
       model::Rng rng(model::DeriveSeed(
           {*options_.seed, static_cast<std::uint64_t>(PopulationOf(task.population)),
-           static_cast<std::uint64_t>(generation_), static_cast<std::uint64_t>(task.index),
+           static_cast<std::uint64_t>(ledger_.generation()), static_cast<std::uint64_t>(task.index),
            kStreamCollaborator + static_cast<std::uint64_t>(task.k)}));
       task.partner_index = pool[rng.UniformInt(0, static_cast<int>(pool.size()) - 1)];
       partner = &members_[other][task.partner_index].candidate->genome;
@@ -225,7 +223,7 @@ bool Coevolution::Resolve(Task& task) {
 PairCandidate Coevolution::MakePairCandidate(const Task& task) const {
   PairCandidate out;
   out.id = task.id;
-  out.generation = generation_;
+  out.generation = ledger_.generation();
   out.population = PopulationOf(task.population);
   out.index = task.index;
   out.pair = task.pair;
@@ -237,11 +235,7 @@ std::vector<PairCandidate> Coevolution::AskPairs(int max_count) {
   if (!running() || max_count <= 0) return out;
   Progress();
   const int total = static_cast<int>(tasks_.size());
-  int askable = total;
-  if (options_.budget.max_evaluations > 0) {
-    askable = static_cast<int>(std::clamp<std::int64_t>(
-        options_.budget.max_evaluations - first_evaluation_, 0, total));
-  }
+  const int askable = ledger_.Askable(static_cast<std::size_t>(total));
   while (ask_from_ < tasks_.size() && (tasks_[ask_from_].asked || tasks_[ask_from_].skipped)) ++ask_from_;
   for (int t = static_cast<int>(ask_from_); t < askable && static_cast<int>(out.size()) < max_count && running();
        ++t) {
@@ -251,7 +245,7 @@ std::vector<PairCandidate> Coevolution::AskPairs(int max_count) {
     task.asked = true;
     out.push_back(MakePairCandidate(task));
   }
-  if (!out.empty()) ever_asked_ = true;
+  if (!out.empty()) ledger_.NoteAsked();
   return out;
 }
 
@@ -265,16 +259,10 @@ std::vector<PairCandidate> Coevolution::PendingPairs() const {
 }
 
 absl::Status Coevolution::ValidateTell(absl::Span<const PairResult> results) const {
-  if (!ever_asked_) {
-    return absl::FailedPreconditionError("tell before any ask: no pair has been handed out");
-  }
-  if (!running()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the run has stopped (", StopReasonName(stop_reason_), "); it takes no more results"));
-  }
+  if (absl::Status s = ledger_.CheckTellsAccepted("the run", "pair"); !s.ok()) return s;
   std::vector<std::uint64_t> ids;
   for (const PairResult& r : results) ids.push_back(r.id);
-  if (auto s = CheckTellIds(ids, first_id_, tasks_.size(), "pair", [&](std::size_t t) { return tasks_[t].asked; },
+  if (auto s = CheckTellIds(ids, ledger_.first_id(), tasks_.size(), "pair", [&](std::size_t t) { return tasks_[t].asked; },
                             [&](std::size_t t) { return tasks_[t].told; });
       !s.ok()) {
     return s;
@@ -294,15 +282,15 @@ absl::Status Coevolution::TellPairs(absl::Span<const PairResult> results) {
   if (absl::Status status = ValidateTell(results); !status.ok()) return status;
   settled_ = false;
   for (const PairResult& r : results) {
-    Task& task = tasks_[r.id - first_id_];
+    Task& task = tasks_[r.id - ledger_.first_id()];
     task.told = true;
     task.evaluation = r.evaluation;
-    ++evaluations_;
+    ledger_.CountTold();
     const double distance = r.evaluation.distance_cm();
     if (!r.evaluation.failed() &&
         (!best_pair_ || distance > best_pair_->evaluation.distance_cm() ||
          (distance == best_pair_->evaluation.distance_cm() && task.id < best_pair_->id))) {
-      best_pair_ = BestPair{task.id, generation_, task.pair, r.evaluation};
+      best_pair_ = BestPair{task.id, ledger_.generation(), task.pair, r.evaluation};
     }
   }
   Progress();
@@ -355,7 +343,7 @@ void Coevolution::TellSequentialMembers() {
     if (!present(p)) continue;
     Optimizer& optimizer = *optimizers_[p];
     if (!optimizer.sequential() || !optimizer.running() ||
-        optimizer.generation() != generation_) {
+        optimizer.generation() != ledger_.generation()) {
       continue;
     }
     // An individual is ready when each of its own pairs is told or skipped.
@@ -407,11 +395,9 @@ void Coevolution::Progress() {
     if (!running()) return;
     PullMembers();  // a sequential optimizer may have proposed new points
     MarkSkipped();
-    if (options_.budget.max_evaluations > 0 &&
-        evaluations_ >= options_.budget.max_evaluations) {
+    if (ledger_.EvaluationBudgetSpent()) {
       CloseGeneration();
-      Stop(v1::STOP_REASON_EVALUATION_BUDGET,
-           absl::StrCat(evaluations_, " evaluations, the budget"));
+      Stop(v1::STOP_REASON_EVALUATION_BUDGET, ledger_.EvaluationBudgetMessage());
       return;
     }
     while (open_from_ < tasks_.size() && (tasks_[open_from_].told || tasks_[open_from_].skipped)) ++open_from_;
@@ -426,7 +412,7 @@ void Coevolution::FinishGeneration() {
     if (!present(p)) continue;
     Optimizer& optimizer = *optimizers_[p];
     if (optimizer.sequential() || !optimizer.running() ||
-        optimizer.generation() != generation_) {
+        optimizer.generation() != ledger_.generation()) {
       continue;
     }
     std::vector<Result> results;
@@ -446,10 +432,8 @@ void Coevolution::FinishGeneration() {
     }
   }
   CloseGeneration();
-  if (options_.budget.max_generations > 0 &&
-      generation_ + 1 >= options_.budget.max_generations) {
-    Stop(v1::STOP_REASON_GENERATION_BUDGET,
-         absl::StrCat(generation_ + 1, " generations, the budget"));
+  if (ledger_.LastGeneration()) {
+    Stop(v1::STOP_REASON_GENERATION_BUDGET, ledger_.GenerationBudgetMessage());
     return;
   }
   for (int p : {kConfiguration, kControllers}) {
@@ -459,7 +443,7 @@ void Coevolution::FinishGeneration() {
       return;
     }
   }
-  StartGeneration(generation_ + 1);
+  StartGeneration(ledger_.generation() + 1);
 }
 
 void Coevolution::CloseGeneration() {
@@ -492,20 +476,12 @@ void Coevolution::CloseGeneration() {
       }
     }
     if (best_index >= 0) previous_best_[p] = members_[p][best_index].candidate->genome;
-    if (fitness.empty()) continue;
-    GenerationStats stats;
-    stats.population = PopulationOf(p);
-    stats.generation = generation_;
-    stats.evaluations = evaluations_;
-    Summarize(fitness, failed, &stats, &best_so_far_[p], &has_best_so_far_[p]);
-    history_.push_back(stats);
+    ledger_.Record(PopulationOf(p), p, fitness, failed);  // none evaluated: no row
   }
 }
 
 void Coevolution::Stop(v1::StopReason reason, std::string message) {
-  if (!running()) return;
-  stop_reason_ = reason;
-  stop_message_ = std::move(message);
+  if (!ledger_.Stop(reason, std::move(message))) return;
   for (auto& optimizer : optimizers_) {
     if (optimizer != nullptr) optimizer->Cancel();  // NLopt's threads end here
   }
@@ -548,10 +524,10 @@ absl::StatusOr<std::vector<PairResult>> EvaluateCandidates(eval::Evaluator& eval
 }
 
 absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run) {
-  std::size_t reported = history_.size();
+  std::size_t reported = ledger_.history().size();
   const auto report = [&] {
-    for (; reported < history_.size(); ++reported) {
-      if (run.on_generation) run.on_generation(history_[reported]);
+    for (; reported < ledger_.history().size(); ++reported) {
+      if (run.on_generation) run.on_generation(ledger_.history()[reported]);
     }
   };
   const int max_batch = run.max_batch > 0 ? run.max_batch : std::numeric_limits<int>::max();
@@ -573,7 +549,7 @@ absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run)
     absl::StatusOr<std::vector<PairResult>> results = EvaluateCandidates(evaluator, batch);
     if (!results.ok()) {
       return absl::Status(results.status().code(),
-                          absl::StrCat("evaluating generation ", generation_, ": ", results.status().message(),
+                          absl::StrCat("evaluating generation ", ledger_.generation(), ": ", results.status().message(),
                                        "; the batch stays pending"));
     }
     if (absl::Status status = TellPairs(*results); !status.ok()) return status;
@@ -590,13 +566,7 @@ v1::CoevolutionState Coevolution::SaveState() const {
   state.set_collaborators(CollaboratorPolicyName(options_.collaborators));
   state.set_credit(CreditPolicyName(options_.credit));
   state.set_controller_optimizer_kind((*FindControllerOptimizer(options_.controller_optimizer))->name);
-  state.set_stop_reason(stop_reason_);
-  state.set_stop_message(stop_message_);
-  state.set_generation(static_cast<std::uint32_t>(generation_));
-  state.set_first_id(first_id_);
-  state.set_evaluations(static_cast<std::uint64_t>(evaluations_));
-  state.set_first_evaluation(static_cast<std::uint64_t>(first_evaluation_));
-  state.set_ever_asked(ever_asked_);
+  ledger_.SaveTo(&state);
   for (int p : {kConfiguration, kControllers}) {
     auto* members = p == kConfiguration ? state.mutable_configuration_members()
                                         : state.mutable_controller_members();
@@ -605,8 +575,8 @@ v1::CoevolutionState Coevolution::SaveState() const {
       if (member.candidate) *m->mutable_candidate() = ToProto(*member.candidate);
       m->set_told(member.told);
     }
-    state.add_best_so_far(best_so_far_[p]);
-    state.add_has_best_so_far(has_best_so_far_[p]);
+    state.add_best_so_far(ledger_.best_so_far(p));
+    state.add_has_best_so_far(ledger_.has_best_so_far(p));
   }
   for (const Task& task : tasks_) {
     v1::CoevolutionTask* t = state.add_tasks();
@@ -627,7 +597,6 @@ v1::CoevolutionState Coevolution::SaveState() const {
   if (previous_best_[kControllers]) {
     *state.mutable_controllers_previous_best() = *previous_best_[kControllers];
   }
-  for (const GenerationStats& stats : history_) *state.add_history() = ToProto(stats);
   if (best_pair_) {
     *state.mutable_best_pair() = best_pair_->pair;
     *state.mutable_best_evaluation() = best_pair_->evaluation;
@@ -681,13 +650,7 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
       !s.ok()) {
     return s;
   }
-  stop_reason_ = state.stop_reason();
-  stop_message_ = state.stop_message();
-  generation_ = static_cast<int>(state.generation());
-  first_id_ = state.first_id();
-  evaluations_ = static_cast<std::int64_t>(state.evaluations());
-  first_evaluation_ = static_cast<std::int64_t>(state.first_evaluation());
-  ever_asked_ = state.ever_asked();
+  ledger_.RestoreFrom(state);
   settled_ = false;
   ask_from_ = 0;
   open_from_ = 0;
@@ -701,8 +664,7 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
       if (members[i].has_candidate()) members_[p][i].candidate = FromProto(members[i].candidate());
       members_[p][i].told = members[i].told();
     }
-    best_so_far_[p] = state.best_so_far(p);
-    has_best_so_far_[p] = state.has_best_so_far(p);
+    ledger_.set_best_so_far(p, state.best_so_far(p), state.has_best_so_far(p));
   }
   const int c = collaborators_per_individual();
   tasks_.assign(state.tasks_size(), Task{});
@@ -729,8 +691,6 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
   if (state.controllers_previous_best().kind_case() != v1::Genome::KIND_NOT_SET) {
     previous_best_[kControllers] = state.controllers_previous_best();
   }
-  history_.clear();
-  for (const v1::GenerationStats& stats : state.history()) history_.push_back(FromProto(stats));
   best_pair_.reset();
   if (state.has_best_pair()) {
     best_pair_ = BestPair{state.best_id(), static_cast<int>(state.best_generation()),

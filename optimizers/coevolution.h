@@ -58,6 +58,7 @@
 #include "optimizers/configuration_ga.h"
 #include "optimizers/controller_ga.h"
 #include "optimizers/controller_optimizers.h"
+#include "optimizers/generation_ledger.h"
 #include "optimizers/nlopt_optimizer.h"
 #include "optimizers/optimizer.h"
 
@@ -148,13 +149,13 @@ class Coevolution {
   absl::Status Run(eval::Evaluator& evaluator, const RunOptions& run = {});
 
   void Cancel();
-  v1::StopReason stop_reason() const { return stop_reason_; }
-  const std::string& stop_message() const { return stop_message_; }
-  bool running() const { return stop_reason_ == v1::STOP_REASON_RUNNING; }
-  int generation() const { return generation_; }
-  std::int64_t evaluations() const { return evaluations_; }
+  v1::StopReason stop_reason() const { return ledger_.stop_reason(); }
+  const std::string& stop_message() const { return ledger_.stop_message(); }
+  bool running() const { return ledger_.running(); }
+  int generation() const { return ledger_.generation(); }
+  std::int64_t evaluations() const { return ledger_.evaluations(); }
   // Rows per generation: configuration then controllers (controllers only in that mode).
-  const std::vector<GenerationStats>& history() const { return history_; }
+  const std::vector<GenerationStats>& history() const { return ledger_.history(); }
   const std::optional<BestPair>& best_pair() const { return best_pair_; }
   // The credit of individual `index` of the current generation from the pairs told so far
   // (nullopt when none, or all failed).
@@ -213,13 +214,7 @@ class Coevolution {
 
   CoevolutionOptions options_;
   std::unique_ptr<Optimizer> optimizers_[2];  // [kConfiguration], [kControllers]
-  v1::StopReason stop_reason_ = v1::STOP_REASON_RUNNING;
-  std::string stop_message_;
-  int generation_ = 0;
-  std::uint64_t first_id_ = 1;
-  std::int64_t evaluations_ = 0;
-  std::int64_t first_evaluation_ = 0;
-  bool ever_asked_ = false;
+  GenerationLedger ledger_;  // generation, ids, counts, stop reason, history, budgets
   // Progress has seen every change since the last tell or restore (asks change nothing it reads).
   bool settled_ = false;
   // An optimizer may have new candidates: it started a generation, was told or was restored.
@@ -235,10 +230,7 @@ class Coevolution {
   std::vector<Member> members_[2];
   std::vector<Task> tasks_;
   std::optional<v1::Genome> previous_best_[2];
-  std::vector<GenerationStats> history_;
   std::optional<BestPair> best_pair_;
-  double best_so_far_[2] = {0, 0};
-  bool has_best_so_far_[2] = {false, false};
 };
 
 }  // namespace coevo::opt

@@ -20,38 +20,29 @@ std::vector<int> RankSlots(const std::vector<double>& fitness, const std::vector
   return order;
 }
 
-GenerationalOptimizer::GenerationalOptimizer(Settings settings) : settings_(std::move(settings)) {}
+GenerationalOptimizer::GenerationalOptimizer(Settings settings)
+    : settings_(std::move(settings)), ledger_(settings_.budget) {}
 
 void GenerationalOptimizer::Start(std::vector<v1::Genome> first_generation) {
-  generation_ = 0;
-  first_id_ = 1;
+  ledger_.Restart();
   slots_.clear();
   StartGeneration(0, std::move(first_generation));
   Advance();  // an optimizer that proposes its own points fills slot 0.. now
 }
 
 void GenerationalOptimizer::StartGeneration(int generation, std::vector<v1::Genome> genomes) {
-  first_id_ += slots_.size();
-  generation_ = generation;
-  first_evaluation_ = evaluations_;
+  ledger_.StartGeneration(generation, slots_.size());
   slots_.assign(settings_.generation_size, Slot{});
   for (int j = 0; j < settings_.generation_size; ++j) {
-    slots_[j].id = first_id_ + static_cast<std::uint64_t>(j);
+    slots_[j].id = ledger_.first_id() + static_cast<std::uint64_t>(j);
     if (j < static_cast<int>(genomes.size())) slots_[j].genome = std::move(genomes[j]);
   }
-}
-
-int GenerationalOptimizer::AskableSlots() const {
-  const int size = static_cast<int>(slots_.size());
-  if (settings_.budget.max_evaluations <= 0) return size;
-  const std::int64_t left = settings_.budget.max_evaluations - first_evaluation_;
-  return static_cast<int>(std::clamp<std::int64_t>(left, 0, size));
 }
 
 Candidate GenerationalOptimizer::MakeCandidate(int index) const {
   Candidate c;
   c.id = slots_[index].id;
-  c.generation = generation_;
+  c.generation = ledger_.generation();
   c.index = index;
   c.genome = *slots_[index].genome;
   return c;
@@ -62,29 +53,22 @@ std::vector<Candidate> GenerationalOptimizer::Ask(int max_count) {
   if (!running() || max_count <= 0) return out;
   Advance();
   if (!running()) return out;
-  const int askable = AskableSlots();
+  const int askable = ledger_.Askable(slots_.size());
   for (int j = 0; j < askable && static_cast<int>(out.size()) < max_count; ++j) {
     Slot& slot = slots_[j];
     if (slot.asked || slot.skipped || !slot.genome.has_value()) continue;
     slot.asked = true;
     out.push_back(MakeCandidate(j));
   }
-  if (!out.empty()) ever_asked_ = true;
+  if (!out.empty()) ledger_.NoteAsked();
   return out;
 }
 
 absl::Status GenerationalOptimizer::ValidateTell(absl::Span<const Result> results) const {
-  if (!ever_asked_) {
-    return absl::FailedPreconditionError("tell before any ask: no candidate has been handed out");
-  }
-  if (!running()) {
-    return absl::FailedPreconditionError(absl::StrCat("the optimizer has stopped (",
-                                                      StopReasonName(stop_reason_),
-                                                      "); it takes no more results"));
-  }
+  if (absl::Status s = ledger_.CheckTellsAccepted("the optimizer", "candidate"); !s.ok()) return s;
   std::vector<std::uint64_t> ids;
   for (const Result& r : results) ids.push_back(r.id);
-  if (auto s = CheckTellIds(ids, first_id_, slots_.size(), "candidate", [&](std::size_t j) { return slots_[j].asked; },
+  if (auto s = CheckTellIds(ids, ledger_.first_id(), slots_.size(), "candidate", [&](std::size_t j) { return slots_[j].asked; },
                             [&](std::size_t j) { return slots_[j].told; });
       !s.ok()) {
     return s;
@@ -103,12 +87,12 @@ absl::Status GenerationalOptimizer::ValidateTell(absl::Span<const Result> result
 absl::Status GenerationalOptimizer::Tell(absl::Span<const Result> results) {
   if (absl::Status status = ValidateTell(results); !status.ok()) return status;
   for (const Result& r : results) {
-    const int j = static_cast<int>(r.id - first_id_);
+    const int j = static_cast<int>(r.id - ledger_.first_id());
     Slot& slot = slots_[j];
     slot.told = true;
     slot.failed = r.failed;
     slot.fitness = r.failed ? 0.0 : r.fitness;
-    ++evaluations_;
+    ledger_.CountTold();
     if (!slot.failed && (!best_ || slot.fitness > best_->fitness ||
                          (slot.fitness == best_->fitness && slot.id < best_->candidate.id))) {
       best_ = BestIndividual{MakeCandidate(j), slot.fitness};
@@ -123,11 +107,9 @@ void GenerationalOptimizer::Advance() {
   while (running()) {
     FillSlots(slots_);
     if (!running()) return;
-    if (settings_.budget.max_evaluations > 0 &&
-        evaluations_ >= settings_.budget.max_evaluations) {
+    if (ledger_.EvaluationBudgetSpent()) {
       CloseGeneration();
-      Stop(v1::STOP_REASON_EVALUATION_BUDGET,
-           absl::StrCat(evaluations_, " evaluations, the budget"));
+      Stop(v1::STOP_REASON_EVALUATION_BUDGET, ledger_.EvaluationBudgetMessage());
       return;
     }
     const bool complete = std::all_of(slots_.begin(), slots_.end(),
@@ -138,14 +120,13 @@ void GenerationalOptimizer::Advance() {
       Stop(v1::STOP_REASON_CONVERGED, *why);
       return;
     }
-    if (settings_.budget.max_generations > 0 &&
-        generation_ + 1 >= settings_.budget.max_generations) {
-      Stop(v1::STOP_REASON_GENERATION_BUDGET,
-           absl::StrCat(generation_ + 1, " generations, the budget"));
+    if (ledger_.LastGeneration()) {
+      Stop(v1::STOP_REASON_GENERATION_BUDGET, ledger_.GenerationBudgetMessage());
       return;
     }
-    std::vector<v1::Genome> next = Breed(slots_, generation_ + 1);
-    StartGeneration(generation_ + 1, std::move(next));
+    const int next_generation = ledger_.generation() + 1;
+    std::vector<v1::Genome> next = Breed(slots_, next_generation);
+    StartGeneration(next_generation, std::move(next));
   }
 }
 
@@ -157,20 +138,11 @@ void GenerationalOptimizer::CloseGeneration() {
     fitness.push_back(slot.fitness);
     failed.push_back(slot.failed);
   }
-  if (fitness.empty()) return;  // nothing was evaluated: no row
-  GenerationStats stats;
-  stats.population = settings_.population;
-  stats.generation = generation_;
-  stats.evaluations = evaluations_;
-  Summarize(fitness, failed, &stats, &best_so_far_, &has_best_so_far_);
-  history_.push_back(stats);
+  ledger_.Record(settings_.population, 0, fitness, failed);  // nothing evaluated: no row
 }
 
 void GenerationalOptimizer::Stop(v1::StopReason reason, std::string message) {
-  if (!running()) return;
-  stop_reason_ = reason;
-  stop_message_ = std::move(message);
-  Shutdown();
+  if (ledger_.Stop(reason, std::move(message))) Shutdown();
 }
 
 void GenerationalOptimizer::Cancel() { Stop(v1::STOP_REASON_CANCELLED, "cancelled"); }
@@ -195,13 +167,7 @@ v1::OptimizerState GenerationalOptimizer::SaveState() const {
   state.set_seed(settings_.seed);
   state.set_population(settings_.population);
   state.set_generation_size(static_cast<std::uint32_t>(settings_.generation_size));
-  state.set_stop_reason(stop_reason_);
-  state.set_stop_message(stop_message_);
-  state.set_generation(static_cast<std::uint32_t>(generation_));
-  state.set_first_id(first_id_);
-  state.set_evaluations(static_cast<std::uint64_t>(evaluations_));
-  state.set_first_evaluation(static_cast<std::uint64_t>(first_evaluation_));
-  state.set_ever_asked(ever_asked_);
+  ledger_.SaveTo(&state);
   for (const Slot& slot : slots_) {
     v1::SlotState* s = state.add_slots();
     s->set_id(slot.id);
@@ -216,9 +182,8 @@ v1::OptimizerState GenerationalOptimizer::SaveState() const {
     *state.mutable_best() = ToProto(best_->candidate);
     state.set_best_fitness(best_->fitness);
   }
-  state.set_best_so_far(best_so_far_);
-  state.set_has_best_so_far(has_best_so_far_);
-  for (const GenerationStats& stats : history_) *state.add_history() = ToProto(stats);
+  state.set_best_so_far(ledger_.best_so_far(0));
+  state.set_has_best_so_far(ledger_.has_best_so_far(0));
   SaveExtra(&state);
   return state;
 }
@@ -244,13 +209,7 @@ absl::Status GenerationalOptimizer::RestoreState(const v1::OptimizerState& state
   if (state.stop_reason() == v1::STOP_REASON_UNSPECIFIED) {
     return absl::InvalidArgumentError("state.stop_reason: unset");
   }
-  stop_reason_ = state.stop_reason();
-  stop_message_ = state.stop_message();
-  generation_ = static_cast<int>(state.generation());
-  first_id_ = state.first_id();
-  evaluations_ = static_cast<std::int64_t>(state.evaluations());
-  first_evaluation_ = static_cast<std::int64_t>(state.first_evaluation());
-  ever_asked_ = state.ever_asked();
+  ledger_.RestoreFrom(state);
   slots_.assign(state.slots_size(), Slot{});
   for (int j = 0; j < state.slots_size(); ++j) {
     const v1::SlotState& s = state.slots(j);
@@ -265,12 +224,9 @@ absl::Status GenerationalOptimizer::RestoreState(const v1::OptimizerState& state
   }
   best_.reset();
   if (state.has_best()) best_ = BestIndividual{FromProto(state.best()), state.best_fitness()};
-  best_so_far_ = state.best_so_far();
-  has_best_so_far_ = state.has_best_so_far();
-  history_.clear();
-  for (const v1::GenerationStats& stats : state.history()) history_.push_back(FromProto(stats));
+  ledger_.set_best_so_far(0, state.best_so_far(), state.has_best_so_far());
   if (absl::Status status = RestoreExtra(state); !status.ok()) {
-    stop_reason_ = v1::STOP_REASON_RUNNING;  // so that Fail records the reason and shuts down
+    ledger_.Resume();  // so that Fail records the reason and shuts down
     Fail(std::string(status.message()));
     return status;
   }

@@ -4,16 +4,15 @@
 // says how genomes come about: a GA breeds a whole generation at once (Breed), NLopt proposes one
 // point per instance as it goes (FillSlots).
 //
-// Budgets: a generation budget of G evaluates generations 0..G-1. An evaluation budget of E
-// hands out only the first E - (evaluations before this generation) slots of a generation, in
-// index order, so that where a run stops does not depend on the order of tells; the last
-// generation may then be partial, and its statistics cover the slots told.
+// Budgets, ids and counts are kept by a GenerationLedger (generation_ledger.h), as the
+// co-evolution keeps its own.
 #pragma once
 
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "optimizers/generation_ledger.h"
 #include "optimizers/optimizer.h"
 
 namespace coevo::opt {
@@ -25,13 +24,13 @@ class GenerationalOptimizer : public Optimizer {
   std::vector<Candidate> Pending() const final;
   void Cancel() final;
 
-  v1::StopReason stop_reason() const final { return stop_reason_; }
-  const std::string& stop_message() const final { return stop_message_; }
-  int generation() const final { return generation_; }
+  v1::StopReason stop_reason() const final { return ledger_.stop_reason(); }
+  const std::string& stop_message() const final { return ledger_.stop_message(); }
+  int generation() const final { return ledger_.generation(); }
   int generation_size() const final { return settings_.generation_size; }
-  std::int64_t evaluations() const final { return evaluations_; }
+  std::int64_t evaluations() const final { return ledger_.evaluations(); }
   bool sequential() const final { return settings_.sequential; }
-  const std::vector<GenerationStats>& history() const final { return history_; }
+  const std::vector<GenerationStats>& history() const final { return ledger_.history(); }
   std::optional<BestIndividual> best() const final { return best_; }
 
   v1::OptimizerState SaveState() const final;
@@ -99,23 +98,12 @@ class GenerationalOptimizer : public Optimizer {
   void CloseGeneration();
   void StartGeneration(int generation, std::vector<v1::Genome> genomes);
   void Stop(v1::StopReason reason, std::string message);
-  // Slots of this generation that the evaluation budget lets Ask hand out.
-  int AskableSlots() const;
   Candidate MakeCandidate(int index) const;
 
   Settings settings_;
-  v1::StopReason stop_reason_ = v1::STOP_REASON_RUNNING;
-  std::string stop_message_;
-  int generation_ = 0;
-  std::uint64_t first_id_ = 1;  // ids start at 1 so that 0 never names a candidate
-  std::int64_t evaluations_ = 0;
-  std::int64_t first_evaluation_ = 0;
-  bool ever_asked_ = false;
+  GenerationLedger ledger_;  // generation, ids, counts, stop reason, history, budgets
   std::vector<Slot> slots_;
   std::optional<BestIndividual> best_;
-  double best_so_far_ = 0;
-  bool has_best_so_far_ = false;
-  std::vector<GenerationStats> history_;
 };
 
 // Slot indices ordered best first: successful before failed, higher fitness first, then lower
