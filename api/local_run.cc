@@ -106,6 +106,11 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   if (!prepared.ok()) return prepared.status();
   LocalRunResult result;
   result.spec = prepared->spec;
+  // The back end first: a run it cannot start leaves no run directory behind.
+  eval::EvaluatorOptions eval_options;
+  eval_options.max_threads = options.threads;
+  auto evaluator = eval::MakeEvaluator(options.evaluators, prepared->robot, result.spec.physics(), eval_options);
+  if (!evaluator.ok()) return evaluator.status();
   const std::string& dir = options.out_dir;
   if (!dir.empty()) {
     if (Exists(dir + "/spec.json")) {
@@ -116,10 +121,6 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
     if (auto s = io::WriteMessageFile(dir + "/spec.json", result.spec); !s.ok()) return s;
   }
 
-  eval::EvaluatorOptions eval_options;
-  eval_options.max_threads = options.threads;
-  auto evaluator = eval::MakeEvaluator(options.evaluators, prepared->robot, result.spec.physics(), eval_options);
-  if (!evaluator.ok()) return evaluator.status();
   TimedEvaluator timed(**evaluator);
   auto coevolution = opt::Coevolution::Create(prepared->options);
   if (!coevolution.ok()) return coevolution.status();

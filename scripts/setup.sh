@@ -9,7 +9,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libbullet-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev libopenmpi-dev openmpi-bin
   python3 gnuplot-nox
   python3-grpcio python3-protobuf python3-pytest python3-optuna
   chromium nodejs ca-certificates

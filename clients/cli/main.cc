@@ -1,12 +1,18 @@
 // coevo: co-evolution of the configuration and control of Molecube-like modular robots.
 #include <cstdio>
 #include <exception>
+#include <memory>
 
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.h"
+#include "eval/mpi_evaluator.h"
 
 int main(int argc, char** argv) {
+  // Under mpirun or srun: the worker ranks evaluate what rank 0 sends them (--evaluator mpi), and
+  // only rank 0 runs the command.
+  std::unique_ptr<coevo::eval::MpiSession> mpi(coevo::eval::MpiSession::Start(&argc, &argv));
+  if (mpi && mpi->rank() > 0) return mpi->RunWorker();
   CLI::App app{"coevo: co-evolve the configuration and control of modular robots", "coevo"};
   app.require_subcommand(1);
   int exit_code = coevo::cli::kExitOk;

@@ -12,6 +12,7 @@
 #include "absl/strings/str_format.h"
 #include "api/local_run.h"
 #include "cli/commands.h"
+#include "eval/mpi_evaluator.h"
 #include "io/message_file.h"
 #include "optimizers/nlopt_optimizer.h"
 
@@ -35,6 +36,7 @@ struct RunFlags {
   std::optional<unsigned> steps;
   std::string out;
   int threads = 0;
+  std::string evaluator = "bullet";
   bool quiet = false;
 };
 
@@ -90,6 +92,12 @@ int RunRun(const RunFlags& flags) {
 
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
   api::LocalRunOptions options;
+  if (flags.evaluator == "mpi") {
+    options.evaluators = eval::MpiEvaluatorFactory();
+  } else if (flags.evaluator != "bullet") {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--evaluator: unknown back end \"", flags.evaluator, "\"; expected bullet or mpi")));
+  }
   options.out_dir = flags.out;
   options.threads = flags.threads;
   options.cancel = &g_interrupted;
@@ -137,6 +145,10 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
   cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator,
+                  "Where pairs are evaluated: bullet (this process, --threads) or mpi (the worker ranks of "
+                  "mpirun -np N)")
+      ->capture_default_str();
   cmd->add_flag("--quiet", flags->quiet, "No progress output");
   cmd->callback([flags, exit_code] { *exit_code = RunRun(*flags); });
 }

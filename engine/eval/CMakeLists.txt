@@ -6,3 +6,11 @@ target_link_libraries(coevo_evaluator INTERFACE coevo_proto coevo_model absl::st
 # Its Bullet implementation, oneTBB-parallel.
 add_library(coevo_eval bullet_evaluator.cc)
 target_link_libraries(coevo_eval PUBLIC coevo_evaluator coevo_sim PRIVATE TBB::tbb absl::strings)
+
+# Its MPI back end: pairs evaluated on worker ranks (mpirun -np N coevo run --evaluator mpi).
+# The C API from C++ (MPI_CXX_SKIP_MPICXX: not the deprecated C++ bindings).
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI REQUIRED COMPONENTS CXX)
+add_library(coevo_mpi_eval mpi_evaluator.cc)
+target_link_libraries(coevo_mpi_eval PUBLIC coevo_evaluator PRIVATE coevo_eval coevo_sim MPI::MPI_CXX TBB::tbb
+                                     absl::strings)

@@ -15,3 +15,8 @@ if(COEVO_GRPC_PYTHON_PLUGIN)
   set_tests_properties(python.client PROPERTIES TIMEOUT 300
     ENVIRONMENT "COEVO_BIN=$<TARGET_FILE:coevo>;COEVO_PYTHON_STUBS=${PROJECT_BINARY_DIR}/python")
 endif()
+
+# coevo run with its evaluations on MPI worker ranks (mpirun from Debian's openmpi-bin).
+add_test(NAME cli.mpi_ranks_match_one_process
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:coevo>)
+set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES TIMEOUT 300)

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Usage: mpi_test.sh PATH_TO_COEVO. coevo run with its pairs on MPI worker ranks
+# (mpirun -np 3: rank 0 and two workers) against one process with one thread: the same run
+# directory byte for byte (summary.json but its timings), for a co-evolution and an NLopt run.
+set -u
+coevo=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+# Root in a container: Open MPI refuses root unless told; --oversubscribe: 3 ranks on 2 cores.
+mpirun=(mpirun --allow-run-as-root --oversubscribe --bind-to none -np 3)
+
+check() {  # check NAME COMMAND...: the command must succeed
+  local name=$1; shift
+  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
+}
+
+same_run() {  # same_run A B: the two run directories agree byte for byte, timings aside
+  local a=$1 b=$2 f
+  for f in spec.json history.csv best.json; do cmp -s "$a/$f" "$b/$f" || { echo "  $f differs"; return 1; }; done
+  local timings='"(wall_s|evaluator_s|evaluations_per_s)"'
+  cmp -s <(grep -vE "$timings" "$a/summary.json") <(grep -vE "$timings" "$b/summary.json") || {
+    echo "  summary.json differs"; return 1; }
+}
+
+run_both() {  # run_both NAME ARGS...: the run under mpirun --evaluator mpi and with --threads 1
+  local name=$1; shift
+  "${mpirun[@]}" "$coevo" run "$@" --evaluator mpi --quiet --out "$work/$name-mpi" >"$work/$name-mpi.log" 2>&1 ||
+    { echo "  mpirun failed:"; cat "$work/$name-mpi.log"; return 1; }
+  "$coevo" run "$@" --threads 1 --quiet --out "$work/$name-one" >/dev/null 2>&1 || return 1
+  same_run "$work/$name-mpi" "$work/$name-one"
+}
+
+check "a worm5 co-evolution on 2 worker ranks is byte-identical to one process" \
+  run_both worm5 --robot worm5 --generations 2 --population 6 --seed 3
+check "an NLopt run on quadruped16 on 2 worker ranks is byte-identical to one process" \
+  run_both nlopt --robot quadruped16 --mode controllers --algorithm LN_COBYLA --generations 2 --population 4 --seed 5 --steps 40
+
+"$coevo" run --robot worm5 --generations 1 --population 2 --evaluator mpi --quiet --out "$work/alone" >"$work/out" 2>"$work/err"
+rc=$?
+check "--evaluator mpi outside mpirun is refused, naming the flag, and leaves no run directory" \
+  bash -c "[ $rc -ne 0 ] && grep -qF -- '--evaluator mpi: this process is not rank 0 of an MPI job' '$work/err' && [ ! -e '$work/alone' ]"
+"$coevo" run --robot worm5 --generations 1 --population 2 --evaluator gpu --quiet >"$work/out" 2>"$work/err"
+rc=$?
+check "an unknown --evaluator is refused with the choices" \
+  bash -c "[ $rc -eq 2 ] && grep -qF -- '--evaluator: unknown back end \"gpu\"; expected bullet or mpi' '$work/err'"
+
+echo "$failures failed"
+[ "$failures" -eq 0 ]
