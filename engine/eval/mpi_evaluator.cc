@@ -4,10 +4,12 @@
 #include <tbb/info.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <deque>
 #include <string>
+#include <thread>
 
 #include <google/protobuf/io/coded_stream.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
@@ -44,10 +46,21 @@ bool ReadString(CodedInputStream& in, std::string* s) {
   return in.ReadVarint32(&size) && in.ReadString(s, static_cast<int>(size));
 }
 
+// Waits for a message, polling every millisecond: MPI_Probe busy-waits in Open MPI, and a rank
+// that waits for seconds of simulation elsewhere must not take a core from the ones simulating.
+void AwaitMessage(int source, int tag, MPI_Status* status) {
+  for (;;) {
+    int arrived = 0;
+    MPI_Iprobe(source, tag, MPI_COMM_WORLD, &arrived, status);
+    if (arrived) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
 // Receives one whole message with `tag` from `source` (MPI_ANY_SOURCE: whoever sends first).
 std::string Receive(int source, int tag, int* from) {
   MPI_Status status;
-  MPI_Probe(source, tag, MPI_COMM_WORLD, &status);
+  AwaitMessage(source, tag, &status);
   int bytes = 0;
   MPI_Get_count(&status, MPI_BYTE, &bytes);
   std::string buffer(static_cast<size_t>(bytes), '\0');
@@ -238,7 +251,7 @@ int MpiSession::RunWorker() {
   Send(std::string(1, static_cast<char>(threads)), 0, kTagHello);
   for (;;) {
     MPI_Status status;
-    MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
+    AwaitMessage(0, MPI_ANY_TAG, &status);
     if (status.MPI_TAG == kTagStop) {
       (void)Receive(0, kTagStop, nullptr);
       return 0;
