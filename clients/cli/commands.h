@@ -4,6 +4,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/status/statusor.h"
+#include "eval/evaluator.h"
+
 #include "absl/status/status.h"
 
 namespace coevo::cli {
@@ -16,6 +19,12 @@ inline constexpr int kExitInterrupted = 130;  // stopped by Ctrl-C, files consis
 
 // Prints "coevo: error: MESSAGE" and returns the exit code for the status.
 int ReportError(const absl::Status& status);
+
+// The evaluation back end an --evaluator flag names: "bullet" (this process) or "mpi" (the worker
+// ranks of the MPI job this process is rank 0 of; docs/CLUSTER.md).
+absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name);
+inline constexpr char kEvaluatorFlagHelp[] =
+    "Where pairs are evaluated: bullet (this process, --threads) or mpi (the worker ranks of mpirun -np N)";
 
 void RegisterRobots(CLI::App& app, int* exit_code);
 void RegisterEvaluate(CLI::App& app, int* exit_code);

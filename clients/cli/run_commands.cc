@@ -92,12 +92,9 @@ int RunRun(const RunFlags& flags) {
 
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
   api::LocalRunOptions options;
-  if (flags.evaluator == "mpi") {
-    options.evaluators = eval::MpiEvaluatorFactory();
-  } else if (flags.evaluator != "bullet") {
-    return ReportError(absl::InvalidArgumentError(
-        absl::StrCat("--evaluator: unknown back end \"", flags.evaluator, "\"; expected bullet or mpi")));
-  }
+  auto backend = EvaluatorBackend(flags.evaluator);
+  if (!backend.ok()) return ReportError(backend.status());
+  options.evaluators = *std::move(backend);
   options.out_dir = flags.out;
   options.threads = flags.threads;
   options.cancel = &g_interrupted;
@@ -131,6 +128,13 @@ int RunRun(const RunFlags& flags) {
 
 }  // namespace
 
+absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name) {
+  if (name == "bullet") return eval::DefaultEvaluatorFactory();
+  if (name == "mpi") return eval::MpiEvaluatorFactory();
+  return absl::InvalidArgumentError(
+      absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected bullet or mpi"));
+}
+
 void RegisterRun(CLI::App& app, int* exit_code) {
   auto flags = std::make_shared<RunFlags>();
   auto* cmd = app.add_subcommand("run", "Run an experiment locally and write its run directory");
@@ -145,10 +149,7 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
   cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator,
-                  "Where pairs are evaluated: bullet (this process, --threads) or mpi (the worker ranks of "
-                  "mpirun -np N)")
-      ->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
   cmd->add_flag("--quiet", flags->quiet, "No progress output");
   cmd->callback([flags, exit_code] { *exit_code = RunRun(*flags); });
 }

@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "api/server.h"
 #include "cli/commands.h"
+#include "eval/mpi_evaluator.h"
 #include "cpp/client.h"
 #include "io/message_file.h"
 
@@ -50,6 +51,7 @@ bool PrintProgress(const v1::Progress& p) {
 
 struct ServeFlags {
   api::ServeOptions options;
+  std::string evaluator = "bullet";
 };
 
 // The longest --lease-s taken: a week. A longer one is more likely a slip than a plan, and the
@@ -88,8 +90,18 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
   return absl::OkStatus();
 }
 
-int RunServe(const ServeFlags& flags) {
+int RunServe(const ServeFlags& given) {
+  ServeFlags flags = given;
   if (auto s = ValidateServe(flags.options); !s.ok()) return ReportError(s);
+  auto backend = EvaluatorBackend(flags.evaluator);
+  if (!backend.ok()) return ReportError(backend.status());
+  // Checked now, not at the first evaluation: an MPI back end outside an MPI job is refused here.
+  if (flags.evaluator == "mpi" && (eval::MpiSession::Current() == nullptr || eval::MpiSession::Current()->size() < 2)) {
+    return ReportError(absl::FailedPreconditionError(
+        "--evaluator mpi: this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, "
+        "N >= 2)"));
+  }
+  flags.options.server.evaluators = *std::move(backend);
   auto server = api::Server::Start(flags.options);
   if (!server.ok()) return ReportError(server.status());
   std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s\n", (*server)->port(),
@@ -191,6 +203,7 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd->add_option("--max-hidden", o.server.limits.max_hidden_size, "Largest controller hidden layer (genome length)")
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
+  cmd->add_option("--evaluator", serve->evaluator, kEvaluatorFlagHelp)->capture_default_str();
   cmd->callback([serve, exit_code] { *exit_code = RunServe(*serve); });
 
   auto submit = std::make_shared<ClientFlags>();

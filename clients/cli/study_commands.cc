@@ -78,11 +78,15 @@ bool Completed(const std::string& dir) {
 }
 
 // Runs `spec` into `dir` unless a completed run is already there; returns its curve.
-absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::string& dir, int threads) {
+absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::string& dir, int threads,
+                                    const std::string& evaluator) {
   if (!Completed(dir)) {
     // An interrupted run is started again from scratch.
     (void)std::system(absl::StrCat("rm -rf '", dir, "'").c_str());
+    auto backend = EvaluatorBackend(evaluator);
+    if (!backend.ok()) return backend.status();
     api::LocalRunOptions options;
+    options.evaluators = *std::move(backend);
     options.out_dir = dir;
     options.threads = threads;
     options.cancel = &g_stop;
@@ -138,6 +142,7 @@ struct PaperFlags {
   std::vector<std::string> robots = {"worm5", "linear7", "quadruped16", "spider17"};
   std::string out = "paper";
   int threads = 0;
+  std::string evaluator = "bullet";
 };
 
 struct PaperFigure {
@@ -177,7 +182,7 @@ int RunPaper(const PaperFlags& flags) {
         spec.set_seed(seed);
         if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
         physics = api::ResolveSpec(spec).physics();
-        auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads);
+        auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads, flags.evaluator);
         if (!curve.ok()) return StudyStopped(curve.status());
         finals[mode].push_back(curve->summary.best_distance_cm());
         impulses[mode].push_back(curve->summary.best_peak_contact_impulse());
@@ -224,6 +229,7 @@ struct CompareFlags {
   std::optional<unsigned> steps;
   std::string out = "compare";
   int threads = 0;
+  std::string evaluator = "bullet";
 };
 
 int RunCompare(const CompareFlags& flags) {
@@ -259,7 +265,7 @@ int RunCompare(const CompareFlags& flags) {
       spec.set_seed(seed);
       if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
       physics = api::ResolveSpec(spec).physics();
-      auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads);
+      auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads, flags.evaluator);
       if (!curve.ok()) return StudyStopped(curve.status());
       finals.push_back(curve->summary.best_distance_cm());
       for (size_t g = 0; g < curve->best_so_far.size(); ++g) {
@@ -303,6 +309,7 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Study directory (paper.md, ROBOT.png, a run directory per run)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });
 }
 
@@ -319,6 +326,7 @@ void RegisterCompare(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Study directory (compare.md, compare.png, run directories)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunCompare(*flags); });
 }
 

@@ -36,6 +36,36 @@ check "a worm5 co-evolution on 2 worker ranks is byte-identical to one process" 
 check "an NLopt run on quadruped16 on 2 worker ranks is byte-identical to one process" \
   run_both nlopt --robot quadruped16 --mode controllers --algorithm LN_COBYLA --generations 2 --population 4 --seed 5 --steps 40
 
+# coevo serve under mpirun: its server-driven runs on the worker ranks, the same history as a
+# server without MPI.
+cat >"$work/spec.json" <<'SPEC'
+{"robot": "linear7", "generations": 2, "seed": 4, "configurationGa": {"populationSize": 4},
+ "controllerGa": {"populationSize": 4}, "physics": {"controlSteps": 30}}
+SPEC
+serve_and_run() {  # serve_and_run NAME EVALUATOR [LAUNCHER...]: a server, the spec run on it, its history
+  local name=$1 evaluator=$2; shift 2
+  "$@" "$coevo" serve --evaluator "$evaluator" --listen 127.0.0.1:0 --db "$work/$name.db" 2>"$work/$name.serve" &
+  local pid=$! port=""
+  for _ in $(seq 100); do
+    port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$work/$name.serve")
+    [ -n "$port" ] && break
+    sleep 0.1
+  done
+  [ -n "$port" ] || { kill $pid; return 1; }
+  local id
+  id=$("$coevo" submit "$work/spec.json" --server 127.0.0.1:$port --watch | tail -1) &&
+    "$coevo" status "$id" --history --server 127.0.0.1:$port >"$work/$name.history"
+  local rc=$?
+  kill -TERM $pid; wait $pid
+  return $rc
+}
+serve_both() {
+  serve_and_run one bullet &&
+    serve_and_run mpi mpi "${mpirun[@]}" &&
+    grep -q '"COMPLETED"' "$work/mpi.history" && cmp -s "$work/one.history" "$work/mpi.history"
+}
+check "coevo serve under mpirun runs a server-driven experiment on the worker ranks, same history" serve_both
+
 "$coevo" run --robot worm5 --generations 1 --population 2 --evaluator mpi --quiet --out "$work/alone" >"$work/out" 2>"$work/err"
 rc=$?
 check "--evaluator mpi outside mpirun is refused, naming the flag, and leaves no run directory" \
