@@ -112,7 +112,17 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   auto evaluator = eval::MakeEvaluator(options.evaluators, prepared->robot, result.spec.physics(), eval_options);
   if (!evaluator.ok()) return evaluator.status();
   const std::string& dir = options.out_dir;
-  if (!dir.empty()) {
+  if (options.resume) {
+    if (dir.empty()) return absl::InvalidArgumentError("--resume: needs the run directory");
+    v1::ExperimentSpec stored;
+    if (auto s = io::ReadMessageFile(dir + "/spec.json", &stored); !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat("--resume ", dir, ": ", s.message()));
+    }
+    if (stored.SerializeAsString() != result.spec.SerializeAsString()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--resume ", dir, ": the spec differs from the one the run was started with (spec.json)"));
+    }
+  } else if (!dir.empty()) {
     if (Exists(dir + "/spec.json")) {
       return absl::AlreadyExistsError(absl::StrCat("--out ", dir, ": already holds a run (spec.json); ",
                                                    "choose another directory or remove it"));
@@ -124,6 +134,17 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   TimedEvaluator timed(**evaluator);
   auto coevolution = opt::Coevolution::Create(prepared->options);
   if (!coevolution.ok()) return coevolution.status();
+  if (options.resume && Exists(dir + "/" + kCheckpointFile)) {
+    std::string bytes;
+    v1::CoevolutionState state;
+    if (auto s = io::ReadFile(dir + "/" + kCheckpointFile, &bytes); !s.ok()) return s;
+    if (!state.ParseFromString(bytes)) {
+      return absl::DataLossError(absl::StrCat("--resume ", dir, ": ", kCheckpointFile, " is not a CoevolutionState"));
+    }
+    if (auto s = (*coevolution)->RestoreState(state); !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat("--resume ", dir, ": ", kCheckpointFile, ": ", s.message()));
+    }
+  }
 
   v1::RunSummary& summary = result.summary;
   summary.set_name(result.spec.name());
@@ -157,6 +178,13 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   opt::Coevolution& run = **coevolution;
   run_options.on_generation = [&](const opt::GenerationStats& row) {
     update(run);
+    // The whole state, so that an interrupted run can be resumed from its last generation (not
+    // after a cancel: that state would resume as cancelled).
+    if (!dir.empty() && write_error.ok()) {
+      std::string bytes;
+      run.SaveState().SerializeToString(&bytes);
+      write_error = io::WriteFileAtomically(dir + "/" + kCheckpointFile, bytes);
+    }
     if (options.on_row) options.on_row(row, summary);
   };
   absl::Status status = run.Run(timed, run_options);

@@ -5,6 +5,8 @@
 //   best.json     the best pair so far with its evaluation (RunBest); when the run ends, also
 //                 the pair re-simulated at the finer check physics and the share it keeps
 //   summary.json  stop reason, counts, best distance, timings (RunSummary)
+//   checkpoint.binpb  the co-evolution's whole state (CoevolutionState, binary) after every
+//                 generation, from which `resume` continues an interrupted run
 // Every file is replaced atomically, so a reader (or a Ctrl-C) never sees half a file. The same
 // spec and seed give the same spec.json, history.csv and best.json byte for byte, whatever the
 // thread count; only summary.json's timings differ.
@@ -31,7 +33,13 @@ struct LocalRunOptions {
   std::function<void(const opt::GenerationStats&, const v1::RunSummary&)> on_row;
   const std::atomic<bool>* cancel = nullptr;  // checked between batches
   eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
+  // Continue the run in out_dir from its checkpoint (from the start if it has none): the spec
+  // must be the one its spec.json holds, and the run ends with the files an uninterrupted run
+  // writes (summary.json's timings aside).
+  bool resume = false;
 };
+
+inline constexpr char kCheckpointFile[] = "checkpoint.binpb";
 
 struct LocalRunResult {
   v1::ExperimentSpec spec;  // resolved

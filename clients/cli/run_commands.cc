@@ -37,6 +37,7 @@ struct RunFlags {
   std::string out;
   int threads = 0;
   std::string evaluator = "bullet";
+  std::string resume;
   bool quiet = false;
 };
 
@@ -60,6 +61,18 @@ void ProgressLine(const opt::GenerationStats& row, const v1::RunSummary& summary
 
 int RunRun(const RunFlags& flags) {
   v1::ExperimentSpec spec;
+  if (!flags.resume.empty()) {
+    // The run goes on as it was started: its spec is the one in its directory.
+    if (!flags.spec_file.empty() || !flags.robot.empty() || !flags.mode.empty() || !flags.algorithm.empty() ||
+        flags.generations || flags.population || flags.evaluations || flags.seed || flags.steps ||
+        !flags.out.empty()) {
+      return ReportError(absl::InvalidArgumentError(
+          "--resume: the run's spec and directory are DIR's; give no --spec, --out or spec flags with it"));
+    }
+    if (auto s = io::ReadMessageFile(flags.resume + "/spec.json", &spec); !s.ok()) {
+      return ReportError(absl::Status(s.code(), absl::StrCat("--resume ", flags.resume, ": ", s.message())));
+    }
+  }
   if (!flags.spec_file.empty()) {
     if (auto s = io::ReadMessageFile(flags.spec_file, &spec); !s.ok()) return ReportError(s);
   }
@@ -95,7 +108,8 @@ int RunRun(const RunFlags& flags) {
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
   options.evaluators = *std::move(backend);
-  options.out_dir = flags.out;
+  options.out_dir = flags.resume.empty() ? flags.out : flags.resume;
+  options.resume = !flags.resume.empty();
   options.threads = flags.threads;
   options.cancel = &g_interrupted;
   const unsigned generations = api::ResolveSpec(spec).generations();
@@ -122,7 +136,7 @@ int RunRun(const RunFlags& flags) {
   std::printf("%s %s on %s: %s after %u generations, %llu evaluations; best %.3f cm%s; %.1f s (%.1f eval/s)%s%s\n",
               s.mode().c_str(), s.controller_optimizer().c_str(), s.robot().c_str(), s.stop_reason().c_str(),
               s.generations(), static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), check.c_str(),
-              s.wall_s(), s.evaluations_per_s(), flags.out.empty() ? "" : "; results in ", flags.out.c_str());
+              s.wall_s(), s.evaluations_per_s(), options.out_dir.empty() ? "" : "; results in ", options.out_dir.c_str());
   return g_interrupted.load() ? kExitInterrupted : kExitOk;
 }
 
@@ -150,6 +164,8 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
   cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--resume", flags->resume,
+                  "Continue the interrupted run in this directory from its last generation (checkpoint.binpb)");
   cmd->add_flag("--quiet", flags->quiet, "No progress output");
   cmd->callback([flags, exit_code] { *exit_code = RunRun(*flags); });
 }

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 
 #include <gmock/gmock.h>
@@ -133,6 +134,55 @@ TEST(HistoryCsv, HasARowPerGenerationAndPopulation) {
   row.stddev = 1.5;
   row.best_so_far = 13;
   EXPECT_EQ(HistoryCsv({row}), std::string(kHistoryCsvHeader) + "\ncontrollers,3,240,60,1,12.5,4.25,1.5,13\n");
+}
+
+// summary.json without its timings, which differ from run to run.
+std::string SummaryWithoutTimings(const std::string& dir) {
+  v1::RunSummary summary;
+  EXPECT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  summary.clear_wall_s();
+  summary.clear_evaluator_s();
+  summary.clear_evaluations_per_s();
+  return summary.SerializeAsString();
+}
+
+TEST(RunLocally, AnInterruptedRunResumesToTheFilesOfAnUninterruptedOne) {
+  const std::string base = TempDir();
+  v1::ExperimentSpec spec = Small();
+  spec.set_generations(4);
+  ASSERT_TRUE(RunLocally(spec, {base + "/whole", 1, nullptr, nullptr}).ok());
+
+  // Interrupted after generation 1's rows, as a Ctrl-C would (the last checkpoint is generation 1's).
+  std::atomic<bool> stop{false};
+  LocalRunOptions interrupted{base + "/resumed", 2, nullptr, &stop};
+  interrupted.on_row = [&](const opt::GenerationStats& row, const v1::RunSummary&) {
+    if (row.generation == 1 && row.population == v1::POPULATION_CONTROLLERS) stop.store(true);
+  };
+  ASSERT_TRUE(RunLocally(spec, interrupted).ok());
+  v1::RunSummary cut;
+  ASSERT_TRUE(io::ReadMessageFile(base + "/resumed/summary.json", &cut).ok());
+  ASSERT_EQ(cut.stop_reason(), "cancelled");
+  ASSERT_NE(Read(base + "/resumed/history.csv"), Read(base + "/whole/history.csv"));
+
+  LocalRunOptions resume{base + "/resumed", 2, nullptr, nullptr};
+  resume.resume = true;
+  auto resumed = RunLocally(spec, resume);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  for (const char* file : {"/spec.json", "/history.csv", "/best.json", "/checkpoint.binpb"}) {
+    EXPECT_EQ(Read(base + "/resumed" + file), Read(base + "/whole" + file)) << file;
+  }
+  EXPECT_EQ(SummaryWithoutTimings(base + "/resumed"), SummaryWithoutTimings(base + "/whole"));
+}
+
+TEST(RunLocally, RefusesToResumeWithAnotherSpec) {
+  const std::string dir = TempDir() + "/run";
+  ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
+  v1::ExperimentSpec other = Small();
+  other.set_seed(6);
+  LocalRunOptions resume{dir, 1, nullptr, nullptr};
+  resume.resume = true;
+  EXPECT_THAT(std::string(RunLocally(other, resume).status().message()),
+              HasSubstr("the spec differs from the one the run was started with"));
 }
 
 }  // namespace

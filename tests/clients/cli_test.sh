@@ -104,6 +104,17 @@ kill -INT $pid; wait $pid; rc=$?
 check "Ctrl-C stops a run cleanly (exit 130) with consistent files" \
   bash -c "[ $rc -eq 130 ] && grep -q '\"stop_reason\": \"cancelled\"' '$work/run4/summary.json' && \
            [ \$(wc -l <'$work/run4/history.csv') -ge 3 ] && ! ls '$work/run4/'*.tmp 2>/dev/null"
+resume_flags=(run --robot worm5 --generations 8 --population 8 --steps 30 --seed 4 --quiet)
+"$coevo" "${resume_flags[@]}" --out "$work/whole" >/dev/null
+"$coevo" "${resume_flags[@]}" --threads 1 --out "$work/cut" >/dev/null &
+pid=$!
+for _ in $(seq 100); do [ "$(wc -l <"$work/cut/history.csv" 2>/dev/null || echo 0)" -ge 5 ] && break; sleep 0.05; done
+kill -INT $pid; wait $pid
+"$coevo" run --resume "$work/cut" --quiet >/dev/null
+check "run --resume continues an interrupted run to the files of an uninterrupted one" \
+  bash -c "cmp -s '$work/cut/history.csv' '$work/whole/history.csv' && cmp -s '$work/cut/best.json' '$work/whole/best.json' && \
+           cmp -s '$work/cut/checkpoint.binpb' '$work/whole/checkpoint.binpb'"
+refuses "--resume with spec flags" "--resume: the run's spec and directory are DIR's" run --resume "$work/cut" --seed 9
 refuses "a run directory that already holds a run" "already holds a run" "${run_flags[@]}" --out "$work/run1"
 echo '{"configurationGa": {"mutationRate": 1.5}}' >"$work/bad_spec.json"
 refuses "a spec with a mutation rate above 1" "spec.configuration_ga.mutation_rate" run --spec "$work/bad_spec.json"
