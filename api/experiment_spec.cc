@@ -106,6 +106,17 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   out.spec = ResolveSpec(raw);
   const v1::ExperimentSpec& s = out.spec;
 
+  // A value no version of the schema names is refused, not run as some default (a client built
+  // from a newer schema, or a typo in a numeric JSON field).
+  const auto unknown = [](const char* field, int value) {
+    return absl::InvalidArgumentError(absl::StrCat("spec.", field, ": unknown value ", value));
+  };
+  if (!v1::ExperimentMode_IsValid(s.mode())) return unknown("mode", s.mode());
+  if (!v1::Collaborators_IsValid(s.collaborators())) return unknown("collaborators", s.collaborators());
+  if (!v1::Credit_IsValid(s.credit())) return unknown("credit", s.credit());
+  if (!v1::ControllerGaSpec::Centre_IsValid(s.controller_ga().centre())) {
+    return unknown("controller_ga.centre", s.controller_ga().centre());
+  }
   auto robot = ResolveRobot(s.robot(), s.has_configuration() ? &s.configuration() : nullptr, limits, "spec.");
   if (!robot.ok()) return robot.status();
   out.robot = *std::move(robot);

@@ -138,6 +138,16 @@ INSTANTIATE_TEST_SUITE_P(
                   s.mutable_physics()->set_control_steps(3000);
                 }, absl::StatusCode::kInvalidArgument,
                 "spec.physics: at the check physics (half the timestep, 3x the iterations): params.control_steps"},
+        Refusal{"unknown mode", [](v1::ExperimentSpec& s) { s.set_mode(static_cast<v1::ExperimentMode>(99)); },
+                absl::StatusCode::kInvalidArgument, "spec.mode: unknown value 99"},
+        Refusal{"unknown collaborators", [](v1::ExperimentSpec& s) {
+                  s.set_collaborators(static_cast<v1::Collaborators>(99));
+                }, absl::StatusCode::kInvalidArgument, "spec.collaborators: unknown value 99"},
+        Refusal{"unknown credit", [](v1::ExperimentSpec& s) { s.set_credit(static_cast<v1::Credit>(99)); },
+                absl::StatusCode::kInvalidArgument, "spec.credit: unknown value 99"},
+        Refusal{"unknown sampling centre", [](v1::ExperimentSpec& s) {
+                  s.mutable_controller_ga()->set_centre(static_cast<v1::ControllerGaSpec::Centre>(7));
+                }, absl::StatusCode::kInvalidArgument, "spec.controller_ga.centre: unknown value 7"},
         Refusal{"unknown controller optimizer", [](v1::ExperimentSpec& s) {
                   s.set_controller_optimizer(static_cast<v1::ControllerOptimizer>(99));
                 }, absl::StatusCode::kInvalidArgument,
