@@ -193,6 +193,15 @@ class NanEvaluator : public eval::Evaluator {
   std::atomic<int>* pairs_;
 };
 
+// Starts the server-driven run of `id` and watches it until it ends; its last snapshot.
+v1::Experiment RunToTheEnd(Registry& registry, const std::string& id) {
+  EXPECT_TRUE(registry.StartRun(id).ok());
+  v1::Experiment last;
+  EXPECT_TRUE(registry.Watch(id, [&](const v1::Progress& p) { last = p.experiment(); return true; },
+                             [] { return false; }).ok());
+  return last;
+}
+
 TEST(Registry, AServerDrivenRunEvaluatesThroughTheInjectedBackEndAndFailsNonFiniteDistances) {
   FaultyStore store;
   std::atomic<int> evaluated{0};
@@ -203,10 +212,7 @@ TEST(Registry, AServerDrivenRunEvaluatesThroughTheInjectedBackEndAndFailsNonFini
   };
   auto registry = *Registry::Open(&store, options);
   const auto e = *registry->Create(SmallSpec());
-  ASSERT_TRUE(registry->StartRun(e.id()).ok());
-  v1::Experiment last;
-  ASSERT_TRUE(registry->Watch(e.id(), [&](const v1::Progress& p) { last = p.experiment(); return true; },
-                              [] { return false; }).ok());
+  const v1::Experiment last = RunToTheEnd(*registry, e.id());
   EXPECT_EQ(last.state(), v1::COMPLETED);
   EXPECT_EQ(evaluated.load(), last.evaluations());
   EXPECT_GT(evaluated.load(), 0);
@@ -236,10 +242,7 @@ TEST(Registry, AnEvaluatorFactoryThatThrowsFailsTheRunWithItsMessageNotTheServer
   };
   auto registry = *Registry::Open(&store, options);
   const auto e = *registry->Create(SmallSpec());
-  ASSERT_TRUE(registry->StartRun(e.id()).ok());
-  v1::Experiment last;
-  ASSERT_TRUE(registry->Watch(e.id(), [&](const v1::Progress& p) { last = p.experiment(); return true; },
-                              [] { return false; }).ok());
+  const v1::Experiment last = RunToTheEnd(*registry, e.id());
   EXPECT_EQ(last.state(), v1::FAILED);
   EXPECT_EQ(last.status_message(), "the evaluator factory threw: no cluster today");
   v1::EvaluateRequest request;
