@@ -4,3 +4,7 @@ target_link_libraries(coevo_bench_eval PRIVATE coevo_eval coevo_sim TBB::tbb)
 
 add_executable(coevo_bench_service service_bench.cc)
 target_link_libraries(coevo_bench_service PRIVATE coevo_api coevo_client coevo_experiment)
+
+# The same batches on MPI worker ranks and in one process (run the former under mpirun).
+add_executable(coevo_bench_mpi mpi_bench.cc)
+target_link_libraries(coevo_bench_mpi PRIVATE coevo_mpi_eval coevo_eval coevo_sim)

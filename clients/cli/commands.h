@@ -39,5 +39,6 @@ void RegisterSnapshot(CLI::App& app, int* exit_code);
 void RegisterPhysicsCheck(CLI::App& app, int* exit_code);
 // serve, submit, status, watch, best, cancel
 void RegisterService(CLI::App& app, int* exit_code);
+void RegisterWorker(CLI::App& app, int* exit_code);
 
 }  // namespace coevo::cli

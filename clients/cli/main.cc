@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   coevo::cli::RegisterSnapshot(app, &exit_code);
   coevo::cli::RegisterPhysicsCheck(app, &exit_code);
   coevo::cli::RegisterService(app, &exit_code);
+  coevo::cli::RegisterWorker(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

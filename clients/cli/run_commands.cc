@@ -144,7 +144,16 @@ int RunRun(const RunFlags& flags) {
 
 absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name) {
   if (name == "bullet") return eval::DefaultEvaluatorFactory();
-  if (name == "mpi") return eval::MpiEvaluatorFactory();
+  if (name == "mpi") {
+    // Checked now, not at the first evaluation: outside an MPI job it is refused before any work.
+    const eval::MpiSession* mpi = eval::MpiSession::Current();
+    if (mpi == nullptr || mpi->size() < 2) {
+      return absl::FailedPreconditionError(
+          "--evaluator mpi: this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, "
+          "N >= 2)");
+    }
+    return eval::MpiEvaluatorFactory();
+  }
   return absl::InvalidArgumentError(
       absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected bullet or mpi"));
 }

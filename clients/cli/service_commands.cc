@@ -13,7 +13,6 @@
 #include "absl/strings/str_cat.h"
 #include "api/server.h"
 #include "cli/commands.h"
-#include "eval/mpi_evaluator.h"
 #include "cpp/client.h"
 #include "io/message_file.h"
 
@@ -95,12 +94,6 @@ int RunServe(const ServeFlags& given) {
   if (auto s = ValidateServe(flags.options); !s.ok()) return ReportError(s);
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
-  // Checked now, not at the first evaluation: an MPI back end outside an MPI job is refused here.
-  if (flags.evaluator == "mpi" && (eval::MpiSession::Current() == nullptr || eval::MpiSession::Current()->size() < 2)) {
-    return ReportError(absl::FailedPreconditionError(
-        "--evaluator mpi: this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, "
-        "N >= 2)"));
-  }
   flags.options.server.evaluators = *std::move(backend);
   auto server = api::Server::Start(flags.options);
   if (!server.ok()) return ReportError(server.status());
@@ -121,6 +114,7 @@ struct ClientFlags {
   std::string id;
   std::string spec_file;
   bool watch = false;
+  bool no_run = false;
   bool history = false;
 };
 
@@ -130,6 +124,10 @@ int RunSubmit(const ClientFlags& flags) {
   client::Client c(flags.server);
   auto created = c.CreateExperiment(spec);
   if (!created.ok()) return ReportError(created.status());
+  if (flags.no_run) {  // clients (coevo worker) drive it
+    std::printf("%s\n", created->id().c_str());
+    return kExitOk;
+  }
   // The server drives it; the first progress message says the run has started.
   auto status = c.Run(created->id(), [&](const v1::Progress& p) { return flags.watch ? PrintProgress(p) : false; });
   if (!status.ok()) return ReportError(status);
@@ -210,6 +208,9 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd = ClientCommand(app, "submit", "Submit an experiment spec to a server, which runs it; prints its id", submit);
   cmd->add_option("spec", submit->spec_file, "ExperimentSpec file (.json or text format)")->required();
   cmd->add_flag("--watch", submit->watch, "Stay and print its progress until it ends");
+  cmd->add_flag("--no-run", submit->no_run,
+                "Only create it: clients drive it (coevo worker, or your own Ask and Tell calls)")
+      ->excludes(cmd->get_option("--watch"));
   cmd->callback([submit, exit_code] { *exit_code = RunSubmit(*submit); });
 
   auto status = std::make_shared<ClientFlags>();

@@ -71,6 +71,11 @@ std::string MedianOf(const std::vector<double>& v, const char* format) {
   return buf;
 }
 
+bool FileExists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
 bool Completed(const std::string& dir) {
   v1::RunSummary summary;
   if (!io::ReadMessageFile(dir + "/summary.json", &summary).ok()) return false;
@@ -81,8 +86,6 @@ bool Completed(const std::string& dir) {
 absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::string& dir, int threads,
                                     const std::string& evaluator) {
   if (!Completed(dir)) {
-    // An interrupted run is started again from scratch.
-    (void)std::system(absl::StrCat("rm -rf '", dir, "'").c_str());
     auto backend = EvaluatorBackend(evaluator);
     if (!backend.ok()) return backend.status();
     api::LocalRunOptions options;
@@ -90,8 +93,24 @@ absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::s
     options.out_dir = dir;
     options.threads = threads;
     options.cancel = &g_stop;
-    std::fprintf(stderr, "running %s ...\n", dir.c_str());
-    auto result = api::RunLocally(spec, options);
+    // An interrupted run of the same spec continues from its last generation (the files end as
+    // an uninterrupted run's); anything else in the directory is started again from scratch.
+    options.resume = FileExists(dir + "/spec.json") && FileExists(absl::StrCat(dir, "/", api::kCheckpointFile));
+    std::fprintf(stderr, "%s %s ...\n", options.resume ? "resuming" : "running", dir.c_str());
+    absl::StatusOr<api::LocalRunResult> result = absl::UnknownError("not run");
+    if (options.resume) {
+      result = api::RunLocally(spec, options);
+      if (!result.ok() && !g_stop.load() &&
+          (result.status().code() == absl::StatusCode::kInvalidArgument ||
+           result.status().code() == absl::StatusCode::kDataLoss)) {
+        std::fprintf(stderr, "  cannot resume (%s): running it again\n", std::string(result.status().message()).c_str());
+        options.resume = false;
+      }
+    }
+    if (!options.resume) {
+      (void)std::system(absl::StrCat("rm -rf '", dir, "'").c_str());
+      result = api::RunLocally(spec, options);
+    }
     if (!result.ok()) return result.status();
     if (g_stop.load()) return absl::CancelledError("interrupted: completed runs are kept, run again to continue");
     std::fprintf(stderr, "  best %.3f cm after %llu evaluations, %.1f s\n", result->summary.best_distance_cm(),

@@ -116,9 +116,13 @@ absl::StatusOr<std::vector<v1::PairTask>> Client::AskPairs(const std::string& id
   request.set_experiment_id(id);
   request.set_count(count);
   request.set_client_key(client_key);
-  auto response = Unary(&Async::AskPairs, request);
+  auto response = AskPairs(request);
   if (!response.ok()) return response.status();
   return std::vector<v1::PairTask>(response->tasks().begin(), response->tasks().end());
+}
+
+absl::StatusOr<v1::AskResponse> Client::AskPairs(const v1::AskRequest& request) {
+  return Unary(&Async::AskPairs, request);
 }
 
 absl::StatusOr<v1::TellResponse> Client::Tell(const std::string& id, const std::vector<v1::PairFitness>& results) {

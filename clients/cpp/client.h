@@ -29,6 +29,9 @@ class Client {
                                                 const std::string& client_key = "");
   absl::StatusOr<std::vector<v1::PairTask>> AskPairs(const std::string& id, int count,
                                                      const std::string& client_key = "");
+  // The whole reply, with the experiment's state: no task and a RUNNING state means the
+  // generation awaits others' results; a final state, that the experiment has ended.
+  absl::StatusOr<v1::AskResponse> AskPairs(const v1::AskRequest& request);
   absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);

@@ -19,4 +19,9 @@ endif()
 # coevo run with its evaluations on MPI worker ranks (mpirun from Debian's openmpi-bin).
 add_test(NAME cli.mpi_ranks_match_one_process
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:coevo>)
-set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES TIMEOUT 300)
+set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES TIMEOUT 480)
+
+# Elastic workers (coevo worker) against a live coevo serve, with a worker and the server killed.
+add_test(NAME cli.workers_complete_an_experiment
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worker_test.sh $<TARGET_FILE:coevo>)
+set_tests_properties(cli.workers_complete_an_experiment PROPERTIES TIMEOUT 300)

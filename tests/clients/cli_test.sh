@@ -108,12 +108,20 @@ resume_flags=(run --robot worm5 --generations 8 --population 8 --steps 30 --seed
 "$coevo" "${resume_flags[@]}" --out "$work/whole" >/dev/null
 "$coevo" "${resume_flags[@]}" --threads 1 --out "$work/cut" >/dev/null &
 pid=$!
-for _ in $(seq 100); do [ "$(wc -l <"$work/cut/history.csv" 2>/dev/null || echo 0)" -ge 5 ] && break; sleep 0.05; done
+for _ in $(seq 100); do [ "$(cat "$work/cut/history.csv" 2>/dev/null | wc -l)" -ge 5 ] && break; sleep 0.05; done
 kill -INT $pid; wait $pid
 "$coevo" run --resume "$work/cut" --quiet >/dev/null
 check "run --resume continues an interrupted run to the files of an uninterrupted one" \
   bash -c "cmp -s '$work/cut/history.csv' '$work/whole/history.csv' && cmp -s '$work/cut/best.json' '$work/whole/best.json' && \
            cmp -s '$work/cut/checkpoint.binpb' '$work/whole/checkpoint.binpb'"
+"$coevo" "${resume_flags[@]}" --threads 1 --out "$work/killed" >/dev/null &
+pid=$!
+for _ in $(seq 100); do [ "$(cat "$work/killed/history.csv" 2>/dev/null | wc -l)" -ge 5 ] && break; sleep 0.05; done
+kill -KILL $pid; wait $pid 2>/dev/null
+"$coevo" run --resume "$work/killed" --quiet >/dev/null
+check "run --resume after SIGKILL ends with the files of an uninterrupted run" \
+  bash -c "cmp -s '$work/killed/history.csv' '$work/whole/history.csv' && cmp -s '$work/killed/best.json' '$work/whole/best.json' && \
+           cmp -s '$work/killed/checkpoint.binpb' '$work/whole/checkpoint.binpb' && ! ls '$work/killed/'*.tmp 2>/dev/null"
 refuses "--resume with spec flags" "--resume: the run's spec and directory are DIR's" run --resume "$work/cut" --seed 9
 refuses "a run directory that already holds a run" "already holds a run" "${run_flags[@]}" --out "$work/run1"
 echo '{"configurationGa": {"mutationRate": 1.5}}' >"$work/bad_spec.json"
@@ -140,6 +148,17 @@ check "paper writes the table beside the paper's figures, and a plot" \
            [ \$(ls -d '$work/paper'/worm5-* | wc -l) -eq 4 ]"
 check "paper reuses completed runs" \
   bash -c "'$coevo' paper --seeds 2 --generations 2 --population 4 --steps 8 --robots worm5 --out '$work/paper' 2>&1 >/dev/null | grep -c reusing | grep -qx 4"
+paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")
+"$coevo" "${paper_flags[@]}" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 200); do [ "$(cat "$work"/paper-cut/worm5-*/history.csv 2>/dev/null | wc -l)" -ge 4 ] && break; sleep 0.05; done
+kill -INT $pid; wait $pid
+cut_run=$(ls -d "$work"/paper-cut/worm5-* | head -1)
+"$coevo" "${paper_flags[@]}" 2>"$work/paper-cut.err" >/dev/null
+"$coevo" run --spec "$cut_run/spec.json" --quiet --out "$work/paper-whole" >/dev/null
+check "paper resumes an interrupted run to the files of an uninterrupted one" \
+  bash -c "grep -q 'resuming $cut_run' '$work/paper-cut.err' && cmp -s '$cut_run/history.csv' '$work/paper-whole/history.csv' && \
+           cmp -s '$cut_run/best.json' '$work/paper-whole/best.json'"
 "$coevo" compare --algorithms ga,LN_COBYLA --evaluations 16 --population 4 --seeds 2 --steps 8 --target 0.5 \
   --out "$work/compare" >/dev/null 2>&1
 check "compare writes final distances, evaluations to the target and convergence curves" \

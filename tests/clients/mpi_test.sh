@@ -36,6 +36,33 @@ check "a worm5 co-evolution on 2 worker ranks is byte-identical to one process" 
 check "an NLopt run on quadruped16 on 2 worker ranks is byte-identical to one process" \
   run_both nlopt --robot quadruped16 --mode controllers --algorithm LN_COBYLA --generations 2 --population 4 --seed 5 --steps 40
 
+# A worker rank killed mid-run ends the job, naming the rank; --resume under mpirun then ends with
+# the files of an uninterrupted run.
+rank_pid() {  # rank_pid R: the pid of the coevo process that is rank R of the job
+  local p
+  for p in $(pgrep -x coevo); do
+    tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$1" && { echo "$p"; return 0; }
+  done
+  return 1
+}
+lost_rank() {
+  local flags=(run --robot worm5 --generations 8 --population 8 --steps 30 --seed 4 --quiet)
+  "$coevo" "${flags[@]}" --threads 1 --out "$work/whole" >/dev/null 2>&1 || return 1
+  "${mpirun[@]}" "$coevo" "${flags[@]}" --evaluator mpi --out "$work/lost" >"$work/lost.log" 2>&1 &
+  local job=$! pid=""
+  for _ in $(seq 200); do [ "$(cat "$work/lost/history.csv" 2>/dev/null | wc -l)" -ge 4 ] && break; sleep 0.05; done
+  pid=$(rank_pid 2) || { echo "  no rank 2 found"; kill $job; return 1; }
+  kill -KILL "$pid"
+  wait $job
+  local rc=$?
+  [ $rc -ne 0 ] || { echo "  mpirun exited 0 after a lost rank"; return 1; }
+  grep -q "rank 2" "$work/lost.log" || { echo "  the lost rank is not named:"; cat "$work/lost.log"; return 1; }
+  "${mpirun[@]}" "$coevo" run --resume "$work/lost" --evaluator mpi --quiet >"$work/resume.log" 2>&1 ||
+    { echo "  the resume failed:"; cat "$work/resume.log"; return 1; }
+  same_run "$work/lost" "$work/whole" && cmp -s "$work/lost/checkpoint.binpb" "$work/whole/checkpoint.binpb"
+}
+check "a lost worker rank ends the job naming it, and --resume under mpirun ends as an uninterrupted run" lost_rank
+
 # coevo serve under mpirun: its server-driven runs on the worker ranks, the same history as a
 # server without MPI.
 cat >"$work/spec.json" <<'SPEC'
