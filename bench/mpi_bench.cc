@@ -2,6 +2,7 @@
 //
 //   coevo_bench_mpi --threads 2 ROBOT...                      one process, its own threads
 //   mpirun -np 3 coevo_bench_mpi --mpi ROBOT...               rank 0 and two worker ranks
+//   ... --control-steps 1 --settle-s 0 --pairs 400             near-free pairs: rank 0's own cost
 //
 // Prints, per robot, the median wall time of a batch of pairs (the same pairs in both modes),
 // evaluations per second, and under MPI the CPU time rank 0 spends per pair (handing it out,
@@ -81,6 +82,7 @@ int main(int argc, char** argv) {
   if (mpi && mpi->rank() > 0) return mpi->RunWorker();
   bool use_mpi = false;
   int threads = 2, pairs_count = 16, repetitions = 3, control_steps = 0;
+  double settle_s = -1;
   std::vector<std::string> robots;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -90,6 +92,7 @@ int main(int argc, char** argv) {
     else if (a == "--pairs") pairs_count = next();
     else if (a == "--repetitions") repetitions = next();
     else if (a == "--control-steps") control_steps = next();  // 0: the default physics
+    else if (a == "--settle-s") settle_s = i + 1 < argc ? std::atof(argv[++i]) : 0;  // < 0: the default
     else robots.push_back(a);
   }
   if (robots.empty()) robots = {"worm5", "spider17"};
@@ -99,6 +102,7 @@ int main(int argc, char** argv) {
   }
   v1::SimulationParams given;
   if (control_steps > 0) given.set_control_steps(control_steps);
+  if (settle_s >= 0) given.set_settle_time_s(settle_s);
   const auto physics = sim::ResolveParams(given);
   std::printf("| robot | mode | pairs | control steps | wall per batch (median of %d) | evaluations/s | rank 0 CPU per pair |\n",
               repetitions);

@@ -7,6 +7,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "api/experiment_spec.h"
 #include "cli/viz_assets.h"
@@ -251,7 +252,49 @@ std::string HtmlEscape(const std::string& text) {
 
 std::string ViewerStyle() { return "<style>\n" + assets::ViewerCss() + "</style>\n"; }
 
-std::string ViewerMarkup(const v1::Trajectory& t, const std::string& title, bool autoplay) {
+namespace {
+
+// `text` as a JavaScript string literal (JSON's escapes, which JavaScript reads alike).
+std::string JsString(const std::string& text) {
+  std::string out = "\"";
+  out.reserve(text.size() + text.size() / 16 + 2);
+  for (unsigned char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          out += absl::StrFormat("\\u%04x", c);
+        } else {
+          out.push_back(static_cast<char>(c));
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string SharedThreeScript() {
+  return "// three.js (MIT License; its notice is kept in the source below), shared by coevo's pages in this directory.\n"
+         "globalThis.COEVO_THREE_SOURCE = " +
+         JsString(assets::ThreeJs()) + ";\n";
+}
+
+}  // namespace
+
+absl::Status WriteSharedThree(const std::string& page_path) {
+  const auto slash = page_path.find_last_of('/');
+  const std::string path =
+      (slash == std::string::npos ? std::string() : page_path.substr(0, slash + 1)) + kSharedThreeFile;
+  const std::string script = SharedThreeScript();
+  std::string existing;
+  if (io::ReadFile(path, &existing).ok() && existing == script) return absl::OkStatus();
+  return io::WriteFileAtomically(path, script);
+}
+
+std::string ViewerMarkup(const v1::Trajectory& t, const std::string& title, bool autoplay, ThreeJs three) {
   std::string out = absl::StrCat("<div class=\"coevo-viewer\"", autoplay ? "" : " data-paused", ">\n");
   out += "<div class=\"coevo-canvas\"></div>\n<div class=\"coevo-hud\">loading&hellip;</div>\n";
   out += "<div class=\"coevo-title\">" + HtmlEscape(title) + "</div>\n<div class=\"coevo-error\"></div>\n";
@@ -270,18 +313,22 @@ std::string ViewerMarkup(const v1::Trajectory& t, const std::string& title, bool
       "space to play or pause, arrow keys to step.</div>\n</div>\n";
   out += "<script type=\"application/json\" id=\"coevo-replay-data\">" + ScriptSafe(ReplayDataJson(t)) +
          "</script>\n";
-  out += "<script type=\"text/plain\" id=\"coevo-three\">" + assets::ThreeJs() + "</script>\n";
+  if (three == ThreeJs::kShared) {
+    out += absl::StrCat("<script src=\"", kSharedThreeFile, "\"></script>\n");
+  } else {
+    out += "<script type=\"text/plain\" id=\"coevo-three\">" + assets::ThreeJs() + "</script>\n";
+  }
   out += "<script type=\"module\">\n" + assets::ViewerJs() + "</script>\n";
   return out;
 }
 
-std::string ReplayPage(const v1::Trajectory& t, const std::string& title) {
+std::string ReplayPage(const v1::Trajectory& t, const std::string& title, ThreeJs three) {
   std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   out += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
   out += "<title>" + HtmlEscape(title) + "</title>\n" + ViewerStyle();
   out += "<style>body{margin:0;background:#f4f5f7}.coevo-viewer{border:0;border-radius:0}"
          ".coevo-canvas{height:calc(100vh - 72px)}</style>\n</head>\n<body>\n";
-  out += ViewerMarkup(t, title, true);
+  out += ViewerMarkup(t, title, true, three);
   out += "</body>\n</html>\n";
   return out;
 }

@@ -44,11 +44,22 @@ absl::StatusOr<int> FrameForStep(const v1::Trajectory& trajectory, const std::st
 
 std::string HtmlEscape(const std::string& text);
 
+// Where a page finds three.js: inlined (670 KB, the page opens alone from disk), or in
+// kSharedThreeFile beside it, one copy for every page of the directory. The shared file is a
+// classic script (a module import from file:// is refused by browsers) that hands the viewer the
+// module's source.
+enum class ThreeJs { kInline, kShared };
+inline constexpr char kSharedThreeFile[] = "coevo-three.js";
+// Writes kSharedThreeFile into the directory of `page_path`, unless it is there already with the
+// same bytes (atomically: a page never sees half of it).
+absl::Status WriteSharedThree(const std::string& page_path);
+
 // The viewer's <style> element (for a page's head) and its markup and scripts (for the body).
 std::string ViewerStyle();
-std::string ViewerMarkup(const v1::Trajectory& trajectory, const std::string& title, bool autoplay);
+std::string ViewerMarkup(const v1::Trajectory& trajectory, const std::string& title, bool autoplay,
+                         ThreeJs three = ThreeJs::kInline);
 
 // A whole page that shows only the replay.
-std::string ReplayPage(const v1::Trajectory& trajectory, const std::string& title);
+std::string ReplayPage(const v1::Trajectory& trajectory, const std::string& title, ThreeJs three = ThreeJs::kInline);
 
 }  // namespace coevo::cli

@@ -92,14 +92,25 @@ absl::StatusOr<Loaded> Load(const Source& source) {
 struct ReplayFlags {
   Source source;
   std::string out;
+  bool shared_three = false;
 };
+
+constexpr char kSharedThreeHelp[] =
+    "Take three.js from coevo-three.js beside the page (written once per directory) instead of inlining it: "
+    "pages written into one directory share one copy";
+
+ThreeJs ThreeFor(bool shared) { return shared ? ThreeJs::kShared : ThreeJs::kInline; }
 
 int RunReplayCommand(const ReplayFlags& flags) {
   if (auto s = ViewerAvailable(); !s.ok()) return ReportError(s);
   auto loaded = Load(flags.source);
   if (!loaded.ok()) return ReportError(loaded.status());
   const std::string out = flags.out.empty() ? loaded->default_stem + ".html" : flags.out;
-  if (auto s = io::WriteFileAtomically(out, ReplayPage(loaded->trajectory, loaded->title)); !s.ok()) {
+  if (flags.shared_three) {
+    if (auto s = WriteSharedThree(out); !s.ok()) return ReportError(s);
+  }
+  if (auto s = io::WriteFileAtomically(out, ReplayPage(loaded->trajectory, loaded->title, ThreeFor(flags.shared_three)));
+      !s.ok()) {
     return ReportError(s);
   }
   std::printf("%s\n", out.c_str());
@@ -398,6 +409,7 @@ struct ReportFlags {
   std::string run_dir;
   std::string out;
   bool pictures = false;
+  bool shared_three = false;
 };
 
 int RunReport(const ReportFlags& flags) {
@@ -449,7 +461,7 @@ int RunReport(const ReportFlags& flags) {
                                       run->best.pair().controller().weights_size(), " weights"));
   if (eval.failed()) h += Row("failed", HtmlEscape(eval.failure_reason()));
   h += "</table>\n";
-  h += ViewerMarkup(run->trajectory, title + ": best pair", false);
+  h += ViewerMarkup(run->trajectory, title + ": best pair", false, ThreeFor(flags.shared_three));
 
   h += "<h2>Motion sequence</h2>\n<div class=\"cols\">\n<div><h3>Actions</h3>\n<ol start=\"0\" id=\"actions\">\n";
   const auto& actions = run->best.pair().motions().actions();
@@ -495,6 +507,9 @@ int RunReport(const ReportFlags& flags) {
   h += "</body>\n</html>\n";
 
   const std::string out = flags.out.empty() ? flags.run_dir + "/report.html" : flags.out;
+  if (flags.shared_three) {
+    if (auto s = WriteSharedThree(out); !s.ok()) return ReportError(s);
+  }
   if (auto s = io::WriteFileAtomically(out, h); !s.ok()) return ReportError(s);
   std::printf("%s\n", out.c_str());
   return kExitOk;
@@ -507,6 +522,7 @@ void RegisterReplay(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand("replay", "Write a self-contained HTML page that replays a robot in 3D");
   AddSourceOptions(cmd, &flags->source);
   cmd->add_option("--out", flags->out, "HTML page to write (default: the trajectory file's or RUN_DIR/replay.html)");
+  cmd->add_flag("--shared-three", flags->shared_three, kSharedThreeHelp);
   cmd->callback([flags, exit_code] { *exit_code = RunReplayCommand(*flags); });
 }
 
@@ -517,6 +533,7 @@ void RegisterReport(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "HTML page to write (default RUN_DIR/report.html)");
   cmd->add_flag("--pictures", flags->pictures,
                 "Add still pictures before and after the motion sequence (headless Chromium)");
+  cmd->add_flag("--shared-three", flags->shared_three, kSharedThreeHelp);
   cmd->callback([flags, exit_code] { *exit_code = RunReport(*flags); });
 }
 

@@ -26,7 +26,10 @@ try {
 
 async function main() {
   const data = JSON.parse(document.getElementById('coevo-replay-data').textContent);
-  const source = document.getElementById('coevo-three').textContent;
+  // three.js inlined in the page, or from coevo-three.js beside it (pages that share one copy).
+  const inlined = document.getElementById('coevo-three');
+  const source = inlined ? inlined.textContent : globalThis.COEVO_THREE_SOURCE;
+  if (!source) throw new Error('three.js is missing: this page expects coevo-three.js beside it');
   const url = URL.createObjectURL(new Blob([source], { type: 'text/javascript' }));
   const THREE = await import(url);
   URL.revokeObjectURL(url);

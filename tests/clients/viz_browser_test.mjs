@@ -1,11 +1,12 @@
 // Opens a replay page and a report page from disk in headless Chromium (Debian's, driven by
 // playwright-core from clients/viz) and checks what a person would see: no console error, a
 // canvas that is not blank, a slider that moves the robot, play that advances it, and curves.
-// Usage: node viz_browser_test.mjs VIZ_DIR REPLAY_HTML REPORT_HTML
+// Usage: node viz_browser_test.mjs VIZ_DIR REPLAY_HTML REPORT_HTML SHARED_REPLAY_HTML (one that takes
+// three.js from coevo-three.js beside it)
 import { createRequire } from 'node:module';
 import path from 'node:path';
 
-const [vizDir, replayHtml, reportHtml] = process.argv.slice(2);
+const [vizDir, replayHtml, reportHtml, sharedHtml] = process.argv.slice(2);
 const require = createRequire(path.join(path.resolve(vizDir), 'package.json'));
 const { chromium } = require('playwright-core');
 
@@ -131,6 +132,16 @@ try {
     const stats = await canvasStats(page);
     check('report: replay canvas not blank', stats.variance > 50, JSON.stringify(stats));
     check('report: no console error', errors.length === 0, errors.join(' | '));
+  }
+  // --- A page that shares three.js with the others of its directory -----------------------
+  {
+    const { page, errors } = await open(browser, sharedHtml);
+    const state = await page.evaluate(() => ({ ready: window.coevoViewer.ready, error: window.coevoViewer.error }));
+    check('shared three.js: viewer ready', state.ready && !state.error, state.error || '');
+    await page.evaluate(() => window.coevoViewer.pause());
+    const stats = await canvasStats(page);
+    check('shared three.js: canvas not blank', stats.variance > 50, JSON.stringify(stats));
+    check('shared three.js: no console error', errors.length === 0, errors.join(' | '));
   }
 } finally {
   await browser.close();

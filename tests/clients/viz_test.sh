@@ -61,6 +61,14 @@ for f in ['$work/start.png', '$work/end.png']:
     assert struct.unpack('>II', b[16:24]) == (640, 480), f
     assert len(b) > 15000, (f, len(b))  # a blank picture compresses to a few kB
 \""
+mkdir -p "$work/shared"
+check "pages written with --shared-three share one coevo-three.js and stay small" \
+  bash -c "'$coevo' replay --trajectory '$work/t.jsonl' --index 0 --shared-three --out '$work/shared/a.html' >/dev/null &&
+           '$coevo' replay --trajectory '$work/t.jsonl' --index 1 --shared-three --out '$work/shared/b.html' >/dev/null &&
+           '$coevo' report '$work/run' --shared-three --out '$work/shared/report.html' >/dev/null &&
+           [ \$(ls '$work/shared' | wc -l) -eq 4 ] && grep -q 'Three.js Authors' '$work/shared/coevo-three.js' &&
+           [ \$(stat -c %s '$work/shared/a.html') -lt 200000 ] && [ \$(stat -c %s '$work/shared/report.html') -lt 200000 ] &&
+           ! grep -q 'Three.js Authors' '$work/shared/a.html'"
 
 # Bad input: one message naming the file or value, exit 2, nothing written.
 refuses "a missing trajectory file" "$work/none.jsonl" "$work/x.html" replay --trajectory "$work/none.jsonl" --out "$work/x.html"
@@ -79,5 +87,5 @@ refuses "both a trajectory and a run" "give one" "$work/x.html" replay --traject
 
 echo "$passes passed, $failures failed (command line)"
 echo "--- in the browser"
-node "$here/viz_browser_test.mjs" "$viz" "$work/replay.html" "$work/run/report.html" || failures=$((failures + 1))
+node "$here/viz_browser_test.mjs" "$viz" "$work/replay.html" "$work/run/report.html" "$work/shared/b.html" || failures=$((failures + 1))
 [ $failures -eq 0 ]
