@@ -28,6 +28,7 @@ add_subdirectory(engine)
 add_subdirectory(optimizers)
 add_subdirectory(api)
 add_subdirectory(clients)
+include(CoevoInstall)
 
 if(COEVO_BUILD_BENCH)
   find_package(benchmark REQUIRED CONFIG)

@@ -1,12 +1,12 @@
 # Experiments: specs, local runs and their run directories.
 add_library(coevo_experiment experiment_spec.cc local_run.cc physics_check.cc statistics.cc)
-target_include_directories(coevo_experiment PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(coevo_experiment PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_experiment PUBLIC coevo_optimizers coevo_model coevo_proto
                                        PRIVATE coevo_eval coevo_sim coevo_io absl::strings)
 
 # The store interface alone (store.h): what the registry sees of storage, no SQLite, no gRPC.
 add_library(coevo_store INTERFACE)
-target_include_directories(coevo_store INTERFACE ${PROJECT_SOURCE_DIR})
+target_include_directories(coevo_store INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_store INTERFACE coevo_proto absl::status absl::statusor)
 
 # Its SQLite implementation, the embedded default.
@@ -16,6 +16,6 @@ target_link_libraries(coevo_sqlite_store PUBLIC coevo_store PRIVATE SQLite::SQLi
 
 # The gRPC service: the registry of experiments, the server (over the SQLite store).
 add_library(coevo_api commit_log.cc executor.cc evaluation_service.cc lease_pool.cc registry.cc service.cc server.cc)
-target_include_directories(coevo_api PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(coevo_api PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto coevo_sqlite_store gRPC::grpc++
                                 PRIVATE coevo_sim absl::strings Threads::Threads)

@@ -13,7 +13,7 @@ add_library(coevo_optimizers
   nlopt_optimizer.cc
   controller_optimizers.cc
   coevolution.cc)
-target_include_directories(coevo_optimizers PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(coevo_optimizers PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_optimizers
   PUBLIC coevo_evaluator coevo_model coevo_proto absl::status absl::statusor absl::span
   PRIVATE NLopt::nlopt Threads::Threads absl::strings)

@@ -23,7 +23,7 @@ add_custom_command(
   COMMENT "Generating C++ from coevo protos"
   VERBATIM)
 add_library(coevo_proto ${_srcs})
-target_include_directories(coevo_proto SYSTEM PUBLIC ${COEVO_PROTO_GEN})
+target_include_directories(coevo_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${COEVO_PROTO_GEN}>)
 target_link_libraries(coevo_proto PUBLIC protobuf::libprotobuf)
 # Generated code is not ours to lint.
 target_compile_options(coevo_proto PRIVATE -w)
@@ -73,5 +73,5 @@ endif()
 
 # Message files (JSON and text format) and atomic writes, shared by every layer.
 add_library(coevo_io io/message_file.cc)
-target_include_directories(coevo_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(coevo_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_link_libraries(coevo_io PUBLIC coevo_proto absl::status absl::strings)

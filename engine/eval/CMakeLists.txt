@@ -1,6 +1,6 @@
 # The Evaluator interface alone: what the optimizers may see of the engine.
 add_library(coevo_evaluator INTERFACE)
-target_include_directories(coevo_evaluator INTERFACE ${PROJECT_SOURCE_DIR}/engine)
+target_include_directories(coevo_evaluator INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/engine>)
 target_link_libraries(coevo_evaluator INTERFACE coevo_proto coevo_model absl::statusor)
 
 # Its Bullet implementation, oneTBB-parallel.

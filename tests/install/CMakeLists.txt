@@ -1,0 +1,5 @@
+# The installed package as a user's project sees it (cmake --install, then find_package).
+add_test(NAME install.consumer_project_builds_and_runs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CXX_COMPILER})
+set_tests_properties(install.consumer_project_builds_and_runs PROPERTIES TIMEOUT 400)
