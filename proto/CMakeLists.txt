@@ -47,30 +47,6 @@ add_library(coevo_service_proto ${COEVO_PROTO_GEN}/coevo/v1/service.pb.cc
 target_link_libraries(coevo_service_proto PUBLIC coevo_proto gRPC::grpc++)
 target_compile_options(coevo_service_proto PRIVATE -w)
 
-# Python modules of every proto and the service stubs, for clients/python.
-set(COEVO_PYTHON_GEN ${PROJECT_BINARY_DIR}/python)
-set(_py_out)
-foreach(_proto ${COEVO_PROTO_FILES} ${COEVO_SERVICE_PROTO})
-  file(RELATIVE_PATH _rel ${CMAKE_CURRENT_SOURCE_DIR} ${_proto})
-  string(REGEX REPLACE "\\.proto$" "" _base ${_rel})
-  list(APPEND _py_out ${COEVO_PYTHON_GEN}/${_base}_pb2.py)
-endforeach()
-list(APPEND _py_out ${COEVO_PYTHON_GEN}/coevo/v1/service_pb2_grpc.py)
-find_program(COEVO_GRPC_PYTHON_PLUGIN grpc_python_plugin)
-if(COEVO_GRPC_PYTHON_PLUGIN)
-  add_custom_command(
-    OUTPUT ${_py_out}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${COEVO_PYTHON_GEN}
-    COMMAND protobuf::protoc --python_out=${COEVO_PYTHON_GEN} --grpc_python_out=${COEVO_PYTHON_GEN}
-            --plugin=protoc-gen-grpc_python=${COEVO_GRPC_PYTHON_PLUGIN}
-            -I ${CMAKE_CURRENT_SOURCE_DIR} ${COEVO_PROTO_FILES} ${COEVO_SERVICE_PROTO}
-    COMMAND ${CMAKE_COMMAND} -E touch ${COEVO_PYTHON_GEN}/coevo/__init__.py ${COEVO_PYTHON_GEN}/coevo/v1/__init__.py
-    DEPENDS ${COEVO_PROTO_FILES} ${COEVO_SERVICE_PROTO} protobuf::protoc
-    COMMENT "Generating Python modules and gRPC stubs of the coevo protos"
-    VERBATIM)
-  add_custom_target(coevo_python_stubs ALL DEPENDS ${_py_out})
-endif()
-
 # Message files (JSON and text format) and atomic writes, shared by every layer.
 add_library(coevo_io io/message_file.cc)
 target_include_directories(coevo_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

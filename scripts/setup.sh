@@ -11,7 +11,8 @@ packages=(
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev libopenmpi-dev openmpi-bin
   python3 gnuplot-nox
-  python3-grpcio python3-protobuf python3-pytest python3-optuna
+  python3-grpcio python3-protobuf python3-numpy python3-pytest python3-optuna
+  python3-venv python3-pip python3-setuptools python3-wheel
   chromium nodejs ca-certificates
 )
 missing=()

@@ -10,8 +10,8 @@ trials (or --population, then several generations); per trial ask one candidate,
 fitness computed from its weights at once. No simulation on either side: this is the service
 round trip with durability.
 
-    ninja -C build coevo coevo_python_stubs
-    /usr/bin/python3 bench/python/optuna_vs_coevo.py --trials 200
+    ninja -C build coevo                                # and coevo_client installed (clients/python/README.md)
+    venv/bin/python bench/python/optuna_vs_coevo.py --trials 200
 
 Prints median and p99 per trial for both, and the ratio. --server uses a running server instead
 of starting one (its store, wherever it is, is then what is measured).
@@ -29,12 +29,11 @@ import threading
 import time
 from pathlib import Path
 
+import optuna
+
+import coevo_client
+
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "clients" / "python"))
-
-import optuna  # noqa: E402
-
-import coevo_client  # noqa: E402
 
 
 def percentile(values, q):

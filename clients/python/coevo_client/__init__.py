@@ -5,13 +5,10 @@
         exp = c.create_experiment({"robot": "worm5", "generations": 3})
         exp.run(on_progress=print)
 
-The generated protobuf modules (package coevo.v1) are imported from the directory named by the
-environment variable COEVO_PYTHON_STUBS, default <repo>/build/python (the build's
-`coevo_python_stubs` target writes them there).
+The protobuf modules of the protos (package coevo.v1) are generated into the subpackage
+coevo_client.v1 when the package is built: `pip install ./clients/python` (see its README).
 """
 from . import pb
-from ._stubs import ENV_VAR as STUBS_ENV_VAR
-from ._stubs import stubs_dir
 from .client import Client, Experiment, Tasks, population_of, to_message
 from .errors import (CoevoError, DeadlineExceeded, FailedPrecondition, InvalidArgument, NotFound,
                      ResourceExhausted, Unavailable)
@@ -27,7 +24,7 @@ CONFIGURATION = pb.POPULATION_CONFIGURATION
 CONTROLLERS = pb.POPULATION_CONTROLLERS
 
 __all__ = [
-    "Client", "Experiment", "Tasks", "pb", "to_message", "population_of", "stubs_dir", "STUBS_ENV_VAR",
+    "Client", "Experiment", "Tasks", "pb", "to_message", "population_of",
     "CoevoError", "InvalidArgument", "NotFound", "FailedPrecondition", "ResourceExhausted", "Unavailable",
     "DeadlineExceeded",
     "CREATED", "RUNNING", "PAUSED", "COMPLETED", "FAILED", "CANCELLED", "CONFIGURATION", "CONTROLLERS",

@@ -4,7 +4,8 @@ them on the server -> tell their distances, until the experiment is COMPLETED; p
 generation's rows as they complete.
 
     coevo serve --listen 127.0.0.1:50051 &
-    /usr/bin/python3 clients/python/examples/coevolve.py --server 127.0.0.1:50051
+    pip install --no-index --no-build-isolation ./clients/python   # once (clients/python/README.md)
+    python3 clients/python/examples/coevolve.py --server 127.0.0.1:50051
 
 The defaults are a small budget (6 + 6 individuals, 3 generations, 20 control steps) that ends in
 a few seconds. Where the evaluations run is up to the client: here the server's Evaluate, but any
@@ -14,11 +15,8 @@ import argparse
 import os
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # clients/python, for coevo_client
-
-import coevo_client  # noqa: E402
+import coevo_client
 
 
 def print_rows(rows):

@@ -4,17 +4,15 @@ optimizes the 32 controller weights of worm5 (hidden size 5: 6 * 5 + 2 weights) 
 sequence, each trial one Evaluate call on the server; no experiment is created.
 
     coevo serve --listen 127.0.0.1:50051 &
-    /usr/bin/python3 clients/python/examples/optuna_controller.py --server 127.0.0.1:50051
+    pip install --no-index --no-build-isolation ./clients/python   # once (clients/python/README.md)
+    python3 clients/python/examples/optuna_controller.py --server 127.0.0.1:50051
 """
 import argparse
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # clients/python, for coevo_client
+import optuna
 
-import optuna  # noqa: E402
-
-import coevo_client  # noqa: E402
+import coevo_client
 
 
 def main():

@@ -1,10 +1,12 @@
-"""The Python client (clients/python/coevo_client) against a live `coevo serve` on port 0.
+"""The Python client, installed as a package, against a live `coevo serve` on port 0.
 
-Environment: COEVO_BIN, the coevo binary (default <repo>/build/clients/cli/coevo);
-COEVO_PYTHON_STUBS, the generated modules (default <repo>/build/python). ctest sets both
-(tests/clients/CMakeLists.txt, test python.client). Run by hand:
+These tests import the installed coevo_client, never the source tree's: installed_test.sh installs
+it into a fresh virtual environment and runs them from a temporary directory (ctest's
+python.client). Environment: COEVO_BIN, the coevo binary (default <repo>/build/clients/cli/coevo).
+By hand, with the package installed in the interpreter that runs pytest:
 
-    /usr/bin/python3 -m pytest -q tests/clients/python
+    tests/clients/python/installed_test.sh build/clients/cli/coevo .     # what ctest runs
+    venv/bin/python -m pytest -q tests/clients/python                   # an environment of your own
 """
 import csv
 import json
@@ -12,6 +14,7 @@ import math
 import os
 import queue
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -22,11 +25,10 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[3]
-sys.path.insert(0, str(REPO / "clients" / "python"))
+import coevo_client
+from coevo_client import pb
 
-import coevo_client  # noqa: E402
-from coevo_client import pb  # noqa: E402
+REPO = Path(__file__).resolve().parents[3]
 
 COEVO_BIN = Path(os.environ.get("COEVO_BIN", REPO / "build" / "clients" / "cli" / "coevo"))
 LEASE_S = 0.5
@@ -404,21 +406,35 @@ def test_no_server_is_unavailable():
             c.wait_ready(0.3)
 
 
-def _example(name, server, *args):
-    env = dict(os.environ)
-    env.setdefault("COEVO_PYTHON_STUBS", str(coevo_client.stubs_dir()))
-    return subprocess.run([sys.executable, str(EXAMPLES / name), "--server", server.target, *args],
-                          capture_output=True, text=True, timeout=120, env=env)
+def test_imported_from_the_installed_package():
+    """The package under test is an installed one, with its generated modules inside it."""
+    package = Path(coevo_client.__file__).resolve().parent
+    assert not package.is_relative_to(REPO / "clients"), f"coevo_client imported from the source tree: {package}"
+    assert package.parent.name in ("site-packages", "dist-packages"), package
+    from coevo_client.v1 import experiment_pb2, service_pb2, service_pb2_grpc
+    for module in (experiment_pb2, service_pb2, service_pb2_grpc):
+        assert Path(module.__file__).resolve().parent == package / "v1", module.__file__
+    assert pb.ExperimentSpec is experiment_pb2.ExperimentSpec
+    assert "coevo" not in sys.modules and "coevo.v1" not in sys.modules  # no top-level package of stubs
 
 
-def test_example_coevolve(server):
-    done = _example("coevolve.py", server, "--generations", "2", "--population", "4", "--batch", "3")
+def _example(name, server, tmp_path, *args):
+    """Runs a copy of the example from outside the repository, with this interpreter: it imports
+    the installed package."""
+    script = tmp_path / name
+    shutil.copy(EXAMPLES / name, script)
+    return subprocess.run([sys.executable, str(script), "--server", server.target, *args],
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
+
+
+def test_example_coevolve(server, tmp_path):
+    done = _example("coevolve.py", server, tmp_path, "--generations", "2", "--population", "4", "--batch", "3")
     assert done.returncode == 0, done.stdout + done.stderr
     assert len(re.findall(r"^generation \d+ (configuration|controllers):", done.stdout, re.M)) == 4
     assert re.search(r"COMPLETED: 16 evaluations, best [0-9.]+ cm", done.stdout), done.stdout
 
 
-def test_example_optuna(server):
-    done = _example("optuna_controller.py", server, "--trials", "6")
+def test_example_optuna(server, tmp_path):
+    done = _example("optuna_controller.py", server, tmp_path, "--trials", "6")
     assert done.returncode == 0, done.stdout + done.stderr
     assert re.search(r"^6 trials of 32 weights on worm5 .*best -?[0-9.]+ cm", done.stdout, re.M), done.stdout
