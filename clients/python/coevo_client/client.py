@@ -1,16 +1,23 @@
 """The Python client of the coevo ask/tell service (proto/coevo/v1/service.proto).
 
-One method per RPC, as the C++ client (clients/cpp/client.h) has; errors raised as the
-CoevoError subclass of their status code, with the server's message unchanged.
+Every RPC goes through one generic call, Client._unary (Client._stream for Run and Watch): it
+looks the method up in a table built from the service's descriptor, builds the request from
+keyword fields, sets the deadline and raises a failure as the CoevoError subclass of its status
+code, with the server's message unchanged. The public methods only name the RPC and its fields.
 """
+from __future__ import annotations
+
+import math
 import re
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import grpc
 from google.protobuf import json_format
 from google.protobuf.message import Message
 
 from . import errors
-from ._stubs import experiment_pb2, optimizer_pb2, robot_pb2, service_pb2, service_pb2_grpc, sim_pb2
+from ._stubs import experiment_pb2, optimizer_pb2, robot_pb2, service_pb2, sim_pb2
 
 _TERMINAL = (experiment_pb2.COMPLETED, experiment_pb2.FAILED, experiment_pb2.CANCELLED)
 
@@ -22,8 +29,48 @@ _POPULATIONS = {
     "controllers": optimizer_pb2.POPULATION_CONTROLLERS,
 }
 
+# What the public methods accept.
+SpecLike = Union[experiment_pb2.ExperimentSpec, Dict[str, Any]]
+PairLike = Union[sim_pb2.EvaluationPair, service_pb2.PairTask, Dict[str, Any]]
+ResultLike = Union[service_pb2.PairFitness, Dict[str, Any], Tuple[Any, ...], List[Any]]
+PopulationLike = Union[int, str]
 
-def _parse_error_field(error, prefix):
+
+# -- the RPCs --------------------------------------------------------------------------------------
+
+SERVICE = service_pb2.DESCRIPTOR.services_by_name["CoevoService"]
+
+
+@dataclass(frozen=True)
+class Rpc:
+    """One method of the service: its path on the wire and its message types."""
+
+    name: str  # "Tell"
+    path: str  # "/coevo.v1.CoevoService/Tell"
+    request_type: Any  # a message class, or bytes (sent as is)
+    response_type: Any
+    streaming: bool  # server streaming (Run, Watch)
+
+
+def _message_class(descriptor) -> Any:
+    module = {m.DESCRIPTOR.name: m for m in (robot_pb2, sim_pb2, optimizer_pb2, experiment_pb2, service_pb2)}
+    return getattr(module[descriptor.file.name], descriptor.name)
+
+
+RPCS: Dict[str, Rpc] = {
+    m.name: Rpc(m.name, f"/{SERVICE.full_name}/{m.name}", _message_class(m.input_type),
+                _message_class(m.output_type), m.server_streaming)
+    for m in SERVICE.methods
+}
+# grpc.health.v1.Health/Check, its two tiny messages encoded by hand (Debian's python3-grpcio
+# ships no grpc_health module).
+HEALTH_CHECK = Rpc("Check", "/grpc.health.v1.Health/Check", bytes, bytes, False)
+
+
+# -- values to messages ----------------------------------------------------------------------------
+
+
+def _parse_error_field(error: Exception, prefix: str) -> str:
     """The field a json_format.ParseError is about, as the server would name it."""
     text = str(error)
     m = re.search(r'no field named "([^"]+)" at "([^"]+)"', text)
@@ -36,7 +83,7 @@ def _parse_error_field(error, prefix):
     return prefix or "message"
 
 
-def to_message(value, cls, name=""):
+def to_message(value: Any, cls: Any, name: str = "") -> Any:
     """`value` as a message of type `cls`: the message itself, or a dict in proto JSON form
     parsed with json_format.ParseDict (field names as in the .proto or in lowerCamelCase, enums
     by name). A dict that does not parse raises InvalidArgument naming the field, prefixed
@@ -53,7 +100,7 @@ def to_message(value, cls, name=""):
     raise TypeError(f"expected a {cls.DESCRIPTOR.full_name} or a dict, got {type(value).__name__}")
 
 
-def population_of(value):
+def population_of(value: PopulationLike) -> int:
     """A Population number from the enum value, its name ("POPULATION_CONTROLLERS") or a short
     name ("controllers", "configuration")."""
     if isinstance(value, int):
@@ -70,13 +117,13 @@ def population_of(value):
                                  "(use 'controllers', 'configuration' or a Population value)")
 
 
-def _pair_of(value):
+def _pair_of(value: PairLike) -> sim_pb2.EvaluationPair:
     if isinstance(value, service_pb2.PairTask):
         return value.pair
     return to_message(value, sim_pb2.EvaluationPair)
 
 
-def _fitness_of(item):
+def _fitness_of(item: ResultLike) -> service_pb2.PairFitness:
     if isinstance(item, service_pb2.PairFitness):
         return item
     if isinstance(item, dict):
@@ -94,7 +141,7 @@ def _fitness_of(item):
                     f"got {item!r}")
 
 
-def _varint(n):
+def _varint(n: int) -> bytes:
     out = bytearray()
     while True:
         byte = n & 0x7F
@@ -104,49 +151,56 @@ def _varint(n):
             return bytes(out)
 
 
-class Tasks(list):
+class Tasks(List[service_pb2.PairTask]):
     """The PairTasks of an Ask, a list; `state` is the experiment's state the server reported
     with it (an empty list with a RUNNING state: the rest of the generation is held by others,
     ask again later)."""
 
-    def __init__(self, tasks, state):
+    def __init__(self, tasks: Iterable[service_pb2.PairTask], state: int):
         super().__init__(tasks)
         self.state = state
 
     @property
-    def done(self):
+    def done(self) -> bool:
         return self.state in _TERMINAL
+
+
+# -- the client ------------------------------------------------------------------------------------
 
 
 class Client:
     """A connection to a coevo server.
 
-    `target` as gRPC takes it ("127.0.0.1:50051", "dns:///host:port"); `timeout_s` is the
-    deadline of every unary call (streams have none). Use it as a context manager, or call
-    close()."""
+    `target` as gRPC takes it ("127.0.0.1:50051", "dns:///host:port"). Deadlines: every unary
+    call has `timeout_s` seconds unless the call passes its own `timeout_s`; Run and Watch have
+    `stream_timeout_s` (none by default: a run lasts as long as it lasts). A call's
+    `timeout_s=math.inf` (or a client's None) means no deadline. Use it as a context manager, or
+    call close()."""
 
-    def __init__(self, target, timeout_s=30, channel=None, options=None):
+    def __init__(self, target: str, timeout_s: Optional[float] = 30, channel: Optional[grpc.Channel] = None,
+                 options: Optional[Sequence[Tuple[str, Any]]] = None, stream_timeout_s: Optional[float] = None):
         self.target = target
         self.timeout_s = timeout_s
+        self.stream_timeout_s = stream_timeout_s
         channel_options = [
             ("grpc.max_receive_message_length", 64 << 20),
             ("grpc.max_send_message_length", 64 << 20),
         ] + list(options or [])
         self._channel = channel if channel is not None else grpc.insecure_channel(target, options=channel_options)
-        self._stub = service_pb2_grpc.CoevoServiceStub(self._channel)
+        self._callables: Dict[str, Any] = {}
 
     # -- plumbing ----------------------------------------------------------------------------
 
-    def close(self):
+    def close(self) -> None:
         self._channel.close()
 
-    def __enter__(self):
+    def __enter__(self) -> "Client":
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: Any) -> None:
         self.close()
 
-    def wait_ready(self, timeout_s=10):
+    def wait_ready(self, timeout_s: float = 10) -> "Client":
         """Blocks until the channel is connected; raises Unavailable after `timeout_s`."""
         try:
             grpc.channel_ready_future(self._channel).result(timeout=timeout_s)
@@ -156,30 +210,63 @@ class Client:
 
     _HEALTH_STATUS = {0: "UNKNOWN", 1: "SERVING", 2: "NOT_SERVING", 3: "SERVICE_UNKNOWN"}
 
-    def health(self, service=""):
+    def health(self, service: str = "", timeout_s: Optional[float] = None) -> str:
         """The server's answer to grpc.health.v1.Health/Check for `service` ("" is the server,
-        "coevo.v1.CoevoService" the API): "SERVING", "NOT_SERVING", ... (The two tiny messages
-        are encoded by hand: Debian's python3-grpcio ships no grpc_health module.)"""
+        "coevo.v1.CoevoService" the API): "SERVING", "NOT_SERVING", ..."""
         name = service.encode()
         request = (b"\x0a" + _varint(len(name)) + name) if name else b""
-        reply = self._call(self._channel.unary_unary("/grpc.health.v1.Health/Check"), request)
+        reply = self._unary(HEALTH_CHECK, request, timeout_s=timeout_s)
         status = 0
         if len(reply) >= 2 and reply[0] == 0x08:
             status = reply[1]
         return self._HEALTH_STATUS.get(status, str(status))
 
-    def _call(self, rpc, request, timeout_s=None):
-        """Every unary call goes through here: `rpc` is a CoevoService method's name ("Tell") or
-        a multi-callable of the channel; the deadline is `timeout_s`, else the client's; a
-        grpc.RpcError is raised as its CoevoError (errors.from_rpc_error)."""
-        method = getattr(self._stub, rpc) if isinstance(rpc, str) else rpc
+    def _callable(self, rpc: Rpc) -> Any:
+        """The channel's multi-callable for `rpc`, made once."""
+        found = self._callables.get(rpc.path)
+        if found is None:
+            make = self._channel.unary_stream if rpc.streaming else self._channel.unary_unary
+            if rpc.request_type is bytes:
+                found = make(rpc.path)
+            else:
+                found = make(rpc.path, request_serializer=rpc.request_type.SerializeToString,
+                             response_deserializer=rpc.response_type.FromString)
+            self._callables[rpc.path] = found
+        return found
+
+    def _deadline(self, timeout_s: Optional[float], default: Optional[float]) -> Optional[float]:
+        value = default if timeout_s is None else timeout_s
+        return None if value is None or math.isinf(value) else value
+
+    def _request(self, rpc: Rpc, request: Any, fields: Dict[str, Any]) -> Any:
+        if request is None:
+            return rpc.request_type(**fields)
+        if fields:
+            raise TypeError(f"{rpc.name}: a request or its fields, not both")
+        return request
+
+    def _unary(self, rpc: Union[str, Rpc], request: Any = None, *, timeout_s: Optional[float] = None,
+               **fields: Any) -> Any:
+        """The one unary call: `rpc` is a CoevoService method's name ("Tell") or an Rpc; the
+        request is `request`, or one built from `fields` (TellRequest(experiment_id=..., ...));
+        the deadline is `timeout_s`, else the client's. Returns the response message; a failure
+        raises its CoevoError (errors.from_rpc_error)."""
+        rpc = RPCS[rpc] if isinstance(rpc, str) else rpc
+        if rpc.streaming:
+            raise TypeError(f"{rpc.name} streams: use _stream")
         try:
-            return method(request, timeout=self.timeout_s if timeout_s is None else timeout_s)
+            return self._callable(rpc)(self._request(rpc, request, fields),
+                                       timeout=self._deadline(timeout_s, self.timeout_s))
         except grpc.RpcError as e:
             raise errors.from_rpc_error(e) from None
 
-    def _stream(self, name, request):
-        call = getattr(self._stub, name)(request)
+    def _stream(self, rpc: Union[str, Rpc], request: Any = None, *, timeout_s: Optional[float] = None,
+                **fields: Any) -> Iterator[Any]:
+        """As _unary, for a server stream: yields its messages; the deadline is `timeout_s`, else
+        the client's `stream_timeout_s`. Closing the generator early cancels the stream."""
+        rpc = RPCS[rpc] if isinstance(rpc, str) else rpc
+        call = self._callable(rpc)(self._request(rpc, request, fields),
+                                   timeout=self._deadline(timeout_s, self.stream_timeout_s))
         try:
             for item in call:
                 yield item
@@ -192,119 +279,127 @@ class Client:
 
     # -- experiments -------------------------------------------------------------------------
 
-    def create_experiment(self, spec):
+    def create_experiment(self, spec: SpecLike, timeout_s: Optional[float] = None) -> "Experiment":
         """Creates an experiment from an ExperimentSpec or a dict such as
         {"robot": "worm5", "generations": 3}; returns its Experiment (state CREATED)."""
-        request = service_pb2.CreateExperimentRequest(spec=to_message(spec, experiment_pb2.ExperimentSpec, "spec"))
-        return Experiment(self, self._call("CreateExperiment", request))
+        spec = to_message(spec, experiment_pb2.ExperimentSpec, "spec")
+        return Experiment(self, self._unary("CreateExperiment", spec=spec, timeout_s=timeout_s))
 
-    def experiment(self, experiment_id, include_history=False):
+    def experiment(self, experiment_id: str, include_history: bool = False,
+                   timeout_s: Optional[float] = None) -> "Experiment":
         """The experiment `experiment_id`; NotFound if the server has none."""
-        request = service_pb2.GetExperimentRequest(experiment_id=experiment_id, include_history=include_history)
-        return Experiment(self, self._call("GetExperiment", request))
+        return Experiment(self, self._unary("GetExperiment", experiment_id=experiment_id,
+                                            include_history=include_history, timeout_s=timeout_s))
 
-    def experiments(self):
+    def experiments(self, timeout_s: Optional[float] = None) -> List["Experiment"]:
         """Every experiment the server holds, oldest first."""
-        response = self._call("ListExperiments", service_pb2.ListExperimentsRequest())
+        response = self._unary("ListExperiments", timeout_s=timeout_s)
         return [Experiment(self, e) for e in response.experiments]
 
-    def evaluate(self, pairs, robot=None, configuration=None, physics=None, experiment_id=None, timeout_s=None):
+    def evaluate(self, pairs: Iterable[PairLike], robot: Optional[str] = None,
+                 configuration: Union[robot_pb2.Configuration, Dict[str, Any], None] = None,
+                 physics: Union[sim_pb2.SimulationParams, Dict[str, Any], None] = None,
+                 experiment_id: Optional[str] = None, timeout_s: Optional[float] = None) -> List[sim_pb2.Evaluation]:
         """Simulates `pairs` (EvaluationPairs, PairTasks or dicts) on the server and returns one
         Evaluation per pair, in order. Without `experiment_id`: on the built-in `robot` (default
         worm5) or the inline `configuration` (a Configuration or dict), with `physics` (a
         SimulationParams or dict; unset fields take their defaults)."""
-        request = service_pb2.EvaluateRequest(pairs=[_pair_of(p) for p in pairs])
+        fields: Dict[str, Any] = {"pairs": [_pair_of(p) for p in pairs]}
         if experiment_id:
-            request.experiment_id = experiment_id
+            fields["experiment_id"] = experiment_id
         if robot:
-            request.robot = robot
+            fields["robot"] = robot
         if configuration is not None:
-            request.configuration.CopyFrom(to_message(configuration, robot_pb2.Configuration))
+            fields["configuration"] = to_message(configuration, robot_pb2.Configuration)
         if physics is not None:
-            request.physics.CopyFrom(to_message(physics, sim_pb2.SimulationParams))
-        return list(self._call("Evaluate", request, timeout_s).evaluations)
+            fields["physics"] = to_message(physics, sim_pb2.SimulationParams)
+        return list(self._unary("Evaluate", timeout_s=timeout_s, **fields).evaluations)
 
 
 class Experiment:
     """One experiment on a server. `message` is the last coevo.v1.Experiment the server sent
-    (refresh() fetches it again); the properties read it."""
+    (refresh() fetches it again); the properties read it. Every method takes a `timeout_s` of
+    its own (default: the client's)."""
 
-    def __init__(self, client, message):
+    def __init__(self, client: Client, message: service_pb2.Experiment):
         self.client = client
         self.message = message
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"Experiment(id={self.id!r}, state={self.state_name}, generation={self.generation}, "
                 f"evaluations={self.evaluations}, best_distance_cm={self.best_distance_cm:.3f})")
 
     # -- what the server last said -----------------------------------------------------------
 
     @property
-    def id(self):
+    def id(self) -> str:
         return self.message.id
 
     @property
-    def state(self):
+    def state(self) -> int:
         """An ExperimentState number: compare with coevo_client.COMPLETED etc."""
         return self.message.state
 
     @property
-    def state_name(self):
+    def state_name(self) -> str:
         return experiment_pb2.ExperimentState.Name(self.message.state)
 
     @property
-    def done(self):
+    def done(self) -> bool:
         """COMPLETED, FAILED or CANCELLED."""
         return self.message.state in _TERMINAL
 
     @property
-    def spec(self):
+    def spec(self) -> experiment_pb2.ExperimentSpec:
         """The resolved spec: every default filled in."""
         return self.message.spec
 
     @property
-    def generation(self):
+    def generation(self) -> int:
         return self.message.generation
 
     @property
-    def evaluations(self):
+    def evaluations(self) -> int:
         return self.message.evaluations
 
     @property
-    def best_distance_cm(self):
+    def best_distance_cm(self) -> float:
         return self.message.best_distance_cm
 
     @property
-    def status_message(self):
+    def status_message(self) -> str:
         return self.message.status_message
 
-    def refresh(self, include_history=False):
+    def refresh(self, include_history: bool = False, timeout_s: Optional[float] = None) -> "Experiment":
         """Fetches the experiment again; returns self."""
-        self.message = self.client.experiment(self.id, include_history).message
+        self.message = self.client.experiment(self.id, include_history, timeout_s).message
         return self
 
     # -- ask and tell ------------------------------------------------------------------------
 
-    def _ask(self, rpc, population, count, client_key):
-        request = service_pb2.AskRequest(experiment_id=self.id, population=population, count=count,
-                                         client_key=client_key or "")
-        response = self.client._call(rpc, request)
+    def _ask(self, rpc: str, population: int, count: int, client_key: Optional[str],
+             timeout_s: Optional[float]) -> Tasks:
+        response = self.client._unary(rpc, experiment_id=self.id, population=population, count=count,
+                                      client_key=client_key or "", timeout_s=timeout_s)
         self.message.state = response.state
         return Tasks(response.tasks, response.state)
 
-    def ask(self, population, count=1, client_key=None):
+    def ask(self, population: PopulationLike, count: int = 1, client_key: Optional[str] = None,
+            timeout_s: Optional[float] = None) -> Tasks:
         """Up to `count` PairTasks for individuals of `population` ("controllers",
         "configuration" or a Population value). The same `client_key` asking again first gets
         back its own pending tasks; a task not told within its lease_s is offered to others with
         the same id and pair. Returns a Tasks list (empty: retry later, or the experiment ended,
         see its `state`)."""
-        return self._ask("Ask", population_of(population), count, client_key)
+        return self._ask("Ask", population_of(population), count, client_key, timeout_s)
 
-    def ask_pairs(self, count=1, client_key=None):
+    def ask_pairs(self, count: int = 1, client_key: Optional[str] = None,
+                  timeout_s: Optional[float] = None) -> Tasks:
         """As ask(), for individuals of either population."""
-        return self._ask("AskPairs", optimizer_pb2.POPULATION_UNSPECIFIED, count, client_key)
+        return self._ask("AskPairs", optimizer_pb2.POPULATION_UNSPECIFIED, count, client_key, timeout_s)
 
-    def tell(self, results):
+    def tell(self, results: Union[ResultLike, Iterable[ResultLike]],
+             timeout_s: Optional[float] = None) -> service_pb2.TellResponse:
         """Reports fitness: PairFitness messages, dicts, or tuples (id, distance_cm[, failed]),
         where id may be the PairTask itself and distance_cm an Evaluation. Idempotent: a result
         told again with the same value is counted in `duplicates`; a different value raises
@@ -312,24 +407,26 @@ class Experiment:
         duplicates, experiment) and updates this object's state."""
         if isinstance(results, (service_pb2.PairFitness, dict)):
             results = [results]
-        request = service_pb2.TellRequest(experiment_id=self.id, results=[_fitness_of(r) for r in results])
-        response = self.client._call("Tell", request)
+        response = self.client._unary("Tell", experiment_id=self.id, results=[_fitness_of(r) for r in results],
+                                      timeout_s=timeout_s)
         self.message = response.experiment
         return response
 
-    def evaluate(self, pairs, timeout_s=None):
+    def evaluate(self, pairs: Iterable[PairLike], timeout_s: Optional[float] = None) -> List[sim_pb2.Evaluation]:
         """Simulates `pairs` (PairTasks, EvaluationPairs or dicts) on the server with this
         experiment's robot and physics; one Evaluation per pair, in order. Tells nothing."""
         return self.client.evaluate(pairs, experiment_id=self.id, timeout_s=timeout_s)
 
     # -- server-driven -----------------------------------------------------------------------
 
-    def run(self, on_progress=None):
+    def run(self, on_progress: Optional[Callable[[service_pb2.Progress], Optional[bool]]] = None,
+            timeout_s: Optional[float] = None) -> "Experiment":
         """Has the server drive the experiment (ask, evaluate, tell) and streams its progress:
         `on_progress(progress)` is called with every coevo.v1.Progress (first the experiment,
         then a row per generation and population, then one with done set). If it returns False
-        the stream stops there, the run going on on the server. Returns self, refreshed."""
-        stream = self.client._stream("Run", service_pb2.RunRequest(experiment_id=self.id))
+        the stream stops there, the run going on on the server. `timeout_s` bounds the stream
+        (default: the client's stream_timeout_s, none). Returns self, refreshed."""
+        stream = self.client._stream("Run", experiment_id=self.id, timeout_s=timeout_s)
         try:
             for progress in stream:
                 if progress.HasField("experiment"):
@@ -340,34 +437,32 @@ class Experiment:
             stream.close()
         return self.refresh()
 
-    def watch(self):
+    def watch(self, timeout_s: Optional[float] = None) -> Iterator[service_pb2.Progress]:
         """An iterator of coevo.v1.Progress, as run() streams them, without starting a run.
         It ends once the experiment has ended; close it (or break out) to stop early."""
-        request = service_pb2.WatchRequest(experiment_id=self.id)
-        for progress in self.client._stream("Watch", request):
+        for progress in self.client._stream("Watch", experiment_id=self.id, timeout_s=timeout_s):
             if progress.HasField("experiment"):
                 self.message = progress.experiment
             yield progress
 
     # -- results and life cycle --------------------------------------------------------------
 
-    def best(self):
+    def best(self, timeout_s: Optional[float] = None) -> Optional[experiment_pb2.RunBest]:
         """The best pair evaluated so far (a coevo.v1.RunBest), or None while none succeeded."""
-        response = self.client._call("GetBest", service_pb2.GetBestRequest(experiment_id=self.id))
+        response = self.client._unary("GetBest", experiment_id=self.id, timeout_s=timeout_s)
         return response.best if response.HasField("best") else None
 
-    def history(self):
+    def history(self, timeout_s: Optional[float] = None) -> List[optimizer_pb2.GenerationStats]:
         """The generation rows so far (coevo.v1.GenerationStats, the rows of `coevo run`'s
         history.csv), configuration and controllers interleaved per generation."""
-        self.refresh(include_history=True)
+        self.refresh(include_history=True, timeout_s=timeout_s)
         return list(self.message.history)
 
-    def cancel(self):
+    def cancel(self, timeout_s: Optional[float] = None) -> "Experiment":
         """Cancels the experiment (idempotent); returns self."""
-        self.message = self.client._call("CancelExperiment",
-                                         service_pb2.CancelExperimentRequest(experiment_id=self.id))
+        self.message = self.client._unary("CancelExperiment", experiment_id=self.id, timeout_s=timeout_s)
         return self
 
-    def delete(self):
+    def delete(self, timeout_s: Optional[float] = None) -> None:
         """Deletes the experiment and its record from the server."""
-        self.client._call("DeleteExperiment", service_pb2.DeleteExperimentRequest(experiment_id=self.id))
+        self.client._unary("DeleteExperiment", experiment_id=self.id, timeout_s=timeout_s)
