@@ -9,7 +9,7 @@ The protobuf modules of the protos (package coevo.v1) are generated into the sub
 coevo_client.v1 when the package is built: `pip install ./clients/python` (see its README).
 """
 from . import pb
-from .client import Client, Experiment, Tasks, population_of, to_message
+from .client import RETRYABLE, Client, Experiment, RetryPolicy, Tasks, population_of, to_message
 from .errors import (CoevoError, DeadlineExceeded, FailedPrecondition, InvalidArgument, NotFound,
                      ResourceExhausted, Unavailable)
 
@@ -24,7 +24,7 @@ CONFIGURATION = pb.POPULATION_CONFIGURATION
 CONTROLLERS = pb.POPULATION_CONTROLLERS
 
 __all__ = [
-    "Client", "Experiment", "Tasks", "pb", "to_message", "population_of",
+    "Client", "Experiment", "Tasks", "RetryPolicy", "RETRYABLE", "pb", "to_message", "population_of",
     "CoevoError", "InvalidArgument", "NotFound", "FailedPrecondition", "ResourceExhausted", "Unavailable",
     "DeadlineExceeded",
     "CREATED", "RUNNING", "PAUSED", "COMPLETED", "FAILED", "CANCELLED", "CONFIGURATION", "CONTROLLERS",

@@ -7,6 +7,7 @@ code, with the server's message unchanged. The public methods only name the RPC 
 """
 from __future__ import annotations
 
+import json
 import math
 import re
 from dataclasses import dataclass
@@ -62,6 +63,47 @@ RPCS: Dict[str, Rpc] = {
                 _message_class(m.output_type), m.server_streaming)
     for m in SERVICE.methods
 }
+# The RPCs retried on UNAVAILABLE: those whose repetition cannot do what one call would not
+# (docs/SERVICE.md). Reads; Tell, idempotent (the same value again is a duplicate, not a second
+# result); Ask and AskPairs (with a client key the repeat gets the same pending pairs back;
+# without one, pairs of a reply that was lost come back to anyone once their lease runs out);
+# Evaluate (a pure simulation); CancelExperiment (idempotent); Run (starts the server's driver
+# once, else watches it) and Watch, while no message has come. Not CreateExperiment (a repeat
+# would make a second experiment) nor DeleteExperiment (a repeat answers NOT_FOUND).
+RETRYABLE = frozenset({"GetExperiment", "ListExperiments", "GetBest", "Ask", "AskPairs", "Tell", "Evaluate",
+                       "CancelExperiment", "Run", "Watch"})
+
+
+@dataclass(frozen=True)
+class RetryPolicy:
+    """Retries with exponential backoff of the RETRYABLE RPCs (and the health check), done by
+    gRPC itself from its service-config retry policy: attempt n + 1 waits a random time up to
+    min(initial_backoff_s * backoff_multiplier ** (n - 1), max_backoff_s). gRPC caps
+    max_attempts at 5 (the first call included). Every attempt stays within the call's one
+    deadline."""
+
+    max_attempts: int = 5
+    initial_backoff_s: float = 0.1
+    max_backoff_s: float = 2.0
+    backoff_multiplier: float = 2.0
+    status_codes: Tuple[str, ...] = ("UNAVAILABLE",)
+
+    def service_config(self) -> str:
+        """The gRPC service config (JSON) that applies this policy."""
+        if not 2 <= self.max_attempts <= 5:
+            raise ValueError(f"max_attempts: {self.max_attempts} is not in [2, 5] (gRPC's range; retry=None for none)")
+        names = [{"service": SERVICE.full_name, "method": m} for m in sorted(RETRYABLE)]
+        names.append({"service": "grpc.health.v1.Health", "method": "Check"})
+        policy = {
+            "maxAttempts": self.max_attempts,
+            "initialBackoff": f"{self.initial_backoff_s:.6f}s",
+            "maxBackoff": f"{self.max_backoff_s:.6f}s",
+            "backoffMultiplier": self.backoff_multiplier,
+            "retryableStatusCodes": list(self.status_codes),
+        }
+        return json.dumps({"methodConfig": [{"name": names, "retryPolicy": policy}]})
+
+
 # grpc.health.v1.Health/Check, its two tiny messages encoded by hand (Debian's python3-grpcio
 # ships no grpc_health module).
 HEALTH_CHECK = Rpc("Check", "/grpc.health.v1.Health/Check", bytes, bytes, False)
@@ -174,18 +216,34 @@ class Client:
     `target` as gRPC takes it ("127.0.0.1:50051", "dns:///host:port"). Deadlines: every unary
     call has `timeout_s` seconds unless the call passes its own `timeout_s`; Run and Watch have
     `stream_timeout_s` (none by default: a run lasts as long as it lasts). A call's
-    `timeout_s=math.inf` (or a client's None) means no deadline. Use it as a context manager, or
-    call close()."""
+    `timeout_s=math.inf` (or a client's None) means no deadline. `retry`: the RPCs that are safe
+    to repeat (RETRYABLE) are retried on UNAVAILABLE with backoff, by gRPC, within their deadline;
+    None turns that off. `wait_for_ready`: a call made while the server cannot be reached waits
+    for it until its deadline instead of failing at once with UNAVAILABLE. `options` are further
+    gRPC channel arguments; `channel`, a channel of your own, takes the place of all three
+    (retries then come from its own service config). Use it as a context manager, or call
+    close()."""
 
     def __init__(self, target: str, timeout_s: Optional[float] = 30, channel: Optional[grpc.Channel] = None,
-                 options: Optional[Sequence[Tuple[str, Any]]] = None, stream_timeout_s: Optional[float] = None):
+                 options: Optional[Sequence[Tuple[str, Any]]] = None, stream_timeout_s: Optional[float] = None,
+                 retry: Optional[RetryPolicy] = RetryPolicy(), wait_for_ready: bool = False):
         self.target = target
         self.timeout_s = timeout_s
         self.stream_timeout_s = stream_timeout_s
-        channel_options = [
+        self.retry = retry
+        self.wait_for_ready = wait_for_ready
+        channel_options: List[Tuple[str, Any]] = [
             ("grpc.max_receive_message_length", 64 << 20),
             ("grpc.max_send_message_length", 64 << 20),
-        ] + list(options or [])
+            ("grpc.service_config_disable_resolution", 1),  # this policy, not one from DNS
+        ]
+        if retry is not None:
+            channel_options += [
+                ("grpc.enable_retries", 1),
+                ("grpc.service_config", retry.service_config()),
+                ("grpc.per_rpc_retry_buffer_size", 64 << 20),  # a large Tell or Evaluate stays retryable
+            ]
+        channel_options += list(options or [])
         self._channel = channel if channel is not None else grpc.insecure_channel(target, options=channel_options)
         self._callables: Dict[str, Any] = {}
 
@@ -256,7 +314,8 @@ class Client:
             raise TypeError(f"{rpc.name} streams: use _stream")
         try:
             return self._callable(rpc)(self._request(rpc, request, fields),
-                                       timeout=self._deadline(timeout_s, self.timeout_s))
+                                       timeout=self._deadline(timeout_s, self.timeout_s),
+                                       wait_for_ready=self.wait_for_ready)
         except grpc.RpcError as e:
             raise errors.from_rpc_error(e) from None
 
@@ -266,7 +325,8 @@ class Client:
         the client's `stream_timeout_s`. Closing the generator early cancels the stream."""
         rpc = RPCS[rpc] if isinstance(rpc, str) else rpc
         call = self._callable(rpc)(self._request(rpc, request, fields),
-                                   timeout=self._deadline(timeout_s, self.stream_timeout_s))
+                                   timeout=self._deadline(timeout_s, self.stream_timeout_s),
+                                   wait_for_ready=self.wait_for_ready)
         try:
             for item in call:
                 yield item

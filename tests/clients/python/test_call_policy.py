@@ -1,6 +1,6 @@
-"""Deadlines of the installed client, against a fake CoevoService in this process (grpc.server):
-what the server sees of every call's deadline, and what the client raises when one runs out.
-No coevo binary needed."""
+"""Deadlines and retries of the installed client, against a fake CoevoService in this process
+(grpc.server): what the server sees of every call's deadline, what the client raises when one
+runs out, which RPCs are retried on UNAVAILABLE and how often. No coevo binary needed."""
 import math
 import threading
 import time
@@ -150,3 +150,92 @@ def test_deadline_exceeded(fake):
         assert client.experiment("exp-1", timeout_s=10).id == "exp-1"
     assert fake.calls["GetExperiment"] == 2  # a deadline is never retried
 
+
+# -- retries ---------------------------------------------------------------------------------------
+
+NOT_RETRIED = sorted(set(UNARY + STREAMS) - coevo_client.RETRYABLE)
+
+
+def _call(client, name):
+    exp = coevo_client.Experiment(client, pb.Experiment(id="exp-1"))
+    calls = {
+        "CreateExperiment": lambda: client.create_experiment({}),
+        "GetExperiment": lambda: client.experiment("exp-1"),
+        "ListExperiments": client.experiments,
+        "CancelExperiment": exp.cancel,
+        "DeleteExperiment": exp.delete,
+        "Ask": lambda: exp.ask("controllers", 1),
+        "AskPairs": lambda: exp.ask_pairs(1, client_key="k"),
+        "Tell": lambda: exp.tell([(1, 1.0)]),
+        "Evaluate": lambda: client.evaluate([{}]),
+        "Run": exp.run,
+        "Watch": lambda: list(exp.watch()),
+        "GetBest": exp.best,
+    }
+    assert sorted(calls) == sorted(UNARY + STREAMS)
+    return calls[name]()
+
+
+def test_which_rpcs_are_retried():
+    assert NOT_RETRIED == ["CreateExperiment", "DeleteExperiment"]
+    assert coevo_client.RETRYABLE <= set(UNARY + STREAMS)
+
+
+@pytest.mark.parametrize("name", sorted(coevo_client.RETRYABLE))
+def test_unavailable_is_retried(fake, name):
+    fake.fail[name] = (grpc.StatusCode.UNAVAILABLE, 2)
+    with coevo_client.Client(fake.target, timeout_s=10) as client:
+        _call(client, name)  # succeeds on the third attempt
+    assert fake.calls[name] == 3
+
+
+@pytest.mark.parametrize("name", NOT_RETRIED)
+def test_unavailable_is_not_retried_where_a_repeat_could_differ(fake, name):
+    fake.fail[name] = (grpc.StatusCode.UNAVAILABLE, 1)
+    with coevo_client.Client(fake.target, timeout_s=10) as client:
+        with pytest.raises(coevo_client.Unavailable) as e:
+            _call(client, name)
+        assert "refused by the fake server" in str(e.value)
+        _call(client, name)  # the next call is fine
+    assert fake.calls[name] == 2
+
+
+def test_retries_back_off_then_give_up(fake):
+    fake.fail["Tell"] = (grpc.StatusCode.UNAVAILABLE, 100)
+    policy = coevo_client.RetryPolicy(max_attempts=4, initial_backoff_s=0.2, max_backoff_s=0.2)
+    with coevo_client.Client(fake.target, timeout_s=10, retry=policy) as client:
+        start = time.monotonic()
+        with pytest.raises(coevo_client.Unavailable):
+            _call(client, "Tell")
+        took = time.monotonic() - start
+    assert fake.calls["Tell"] == 4
+    assert took < 5  # three backoffs of at most 0.2 s each, with gRPC's jitter, plus the calls
+
+
+def test_other_codes_and_no_policy_are_not_retried(fake):
+    fake.fail["GetBest"] = (grpc.StatusCode.NOT_FOUND, 1)
+    fake.fail["Tell"] = (grpc.StatusCode.UNAVAILABLE, 1)
+    with coevo_client.Client(fake.target) as client:
+        with pytest.raises(coevo_client.NotFound):
+            _call(client, "GetBest")
+    with coevo_client.Client(fake.target, retry=None) as client:
+        with pytest.raises(coevo_client.Unavailable):
+            _call(client, "Tell")
+    assert fake.calls == {"GetBest": 1, "Tell": 1}
+    with pytest.raises(ValueError):
+        coevo_client.Client(fake.target, retry=coevo_client.RetryPolicy(max_attempts=9))
+
+
+def test_wait_for_ready_waits_for_a_server():
+    """Without wait_for_ready a call to an address where nothing listens fails at once; with it,
+    the call waits and succeeds once a server is there."""
+    service = FakeService()
+    server = grpc.server(futures.ThreadPoolExecutor(max_workers=2))
+    service_pb2_grpc.add_CoevoServiceServicer_to_server(service, server)
+    port = server.add_insecure_port("127.0.0.1:0")  # reserved, not yet serving
+    with coevo_client.Client(f"127.0.0.1:{port}", timeout_s=10, wait_for_ready=True) as client:
+        threading.Timer(0.5, server.start).start()
+        start = time.monotonic()
+        assert client.experiment("exp-1").id == "exp-1"
+        assert 0.4 < time.monotonic() - start < 10
+    server.stop(grace=None)
