@@ -5,6 +5,9 @@
         exp = c.create_experiment({"robot": "worm5", "generations": 3})
         exp.run(on_progress=print)
 
+Genomes go in and come out as NumPy arrays too: coevo_client.weights(task), motion_array(task),
+Tasks.weights(), pair(weights=..., motions=...) (genomes.py).
+
 The protobuf modules of the protos (package coevo.v1) are generated into the subpackage
 coevo_client.v1 when the package is built: `pip install ./clients/python` (see its README).
 """
@@ -12,6 +15,7 @@ from . import pb
 from .client import RETRYABLE, Client, Experiment, RetryPolicy, Tasks, population_of, to_message
 from .errors import (CoevoError, DeadlineExceeded, FailedPrecondition, InvalidArgument, NotFound,
                      ResourceExhausted, Unavailable)
+from .genomes import MOTION_DTYPE, controller, distances, motion_array, motions, pair, weights
 
 # The experiment states and populations, for comparisons: exp.state == coevo_client.COMPLETED.
 CREATED = pb.CREATED
@@ -25,6 +29,7 @@ CONTROLLERS = pb.POPULATION_CONTROLLERS
 
 __all__ = [
     "Client", "Experiment", "Tasks", "RetryPolicy", "RETRYABLE", "pb", "to_message", "population_of",
+    "MOTION_DTYPE", "weights", "motion_array", "controller", "motions", "pair", "distances",
     "CoevoError", "InvalidArgument", "NotFound", "FailedPrecondition", "ResourceExhausted", "Unavailable",
     "DeadlineExceeded",
     "CREATED", "RUNNING", "PAUSED", "COMPLETED", "FAILED", "CANCELLED", "CONFIGURATION", "CONTROLLERS",

@@ -14,10 +14,11 @@ from dataclasses import dataclass
 from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import grpc
+import numpy as np
 from google.protobuf import json_format
 from google.protobuf.message import Message
 
-from . import errors
+from . import errors, genomes
 from ._stubs import experiment_pb2, optimizer_pb2, robot_pb2, service_pb2, sim_pb2
 
 _TERMINAL = (experiment_pb2.COMPLETED, experiment_pb2.FAILED, experiment_pb2.CANCELLED)
@@ -30,7 +31,7 @@ _POPULATIONS = {
     "controllers": optimizer_pb2.POPULATION_CONTROLLERS,
 }
 
-# What the public methods accept.
+# What the public methods accept (dicts in proto JSON form; NumPy arrays in them are fine).
 SpecLike = Union[experiment_pb2.ExperimentSpec, Dict[str, Any]]
 PairLike = Union[sim_pb2.EvaluationPair, service_pb2.PairTask, Dict[str, Any]]
 ResultLike = Union[service_pb2.PairFitness, Dict[str, Any], Tuple[Any, ...], List[Any]]
@@ -128,13 +129,14 @@ def _parse_error_field(error: Exception, prefix: str) -> str:
 def to_message(value: Any, cls: Any, name: str = "") -> Any:
     """`value` as a message of type `cls`: the message itself, or a dict in proto JSON form
     parsed with json_format.ParseDict (field names as in the .proto or in lowerCamelCase, enums
-    by name). A dict that does not parse raises InvalidArgument naming the field, prefixed
-    with `name` ("spec.robt: ...")."""
+    by name; NumPy arrays and scalars anywhere in it are fine, see genomes.plain). A dict that
+    does not parse raises InvalidArgument naming the field, prefixed with `name` ("spec.robt:
+    ...")."""
     if isinstance(value, cls):
         return value
     if isinstance(value, dict):
         try:
-            return json_format.ParseDict(value, cls())
+            return json_format.ParseDict(genomes.plain(value), cls())
         except json_format.ParseError as e:
             raise errors.InvalidArgument(f"{_parse_error_field(e, name)}: {e}") from e
     if isinstance(value, Message):
@@ -205,6 +207,21 @@ class Tasks(List[service_pb2.PairTask]):
     @property
     def done(self) -> bool:
         return self.state in _TERMINAL
+
+    @property
+    def ids(self) -> List[int]:
+        return [t.id for t in self]
+
+    def weights(self) -> "np.ndarray":
+        """The tasks' controller weights, one row per task: a (len(self), 6 * hidden + 2) float64
+        array (0 rows when empty)."""
+        if not self:
+            return np.empty((0, 0), dtype=np.float64)
+        return np.stack([genomes.weights(t) for t in self])
+
+    def motions(self) -> List["np.ndarray"]:
+        """The tasks' motion sequences, one MOTION_DTYPE array per task (their lengths differ)."""
+        return [genomes.motion_array(t) for t in self]
 
 
 # -- the client ------------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ sequence, each trial one Evaluate call on the server; no experiment is created.
 import argparse
 import sys
 
+import numpy as np
 import optuna
 
 import coevo_client
@@ -32,11 +33,9 @@ def main():
         client.wait_ready(10)
 
         def objective(trial):
-            controller = {"hidden_size": args.hidden,
-                          "weights": [trial.suggest_float(f"w{i:02d}", -args.bound, args.bound)
-                                      for i in range(weights)]}
-            (evaluation,) = client.evaluate([{"motions": {}, "controller": controller}], robot=args.robot,
-                                            physics={"control_steps": args.steps})
+            w = np.array([trial.suggest_float(f"w{i:02d}", -args.bound, args.bound) for i in range(weights)])
+            pair = coevo_client.pair(weights=w, hidden_size=args.hidden)  # no motion sequence
+            (evaluation,) = client.evaluate([pair], robot=args.robot, physics={"control_steps": args.steps})
             if evaluation.failed:
                 trial.set_user_attr("failure_reason", evaluation.failure_reason)
             return evaluation.distance_cm

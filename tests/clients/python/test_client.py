@@ -438,3 +438,18 @@ def test_example_optuna(server, tmp_path):
     done = _example("optuna_controller.py", server, tmp_path, "--trials", "6")
     assert done.returncode == 0, done.stdout + done.stderr
     assert re.search(r"^6 trials of 32 weights on worm5 .*best -?[0-9.]+ cm", done.stdout, re.M), done.stdout
+
+
+def test_numpy_genomes(make_experiment):
+    """Genomes read out of tasks as arrays and sent back in as arrays are the same pairs."""
+    exp = make_experiment(CONTROLLERS_SPEC)
+    tasks = exp.ask("controllers", 4, client_key="np")
+    w = tasks.weights()
+    assert w.shape == (4, 32) and w.dtype.name == "float64"
+    pairs = [coevo_client.pair(motions=m, weights=row, hidden_size=t.pair.controller.hidden_size)
+             for t, m, row in zip(tasks, tasks.motions(), w)]
+    assert pairs == [t.pair for t in tasks]
+    distances = coevo_client.distances(exp.evaluate(pairs))
+    assert distances.tolist() == coevo_client.distances(exp.evaluate(tasks)).tolist()
+    r = exp.tell(zip(tasks, distances))  # NumPy scalars as the told values
+    assert (r.accepted, r.duplicates) == (4, 0)
