@@ -12,7 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev libopenmpi-dev openmpi-bin
   python3 gnuplot-nox
   python3-grpcio python3-protobuf python3-numpy python3-pytest python3-optuna
-  python3-venv python3-pip python3-setuptools python3-wheel
+  python3-venv python3-pip python3-setuptools python3-wheel python3-mypy
   chromium nodejs ca-certificates
 )
 missing=()

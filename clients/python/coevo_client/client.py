@@ -11,10 +11,11 @@ import json
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Generator, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import grpc
 import numpy as np
+import numpy.typing as npt
 from google.protobuf import json_format
 from google.protobuf.message import Message
 
@@ -54,7 +55,7 @@ class Rpc:
     streaming: bool  # server streaming (Run, Watch)
 
 
-def _message_class(descriptor) -> Any:
+def _message_class(descriptor: Any) -> Any:
     module = {m.DESCRIPTOR.name: m for m in (robot_pb2, sim_pb2, optimizer_pb2, experiment_pb2, service_pb2)}
     return getattr(module[descriptor.file.name], descriptor.name)
 
@@ -212,14 +213,14 @@ class Tasks(List[service_pb2.PairTask]):
     def ids(self) -> List[int]:
         return [t.id for t in self]
 
-    def weights(self) -> "np.ndarray":
+    def weights(self) -> "npt.NDArray[np.float64]":
         """The tasks' controller weights, one row per task: a (len(self), 6 * hidden + 2) float64
         array (0 rows when empty)."""
         if not self:
             return np.empty((0, 0), dtype=np.float64)
         return np.stack([genomes.weights(t) for t in self])
 
-    def motions(self) -> List["np.ndarray"]:
+    def motions(self) -> List["npt.NDArray[np.void]"]:
         """The tasks' motion sequences, one MOTION_DTYPE array per task (their lengths differ)."""
         return [genomes.motion_array(t) for t in self]
 
@@ -337,7 +338,7 @@ class Client:
             raise errors.from_rpc_error(e) from None
 
     def _stream(self, rpc: Union[str, Rpc], request: Any = None, *, timeout_s: Optional[float] = None,
-                **fields: Any) -> Iterator[Any]:
+                **fields: Any) -> Generator[Any, None, None]:
         """As _unary, for a server stream: yields its messages; the deadline is `timeout_s`, else
         the client's `stream_timeout_s`. Closing the generator early cancels the stream."""
         rpc = RPCS[rpc] if isinstance(rpc, str) else rpc

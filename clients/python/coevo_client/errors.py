@@ -3,7 +3,10 @@
 The server's message names the field first ("spec.generations: ...", "results[0].distance_cm:
 ..."); it is the exception's text, unchanged, and `field` holds that leading name.
 """
+from __future__ import annotations
+
 import re
+from typing import Any, Dict, Optional, Type
 
 import grpc
 
@@ -14,9 +17,9 @@ class CoevoError(Exception):
     """Any error of a coevo call. `code` is the grpc.StatusCode (None for client-side errors),
     `message` the server's message, `field` the field it names (or None)."""
 
-    code = None
+    code: Optional[grpc.StatusCode] = None
 
-    def __init__(self, message, code=None):
+    def __init__(self, message: str, code: Optional[grpc.StatusCode] = None):
         super().__init__(message)
         self.message = message
         if code is not None:
@@ -24,7 +27,7 @@ class CoevoError(Exception):
         m = _FIELD.match(message or "")
         self.field = m.group(1) if m else None
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         code = self.code.name if self.code is not None else None
         return f"{type(self).__name__}(code={code}, message={self.message!r})"
 
@@ -59,11 +62,11 @@ class DeadlineExceeded(CoevoError, TimeoutError):
     code = grpc.StatusCode.DEADLINE_EXCEEDED
 
 
-_BY_CODE = {cls.code: cls for cls in (InvalidArgument, NotFound, FailedPrecondition, ResourceExhausted,
+_BY_CODE: Dict[Optional[grpc.StatusCode], Type[CoevoError]] = {cls.code: cls for cls in (InvalidArgument, NotFound, FailedPrecondition, ResourceExhausted,
                                       Unavailable, DeadlineExceeded)}
 
 
-def from_rpc_error(error):
+def from_rpc_error(error: Any) -> CoevoError:
     """The CoevoError for a grpc.RpcError (a grpc.Call): its code's class, its message."""
     code = error.code() if hasattr(error, "code") else None
     details = error.details() if hasattr(error, "details") else None

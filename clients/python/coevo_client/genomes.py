@@ -23,7 +23,7 @@ from ._stubs import experiment_pb2, robot_pb2, service_pb2, sim_pb2
 
 MOTION_DTYPE = np.dtype([("code", np.int32), ("module", np.uint32), ("connector", np.uint32),
                          ("angle_deg", np.float64)])
-_MOTION_FIELDS = MOTION_DTYPE.names
+_MOTION_FIELDS = ("code", "module", "connector", "angle_deg")  # MOTION_DTYPE.names
 
 # What carries a genome: a task, a pair, the best of a run, or the genome message itself.
 GenomeCarrier = Union[service_pb2.PairTask, sim_pb2.EvaluationPair, experiment_pb2.RunBest]
@@ -75,8 +75,9 @@ def motions(actions: Union[robot_pb2.MotionSequence, npt.ArrayLike, None]) -> ro
     if isinstance(actions, robot_pb2.MotionSequence):
         return actions
     array = np.asarray(actions)
-    if array.dtype.names is not None:
-        missing = [f for f in _MOTION_FIELDS if f not in array.dtype.names]
+    names = array.dtype.names
+    if names is not None:
+        missing = [f for f in _MOTION_FIELDS if f not in names]
         if missing or array.ndim != 1:
             raise errors.InvalidArgument(f"motions.actions: expected a 1-D array with fields {_MOTION_FIELDS}, "
                                          f"got {array.dtype} of shape {array.shape}")
@@ -121,8 +122,9 @@ def plain(value: Any) -> Any:
     """`value` with every NumPy array and scalar in it (in dicts, lists and tuples) turned into
     Python lists and numbers, as json_format.ParseDict takes them."""
     if isinstance(value, np.ndarray):
-        if value.dtype.names is not None:
-            return [{f: row[f].item() for f in value.dtype.names} for row in value]
+        names = value.dtype.names
+        if names is not None:
+            return [{f: row[f].item() for f in names} for row in value]
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()

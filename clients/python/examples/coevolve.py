@@ -15,18 +15,19 @@ import argparse
 import os
 import sys
 import time
+from typing import Sequence
 
 import coevo_client
 
 
-def print_rows(rows):
+def print_rows(rows: Sequence[coevo_client.pb.GenerationStats]) -> None:
     for r in rows:
         population = "configuration" if r.population == coevo_client.CONFIGURATION else "controllers"
         print(f"generation {r.generation} {population}: evaluations {r.evaluations} best {r.best:.3f} "
               f"mean {r.mean:.3f} sd {r.stddev:.3f} best_so_far {r.best_so_far:.3f}", flush=True)
 
 
-def main():
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--server", default="127.0.0.1:50051")
     parser.add_argument("--robot", default="worm5")

@@ -16,7 +16,7 @@ import optuna
 import coevo_client
 
 
-def main():
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--server", default="127.0.0.1:50051")
     parser.add_argument("--robot", default="worm5")
@@ -32,7 +32,7 @@ def main():
     with coevo_client.Client(args.server) as client:
         client.wait_ready(10)
 
-        def objective(trial):
+        def objective(trial: optuna.Trial) -> float:
             w = np.array([trial.suggest_float(f"w{i:02d}", -args.bound, args.bound) for i in range(weights)])
             pair = coevo_client.pair(weights=w, hidden_size=args.hidden)  # no motion sequence
             (evaluation,) = client.evaluate([pair], robot=args.robot, physics={"control_steps": args.steps})
