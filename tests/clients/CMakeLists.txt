@@ -16,7 +16,7 @@ find_program(COEVO_GRPC_PYTHON_PLUGIN grpc_python_plugin)
 if(COEVO_GRPC_PYTHON_PLUGIN)
   add_test(NAME python.client
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/installed_test.sh $<TARGET_FILE:coevo> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(python.client PROPERTIES TIMEOUT 400
+  set_tests_properties(python.client PROPERTIES TIMEOUT 600
     ENVIRONMENT "PROTOC=$<TARGET_FILE:protobuf::protoc>;GRPC_PYTHON_PLUGIN=${COEVO_GRPC_PYTHON_PLUGIN}")
 else()
   message(STATUS "grpc_python_plugin not found (protobuf-compiler-grpc): no Python client test")

@@ -11,7 +11,8 @@ import json
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Generator, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import (Any, Callable, Dict, Generator, Iterable, Iterator, List, Optional, Sequence, Tuple, Type,
+                    TypeVar, Union)
 
 import grpc
 import numpy as np
@@ -37,6 +38,7 @@ SpecLike = Union[experiment_pb2.ExperimentSpec, Dict[str, Any]]
 PairLike = Union[sim_pb2.EvaluationPair, service_pb2.PairTask, Dict[str, Any]]
 ResultLike = Union[service_pb2.PairFitness, Dict[str, Any], Tuple[Any, ...], List[Any]]
 PopulationLike = Union[int, str]
+M = TypeVar("M")  # a message class
 
 
 # -- the RPCs --------------------------------------------------------------------------------------
@@ -127,7 +129,7 @@ def _parse_error_field(error: Exception, prefix: str) -> str:
     return prefix or "message"
 
 
-def to_message(value: Any, cls: Any, name: str = "") -> Any:
+def to_message(value: Any, cls: Type[M], name: str = "") -> M:
     """`value` as a message of type `cls`: the message itself, or a dict in proto JSON form
     parsed with json_format.ParseDict (field names as in the .proto or in lowerCamelCase, enums
     by name; NumPy arrays and scalars anywhere in it are fine, see genomes.plain). A dict that
@@ -140,9 +142,10 @@ def to_message(value: Any, cls: Any, name: str = "") -> Any:
             return json_format.ParseDict(genomes.plain(value), cls())
         except json_format.ParseError as e:
             raise errors.InvalidArgument(f"{_parse_error_field(e, name)}: {e}") from e
+    expected: Any = cls
     if isinstance(value, Message):
-        raise TypeError(f"expected a {cls.DESCRIPTOR.full_name} or a dict, got a {value.DESCRIPTOR.full_name}")
-    raise TypeError(f"expected a {cls.DESCRIPTOR.full_name} or a dict, got {type(value).__name__}")
+        raise TypeError(f"expected a {expected.DESCRIPTOR.full_name} or a dict, got a {value.DESCRIPTOR.full_name}")
+    raise TypeError(f"expected a {expected.DESCRIPTOR.full_name} or a dict, got {type(value).__name__}")
 
 
 def population_of(value: PopulationLike) -> int:
