@@ -4,7 +4,8 @@ them on the server -> tell their distances, until the experiment is COMPLETED; p
 generation's rows as they complete.
 
     coevo serve --listen 127.0.0.1:50051 &
-    /usr/bin/python3 clients/python/examples/coevolve.py --server 127.0.0.1:50051
+    pip install --no-index --no-build-isolation ./clients/python   # once (clients/python/README.md)
+    python3 clients/python/examples/coevolve.py --server 127.0.0.1:50051
 
 The defaults are a small budget (6 + 6 individuals, 3 generations, 20 control steps) that ends in
 a few seconds. Where the evaluations run is up to the client: here the server's Evaluate, but any
@@ -14,21 +15,19 @@ import argparse
 import os
 import sys
 import time
-from pathlib import Path
+from typing import Sequence
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # clients/python, for coevo_client
-
-import coevo_client  # noqa: E402
+import coevo_client
 
 
-def print_rows(rows):
+def print_rows(rows: Sequence[coevo_client.pb.GenerationStats]) -> None:
     for r in rows:
         population = "configuration" if r.population == coevo_client.CONFIGURATION else "controllers"
         print(f"generation {r.generation} {population}: evaluations {r.evaluations} best {r.best:.3f} "
               f"mean {r.mean:.3f} sd {r.stddev:.3f} best_so_far {r.best_so_far:.3f}", flush=True)
 
 
-def main():
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--server", default="127.0.0.1:50051")
     parser.add_argument("--robot", default="worm5")

@@ -4,20 +4,19 @@ optimizes the 32 controller weights of worm5 (hidden size 5: 6 * 5 + 2 weights) 
 sequence, each trial one Evaluate call on the server; no experiment is created.
 
     coevo serve --listen 127.0.0.1:50051 &
-    /usr/bin/python3 clients/python/examples/optuna_controller.py --server 127.0.0.1:50051
+    pip install --no-index --no-build-isolation ./clients/python   # once (clients/python/README.md)
+    python3 clients/python/examples/optuna_controller.py --server 127.0.0.1:50051
 """
 import argparse
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # clients/python, for coevo_client
+import numpy as np
+import optuna
 
-import optuna  # noqa: E402
-
-import coevo_client  # noqa: E402
+import coevo_client
 
 
-def main():
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--server", default="127.0.0.1:50051")
     parser.add_argument("--robot", default="worm5")
@@ -33,12 +32,10 @@ def main():
     with coevo_client.Client(args.server) as client:
         client.wait_ready(10)
 
-        def objective(trial):
-            controller = {"hidden_size": args.hidden,
-                          "weights": [trial.suggest_float(f"w{i:02d}", -args.bound, args.bound)
-                                      for i in range(weights)]}
-            (evaluation,) = client.evaluate([{"motions": {}, "controller": controller}], robot=args.robot,
-                                            physics={"control_steps": args.steps})
+        def objective(trial: optuna.Trial) -> float:
+            w = np.array([trial.suggest_float(f"w{i:02d}", -args.bound, args.bound) for i in range(weights)])
+            pair = coevo_client.pair(weights=w, hidden_size=args.hidden)  # no motion sequence
+            (evaluation,) = client.evaluate([pair], robot=args.robot, physics={"control_steps": args.steps})
             if evaluation.failed:
                 trial.set_user_attr("failure_reason", evaluation.failure_reason)
             return evaluation.distance_cm
