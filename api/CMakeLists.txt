@@ -15,7 +15,9 @@ add_library(coevo_sqlite_store sqlite_store.cc)
 target_link_libraries(coevo_sqlite_store PUBLIC coevo_store PRIVATE SQLite::SQLite3 absl::strings)
 
 # The gRPC service: the registry of experiments, the server (over the SQLite store).
-add_library(coevo_api commit_log.cc executor.cc evaluation_service.cc lease_pool.cc registry.cc service.cc server.cc)
+add_library(coevo_api commit_log.cc executor.cc evaluation_service.cc experiment.cc lease_pool.cc registry.cc service.cc
+                      server.cc)
 target_include_directories(coevo_api PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto coevo_sqlite_store gRPC::grpc++
-                                PRIVATE coevo_sim absl::strings Threads::Threads)
+                                       absl::synchronization
+                                PRIVATE coevo_sim absl::strings absl::time Threads::Threads)

@@ -14,27 +14,27 @@ CommitLog::CommitLog(ExperimentStore* store) : store_(store), thread_(&CommitLog
 
 CommitLog::~CommitLog() {
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    absl::MutexLock lock(&mu_);
     stop_ = true;
   }
-  cv_.notify_all();
+  cv_.SignalAll();
   thread_.join();
 }
 
 void CommitLog::Request(Journal& journal) {
   if (journal.requested_) return;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    absl::MutexLock lock(&mu_);
     requests_.push_back(journal.shared_from_this());
   }
   journal.requested_ = true;  // only once queued: if the push threw, the next request pushes again
-  cv_.notify_one();
+  cv_.Signal();
 }
 
-absl::Status CommitLog::Await(Journal& journal, std::unique_lock<std::mutex>& lock, std::uint64_t ticket) {
+absl::Status CommitLog::Await(Journal& journal, std::uint64_t ticket) {
   Request(journal);
   // A lost ticket stays lost for every caller waiting on it.
-  journal.committed.wait(lock, [&] { return journal.Settled(ticket); });
+  while (!journal.Settled(ticket)) journal.committed.Wait(&journal.mu);
   if (journal.Lost(ticket)) return journal.failure_;
   return absl::OkStatus();
 }
@@ -43,8 +43,8 @@ void CommitLog::Loop() {
   for (;;) {
     std::shared_ptr<Journal> journal;
     {
-      std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait(lock, [&] { return stop_ || !requests_.empty(); });
+      absl::MutexLock lock(&mu_);
+      while (!stop_ && requests_.empty()) cv_.Wait(&mu_);
       if (requests_.empty()) return;  // stopping, and nothing is left to commit
       journal = std::move(requests_.front());
       requests_.pop_front();
@@ -54,12 +54,13 @@ void CommitLog::Loop() {
 }
 
 void CommitLog::Serve(Journal& j) {
-  std::unique_lock<std::mutex> lock(j.mu);
-  j.requested_ = false;
-  if (j.queue_.empty()) return;
   std::vector<std::pair<std::uint64_t, Change>> batch;
-  batch.swap(j.queue_);
-  lock.unlock();
+  {
+    absl::MutexLock lock(&j.mu);
+    j.requested_ = false;
+    if (j.queue_.empty()) return;
+    batch.swap(j.queue_);
+  }
   absl::Status status;
   try {
     std::vector<StoredTell> records;
@@ -73,21 +74,23 @@ void CommitLog::Serve(Journal& j) {
   } catch (const std::exception& ex) {  // out of memory: a failed commit like any other
     status = absl::InternalError(absl::StrCat("commit: ", ex.what()));
   }
-  lock.lock();
-  if (status.ok()) {
-    j.durable_ = batch.back().first;
-  } else {
-    // Nothing of this batch, nor of what was queued after it, is acknowledged.
-    j.failure_ = status;
-    for (const auto& entry : batch) j.lost_.insert(entry.first);
-    for (const auto& entry : j.queue_) j.lost_.insert(entry.first);
-    j.queue_.clear();
+  std::vector<std::function<void()>> after;
+  {
+    absl::MutexLock lock(&j.mu);
+    if (status.ok()) {
+      j.durable_ = batch.back().first;
+    } else {
+      // Nothing of this batch, nor of what was queued after it, is acknowledged.
+      j.failure_ = status;
+      for (const auto& entry : batch) j.lost_.insert(entry.first);
+      for (const auto& entry : j.queue_) j.lost_.insert(entry.first);
+      j.queue_.clear();
+    }
+    after = j.OnCommitted(status);
+    j.committed.SignalAll();
+    // One batch per turn: the other journals' commits come before this one's next.
+    if (!j.queue_.empty()) Request(j);
   }
-  std::vector<std::function<void()>> after = j.OnCommitted(status);
-  j.committed.notify_all();
-  // One batch per turn: the other journals' commits come before this one's next.
-  if (!j.queue_.empty()) Request(j);
-  lock.unlock();
   for (auto& f : after) f();
 }
 

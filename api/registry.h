@@ -1,44 +1,39 @@
-// The experiments a server holds: each one's co-evolution, its pool of pairs handed out under
-// leases, its durable record, and its watchers. The service (service.cc) is a thin layer over
-// this; everything here returns absl::Status with the field named, never throws.
+// The experiments a server holds, by id. The service (service.cc) is a thin layer over this;
+// everything here returns absl::Status with the field named, never throws.
 //
-// In parts: the group commit is the CommitLog (commit_log.h, which knows only the store), the
-// stateless Evaluate the EvaluationService (evaluation_service.h), the evaluation step of a
-// server-driven run the one Coevolution::Run uses (opt::EvaluateCandidates); what stays here is
-// the experiment table and its limits, load and replay, leases and idempotent tells.
+// In parts: each experiment is an Experiment (experiment.h: its co-evolution, leases, tells,
+// watchers and server-driven run, behind its own mutex); the group commit is the CommitLog
+// (commit_log.h, which knows only the store); the stateless Evaluate the EvaluationService
+// (evaluation_service.h); the evaluation step of a server-driven run the one Coevolution::Run
+// uses (opt::EvaluateCandidates). What stays here is the experiment table and its limits, load
+// and replay at start, and routing each call to its experiment.
 //
-// Concurrency: one mutex per experiment serializes its asks and tells; a tell is acknowledged
-// only once committed to the store, and committed in the order it was applied, so a restart
-// (restore the last checkpoint, replay the tells after it) rebuilds exactly the acknowledged
-// state. A caller never blocks a thread of its own on the disk (TellAsync). Simulations run on
-// the engine's own threads (an executor for Evaluate, a thread per server-driven Run), never on
-// the caller's.
+// Concurrency: the table has a mutex of its own, held only to find, insert or erase an
+// experiment (lock order: the table's, then an experiment's). A tell is acknowledged only once
+// committed; a caller never blocks a thread of its own on the disk (TellAsync). Simulations run
+// on the engine's own threads (an executor for Evaluate, a thread per server-driven Run), never
+// on the caller's.
 #pragma once
 
 #include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <deque>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
-#include <optional>
 #include <string>
-#include <thread>
-#include <unordered_map>
 #include <vector>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
 #include "api/commit_log.h"
 #include "api/evaluation_service.h"
-#include "api/lease_pool.h"
+#include "api/experiment.h"
 #include "api/experiment_spec.h"
 #include "api/store.h"
 #include "coevo/v1/service.pb.h"
 #include "eval/evaluator.h"
-#include "optimizers/coevolution.h"
 
 namespace coevo::api {
 
@@ -71,7 +66,7 @@ class Registry {
   // Tell without waiting: `done` is called exactly once, with the response once the tell is
   // durable or with the error: on the caller's thread when there is nothing to wait for (an
   // error, or duplicates of durable tells only), else on the committer's.
-  using TellDone = std::function<void(absl::StatusOr<v1::TellResponse>)>;
+  using TellDone = Experiment::TellDone;
   void TellAsync(const std::string& id, const std::vector<v1::PairFitness>& results, TellDone done);
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
@@ -88,51 +83,18 @@ class Registry {
   void Shutdown();
 
  private:
-  struct Live;
-  using Clock = std::chrono::steady_clock;
-
   Registry(ExperimentStore* store, const ServerOptions& options);
-  absl::StatusOr<std::shared_ptr<Live>> Find(const std::string& id);
-  absl::StatusOr<std::shared_ptr<Live>> Load(StoredExperiment stored);
-  struct Applied {
-    std::uint64_t ticket = 0;  // durable once this one is (0: nothing to wait for)
-    std::uint32_t accepted = 0;
-    int duplicates = 0;
-  };
-  // Checks a client's results and applies them.
-  absl::StatusOr<Applied> TellLocked(Live& e, const std::vector<v1::PairFitness>& results);
-  // Applies checked results and queues them (and a checkpoint at a generation boundary) for the
-  // group commit; returns the ticket to wait for (`wait_for`, the ticket of already-applied
-  // duplicates, if nothing is fresh). A failed commit undoes everything since the last durable one.
-  absl::StatusOr<std::uint64_t> ApplyLocked(Live& e, std::vector<opt::PairResult> fresh, std::uint64_t wait_for);
-  // The answer to a tell whose ticket is durable or lost.
-  absl::StatusOr<v1::TellResponse> AnswerLocked(const Live& e, const Applied& applied) const;
-  void PullLocked(Live& e);
-  v1::Experiment SnapshotLocked(const Live& e, bool include_history) const;
-  // Queues a change (records, checkpoint, the experiment's current state) for the commit log.
-  std::uint64_t EnqueueLocked(Live& e, std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint);
-  // After each of `e`'s commits (the commit log calls it with e.mu held): reloads after a failure,
-  // wakes watchers, and returns the answers to the asynchronous tells whose fate it decided.
-  std::vector<std::function<void()>> CommittedLocked(Live& e, const absl::Status& status);
-  absl::Status CommitStateLocked(Live& e, std::unique_lock<std::mutex>& lock);
-  // After a failed commit: back to what the store holds. False (and the experiment stale) if the
-  // store cannot be read.
-  bool ReloadLocked(Live& e);
-  // OK unless the experiment was deleted or is stale and still cannot be reloaded.
-  absl::Status FreshLocked(Live& e);
-  void Drive(std::shared_ptr<Live> e);
-  // The optimizers cannot go on: FAILED, nothing more handed out or accepted.
-  void FailLocked(Live& e, std::unique_lock<std::mutex>& lock, const std::string& message);
-  absl::StatusOr<eval::Evaluator*> EvaluatorLocked(Live& e);
+  absl::StatusOr<std::shared_ptr<Experiment>> Find(const std::string& id) ABSL_LOCKS_EXCLUDED(mutex_);
+  std::vector<std::shared_ptr<Experiment>> All() ABSL_LOCKS_EXCLUDED(mutex_);
 
   ExperimentStore* store_;
   ServerOptions options_;
-  EvaluationService evaluations_;  // the stateless Evaluate
-  std::mutex mutex_;  // guards experiments_
-  std::map<std::string, std::shared_ptr<Live>> experiments_;
   std::atomic<bool> shutting_down_{false};
-  std::atomic<std::uint64_t> anonymous_{0};
-  int creating_ = 0;  // Creates between their limit check and their insert (guarded by mutex_)
+  ExperimentContext context_;      // what the experiments share: store, commit log, options
+  EvaluationService evaluations_;  // the stateless Evaluate
+  absl::Mutex mutex_;
+  std::map<std::string, std::shared_ptr<Experiment>> experiments_ ABSL_GUARDED_BY(mutex_);
+  int creating_ ABSL_GUARDED_BY(mutex_) = 0;  // Creates between their limit check and their insert
   CommitLog commit_log_;  // last member, destroyed first: drivers and tells in flight wait for it
 };
 

@@ -16,19 +16,20 @@ namespace {
 class RecordingJournal : public Journal {
  public:
   using Journal::Journal;
-  std::vector<absl::Status> outcomes;  // guarded by mu
+  std::vector<absl::Status> outcomes ABSL_GUARDED_BY(mu);
   std::atomic<int> answered_unlocked{0};
 
  protected:
-  std::vector<std::function<void()>> OnCommitted(const absl::Status& status) override {
+  std::vector<std::function<void()>> OnCommitted(const absl::Status& status) override
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu) {
     outcomes.push_back(status);
     return {[this] {
       // The test's own thread may hold mu for a moment: retry, a bounded number of times (a
       // committer that ran this under the lock would fail every try).
       for (int attempt = 0; attempt < 1000; ++attempt) {
-        if (mu.try_lock()) {
+        if (mu.TryLock()) {
           ++answered_unlocked;
-          mu.unlock();
+          mu.Unlock();
           return;
         }
         std::this_thread::sleep_for(std::chrono::microseconds(100));
@@ -64,7 +65,7 @@ TEST(CommitLog, ChangesQueuedWhileACommitIsInFlightGoTogetherInTheNextTransactio
   store.HoldNextCommit();
   std::uint64_t first = 0;
   {
-    std::lock_guard<std::mutex> lock(j->mu);
+    absl::MutexLock lock(&j->mu);
     first = j->Enqueue(Tells(1, 1));
     log.Request(*j);
   }
@@ -72,15 +73,15 @@ TEST(CommitLog, ChangesQueuedWhileACommitIsInFlightGoTogetherInTheNextTransactio
   const int before = store.commits();
   std::uint64_t last = 0;
   {
-    std::lock_guard<std::mutex> lock(j->mu);
+    absl::MutexLock lock(&j->mu);
     EXPECT_FALSE(j->Settled(first));
     j->Enqueue(Tells(2, 2));
     last = j->Enqueue(Tells(4, 3));
   }
   store.Release();
   {
-    std::unique_lock<std::mutex> lock(j->mu);
-    EXPECT_TRUE(log.Await(*j, lock, last).ok());
+    absl::MutexLock lock(&j->mu);
+    EXPECT_TRUE(log.Await(*j, last).ok());
     EXPECT_TRUE(j->Settled(first) && !j->Lost(first) && !j->Lost(last));
   }
   EXPECT_EQ(store.commits(), before + 1) << "the two changes queued meanwhile are one transaction";
@@ -94,18 +95,18 @@ TEST(CommitLog, AFailedCommitLosesEveryTicketQueuedUntilThenAndTheNextOneCommits
   CommitLog log(&store);
   auto j = NewExperiment(store);
   store.FailCommitAfter(1);
-  std::unique_lock<std::mutex> lock(j->mu);
+  absl::ReleasableMutexLock lock(&j->mu);
   const std::uint64_t lost = j->Enqueue(Tells(1, 2));
-  const absl::Status status = log.Await(*j, lock, lost);
+  const absl::Status status = log.Await(*j, lost);
   EXPECT_EQ(status.code(), absl::StatusCode::kUnavailable);
   EXPECT_TRUE(j->Lost(lost));
   EXPECT_EQ(j->failure().code(), absl::StatusCode::kUnavailable);
   // A second waiter on the lost ticket is told the same.
-  EXPECT_EQ(log.Await(*j, lock, lost).code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(log.Await(*j, lost).code(), absl::StatusCode::kUnavailable);
   const std::uint64_t next = j->Enqueue(Tells(1, 1));
-  EXPECT_TRUE(log.Await(*j, lock, next).ok());
+  EXPECT_TRUE(log.Await(*j, next).ok());
   EXPECT_FALSE(j->Lost(next));
-  lock.unlock();
+  lock.Release();
   EXPECT_EQ(store.LoadTells(j->id(), 0)->size(), 1u) << "nothing of the lost change is stored";
 }
 
@@ -114,13 +115,13 @@ TEST(CommitLog, TheOwnerIsToldEachOutcomeAndItsAnswersRunWithoutTheLock) {
   CommitLog log(&store);
   auto j = NewExperiment(store);
   store.FailCommitAfter(2);
-  std::unique_lock<std::mutex> lock(j->mu);
-  EXPECT_TRUE(log.Await(*j, lock, j->Enqueue(Tells(1, 1))).ok());
-  EXPECT_FALSE(log.Await(*j, lock, j->Enqueue(Tells(2, 1))).ok());
+  absl::ReleasableMutexLock lock(&j->mu);
+  EXPECT_TRUE(log.Await(*j, j->Enqueue(Tells(1, 1))).ok());
+  EXPECT_FALSE(log.Await(*j, j->Enqueue(Tells(2, 1))).ok());
   ASSERT_EQ(j->outcomes.size(), 2u);
   EXPECT_TRUE(j->outcomes[0].ok());
   EXPECT_EQ(j->outcomes[1].code(), absl::StatusCode::kUnavailable);
-  lock.unlock();
+  lock.Release();
   // The answers run after the committer released the lock, maybe just after Await returned.
   for (int i = 0; i < 200 && j->answered_unlocked.load() < 2; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -135,26 +136,26 @@ TEST(CommitLog, ABusyJournalDoesNotHoldAnotherJournalsCommitUp) {
   auto other = NewExperiment(store);
   store.HoldNextCommit();
   {
-    std::lock_guard<std::mutex> lock(busy->mu);
+    absl::MutexLock lock(&busy->mu);
     busy->Enqueue(Tells(1, 1));
     log.Request(*busy);
   }
   store.WaitUntilHolding();
   std::uint64_t busy_next = 0;
   {
-    std::lock_guard<std::mutex> lock(busy->mu);
+    absl::MutexLock lock(&busy->mu);
     busy_next = busy->Enqueue(Tells(2, 1));  // queued behind the held commit
   }
   auto other_done = std::async(std::launch::async, [&] {
-    std::unique_lock<std::mutex> lock(other->mu);
-    return log.Await(*other, lock, other->Enqueue(Tells(1, 1)));
+    absl::MutexLock lock(&other->mu);
+    return log.Await(*other, other->Enqueue(Tells(1, 1)));
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   store.Release();
   EXPECT_TRUE(other_done.get().ok());
   {
-    std::unique_lock<std::mutex> lock(busy->mu);
-    EXPECT_TRUE(log.Await(*busy, lock, busy_next).ok());
+    absl::MutexLock lock(&busy->mu);
+    EXPECT_TRUE(log.Await(*busy, busy_next).ok());
   }
   // One batch per turn: the other journal's commit comes before the busy one's second batch.
   EXPECT_EQ(store.commit_order(), (std::vector<std::string>{busy->id(), other->id(), busy->id()}));
@@ -165,12 +166,12 @@ TEST(CommitLog, WhatIsStillQueuedWhenTheLogStopsIsCommitted) {
   auto j = NewExperiment(store);
   {
     CommitLog log(&store);
-    std::lock_guard<std::mutex> lock(j->mu);
+    absl::MutexLock lock(&j->mu);
     j->Enqueue(Tells(1, 3));
     log.Request(*j);
   }  // ~CommitLog
   EXPECT_EQ(store.LoadTells(j->id(), 0)->size(), 3u);
-  std::lock_guard<std::mutex> lock(j->mu);
+  absl::MutexLock lock(&j->mu);
   EXPECT_TRUE(j->Settled(1) && !j->Lost(1));
 }
 

@@ -1,0 +1,584 @@
+#include "api/experiment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
+
+namespace coevo::api {
+namespace {
+
+using Clock = LeasePool::Clock;
+
+constexpr int kAll = std::numeric_limits<int>::max();
+constexpr char kServerClient[] = "\x01server-run";  // the lease holder of a server-driven Run
+
+bool Terminal(v1::ExperimentState s) {
+  return s == v1::COMPLETED || s == v1::FAILED || s == v1::CANCELLED;
+}
+
+// The state an experiment is in once its co-evolution stopped for `reason`.
+v1::ExperimentState StateFor(v1::StopReason reason) {
+  switch (reason) {
+    case v1::STOP_REASON_RUNNING: return v1::RUNNING;
+    case v1::STOP_REASON_CANCELLED: return v1::CANCELLED;
+    case v1::STOP_REASON_ERROR: return v1::FAILED;
+    default: return v1::COMPLETED;
+  }
+}
+
+std::string StateName(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
+
+v1::PairTask ToTask(const opt::PairCandidate& c, double lease_s) {
+  v1::PairTask t;
+  t.set_id(c.id);
+  t.set_generation(c.generation);
+  t.set_population(c.population);
+  t.set_index(c.index);
+  *t.mutable_pair() = c.pair;
+  t.set_lease_s(lease_s);
+  return t;
+}
+
+Clock::duration Lease(double lease_s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(lease_s));
+}
+
+}  // namespace
+
+Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
+    : Journal(replayed.stored.id),
+      context_(context),
+      prepared_(std::move(replayed.prepared)),
+      stored_(std::move(replayed.stored)),
+      run_(std::move(replayed.run)),
+      pool_(std::move(replayed.pool)),
+      told_(std::move(replayed.told)),
+      seq_(replayed.seq) {}
+
+absl::StatusOr<std::shared_ptr<Experiment>> Experiment::Load(StoredExperiment stored,
+                                                             const ExperimentContext* context) {
+  auto replayed = Replay(std::move(stored), *context);
+  if (!replayed.ok()) return replayed.status();
+  return std::shared_ptr<Experiment>(new Experiment(*std::move(replayed), context));
+}
+
+absl::StatusOr<Experiment::Replayed> Experiment::Replay(StoredExperiment stored, const ExperimentContext& context) {
+  Replayed r;
+  auto prepared = PrepareExperiment(stored.spec, context.limits);
+  if (!prepared.ok()) {
+    return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": stored spec no longer valid: ",
+                                            prepared.status().message()));
+  }
+  r.prepared = *std::move(prepared);
+  auto run = opt::Coevolution::Create(r.prepared.options);
+  if (!run.ok()) return run.status();
+  r.run = *std::move(run);
+  std::int64_t after = 0;
+  if (stored.checkpoint) {
+    if (auto s = r.run->RestoreState(stored.checkpoint->state); !s.ok()) {
+      return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": checkpoint: ", s.message()));
+    }
+    after = stored.checkpoint->after_seq;
+  }
+  auto tells = context.store->LoadTells(stored.id, 0);
+  if (!tells.ok()) return tells.status();
+  for (const auto& t : *tells) {
+    r.told[t.pair_id] = {t.evaluation.distance_cm(), t.evaluation.failed(), 0};
+    r.seq = t.seq;
+    if (t.seq <= after) continue;
+    (void)r.run->AskPairs(kAll);
+    if (auto s = r.run->TellPairs({opt::PairResult{t.pair_id, t.evaluation}}); !s.ok()) {
+      return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": tell ", t.seq, " does not replay: ",
+                                              s.message()));
+    }
+  }
+  r.stored = std::move(stored);
+  if (Terminal(r.stored.state)) {
+    if (r.run->running()) r.run->Cancel();  // CANCELLED or FAILED: nothing more is handed out
+    return r;
+  }
+  for (const auto& c : r.run->PendingPairs()) r.pool.Add(c);
+  if (r.run->running()) {
+    for (auto& c : r.run->AskPairs(kAll)) r.pool.Add(std::move(c));
+  }
+  return r;
+}
+
+bool Experiment::active() {
+  absl::MutexLock lock(&mu);
+  return !Terminal(stored_.state);
+}
+
+std::int64_t Experiment::created() {
+  absl::MutexLock lock(&mu);
+  return stored_.created;
+}
+
+void Experiment::PullLocked() {
+  if (!run_->running()) return;
+  for (auto& c : run_->AskPairs(kAll)) pool_.Add(std::move(c));
+}
+
+v1::Experiment Experiment::SnapshotLocked(bool include_history) const {
+  v1::Experiment x;
+  x.set_id(stored_.id);
+  *x.mutable_spec() = stored_.spec;
+  x.set_state(stored_.state);
+  x.set_status_message(stored_.status_message);
+  x.set_generation(run_->generation());
+  x.set_evaluations(run_->evaluations());
+  x.set_best_distance_cm(run_->best_pair() ? run_->best_pair()->evaluation.distance_cm() : 0.0);
+  if (include_history) {
+    for (const auto& row : run_->history()) *x.add_history() = opt::ToProto(row);
+  }
+  return x;
+}
+
+std::uint64_t Experiment::EnqueueLocked(std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint) {
+  return Enqueue({std::move(records), std::move(checkpoint), stored_.state, stored_.status_message,
+                  stored_.server_driven});
+}
+
+std::vector<std::function<void()>> Experiment::OnCommitted(const absl::Status& status) {
+  if (!status.ok()) {
+    // Nothing of the batch, nor of what was applied after it, is acknowledged: go back to what
+    // the store holds.
+    try {
+      if (!deleted_) (void)ReloadLocked();
+    } catch (const std::exception&) {
+      // Still stale: the next call that finds it (FreshLocked) reloads it.
+    }
+  }
+  changed_.SignalAll();
+  // Answer the tells whose fate is known, once the lock is released.
+  std::vector<std::function<void()>> answers;
+  std::vector<Waiter> still;
+  for (auto& w : waiters_) {
+    if (Settled(w.applied.ticket)) {
+      absl::StatusOr<v1::TellResponse> response;
+      try {
+        response = AnswerLocked(w.applied);
+      } catch (const std::exception& ex) {
+        response = absl::InternalError(absl::StrCat("internal error: ", ex.what()));
+      }
+      answers.push_back([done = std::move(w.done), response = std::move(response)]() mutable {
+        done(std::move(response));
+      });
+    } else {
+      still.push_back(std::move(w));
+    }
+  }
+  waiters_.swap(still);
+  return answers;
+}
+
+absl::Status Experiment::CommitStateLocked() {
+  return context_->commit_log->Await(*this, EnqueueLocked({}, std::nullopt));
+}
+
+bool Experiment::ReloadLocked() {
+  stale_ = true;  // until the store has been read back
+  auto all = context_->store->LoadAll();
+  if (!all.ok()) return false;
+  for (auto& stored : *all) {
+    if (stored.id != stored_.id) continue;
+    auto fresh = Replay(std::move(stored), *context_);
+    if (!fresh.ok()) return false;
+    stored_ = std::move(fresh->stored);
+    run_ = std::move(fresh->run);
+    pool_ = std::move(fresh->pool);
+    told_ = std::move(fresh->told);
+    seq_ = fresh->seq;
+    stale_ = false;
+    return true;
+  }
+  return false;
+}
+
+absl::Status Experiment::FreshLocked() {
+  if (deleted_) return absl::NotFoundError(absl::StrCat("experiment_id: experiment ", stored_.id, " was deleted"));
+  if (stale_ && !ReloadLocked()) {
+    return absl::UnavailableError(
+        absl::StrCat("experiment ", stored_.id, ": the store cannot be read back after a failed commit"));
+  }
+  return absl::OkStatus();
+}
+
+v1::Experiment Experiment::Snapshot(bool include_history) {
+  absl::MutexLock lock(&mu);
+  return SnapshotLocked(include_history);
+}
+
+absl::StatusOr<v1::Experiment> Experiment::Get(bool include_history) {
+  absl::MutexLock lock(&mu);
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  return SnapshotLocked(include_history);
+}
+
+absl::StatusOr<v1::Experiment> Experiment::Cancel() {
+  absl::MutexLock lock(&mu);
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  if (Terminal(stored_.state)) {
+    if (stored_.state == v1::CANCELLED) return SnapshotLocked(false);  // idempotent
+    return absl::FailedPreconditionError(
+        absl::StrCat("experiment_id: experiment ", stored_.id, " is already ", StateName(stored_.state)));
+  }
+  stored_.state = v1::CANCELLED;
+  stored_.status_message = "cancelled by a client";
+  run_->Cancel();
+  pool_.Clear();
+  changed_.SignalAll();
+  if (auto s = CommitStateLocked(); !s.ok()) return s;
+  return SnapshotLocked(false);
+}
+
+absl::Status Experiment::Delete() {
+  absl::MutexLock lock(&mu);
+  if (deleted_) return absl::NotFoundError(absl::StrCat("experiment_id: no experiment '", stored_.id, "'"));
+  if (auto s = context_->store->Delete(stored_.id); !s.ok()) return s;
+  deleted_ = true;
+  run_->Cancel();
+  pool_.Clear();
+  changed_.SignalAll();
+  return absl::OkStatus();
+}
+
+void Experiment::JoinDriver() {
+  std::thread driver;
+  {
+    absl::MutexLock lock(&mu);
+    driver.swap(driver_);
+  }
+  if (driver.joinable()) driver.join();
+}
+
+absl::StatusOr<v1::AskResponse> Experiment::Ask(v1::Population population, int count,
+                                                const std::string& client_key) {
+  absl::MutexLock lock(&mu);
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  if (population == v1::POPULATION_CONFIGURATION && prepared_.spec.mode() == v1::MODE_CONTROLLERS) {
+    return absl::FailedPreconditionError(
+        "population: a controllers-mode experiment has no configuration population");
+  }
+  v1::AskResponse response;
+  if (Terminal(stored_.state)) {  // nothing more to hand out
+    response.set_state(stored_.state);
+    return response;
+  }
+  if (stored_.state == v1::CREATED) {
+    stored_.state = v1::RUNNING;
+    if (auto s = CommitStateLocked(); !s.ok()) return s;
+    if (auto s = FreshLocked(); !s.ok()) return s;
+  }
+  const auto now = Clock::now();
+  if (!pool_.ReclaimExpired(now)) PullLocked();
+  // Anonymous callers each get a key of their own, so that they never share pending pairs.
+  const std::string key = client_key.empty() ? absl::StrCat("\x02anonymous-", ++anonymous_) : client_key;
+  for (const auto& c : pool_.Lease(key, count, now, Lease(context_->lease_s), [&](const opt::PairCandidate& c) {
+         return population == v1::POPULATION_UNSPECIFIED || c.population == population;
+       })) {
+    *response.add_tasks() = ToTask(c, context_->lease_s);
+  }
+  response.set_state(stored_.state);
+  return response;
+}
+
+void Experiment::TellAsync(const std::vector<v1::PairFitness>& results, TellDone done) {
+  // `done` is called or handed to the committer exactly once; an exception before that (out of
+  // memory) is answered INTERNAL here.
+  bool handed = false;
+  try {
+    absl::StatusOr<v1::TellResponse> response;
+    {
+      absl::MutexLock lock(&mu);
+      const absl::Status fresh = FreshLocked();
+      absl::StatusOr<Applied> applied = fresh.ok() ? TellLocked(results) : absl::StatusOr<Applied>(fresh);
+      if (!applied.ok()) {
+        response = applied.status();
+      } else if (applied->ticket > 0 && !Settled(applied->ticket)) {
+        waiters_.reserve(waiters_.size() + 1);  // so that the push below cannot throw
+        waiters_.push_back({*applied, std::move(done)});
+        handed = true;
+        context_->commit_log->Request(*this);
+        return;
+      } else {
+        // Nothing to wait for (duplicates of durable tells), or a duplicate of a tell already lost.
+        response = AnswerLocked(*applied);
+      }
+    }
+    handed = true;
+    done(std::move(response));
+  } catch (const std::exception& ex) {
+    if (!handed) done(absl::InternalError(absl::StrCat("internal error: ", ex.what())));
+  }
+}
+
+absl::StatusOr<Experiment::Applied> Experiment::TellLocked(const std::vector<v1::PairFitness>& results) {
+  // Check the whole batch before applying any of it.
+  std::vector<const v1::PairFitness*> fresh;
+  std::unordered_map<std::uint64_t, const v1::PairFitness*> in_batch;
+  int duplicates = 0;
+  std::uint64_t wait_for = 0;  // a duplicate is acknowledged once its first tell is durable
+  for (size_t i = 0; i < results.size(); ++i) {
+    const auto& r = results[i];
+    if (!r.failed() && !std::isfinite(r.distance_cm())) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("results[", i, "].distance_cm: ", r.distance_cm(), " is not finite (mark it failed)"));
+    }
+    const double value = r.failed() ? 0.0 : r.distance_cm();
+    auto told = told_.find(r.id());
+    if (told != told_.end()) {
+      if (told->second.failed != r.failed() || (!r.failed() && told->second.distance_cm != value)) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "results[", i, "]: pair ", r.id(), " was already told ",
+            told->second.failed ? std::string("failed") : absl::StrCat(told->second.distance_cm), ", not ",
+            r.failed() ? std::string("failed") : absl::StrCat(value)));
+      }
+      wait_for = std::max(wait_for, told->second.ticket);
+      ++duplicates;
+      continue;
+    }
+    if (auto seen = in_batch.find(r.id()); seen != in_batch.end()) {
+      const double earlier = seen->second->failed() ? 0.0 : seen->second->distance_cm();
+      if (seen->second->failed() != r.failed() || earlier != value) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("results[", i, "]: pair ", r.id(), " appears twice with different values"));
+      }
+      ++duplicates;
+      continue;
+    }
+    if (Terminal(stored_.state)) {
+      return absl::FailedPreconditionError(absl::StrCat("experiment_id: experiment ", stored_.id, " is ",
+                                                        StateName(stored_.state)));
+    }
+    if (!pool_.Contains(r.id())) {
+      return absl::NotFoundError(absl::StrCat("results[", i, "].id: no pending pair ", r.id(), " in experiment ",
+                                              stored_.id));
+    }
+    in_batch[r.id()] = &r;
+    fresh.push_back(&r);
+  }
+  std::vector<opt::PairResult> apply;
+  for (const auto* r : fresh) {
+    opt::PairResult pr;
+    pr.id = r->id();
+    // A client tells a fitness only: it is kept as a minimal evaluation.
+    pr.evaluation.set_distance_cm(r->failed() ? 0.0 : r->distance_cm());
+    pr.evaluation.set_failed(r->failed());
+    if (r->failed()) pr.evaluation.set_failure_reason("told failed by a client");
+    apply.push_back(std::move(pr));
+  }
+  Applied applied;
+  applied.accepted = static_cast<std::uint32_t>(apply.size());
+  applied.duplicates = duplicates;
+  auto ticket = ApplyLocked(std::move(apply), wait_for);
+  if (!ticket.ok()) return ticket.status();
+  applied.ticket = *ticket;
+  return applied;
+}
+
+absl::StatusOr<std::uint64_t> Experiment::ApplyLocked(std::vector<opt::PairResult> fresh, std::uint64_t wait_for) {
+  std::uint64_t ticket = wait_for;
+  if (!fresh.empty()) {
+    const int generation_before = run_->generation();
+    if (auto s = run_->TellPairs(fresh); !s.ok()) return s;
+    std::vector<StoredTell> records;
+    for (const auto& r : fresh) {
+      records.push_back({++seq_, r.id, r.evaluation});
+      pool_.Remove(r.id);
+    }
+    if (!run_->running()) {
+      stored_.state = StateFor(run_->stop_reason());
+      stored_.status_message = run_->stop_message();
+      pool_.Clear();
+    } else if (stored_.state == v1::CREATED) {
+      stored_.state = v1::RUNNING;
+    }
+    // A checkpoint at every generation boundary, so that a restart replays one generation at most.
+    std::optional<Checkpoint> checkpoint;
+    if (run_->generation() != generation_before || !run_->running()) {
+      checkpoint = Checkpoint{seq_, run_->SaveState()};
+    }
+    ticket = EnqueueLocked(std::move(records), std::move(checkpoint));
+    for (const auto& r : fresh) told_[r.id] = {r.evaluation.distance_cm(), r.evaluation.failed(), ticket};
+    PullLocked();
+  }
+  return ticket;
+}
+
+absl::StatusOr<v1::TellResponse> Experiment::AnswerLocked(const Applied& applied) const {
+  if (Lost(applied.ticket)) return failure();
+  v1::TellResponse response;
+  response.set_accepted(applied.accepted);
+  response.set_duplicates(applied.duplicates);
+  *response.mutable_experiment() = SnapshotLocked(false);
+  return response;
+}
+
+absl::StatusOr<eval::Evaluator*> Experiment::EvaluatorLocked() {
+  if (!evaluator_) {
+    eval::EvaluatorOptions options;
+    options.max_threads = context_->threads;
+    auto evaluator = eval::MakeEvaluator(context_->evaluators, prepared_.robot, prepared_.spec.physics(), options);
+    if (!evaluator.ok()) return evaluator.status();
+    evaluator_ = *std::move(evaluator);
+  }
+  return evaluator_.get();
+}
+
+absl::StatusOr<v1::GetBestResponse> Experiment::GetBest() {
+  absl::MutexLock lock(&mu);
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  v1::GetBestResponse response;
+  if (const auto& best = run_->best_pair()) {
+    auto* b = response.mutable_best();
+    b->set_id(best->id);
+    b->set_generation(best->generation);
+    *b->mutable_pair() = best->pair;
+    *b->mutable_evaluation() = best->evaluation;
+  }
+  return response;
+}
+
+absl::Status Experiment::StartRun() {
+  absl::MutexLock lock(&mu);
+  if (Terminal(stored_.state)) return absl::OkStatus();  // Watch reports the end
+  if (driving_) return absl::OkStatus();
+  stored_.server_driven = true;
+  if (stored_.state == v1::CREATED) stored_.state = v1::RUNNING;
+  if (auto s = CommitStateLocked(); !s.ok()) return s;
+  // The lock was released while committing: the experiment may have been deleted, or a driver
+  // started, meanwhile.
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  if (shutting_down()) return absl::UnavailableError("the server is shutting down");
+  if (driving_ || Terminal(stored_.state)) return absl::OkStatus();
+  if (driver_.joinable()) driver_.join();  // a driver that ended: it let go of the lock for good
+  StartDriverLocked();
+  return absl::OkStatus();
+}
+
+void Experiment::ResumeRun() {
+  absl::MutexLock lock(&mu);
+  if (stored_.server_driven && !Terminal(stored_.state)) StartDriverLocked();
+}
+
+void Experiment::StartDriverLocked() {
+  driving_ = true;
+  std::shared_ptr<Experiment> self = std::static_pointer_cast<Experiment>(shared_from_this());
+  driver_ = std::thread([self] { self->Drive(); });
+}
+
+void Experiment::FailLocked(const std::string& message) {
+  stored_.state = v1::FAILED;
+  stored_.status_message = message;
+  run_->Cancel();
+  pool_.Clear();
+  changed_.SignalAll();
+  (void)CommitStateLocked();
+}
+
+void Experiment::Drive() {
+  for (;;) {
+    std::vector<opt::PairCandidate> batch;
+    eval::Evaluator* evaluator = nullptr;
+    {
+      absl::MutexLock lock(&mu);
+      if (shutting_down() || deleted_) break;
+      if (!FreshLocked().ok()) {  // the store is failing: try again shortly
+        changed_.WaitWithTimeout(&mu, absl::Milliseconds(200));
+        continue;
+      }
+      if (Terminal(stored_.state) || !run_->running()) break;
+      const auto now = Clock::now();
+      if (!pool_.ReclaimExpired(now)) PullLocked();
+      batch = pool_.Lease(kServerClient, kAll, now, Lease(context_->lease_s),
+                          [](const opt::PairCandidate&) { return true; });
+      if (batch.empty()) {
+        // Clients hold the rest of the generation: wait for their tells or their leases.
+        changed_.WaitWithTimeout(&mu, absl::Milliseconds(50));
+        continue;
+      }
+      auto made = EvaluatorLocked();
+      if (!made.ok()) {
+        FailLocked(std::string(made.status().message()));
+        break;
+      }
+      evaluator = *made;
+    }
+    absl::StatusOr<std::vector<opt::PairResult>> results = opt::EvaluateCandidates(*evaluator, batch);
+    bool store_failing = false;
+    {
+      absl::MutexLock lock(&mu);
+      if (shutting_down() || deleted_) break;
+      if (!results.ok()) {
+        FailLocked(std::string(results.status().message()));
+        break;
+      }
+      if (stale_ || Terminal(stored_.state)) continue;  // reloaded or ended meanwhile
+      std::vector<opt::PairResult> fresh;
+      for (auto& result : *results) {
+        // A client may have told some of these meanwhile.
+        if (!pool_.Contains(result.id) || told_.count(result.id)) continue;
+        result.evaluation.clear_params();  // the experiment's physics, stored once in its spec
+        fresh.push_back(std::move(result));
+      }
+      if (!fresh.empty()) {
+        absl::StatusOr<std::uint64_t> ticket = ApplyLocked(std::move(fresh), 0);
+        absl::Status told = ticket.ok() ? context_->commit_log->Await(*this, *ticket) : ticket.status();
+        store_failing = !told.ok();
+      }
+    }
+    if (store_failing) std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the store may recover
+  }
+  absl::MutexLock lock(&mu);
+  driving_ = false;
+  changed_.SignalAll();
+}
+
+absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& send,
+                               const std::function<bool()>& stop) {
+  {
+    v1::Progress first;
+    *first.mutable_experiment() = Snapshot(false);
+    if (!send(first)) return absl::OkStatus();
+  }
+  size_t sent = 0;
+  for (;;) {
+    std::vector<v1::Progress> out;
+    bool done = false;
+    {
+      absl::MutexLock lock(&mu);
+      if (sent == run_->history().size() && !Terminal(stored_.state) && !deleted_ && !shutting_down()) {
+        changed_.WaitWithTimeout(&mu, absl::Milliseconds(200));
+      }
+      // Read the history only now: a reload during the wait may have replaced (and shortened) it.
+      const auto& history = run_->history();
+      sent = std::min(sent, history.size());
+      for (; sent < history.size(); ++sent) {
+        v1::Progress p;
+        *p.mutable_row() = opt::ToProto(history[sent]);
+        *p.mutable_experiment() = SnapshotLocked(false);
+        out.push_back(std::move(p));
+      }
+      done = Terminal(stored_.state) || deleted_;
+      if (done) {
+        v1::Progress p;
+        *p.mutable_experiment() = SnapshotLocked(false);
+        p.set_done(true);
+        out.push_back(std::move(p));
+      }
+    }
+    for (const auto& p : out) {
+      if (!send(p)) return absl::OkStatus();
+    }
+    if (done) return absl::OkStatus();
+    if (stop()) return absl::CancelledError("the watcher went away");
+    if (shutting_down()) return absl::UnavailableError("the server is shutting down");
+  }
+}
+
+}  // namespace coevo::api
