@@ -12,7 +12,7 @@ target_link_libraries(coevo_store INTERFACE coevo_proto absl::status absl::statu
 # Its SQLite implementation, the embedded default.
 find_package(SQLite3 REQUIRED)
 add_library(coevo_sqlite_store sqlite_store.cc)
-target_link_libraries(coevo_sqlite_store PUBLIC coevo_store PRIVATE SQLite::SQLite3 absl::strings)
+target_link_libraries(coevo_sqlite_store PUBLIC coevo_store absl::synchronization PRIVATE SQLite::SQLite3 absl::strings)
 
 # The gRPC service: the registry of experiments, the server (over the SQLite store).
 add_library(coevo_api commit_log.cc executor.cc evaluation_service.cc experiment.cc lease_pool.cc registry.cc service.cc

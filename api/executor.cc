@@ -10,10 +10,10 @@ Executor::Executor(int workers) {
 
 Executor::~Executor() {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    absl::MutexLock lock(&mutex_);
     stopping_ = true;
   }
-  ready_.notify_all();
+  ready_.SignalAll();
   for (auto& t : threads_) t.join();
 }
 
@@ -21,8 +21,8 @@ void Executor::Work() {
   for (;;) {
     std::function<void()> job;
     {
-      std::unique_lock<std::mutex> lock(mutex_);
-      ready_.wait(lock, [this] { return stopping_ || !jobs_.empty(); });
+      absl::MutexLock lock(&mutex_);
+      while (!stopping_ && jobs_.empty()) ready_.Wait(&mutex_);
       if (jobs_.empty()) return;
       job = std::move(jobs_.front());
       jobs_.pop_front();

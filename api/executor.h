@@ -2,13 +2,14 @@
 // threads (route_guide: "we cannot delay the reaction, so start it in a thread").
 #pragma once
 
-#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <future>
-#include <mutex>
 #include <thread>
 #include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/synchronization/mutex.h"
 
 namespace coevo::api {
 
@@ -24,19 +25,19 @@ class Executor {
     auto task = std::make_shared<std::packaged_task<decltype(f())()>>(std::move(f));
     auto future = task->get_future();
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      absl::MutexLock lock(&mutex_);
       jobs_.emplace_back([task] { (*task)(); });
     }
-    ready_.notify_one();
+    ready_.Signal();
     return future;
   }
 
  private:
-  void Work();
-  std::mutex mutex_;
-  std::condition_variable ready_;
-  std::deque<std::function<void()>> jobs_;
-  bool stopping_ = false;
+  void Work() ABSL_LOCKS_EXCLUDED(mutex_);
+  absl::Mutex mutex_;
+  absl::CondVar ready_;
+  std::deque<std::function<void()>> jobs_ ABSL_GUARDED_BY(mutex_);
+  bool stopping_ ABSL_GUARDED_BY(mutex_) = false;
   std::vector<std::thread> threads_;
 };
 

@@ -58,8 +58,13 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
       "  seq INTEGER NOT NULL, pair_id INTEGER NOT NULL, evaluation BLOB NOT NULL,"
       "  PRIMARY KEY (experiment_id, seq), UNIQUE (experiment_id, pair_id)) WITHOUT ROWID",
   };
-  for (const char* sql : schema) {
-    if (auto s = store->Exec(sql); !s.ok()) return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
+  {
+    absl::MutexLock lock(&store->mutex_);  // no other thread has the store yet, but Exec needs it
+    for (const char* sql : schema) {
+      if (auto s = store->Exec(sql); !s.ok()) {
+        return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
+      }
+    }
   }
   return store;
 }
@@ -90,8 +95,14 @@ absl::Status SqliteStore::Exec(const char* sql) {
   return absl::OkStatus();
 }
 
+absl::Status SqliteStore::Fail(const std::string& what) {
+  absl::Status s = Error(db_, what);
+  (void)Exec("ROLLBACK");
+  return s;
+}
+
 absl::Status SqliteStore::Create(StoredExperiment* e) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  absl::MutexLock lock(&mutex_);
   if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
   Statement st(db_,
                "INSERT INTO experiments (id, spec, state, status_message, server_driven) "
@@ -128,7 +139,7 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
 }
 
 absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
-  std::lock_guard<std::mutex> lock(mutex_);
+  absl::MutexLock lock(&mutex_);
   Statement st(db_,
                "SELECT id, created, spec, state, status_message, server_driven, checkpoint, checkpoint_seq "
                "FROM experiments ORDER BY created");
@@ -160,7 +171,7 @@ absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
 }
 
 absl::StatusOr<std::vector<StoredTell>> SqliteStore::LoadTells(const std::string& id, std::int64_t after_seq) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  absl::MutexLock lock(&mutex_);
   Statement st(db_, "SELECT seq, pair_id, evaluation FROM tells WHERE experiment_id = ? AND seq > ? ORDER BY seq");
   if (!st.ok()) return Error(db_, "prepare");
   st.Text(1, id);
@@ -181,21 +192,16 @@ absl::StatusOr<std::vector<StoredTell>> SqliteStore::LoadTells(const std::string
 absl::Status SqliteStore::Commit(const std::string& id, const std::vector<StoredTell>& tells,
                                  const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
                                  const std::string& status_message, bool server_driven) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  absl::MutexLock lock(&mutex_);
   auto known = rows_.find(id);
   if (known == rows_.end()) return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
   const Row row{state, status_message, server_driven};
   const bool update_row = checkpoint.has_value() || !(known->second == row);
   if (tells.empty() && !update_row) return absl::OkStatus();  // nothing changes
   if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
-  auto fail = [&](const std::string& what) {
-    absl::Status s = Error(db_, what);
-    (void)Exec("ROLLBACK");
-    return s;
-  };
   if (!tells.empty()) {
     auto st = Cached(&insert_tell_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
-    if (!st.ok()) return fail("prepare");
+    if (!st.ok()) return Fail("prepare");
     std::string blob;
     for (const auto& t : tells) {
       sqlite3_reset(*st);
@@ -204,7 +210,7 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
       sqlite3_bind_int64(*st, 3, static_cast<std::int64_t>(t.pair_id));
       t.evaluation.SerializeToString(&blob);
       sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
-      if (sqlite3_step(*st) != SQLITE_DONE) return fail("record tell");
+      if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record tell");
     }
   }
   if (update_row) {
@@ -213,7 +219,7 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
                                   "checkpoint = ?, checkpoint_seq = ? WHERE id = ?")
                          : Cached(&update_row_,
                                   "UPDATE experiments SET state = ?, status_message = ?, server_driven = ? WHERE id = ?");
-    if (!st.ok()) return fail("prepare");
+    if (!st.ok()) return Fail("prepare");
     sqlite3_bind_int64(*st, 1, state);
     sqlite3_bind_text(*st, 2, status_message.data(), static_cast<int>(status_message.size()), SQLITE_STATIC);
     sqlite3_bind_int64(*st, 3, server_driven);
@@ -226,7 +232,7 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
     } else {
       sqlite3_bind_text(*st, 4, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
     }
-    if (sqlite3_step(*st) != SQLITE_DONE) return fail("update experiment");
+    if (sqlite3_step(*st) != SQLITE_DONE) return Fail("update experiment");
     if (sqlite3_changes(db_) != 1) {
       (void)Exec("ROLLBACK");
       return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
@@ -241,7 +247,7 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
 }
 
 absl::Status SqliteStore::Delete(const std::string& id) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  absl::MutexLock lock(&mutex_);
   Statement st(db_, "DELETE FROM experiments WHERE id = ?");
   if (!st.ok()) return Error(db_, "prepare");
   st.Text(1, id);

@@ -7,13 +7,14 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
 #include "api/store.h"
 
 struct sqlite3;
@@ -49,15 +50,17 @@ class SqliteStore : public ExperimentStore {
   };
 
   explicit SqliteStore(sqlite3* db) : db_(db) {}
-  absl::Status Exec(const char* sql);
+  absl::Status Exec(const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  // The connection's error in `what`, once the open transaction is rolled back.
+  absl::Status Fail(const std::string& what) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // A statement prepared once and kept for the life of the connection (reset before each use).
-  absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql);
-  std::mutex mutex_;  // one connection, used by one thread at a time
-  sqlite3* db_;
-  std::map<std::string, Row> rows_;  // guarded by mutex_
-  sqlite3_stmt* insert_tell_ = nullptr;
-  sqlite3_stmt* update_row_ = nullptr;
-  sqlite3_stmt* update_row_checkpoint_ = nullptr;
+  absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  absl::Mutex mutex_;  // one connection, used by one thread at a time
+  sqlite3* const db_ ABSL_GUARDED_BY(mutex_);
+  std::map<std::string, Row> rows_ ABSL_GUARDED_BY(mutex_);
+  sqlite3_stmt* insert_tell_ ABSL_GUARDED_BY(mutex_) = nullptr;
+  sqlite3_stmt* update_row_ ABSL_GUARDED_BY(mutex_) = nullptr;
+  sqlite3_stmt* update_row_checkpoint_ ABSL_GUARDED_BY(mutex_) = nullptr;
 };
 
 }  // namespace coevo::api

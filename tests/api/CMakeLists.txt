@@ -17,3 +17,26 @@ coevo_add_test(api_store_conformance_test SOURCES store_conformance_test.cc stor
                LIBS coevo_sqlite_store absl::strings)
 coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
 coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)
+
+# Compiler-checked locking: api/'s mutexes are absl::Mutex, and what each one guards is annotated
+# (ABSL_GUARDED_BY, ABSL_EXCLUSIVE_LOCKS_REQUIRED, ...). GCC ignores the annotations, so clang reads
+# the sources that lock, syntax only (a few seconds), with coevo_api's own include directories:
+# a lock violation fails api_thread_safety. api_thread_safety_catches runs the same command on a
+# violation and passes only if clang reports it, so that a check that stopped checking fails too.
+# A source of api/ that takes a lock is listed here. Skipped where there is no clang++
+# (scripts/setup.sh installs it).
+find_program(COEVO_CLANGXX NAMES clang++ clang++-14 DOC "clang++ for the thread-safety check of api/")
+set(locking_sources commit_log.cc evaluation_service.cc executor.cc experiment.cc registry.cc sqlite_store.cc)
+list(TRANSFORM locking_sources PREPEND ${PROJECT_SOURCE_DIR}/api/)
+if(COEVO_CLANGXX)
+  set(thread_safety_check ${COEVO_CLANGXX} -fsyntax-only -std=c++17 -Wthread-safety -Werror=thread-safety
+      "-I$<JOIN:$<REMOVE_DUPLICATES:$<TARGET_PROPERTY:coevo_api,INCLUDE_DIRECTORIES>>,$<SEMICOLON>-I>")
+  add_test(NAME api_thread_safety COMMAND ${thread_safety_check} ${locking_sources} COMMAND_EXPAND_LISTS)
+  add_test(NAME api_thread_safety_catches
+           COMMAND ${thread_safety_check} ${CMAKE_CURRENT_SOURCE_DIR}/thread_safety_violation.cc COMMAND_EXPAND_LISTS)
+  set_tests_properties(api_thread_safety_catches PROPERTIES
+                       PASS_REGULAR_EXPRESSION "variable 'count_' requires holding mutex 'mu_'")
+else()
+  add_test(NAME api_thread_safety COMMAND ${CMAKE_COMMAND} -E echo "no clang++: the thread-safety check is skipped")
+  set_tests_properties(api_thread_safety PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+endif()
