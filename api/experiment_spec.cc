@@ -1,9 +1,11 @@
 #include "api/experiment_spec.h"
 
 #include <cmath>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "model/builtin_robots.h"
+#include "model/controller.h"
 #include "sim/params.h"
 
 namespace coevo::api {
@@ -55,9 +57,7 @@ v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
   // Every default is the optimizers' own (their option structs); the spec only echoes them.
   const opt::CoevolutionOptions run;
   const opt::ConfigurationGaOptions& cd = run.configuration;
-  const opt::ControllerGaOptions& gd = run.controller_ga;
-  const opt::NloptOptions& nd = run.nlopt;
-  if (!s.has_hidden_size()) s.set_hidden_size(gd.hidden_size);
+  if (!s.has_hidden_size()) s.set_hidden_size(model::kDefaultHiddenSize);
   if (!s.has_generations()) s.set_generations(run.budget.max_generations);
   if (!s.has_evaluations()) s.set_evaluations(run.budget.max_evaluations);
   if (!s.has_seed()) s.set_seed(kDefaultSeed);
@@ -72,29 +72,8 @@ v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
   if (!c->has_max_length()) c->set_max_length(cd.max_length);
   if (!c->has_initial_max_actions()) c->set_initial_max_actions(cd.initial.max_actions);
 
-  auto* g = s.mutable_controller_ga();
-  if (!g->has_population_size()) g->set_population_size(gd.population_size);
-  if (!g->has_mutation_rate()) g->set_mutation_rate(gd.mutation_rate);
-  if (!g->has_weight_bound()) g->set_weight_bound(gd.weight_bound);
-  if (g->centre() == v1::ControllerGaSpec::CENTRE_UNSPECIFIED) {
-    g->set_centre(gd.centre == opt::SamplingCentre::kMean ? v1::ControllerGaSpec::CENTRE_MEAN
-                                                          : v1::ControllerGaSpec::CENTRE_BEST);
-  }
-  if (!g->has_min_stddev()) g->set_min_stddev(gd.min_stddev);
-  if (!g->has_elite_count()) g->set_elite_count(gd.elite_count);
-
-  // NLopt's generation and box follow the controller GA's, so that the two compare at equal
-  // budgets by default.
-  auto* n = s.mutable_nlopt();
-  if (!n->has_algorithm()) n->set_algorithm(nd.algorithm);
-  if (!n->has_local_algorithm()) n->set_local_algorithm(nd.local_algorithm);
-  if (!n->has_instances()) n->set_instances(nd.instances);
-  if (!n->has_generation_size()) n->set_generation_size(g->population_size());
-  if (!n->has_nlopt_population()) n->set_nlopt_population(nd.nlopt_population);
-  if (!n->has_xtol_rel()) n->set_xtol_rel(nd.xtol_rel);
-  if (!n->has_ftol_rel()) n->set_ftol_rel(nd.ftol_rel);
-  if (!n->has_restart()) n->set_restart(nd.restart);
-  if (!n->has_weight_bound()) n->set_weight_bound(g->weight_bound());
+  // Every controller optimizer's spec message, whichever the spec selects (its table row).
+  for (const auto& row : opt::ControllerOptimizers()) row.resolve(&s);
 
   *s.mutable_physics() = sim::ResolveParams(s.physics());
   return s;
@@ -114,8 +93,9 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   if (!v1::ExperimentMode_IsValid(s.mode())) return unknown("mode", s.mode());
   if (!v1::Collaborators_IsValid(s.collaborators())) return unknown("collaborators", s.collaborators());
   if (!v1::Credit_IsValid(s.credit())) return unknown("credit", s.credit());
-  if (!v1::ControllerGaSpec::Centre_IsValid(s.controller_ga().centre())) {
-    return unknown("controller_ga.centre", s.controller_ga().centre());
+  for (const auto& row : opt::ControllerOptimizers()) {
+    if (!row.check) continue;
+    if (auto st = row.check(s); !st.ok()) return Prefixed(st, "spec.");
   }
   auto robot = ResolveRobot(s.robot(), s.has_configuration() ? &s.configuration() : nullptr, limits, "spec.");
   if (!robot.ok()) return robot.status();
@@ -127,20 +107,23 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
     return Prefixed(st, "spec.physics: at the check physics (half the timestep, 3x the iterations): ");
   }
 
-  const auto checks = {
+  std::vector<absl::Status> checks = {
       Limit(s.configuration_ga().population_size() <= static_cast<uint32_t>(limits.max_population),
             "configuration_ga.population_size", s.configuration_ga().population_size(), limits.max_population),
-      Limit(s.controller_ga().population_size() <= static_cast<uint32_t>(limits.max_population),
-            "controller_ga.population_size", s.controller_ga().population_size(), limits.max_population),
-      Limit(s.nlopt().generation_size() <= static_cast<uint32_t>(limits.max_population),
-            "nlopt.generation_size", s.nlopt().generation_size(), limits.max_population),
+  };
+  for (const auto& row : opt::ControllerOptimizers()) {
+    const std::uint64_t population = row.population(s);
+    checks.push_back(Limit(population <= static_cast<std::uint64_t>(limits.max_population),
+                           row.population_field.c_str(), population, limits.max_population));
+  }
+  checks.insert(checks.end(), {
       Limit(s.generations() <= static_cast<uint32_t>(limits.max_generations), "generations", s.generations(),
             limits.max_generations),
       Limit(s.hidden_size() <= static_cast<uint32_t>(limits.max_hidden_size), "hidden_size", s.hidden_size(),
             limits.max_hidden_size),
       Limit(s.physics().control_steps() <= static_cast<uint32_t>(limits.max_control_steps),
             "physics.control_steps", s.physics().control_steps(), limits.max_control_steps),
-  };
+  });
   for (const auto& st : checks) {
     if (!st.ok()) return st;
   }
@@ -175,27 +158,7 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   o.configuration.module_count = out.robot.module_count();
 
   o.controller_optimizer = s.controller_optimizer();
-  const auto& g = s.controller_ga();
-  o.controller_ga.population_size = static_cast<int>(g.population_size());
-  o.controller_ga.hidden_size = static_cast<int>(s.hidden_size());
-  o.controller_ga.mutation_rate = g.mutation_rate();
-  o.controller_ga.weight_bound = g.weight_bound();
-  o.controller_ga.centre = g.centre() == v1::ControllerGaSpec::CENTRE_MEAN ? opt::SamplingCentre::kMean
-                                                                           : opt::SamplingCentre::kBest;
-  o.controller_ga.min_stddev = g.min_stddev();
-  o.controller_ga.elite_count = static_cast<int>(g.elite_count());
-
-  const auto& n = s.nlopt();
-  o.nlopt.algorithm = n.algorithm();
-  o.nlopt.local_algorithm = n.local_algorithm();
-  o.nlopt.hidden_size = static_cast<int>(s.hidden_size());
-  o.nlopt.weight_bound = n.weight_bound();
-  o.nlopt.instances = static_cast<int>(n.instances());
-  o.nlopt.generation_size = static_cast<int>(n.generation_size());
-  o.nlopt.nlopt_population = static_cast<int>(n.nlopt_population());
-  o.nlopt.xtol_rel = n.xtol_rel();
-  o.nlopt.ftol_rel = n.ftol_rel();
-  o.nlopt.restart = n.restart();
+  for (const auto& row : opt::ControllerOptimizers()) row.read(s, &o);
 
   // The optimizers name their fields as the spec does (configuration_ga.mutation_rate, ...).
   if (auto st = o.Validate(); !st.ok()) return Prefixed(st, "spec.");

@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "io/message_file.h"
+#include "optimizers/controller_optimizers.h"
 #include "sim/params.h"
 
 namespace coevo::api {
@@ -51,10 +52,6 @@ absl::Status MakeDirectory(const std::string& dir) {
 bool Exists(const std::string& path) {
   struct stat st;
   return ::stat(path.c_str(), &st) == 0;
-}
-
-std::string ControllerOptimizerLabel(const v1::ExperimentSpec& spec) {
-  return spec.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT ? spec.nlopt().algorithm() : "ga";
 }
 
 v1::RunBest BestRecord(const opt::BestPair& pair) {
@@ -150,7 +147,7 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   summary.set_name(result.spec.name());
   summary.set_robot(result.spec.has_configuration() ? result.spec.configuration().name() : result.spec.robot());
   summary.set_mode(ModeName(result.spec.mode()));
-  summary.set_controller_optimizer(ControllerOptimizerLabel(result.spec));
+  summary.set_controller_optimizer(opt::ControllerOptimizerLabel(result.spec));
   summary.set_seed(result.spec.seed());
   const auto start = Clock::now();
   absl::Status write_error;

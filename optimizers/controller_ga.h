@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "model/controller.h"
 #include "model/random.h"
 #include "optimizers/generational_optimizer.h"
 
@@ -38,7 +39,7 @@ enum class SamplingCentre { kBest, kMean };
 
 struct ControllerGaOptions {
   int population_size = 60;  // Table II
-  int hidden_size = 5;       // the paper's hidden layer
+  int hidden_size = model::kDefaultHiddenSize;  // the paper's hidden layer (5)
   double mutation_rate = 0;  // 0 means 1 / genome length (Table II)
   double weight_bound = 2.0;  // initial weights uniform in [-w, w]; offspring kept inside
   SamplingCentre centre = SamplingCentre::kBest;

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "model/controller.h"
 #include "optimizers/generational_optimizer.h"
 
 namespace coevo::opt {
@@ -45,7 +46,7 @@ struct NloptOptions {
   std::string algorithm = "GN_CRS2_LM";  // any derivative-free name of ListNloptAlgorithms()
   // The local optimizer of the algorithms that need one (MLSL, AUGLAG variants).
   std::string local_algorithm = "LN_COBYLA";
-  int hidden_size = 5;        // the controller; dimension = model::ControllerGenomeLength
+  int hidden_size = model::kDefaultHiddenSize;  // the controller; dimension = model::ControllerGenomeLength
   double weight_bound = 2.0;  // the box [-w, w] per weight, as the controller GA's
   int instances = 1;          // independent seeded runs side by side
   int generation_size = 60;   // slots per generation (the GA's population)

@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "eval/mpi_evaluator.h"
 #include "io/message_file.h"
+#include "optimizers/controller_optimizers.h"
 #include "optimizers/nlopt_optimizer.h"
 
 namespace coevo::cli {
@@ -86,18 +87,14 @@ int RunRun(const RunFlags& flags) {
     else return ReportError(absl::InvalidArgumentError("--mode: must be controllers or coevolution"));
   }
   if (!flags.algorithm.empty()) {
-    if (flags.algorithm == "ga") {
-      spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
-    } else {
-      spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
-      spec.mutable_nlopt()->set_algorithm(flags.algorithm);
+    if (auto s = opt::ChooseControllerOptimizer(flags.algorithm, &spec); !s.ok()) {
+      return ReportError(absl::InvalidArgumentError(absl::StrCat("--", s.message())));
     }
   }
   if (flags.generations) spec.set_generations(*flags.generations);
   if (flags.population) {
     spec.mutable_configuration_ga()->set_population_size(*flags.population);
-    spec.mutable_controller_ga()->set_population_size(*flags.population);
-    spec.mutable_nlopt()->set_generation_size(*flags.population);
+    for (const auto& row : opt::ControllerOptimizers()) row.set_population(*flags.population, &spec);
   }
   if (flags.evaluations) spec.set_evaluations(*flags.evaluations);
   if (flags.seed) spec.set_seed(*flags.seed);

@@ -23,6 +23,7 @@
 #include "cli/plotting.h"
 #include "cli/run_files.h"
 #include "io/message_file.h"
+#include "optimizers/controller_optimizers.h"
 #include "sim/params.h"
 
 namespace coevo::cli {
@@ -252,16 +253,10 @@ int RunCompare(const CompareFlags& flags) {
       spec.set_name(absl::StrCat(flags.robot, "-", algorithm, "-seed", seed));
       spec.set_robot(flags.robot);
       spec.set_mode(v1::MODE_CONTROLLERS);
-      if (algorithm == "ga") {
-        spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
-      } else {
-        spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
-        spec.mutable_nlopt()->set_algorithm(algorithm);
-      }
+      if (auto s = opt::ChooseControllerOptimizer(algorithm, &spec); !s.ok()) return StudyStopped(s);
       spec.set_generations(0);
       spec.set_evaluations(flags.evaluations);
-      spec.mutable_controller_ga()->set_population_size(flags.population);
-      spec.mutable_nlopt()->set_generation_size(flags.population);
+      for (const auto& row : opt::ControllerOptimizers()) row.set_population(flags.population, &spec);
       spec.set_seed(seed);
       if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
       physics = api::ResolveSpec(spec).physics();
