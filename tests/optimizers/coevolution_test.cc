@@ -10,6 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "model/controller.h"
 #include "optimizer_test_support.h"
 
 namespace coevo::opt {
@@ -114,6 +115,59 @@ TEST(ControllerOptimizers, EveryRowMakesTheControllerOptimizerItsSavedStateNames
   }
   const CoevolutionOptions defaults;
   EXPECT_EQ(defaults.controller_optimizer, v1::CONTROLLER_OPTIMIZER_GA);
+}
+
+// The spec side of the table: a spec resolved by every row reads back as the options structs'
+// own defaults (the defaults live there alone), whichever optimizer it selects.
+TEST(ControllerOptimizers, ASpecResolvedByEveryRowReadsBackAsTheOptionsDefaults) {
+  v1::ExperimentSpec spec;
+  spec.set_hidden_size(model::kDefaultHiddenSize);
+  for (const auto& row : ControllerOptimizers()) {
+    ASSERT_TRUE(row.resolve && row.population && row.set_population && row.read && row.validate && row.create)
+        << row.name;
+    row.resolve(&spec);
+  }
+  CoevolutionOptions read;
+  read.controller_ga.population_size = read.nlopt.generation_size = 0;  // so that read must set them
+  for (const auto& row : ControllerOptimizers()) row.read(spec, &read);
+  const CoevolutionOptions d;
+  EXPECT_EQ(read.controller_ga.population_size, d.controller_ga.population_size);
+  EXPECT_EQ(read.controller_ga.hidden_size, d.controller_ga.hidden_size);
+  EXPECT_EQ(read.controller_ga.mutation_rate, d.controller_ga.mutation_rate);
+  EXPECT_EQ(read.controller_ga.weight_bound, d.controller_ga.weight_bound);
+  EXPECT_EQ(read.controller_ga.centre, d.controller_ga.centre);
+  EXPECT_EQ(read.controller_ga.min_stddev, d.controller_ga.min_stddev);
+  EXPECT_EQ(read.controller_ga.elite_count, d.controller_ga.elite_count);
+  EXPECT_EQ(read.nlopt.algorithm, d.nlopt.algorithm);
+  EXPECT_EQ(read.nlopt.local_algorithm, d.nlopt.local_algorithm);
+  EXPECT_EQ(read.nlopt.hidden_size, d.nlopt.hidden_size);
+  EXPECT_EQ(read.nlopt.weight_bound, d.nlopt.weight_bound);
+  EXPECT_EQ(read.nlopt.instances, d.nlopt.instances);
+  EXPECT_EQ(read.nlopt.generation_size, d.nlopt.generation_size);
+  EXPECT_EQ(read.nlopt.nlopt_population, d.nlopt.nlopt_population);
+  EXPECT_EQ(read.nlopt.xtol_rel, d.nlopt.xtol_rel);
+  EXPECT_EQ(read.nlopt.ftol_rel, d.nlopt.ftol_rel);
+  EXPECT_EQ(read.nlopt.restart, d.nlopt.restart);
+  // Each row's population, as --population sets it.
+  for (const auto& row : ControllerOptimizers()) {
+    row.set_population(7, &spec);
+    EXPECT_EQ(row.population(spec), 7u) << row.population_field;
+  }
+}
+
+TEST(ControllerOptimizers, AnAlgorithmNameChoosesARowByItsNameOrAnAlgorithmOfTheFamilyRow) {
+  v1::ExperimentSpec spec;
+  ASSERT_TRUE(ChooseControllerOptimizer("ga", &spec).ok());
+  EXPECT_EQ(spec.controller_optimizer(), v1::CONTROLLER_OPTIMIZER_GA);
+  EXPECT_EQ(ControllerOptimizerLabel(spec), "ga");
+  ASSERT_TRUE(ChooseControllerOptimizer("LN_COBYLA", &spec).ok());
+  EXPECT_EQ(spec.controller_optimizer(), v1::CONTROLLER_OPTIMIZER_NLOPT);
+  EXPECT_EQ(spec.nlopt().algorithm(), "LN_COBYLA");
+  EXPECT_EQ(ControllerOptimizerLabel(spec), "LN_COBYLA");
+  // A family row is taken by its algorithms only: "nlopt" is an (unknown) NLopt algorithm, which
+  // the spec's validation refuses naming nlopt.algorithm.
+  ASSERT_TRUE(ChooseControllerOptimizer("nlopt", &spec).ok());
+  EXPECT_EQ(spec.nlopt().algorithm(), "nlopt");
 }
 
 TEST(ControllerOptimizers, AnUnknownKindIsRefusedNamingTheField) {
