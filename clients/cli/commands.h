@@ -4,6 +4,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+#include <vector>
+
 #include "absl/status/statusor.h"
 #include "eval/evaluator.h"
 
@@ -20,11 +23,19 @@ inline constexpr int kExitInterrupted = 130;  // stopped by Ctrl-C, files consis
 // Prints "coevo: error: MESSAGE" and returns the exit code for the status.
 int ReportError(const absl::Status& status);
 
-// The evaluation back end an --evaluator flag names: "bullet" (this process) or "mpi" (the worker
-// ranks of the MPI job this process is rank 0 of; docs/CLUSTER.md).
+// The evaluation back ends an --evaluator flag names, a row each (run_commands.cc): "bullet"
+// (this process) and "mpi" (the worker ranks of the MPI job this process is rank 0 of;
+// docs/CLUSTER.md).
+struct EvaluatorBackendInfo {
+  const char* name;
+  const char* description;  // --evaluator's help
+  eval::EvaluatorFactory (*factory)();
+};
+const std::vector<EvaluatorBackendInfo>& EvaluatorBackends();
+// The back end of that name; INVALID_ARGUMENT naming --evaluator and the names it takes.
 absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name);
-inline constexpr char kEvaluatorFlagHelp[] =
-    "Where pairs are evaluated: bullet (this process, --threads) or mpi (the worker ranks of mpirun -np N)";
+// "Where pairs are evaluated: bullet (this process, --threads) or mpi (...)".
+std::string EvaluatorFlagHelp();
 
 void RegisterRobots(CLI::App& app, int* exit_code);
 void RegisterEvaluate(CLI::App& app, int* exit_code);

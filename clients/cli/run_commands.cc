@@ -4,6 +4,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -139,11 +140,40 @@ int RunRun(const RunFlags& flags) {
 
 }  // namespace
 
+const std::vector<EvaluatorBackendInfo>& EvaluatorBackends() {
+  static const auto* table = new std::vector<EvaluatorBackendInfo>{
+      {"bullet", "this process, --threads", &eval::DefaultEvaluatorFactory},
+      {"mpi", "the worker ranks of mpirun -np N", &eval::MpiEvaluatorFactory},
+  };
+  return *table;
+}
+
+namespace {
+
+// "a", "a or b", "a, b or c": the back ends, each as `item` writes it.
+std::string JoinBackends(const std::function<std::string(const EvaluatorBackendInfo&)>& item) {
+  const auto& rows = EvaluatorBackends();
+  std::string out;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    absl::StrAppend(&out, i == 0 ? "" : i + 1 == rows.size() ? " or " : ", ", item(rows[i]));
+  }
+  return out;
+}
+
+}  // namespace
+
 absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name) {
-  if (name == "bullet") return eval::DefaultEvaluatorFactory();
-  if (name == "mpi") return eval::MpiEvaluatorFactory();
-  return absl::InvalidArgumentError(
-      absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected bullet or mpi"));
+  for (const auto& row : EvaluatorBackends()) {
+    if (name == row.name) return row.factory();
+  }
+  return absl::InvalidArgumentError(absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected ",
+                                                 JoinBackends([](const auto& row) { return row.name; })));
+}
+
+std::string EvaluatorFlagHelp() {
+  return absl::StrCat("Where pairs are evaluated: ", JoinBackends([](const auto& row) {
+                        return absl::StrCat(row.name, " (", row.description, ")");
+                      }));
 }
 
 void RegisterRun(CLI::App& app, int* exit_code) {
@@ -160,7 +190,7 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
   cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->add_option("--resume", flags->resume,
                   "Continue the interrupted run in this directory from its last generation (checkpoint.binpb)");
   cmd->add_flag("--quiet", flags->quiet, "No progress output");

@@ -203,7 +203,7 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd->add_option("--max-hidden", o.server.limits.max_hidden_size, "Largest controller hidden layer (genome length)")
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
-  cmd->add_option("--evaluator", serve->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", serve->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->callback([serve, exit_code] { *exit_code = RunServe(*serve); });
 
   auto submit = std::make_shared<ClientFlags>();

@@ -304,7 +304,7 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Study directory (paper.md, ROBOT.png, a run directory per run)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });
 }
 
@@ -321,7 +321,7 @@ void RegisterCompare(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Study directory (compare.md, compare.png, run directories)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunCompare(*flags); });
 }
 
