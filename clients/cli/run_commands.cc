@@ -4,6 +4,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -14,6 +15,7 @@
 #include "cli/commands.h"
 #include "eval/mpi_evaluator.h"
 #include "io/message_file.h"
+#include "optimizers/controller_optimizers.h"
 #include "optimizers/nlopt_optimizer.h"
 
 namespace coevo::cli {
@@ -86,18 +88,14 @@ int RunRun(const RunFlags& flags) {
     else return ReportError(absl::InvalidArgumentError("--mode: must be controllers or coevolution"));
   }
   if (!flags.algorithm.empty()) {
-    if (flags.algorithm == "ga") {
-      spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
-    } else {
-      spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
-      spec.mutable_nlopt()->set_algorithm(flags.algorithm);
+    if (auto s = opt::ChooseControllerOptimizer(flags.algorithm, &spec); !s.ok()) {
+      return ReportError(absl::InvalidArgumentError(absl::StrCat("--", s.message())));
     }
   }
   if (flags.generations) spec.set_generations(*flags.generations);
   if (flags.population) {
     spec.mutable_configuration_ga()->set_population_size(*flags.population);
-    spec.mutable_controller_ga()->set_population_size(*flags.population);
-    spec.mutable_nlopt()->set_generation_size(*flags.population);
+    for (const auto& row : opt::ControllerOptimizers()) row.set_population(*flags.population, &spec);
   }
   if (flags.evaluations) spec.set_evaluations(*flags.evaluations);
   if (flags.seed) spec.set_seed(*flags.seed);
@@ -142,20 +140,59 @@ int RunRun(const RunFlags& flags) {
 
 }  // namespace
 
-absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name) {
-  if (name == "bullet") return eval::DefaultEvaluatorFactory();
-  if (name == "mpi") {
-    // Checked now, not at the first evaluation: outside an MPI job it is refused before any work.
-    const eval::MpiSession* mpi = eval::MpiSession::Current();
-    if (mpi == nullptr || mpi->size() < 2) {
-      return absl::FailedPreconditionError(
-          "--evaluator mpi: this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, "
-          "N >= 2)");
-    }
-    return eval::MpiEvaluatorFactory();
+namespace {
+
+// Checked when the flag is read, not at the first evaluation: outside an MPI job with worker ranks
+// the command is refused before it does any work (or writes a run directory).
+absl::Status MpiWorkerRanksPresent() {
+  const eval::MpiSession* mpi = eval::MpiSession::Current();
+  if (mpi != nullptr && mpi->size() >= 2) return absl::OkStatus();
+  return absl::FailedPreconditionError(
+      "this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, N >= 2)");
+}
+
+}  // namespace
+
+const std::vector<EvaluatorBackendInfo>& EvaluatorBackends() {
+  static const auto* table = new std::vector<EvaluatorBackendInfo>{
+      {"bullet", "this process, --threads", &eval::DefaultEvaluatorFactory},
+      {"mpi", "the worker ranks of mpirun -np N", &eval::MpiEvaluatorFactory, &MpiWorkerRanksPresent},
+  };
+  return *table;
+}
+
+namespace {
+
+// "a", "a or b", "a, b or c": the back ends, each as `item` writes it.
+std::string JoinBackends(const std::function<std::string(const EvaluatorBackendInfo&)>& item) {
+  const auto& rows = EvaluatorBackends();
+  std::string out;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    absl::StrAppend(&out, i == 0 ? "" : i + 1 == rows.size() ? " or " : ", ", item(rows[i]));
   }
-  return absl::InvalidArgumentError(
-      absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected bullet or mpi"));
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name) {
+  for (const auto& row : EvaluatorBackends()) {
+    if (name != row.name) continue;
+    if (row.usable != nullptr) {
+      if (absl::Status s = row.usable(); !s.ok()) {
+        return absl::Status(s.code(), absl::StrCat("--evaluator ", name, ": ", s.message()));
+      }
+    }
+    return row.factory();
+  }
+  return absl::InvalidArgumentError(absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected ",
+                                                 JoinBackends([](const auto& row) { return row.name; })));
+}
+
+std::string EvaluatorFlagHelp() {
+  return absl::StrCat("Where pairs are evaluated: ", JoinBackends([](const auto& row) {
+                        return absl::StrCat(row.name, " (", row.description, ")");
+                      }));
 }
 
 void RegisterRun(CLI::App& app, int* exit_code) {
@@ -172,7 +209,7 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
   cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->add_option("--resume", flags->resume,
                   "Continue the interrupted run in this directory from its last generation (checkpoint.binpb)");
   cmd->add_flag("--quiet", flags->quiet, "No progress output");

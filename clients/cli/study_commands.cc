@@ -23,6 +23,7 @@
 #include "cli/plotting.h"
 #include "cli/run_files.h"
 #include "io/message_file.h"
+#include "optimizers/controller_optimizers.h"
 #include "sim/params.h"
 
 namespace coevo::cli {
@@ -271,16 +272,10 @@ int RunCompare(const CompareFlags& flags) {
       spec.set_name(absl::StrCat(flags.robot, "-", algorithm, "-seed", seed));
       spec.set_robot(flags.robot);
       spec.set_mode(v1::MODE_CONTROLLERS);
-      if (algorithm == "ga") {
-        spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_GA);
-      } else {
-        spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
-        spec.mutable_nlopt()->set_algorithm(algorithm);
-      }
+      if (auto s = opt::ChooseControllerOptimizer(algorithm, &spec); !s.ok()) return StudyStopped(s);
       spec.set_generations(0);
       spec.set_evaluations(flags.evaluations);
-      spec.mutable_controller_ga()->set_population_size(flags.population);
-      spec.mutable_nlopt()->set_generation_size(flags.population);
+      for (const auto& row : opt::ControllerOptimizers()) row.set_population(flags.population, &spec);
       spec.set_seed(seed);
       if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
       physics = api::ResolveSpec(spec).physics();
@@ -328,7 +323,7 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Study directory (paper.md, ROBOT.png, a run directory per run)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });
 }
 
@@ -345,7 +340,7 @@ void RegisterCompare(CLI::App& app, int* exit_code) {
   cmd->add_option("--out", flags->out, "Study directory (compare.md, compare.png, run directories)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunCompare(*flags); });
 }
 

@@ -83,7 +83,7 @@ void RegisterWorker(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   cmd->add_option("--give-up-s", o.give_up_s, "Stop (exit 1) after the server was unreachable this long; 0 = never")
       ->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
+  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->add_flag("--quiet", flags->quiet, "No line per batch");
   cmd->callback([flags, exit_code] { *exit_code = RunWorkerCommand(*flags); });
 }
