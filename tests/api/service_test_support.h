@@ -1,0 +1,57 @@
+// What the service's end-to-end tests share: a server on port 0 over a fresh database, a real
+// client, a small spec and a fitness any client computes the same.
+#pragma once
+
+#include <unistd.h>
+
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "api/server.h"
+#include "cpp/client.h"
+
+namespace coevo::api {
+
+inline std::string TempDir() {
+  char tmpl[] = "/tmp/coevo-service-XXXXXX";
+  EXPECT_NE(::mkdtemp(tmpl), nullptr);
+  return tmpl;
+}
+
+inline v1::ExperimentSpec SmallSpec(int generations = 3, int population = 4) {
+  v1::ExperimentSpec spec;
+  spec.set_robot("worm5");
+  spec.set_generations(generations);
+  spec.mutable_configuration_ga()->set_population_size(population);
+  spec.mutable_controller_ga()->set_population_size(population);
+  spec.mutable_physics()->set_control_steps(8);
+  spec.set_seed(3);
+  return spec;
+}
+
+// A fitness that depends only on the pair, so any client computes the same one.
+inline double FakeDistance(const v1::EvaluationPair& pair) {
+  double s = 0;
+  for (double w : pair.controller().weights()) s += w * w;
+  return 10.0 / (1.0 + s) + 0.1 * pair.motions().actions_size();
+}
+
+struct TestServer {
+  explicit TestServer(ServeOptions options = {}) {
+    options.listen = "127.0.0.1:0";
+    if (options.db == "coevo.db") options.db = TempDir() + "/coevo.db";
+    db = options.db;
+    auto s = Server::Start(options);
+    EXPECT_TRUE(s.ok()) << s.status();
+    server = *std::move(s);
+    client = std::make_unique<client::Client>(target());
+  }
+  std::string target() const { return "127.0.0.1:" + std::to_string(server->port()); }
+  std::string db;
+  std::unique_ptr<Server> server;
+  std::unique_ptr<client::Client> client;
+};
+
+}  // namespace coevo::api
