@@ -3,17 +3,20 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "api/experiment_cost.h"
 #include "model/builtin_robots.h"
 #include "sim/params.h"
 
 namespace coevo::api {
 namespace {
 
+constexpr std::uint32_t kMaxSequenceLength = 256;  // the configuration GA's own bound
+
 absl::Status Prefixed(const absl::Status& s, const std::string& prefix) {
   return absl::Status(s.code(), absl::StrCat(prefix, s.message()));
 }
 
-absl::Status Limit(bool ok, const char* field, std::uint64_t value, int limit) {
+absl::Status Limit(bool ok, const char* field, std::uint64_t value, std::uint64_t limit) {
   if (ok) return absl::OkStatus();
   return absl::ResourceExhaustedError(
       absl::StrCat("spec.", field, ": ", value, " is more than the limit of ", limit));
@@ -140,6 +143,23 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
             limits.max_hidden_size),
       Limit(s.physics().control_steps() <= static_cast<uint32_t>(limits.max_control_steps),
             "physics.control_steps", s.physics().control_steps(), limits.max_control_steps),
+      // Sizes that the optimizers bound relative to others (a tournament at most the population,
+      // an elite smaller than it): bounded here first so that the value sent is the one named.
+      Limit(s.configuration_ga().tournament_size() <= static_cast<uint32_t>(limits.max_population),
+            "configuration_ga.tournament_size", s.configuration_ga().tournament_size(), limits.max_population),
+      Limit(s.controller_ga().elite_count() <= static_cast<uint32_t>(limits.max_population),
+            "controller_ga.elite_count", s.controller_ga().elite_count(), limits.max_population),
+      Limit(s.configuration_ga().min_length() <= kMaxSequenceLength, "configuration_ga.min_length",
+            s.configuration_ga().min_length(), kMaxSequenceLength),
+      Limit(s.configuration_ga().max_length() <= kMaxSequenceLength, "configuration_ga.max_length",
+            s.configuration_ga().max_length(), kMaxSequenceLength),
+      Limit(s.configuration_ga().initial_max_actions() <= kMaxSequenceLength,
+            "configuration_ga.initial_max_actions", s.configuration_ga().initial_max_actions(), kMaxSequenceLength),
+      Limit(s.nlopt().instances() <= static_cast<uint32_t>(limits.max_nlopt_instances), "nlopt.instances",
+            s.nlopt().instances(), limits.max_nlopt_instances),
+      Limit(s.nlopt().nlopt_population() <= static_cast<uint32_t>(limits.max_nlopt_population),
+            "nlopt.nlopt_population", s.nlopt().nlopt_population(), limits.max_nlopt_population),
+      Limit(s.evaluations() <= limits.max_evaluations, "evaluations", s.evaluations(), limits.max_evaluations),
   };
   for (const auto& st : checks) {
     if (!st.ok()) return st;
@@ -148,6 +168,15 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
     return absl::InvalidArgumentError("spec.generations: 0 with no evaluation budget would never stop");
   }
   if (s.hidden_size() == 0) return absl::InvalidArgumentError("spec.hidden_size: must be at least 1");
+  // Every field within its limit, the experiment as a whole may still be too large to hold.
+  if (const ExperimentCost cost = EstimateExperimentCost(s);
+      cost.bytes > static_cast<std::uint64_t>(limits.max_experiment_mb) << 20) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "spec: an estimated ", (cost.bytes + (1 << 20) - 1) >> 20, " MiB in memory (", cost.pairs_per_generation,
+        " pairs per generation of ", cost.genome_length, " weights, ", cost.evaluations, " evaluations",
+        cost.nlopt_points > 0 ? absl::StrCat(", ", cost.nlopt_points, " NLopt points") : "", "; from ", cost.fields,
+        ") is more than the limit of ", limits.max_experiment_mb, " MiB"));
+  }
 
   opt::CoevolutionOptions& o = out.options;
   o.mode = s.mode() == v1::MODE_CONTROLLERS ? opt::CoevolutionMode::kControllers

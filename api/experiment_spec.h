@@ -2,6 +2,7 @@
 // co-evolution's options. Shared by `coevo run`, the paper and compare commands, and the service.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "absl/status/status.h"
@@ -13,12 +14,18 @@
 namespace coevo::api {
 
 // Limits that protect a server (and a laptop) from a spec that would never finish.
+// Each bounds the work or the memory one field can ask for (docs/SERVICE.md, "Limits").
 struct SpecLimits {
-  int max_population = 10000;
+  int max_population = 10000;       // configuration_ga/controller_ga.population_size, nlopt.generation_size
   int max_generations = 100000;
   int max_hidden_size = 256;
   int max_control_steps = 100000;
   int max_modules = 64;
+  int max_nlopt_population = 10000;  // nlopt.nlopt_population (0, NLopt's own, is allowed)
+  int max_nlopt_instances = 64;      // nlopt.instances: a thread and an NLopt run each
+  std::uint64_t max_evaluations = 1000000000;  // the evaluation budget `evaluations`
+  // The estimated memory of one experiment (api/experiment_cost.h), all fields together.
+  int max_experiment_mb = 512;
 };
 
 inline constexpr char kDefaultRobot[] = "worm5";

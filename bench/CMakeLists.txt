@@ -4,3 +4,6 @@ target_link_libraries(coevo_bench_eval PRIVATE coevo_eval coevo_sim TBB::tbb)
 
 add_executable(coevo_bench_service service_bench.cc)
 target_link_libraries(coevo_bench_service PRIVATE coevo_api coevo_client coevo_experiment)
+
+add_executable(coevo_bench_experiment_memory experiment_memory_bench.cc)
+target_link_libraries(coevo_bench_experiment_memory PRIVATE coevo_api coevo_experiment)

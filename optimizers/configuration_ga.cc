@@ -40,6 +40,12 @@ absl::Status ConfigurationGaOptions::Validate() const {
   if (tournament_size < 1) {
     return absl::InvalidArgumentError("configuration_ga.tournament_size: must be >= 1");
   }
+  // Each selection draws tournament_size members: beyond the population it selects nothing new
+  // and only costs (2e9 took 100 s per generation).
+  if (tournament_size > population_size) {
+    return absl::InvalidArgumentError(absl::StrCat("configuration_ga.tournament_size: ", tournament_size,
+                                                   " must be at most population_size (", population_size, ")"));
+  }
   if (!(crossover_rate >= 0 && crossover_rate <= 1)) {
     return absl::InvalidArgumentError("configuration_ga.crossover_rate: must be in [0, 1]");
   }

@@ -331,13 +331,15 @@ absl::Status NloptOptions::Validate() const {
     return absl::InvalidArgumentError("nlopt.weight_bound: must be finite and > 0");
   }
   if (instances < 1 || instances > 256) {
-    return absl::InvalidArgumentError("nlopt.instances: must be in 1..256");
+    return absl::InvalidArgumentError(absl::StrCat("nlopt.instances: ", instances, " must be in 1..256"));
   }
   if (generation_size < instances) {
-    return absl::InvalidArgumentError("nlopt.generation_size: must be >= instances");
+    return absl::InvalidArgumentError(absl::StrCat("nlopt.generation_size: ", generation_size,
+                                                   " must be >= instances (", instances, ")"));
   }
   if (nlopt_population < 0) {
-    return absl::InvalidArgumentError("nlopt.nlopt_population: must be >= 0 (0 = NLopt's)");
+    return absl::InvalidArgumentError(
+        absl::StrCat("nlopt.nlopt_population: ", nlopt_population, " must be >= 0 (0 = NLopt's)"));
   }
   if (!(xtol_rel >= 0) || !(ftol_rel >= 0) || !(local_xtol_rel >= 0)) {
     return absl::InvalidArgumentError("nlopt.xtol_rel/ftol_rel/local_xtol_rel: must be >= 0");

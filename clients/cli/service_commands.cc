@@ -84,6 +84,7 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
                  at_least_1("--max-population", o.server.limits.max_population),
                  at_least_1("--max-control-steps", o.server.limits.max_control_steps),
                  at_least_1("--max-hidden", o.server.limits.max_hidden_size),
+                 at_least_1("--max-experiment-mb", o.server.limits.max_experiment_mb),
                  at_least_1("--max-message-bytes", o.max_message_bytes)}) {
     if (!s.ok()) return s;
   }
@@ -201,6 +202,9 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd->add_option("--max-control-steps", o.server.limits.max_control_steps, "Most control steps of a spec")
       ->capture_default_str();
   cmd->add_option("--max-hidden", o.server.limits.max_hidden_size, "Largest controller hidden layer (genome length)")
+      ->capture_default_str();
+  cmd->add_option("--max-experiment-mb", o.server.limits.max_experiment_mb,
+                  "Largest estimated memory of one experiment (MiB)")
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
   cmd->add_option("--evaluator", serve->evaluator, kEvaluatorFlagHelp)->capture_default_str();

@@ -157,7 +157,67 @@ INSTANTIATE_TEST_SUITE_P(
                   s.mutable_nlopt()->set_algorithm("GN_NOPE");
                 }, absl::StatusCode::kInvalidArgument, "nlopt.algorithm"},
         Refusal{"hidden size zero", [](v1::ExperimentSpec& s) { s.set_hidden_size(0); },
-                absl::StatusCode::kInvalidArgument, "spec.hidden_size"}));
+                absl::StatusCode::kInvalidArgument, "spec.hidden_size"},
+        // Bounded work: every size-like field, relative limits included (issue 14).
+        Refusal{"tournament larger than its population", [](v1::ExperimentSpec& s) {
+                  s.mutable_configuration_ga()->set_population_size(60);
+                  s.mutable_configuration_ga()->set_tournament_size(61);
+                }, absl::StatusCode::kInvalidArgument,
+                "spec.configuration_ga.tournament_size: 61 must be at most population_size (60)"},
+        Refusal{"tournament of two billion", [](v1::ExperimentSpec& s) {
+                  s.mutable_configuration_ga()->set_tournament_size(2000000000);
+                }, absl::StatusCode::kResourceExhausted,
+                "spec.configuration_ga.tournament_size: 2000000000 is more than the limit of 10000"},
+        Refusal{"NLopt population of 1e8", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+                  s.mutable_nlopt()->set_nlopt_population(100000000);
+                }, absl::StatusCode::kResourceExhausted,
+                "spec.nlopt.nlopt_population: 100000000 is more than the limit of 10000"},
+        Refusal{"NLopt population beyond int", [](v1::ExperimentSpec& s) {
+                  s.mutable_nlopt()->set_nlopt_population(3000000000u);
+                }, absl::StatusCode::kResourceExhausted,
+                "spec.nlopt.nlopt_population: 3000000000 is more than the limit of 10000"},
+        Refusal{"NLopt instances over the limit", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+                  s.mutable_nlopt()->set_instances(200);
+                  s.mutable_nlopt()->set_generation_size(400);
+                }, absl::StatusCode::kResourceExhausted, "spec.nlopt.instances: 200 is more than the limit of 64"},
+        Refusal{"NLopt generation over the limit", [](v1::ExperimentSpec& s) {
+                  s.mutable_nlopt()->set_generation_size(20000);
+                }, absl::StatusCode::kResourceExhausted, "spec.nlopt.generation_size: 20000"},
+        Refusal{"sequence length beyond int", [](v1::ExperimentSpec& s) {
+                  s.mutable_configuration_ga()->set_max_length(4294967295u);
+                }, absl::StatusCode::kResourceExhausted,
+                "spec.configuration_ga.max_length: 4294967295 is more than the limit of 256"},
+        Refusal{"evaluation budget beyond the limit", [](v1::ExperimentSpec& s) {
+                  s.set_generations(0);
+                  s.set_evaluations(18446744073709551615u);
+                }, absl::StatusCode::kResourceExhausted,
+                "spec.evaluations: 18446744073709551615 is more than the limit of 1000000000"},
+        Refusal{"populations of 10000 with hidden size 256", [](v1::ExperimentSpec& s) {
+                  s.mutable_configuration_ga()->set_population_size(10000);
+                  s.mutable_controller_ga()->set_population_size(10000);
+                  s.set_hidden_size(256);
+                }, absl::StatusCode::kResourceExhausted,
+                "MiB in memory (20000 pairs per generation of 1538 weights, 2000000 evaluations; from "
+                "configuration_ga.population_size 10000, configuration_ga.max_length 32, "
+                "controller_ga.population_size 10000, hidden_size 256, generations 100) is more than the limit of "
+                "512 MiB"},
+        Refusal{"NLopt's own population at hidden size 256 in 64 instances", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+                  s.set_hidden_size(256);
+                  s.mutable_nlopt()->set_instances(64);
+                  s.mutable_nlopt()->set_generation_size(64);
+                }, absl::StatusCode::kResourceExhausted, "nlopt.nlopt_population 0 (NLopt's own: 10 or 20 per weight)"}));
+
+TEST(PrepareExperiment, TheLargestPopulationsOfTheLimitsFitAtThePapersHiddenSize) {
+  v1::ExperimentSpec spec;
+  spec.mutable_configuration_ga()->set_population_size(10000);
+  spec.mutable_controller_ga()->set_population_size(10000);
+  spec.set_generations(10);
+  auto p = PrepareExperiment(spec);
+  EXPECT_TRUE(p.ok()) << p.status();
+}
 
 TEST(SpecFiles, JsonAndTextFormatGiveTheSameSpec) {
   v1::ExperimentSpec json, text;
