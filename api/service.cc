@@ -1,11 +1,13 @@
 #include "api/service.h"
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <limits>
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "eval/evaluator.h"
 
 namespace coevo::api {
 namespace {
@@ -108,6 +110,17 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
   auto done = [reactor, response](absl::StatusOr<v1::TellResponse> told) {
     reactor->Finish(Guarded([&] { return Reply(std::move(told), response); }));
   };
+  // A distance beyond the physical bound is refused like a non-finite one (which the registry
+  // refuses): no module robot covers 10 km, and a generation's statistics stay finite.
+  for (int i = 0; i < request->results_size(); ++i) {
+    const v1::PairFitness& r = request->results(i);
+    if (!r.failed() && std::isfinite(r.distance_cm()) && std::abs(r.distance_cm()) > eval::kMaxDistanceCm) {
+      reactor->Finish(ToGrpc(absl::InvalidArgumentError(
+          absl::StrCat("results[", i, "].distance_cm: ", r.distance_cm(), " is beyond the bound of +-",
+                       eval::kMaxDistanceCm, " cm (10 km; mark a broken simulation failed)"))));
+      return reactor;
+    }
+  }
   std::vector<v1::PairFitness> results;
   try {
     results.assign(request->results().begin(), request->results().end());

@@ -518,6 +518,10 @@ absl::StatusOr<std::vector<PairResult>> EvaluateCandidates(eval::Evaluator& eval
         e.set_failure_reason("non_finite_distance");
       }
       e.set_distance_cm(0);
+    } else if (!e.failed() && std::abs(e.distance_cm()) > eval::kMaxDistanceCm) {
+      e.set_failed(true);
+      e.set_failure_reason("distance_beyond_bound");
+      e.set_distance_cm(0);
     }
   }
   return results;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "absl/strings/ascii.h"
 
@@ -26,25 +27,35 @@ void Summarize(const std::vector<double>& fitness, const std::vector<bool>& fail
   stats->individuals = static_cast<int>(fitness.size());
   stats->failed = 0;
   int ok = 0;
-  double sum = 0;
   double best = 0;
+  // Distances are bounded (eval::kMaxDistanceCm), but a fitness of any finite size must not make
+  // a sum or a square overflow to infinity: values beyond 1e150 are summed scaled down by the
+  // largest of them. Below that the scale is 1 and every figure is what the plain sums give.
+  double largest = 0;
+  for (std::size_t i = 0; i < fitness.size(); ++i) {
+    if (!failed[i]) largest = std::max(largest, std::abs(fitness[i]));
+  }
+  const double scale = largest > 1e150 ? largest : 1.0;
+  constexpr double kMax = std::numeric_limits<double>::max();
+  double sum = 0;
   for (std::size_t i = 0; i < fitness.size(); ++i) {
     if (failed[i]) {
       ++stats->failed;
       continue;
     }
     best = ok == 0 ? fitness[i] : std::max(best, fitness[i]);
-    sum += fitness[i];
+    sum += fitness[i] / scale;
     ++ok;
   }
   stats->best = best;
-  stats->mean = ok > 0 ? sum / ok : 0.0;
+  stats->mean = ok > 0 ? std::clamp(scale * (sum / ok), -kMax, kMax) : 0.0;
   // Two passes, in index order, so that the figure is the same whatever the order of tells.
   double squares = 0;
+  const double mean = stats->mean / scale;
   for (std::size_t i = 0; i < fitness.size(); ++i) {
-    if (!failed[i]) squares += (fitness[i] - stats->mean) * (fitness[i] - stats->mean);
+    if (!failed[i]) squares += (fitness[i] / scale - mean) * (fitness[i] / scale - mean);
   }
-  stats->stddev = ok > 0 ? std::sqrt(squares / ok) : 0.0;
+  stats->stddev = ok > 0 ? std::min(scale * std::sqrt(squares / ok), kMax) : 0.0;
   if (ok > 0 && (!*has_best_so_far || best > *best_so_far)) {
     *best_so_far = best;
     *has_best_so_far = true;

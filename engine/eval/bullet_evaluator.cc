@@ -6,6 +6,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "absl/strings/str_cat.h"
 #include "model/controller.h"
@@ -60,6 +61,12 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
       }
     }
     eval.set_distance_cm(eval.failed() ? 0.0 : sum / params.robust_samples());
+  }
+  if (!eval.failed() && std::abs(eval.distance_cm()) > kMaxDistanceCm) {
+    eval.set_failure_reason(absl::StrCat("distance_beyond_bound: ", eval.distance_cm(), " cm is beyond ",
+                                         kMaxDistanceCm, " cm"));
+    eval.set_failed(true);
+    eval.set_distance_cm(0);
   }
   eval.set_actions_applied(reconfigured->applied);
   eval.set_actions_skipped(reconfigured->skipped);

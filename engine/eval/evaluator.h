@@ -19,6 +19,14 @@
 
 namespace coevo::eval {
 
+// The largest distance, either way, that a result may carry: 10 km (1e6 cm). No module robot
+// covers that in a run (a spider17 gait covers tens of centimetres in 10 s, a fall or a push by
+// the solver metres at most; 100 control steps at the servos' top speed cannot take a 20-module
+// chain 10 km), so a larger one is a simulation gone wrong: the back ends mark it failed
+// (failure_reason "distance_beyond_bound"), the service refuses a Tell beyond it, and every
+// statistic over a generation stays finite.
+inline constexpr double kMaxDistanceCm = 1e6;
+
 class Evaluator {
  public:
   virtual ~Evaluator() = default;

@@ -385,6 +385,22 @@ TEST(Coevolution, ANanDistanceFromTheEvaluatorIsToldAsFailed) {
   EXPECT_GT(failed, 0);
 }
 
+TEST(Coevolution, ADistanceBeyondTenKilometresFromTheEvaluatorIsToldAsFailed) {
+  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 3));
+  FakeEvaluator evaluator;
+  evaluator.huge_one_in = 3;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  int failed = 0;
+  for (const GenerationStats& row : c->history()) {
+    failed += row.failed;
+    EXPECT_TRUE(std::isfinite(row.mean) && std::isfinite(row.stddev));
+    EXPECT_LE(row.best, eval::kMaxDistanceCm);
+  }
+  EXPECT_GT(failed, 0);
+  ASSERT_TRUE(c->best_pair().has_value());
+  EXPECT_LE(c->best_pair()->evaluation.distance_cm(), eval::kMaxDistanceCm);
+}
+
 TEST(Coevolution, AThrowingEvaluatorIsReportedAndTheRunResumesWhereItWas) {
   const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 4);
   auto reference = Make(options);

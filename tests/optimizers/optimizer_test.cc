@@ -285,5 +285,21 @@ TEST(Summarize, GivesBestMeanPopulationStddevOverTheIndividualsThatDidNotFail) {
   EXPECT_EQ(stats.best_so_far, 5.0) << "best so far keeps the earlier best";
 }
 
+TEST(Summarize, StaysFiniteForFitnessesWhoseSumOrSquaresWouldOverflow) {
+  GenerationStats stats;
+  double best_so_far = 0;
+  bool has_best = false;
+  const double huge = 1e308;
+  Summarize({huge, huge, -huge, huge}, {false, false, false, false}, &stats, &best_so_far, &has_best);
+  EXPECT_TRUE(std::isfinite(stats.mean)) << stats.mean;
+  EXPECT_TRUE(std::isfinite(stats.stddev)) << stats.stddev;
+  EXPECT_DOUBLE_EQ(stats.mean, 0.5 * huge);
+  EXPECT_DOUBLE_EQ(stats.stddev, std::sqrt(0.75) * huge);
+  // At the bound of a told distance, the plain sums: exact as before.
+  Summarize({1e6, -1e6}, {false, false}, &stats, &best_so_far, &has_best);
+  EXPECT_EQ(stats.mean, 0.0);
+  EXPECT_EQ(stats.stddev, 1e6);
+}
+
 }  // namespace
 }  // namespace coevo::opt

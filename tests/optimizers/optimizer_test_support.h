@@ -62,6 +62,7 @@ class FakeEvaluator : public eval::Evaluator {
  public:
   int fail_one_in = 0;       // a pair fails when its hash % fail_one_in == 0
   int nan_one_in = 0;        // ... returns a NaN distance, not marked failed
+  int huge_one_in = 0;       // ... returns 1e308 cm, not marked failed
   int throw_on_call = -1;    // this call (0-based) throws std::runtime_error
   int error_on_call = -1;    // this call returns INTERNAL
   bool fail_everything = false;
@@ -81,6 +82,8 @@ class FakeEvaluator : public eval::Evaluator {
         out[i].set_failure_reason("fake_failure");
       } else if (nan_one_in > 0 && (h / 7) % nan_one_in == 0) {
         out[i].set_distance_cm(std::numeric_limits<double>::quiet_NaN());
+      } else if (huge_one_in > 0 && (h / 11) % huge_one_in == 0) {
+        out[i].set_distance_cm(1e308);
       } else {
         out[i].set_distance_cm(FakeDistance(pairs[i]));
       }
