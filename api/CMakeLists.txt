@@ -1,5 +1,5 @@
 # Experiments: specs, local runs and their run directories.
-add_library(coevo_experiment experiment_cost.cc experiment_spec.cc local_run.cc physics_check.cc statistics.cc)
+add_library(coevo_experiment experiment_cost.cc experiment_spec.cc local_run.cc physics_check.cc quote.cc statistics.cc)
 target_include_directories(coevo_experiment PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(coevo_experiment PUBLIC coevo_optimizers coevo_model coevo_proto
                                        PRIVATE coevo_eval coevo_sim coevo_io absl::strings)

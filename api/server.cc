@@ -17,7 +17,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& option
   auto registry = Registry::Open(s->store_.get(), options.server);
   if (!registry.ok()) return registry.status();
   s->registry_ = *std::move(registry);
-  s->service_ = std::make_unique<CoevoService>(s->registry_.get());
+  ServiceLimits limits;
+  limits.max_pairs_per_request = options.server.max_pairs_per_request;
+  s->service_ = std::make_unique<CoevoService>(s->registry_.get(), limits);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &s->port_);

@@ -11,6 +11,8 @@
 // on the sync server's own thread pool.
 #pragma once
 
+#include <cstddef>
+
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
@@ -27,9 +29,16 @@ using CoevoServiceBase = v1::CoevoService::WithCallbackMethod_GetExperiment<
         v1::CoevoService::WithCallbackMethod_AskPairs<v1::CoevoService::WithCallbackMethod_Tell<
             v1::CoevoService::WithCallbackMethod_GetBest<v1::CoevoService::Service>>>>>>;
 
+// What the service checks itself, before the registry sees a request (docs/SERVICE.md, "Limits").
+struct ServiceLimits {
+  int max_pairs_per_request = 4096;   // Ask count: the registry's limit, here with the value sent
+  std::size_t max_id_bytes = 64;      // an experiment id longer than this names none
+};
+
 class CoevoService final : public CoevoServiceBase {
  public:
-  explicit CoevoService(Registry* registry) : registry_(registry) {}
+  explicit CoevoService(Registry* registry, const ServiceLimits& limits = {})
+      : registry_(registry), limits_(limits) {}
 
   grpc::Status CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest*, v1::Experiment*) override;
   grpc::ServerUnaryReactor* GetExperiment(grpc::CallbackServerContext*, const v1::GetExperimentRequest*,
@@ -50,7 +59,10 @@ class CoevoService final : public CoevoServiceBase {
 
  private:
   grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);
+  // NOT_FOUND for an id longer than any this server gives, quoted short.
+  absl::Status CheckId(const std::string& id) const;
   Registry* registry_;
+  ServiceLimits limits_;
 };
 
 }  // namespace coevo::api

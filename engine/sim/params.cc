@@ -137,13 +137,22 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
   }
   // The shortest timestep a robust sample may take bounds the work of one evaluation.
   const double shortest = p.timestep_s() * (p.robust_samples() > 1 ? 1 - p.robust_timestep_spread() : 1);
-  const double steps =
-      p.robust_samples() * (p.settle_time_s() + p.control_steps() * p.control_period_s()) / shortest;
+  const double settling = p.settle_time_s();
+  const double control = p.control_steps() * p.control_period_s();
+  const double steps = p.robust_samples() * (settling + control) / shortest;
   if (steps > kMaxPhysicsSteps) {
+    const std::string samples =
+        p.robust_samples() > 1 ? absl::StrCat(" in ", p.robust_samples(), " robust samples") : "";
+    // The message names the field that asks for most of the steps, with the value sent.
+    if (settling > control) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "params.settle_time_s: ", p.settle_time_s(), " s of settling and ", control, " s of control at timestep ",
+          p.timestep_s(), " s", samples, " is more than ", kMaxPhysicsSteps, " physics steps"));
+    }
     return absl::InvalidArgumentError(absl::StrCat(
         "params.control_steps: ", p.control_steps(), " control steps of ", p.control_period_s(),
-        " s at timestep ", p.timestep_s(), " s", p.robust_samples() > 1 ? absl::StrCat(" in ", p.robust_samples(), " robust samples") : "",
-        " is more than ", kMaxPhysicsSteps, " physics steps"));
+        " s (params.control_period_s) at timestep ", p.timestep_s(), " s", samples, " is more than ",
+        kMaxPhysicsSteps, " physics steps"));
   }
   return absl::OkStatus();
 }

@@ -17,4 +17,5 @@ coevo_add_test(api_commit_log_test SOURCES commit_log_test.cc LIBS coevo_api)
 coevo_add_test(api_store_conformance_test SOURCES store_conformance_test.cc store_conformance.cc
                LIBS coevo_sqlite_store absl::strings)
 coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
+coevo_add_test(api_quote_test SOURCES quote_test.cc LIBS coevo_experiment)
 coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)

@@ -208,7 +208,9 @@ INSTANTIATE_TEST_SUITE_P(
                   s.set_hidden_size(256);
                   s.mutable_nlopt()->set_instances(64);
                   s.mutable_nlopt()->set_generation_size(64);
-                }, absl::StatusCode::kResourceExhausted, "nlopt.nlopt_population 0 (NLopt's own: 10 or 20 per weight)"}));
+                }, absl::StatusCode::kResourceExhausted, "nlopt.nlopt_population 0 (NLopt's own: 10 or 20 per weight)"},
+        Refusal{"settle time of 1e308", [](v1::ExperimentSpec& s) { s.mutable_physics()->set_settle_time_s(1e308); },
+                absl::StatusCode::kInvalidArgument, "spec.physics: params.settle_time_s: 1e+308 s of settling"}));
 
 TEST(PrepareExperiment, TheLargestPopulationsOfTheLimitsFitAtThePapersHiddenSize) {
   v1::ExperimentSpec spec;

@@ -108,7 +108,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"robust_samples", [](v1::SimulationParams& p) { p.set_robust_samples(65); }},
         BadCase{"robust_friction_spread", [](v1::SimulationParams& p) { p.set_robust_friction_spread(1.0); }},
         BadCase{"robust_timestep_spread", [](v1::SimulationParams& p) { p.set_robust_timestep_spread(-0.1); }},
-        BadCase{"control_steps", [](v1::SimulationParams& p) { p.set_control_steps(4000000000u); }}));
+        BadCase{"control_steps", [](v1::SimulationParams& p) { p.set_control_steps(4000000000u); }},
+        // The physics-step bound names the field that asks for the steps, not always control_steps.
+        BadCase{"settle_time_s: 1e+308 s of settling", [](v1::SimulationParams& p) { p.set_settle_time_s(1e308); }},
+        BadCase{"settle_time_s", [](v1::SimulationParams& p) { p.set_settle_time_s(20000); }},
+        BadCase{"control_steps: 100 control steps of 1e+300 s (params.control_period_s)",
+                [](v1::SimulationParams& p) { p.set_control_period_s(1e300); }}));
 
 }  // namespace
 }  // namespace coevo::sim
