@@ -30,6 +30,11 @@ absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Evaluate(const v1
 
 absl::StatusOr<std::vector<v1::Evaluation>> EvaluationService::Evaluate(const v1::EvaluateRequest& request) {
   if (auto s = CheckCount(request); !s.ok()) return s;
+  if (request.robot().size() > static_cast<std::size_t>(options_.limits.max_identifier_bytes)) {
+    return absl::ResourceExhaustedError(absl::StrCat("robot: ", request.robot().size(),
+                                                     " bytes is more than the limit of ",
+                                                     options_.limits.max_identifier_bytes, " bytes"));
+  }
   auto robot = ResolveRobot(request.robot(), request.has_configuration() ? &request.configuration() : nullptr,
                            options_.limits, "");
   if (!robot.ok()) return robot.status();

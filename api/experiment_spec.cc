@@ -22,6 +22,14 @@ absl::Status Limit(bool ok, const char* field, std::uint64_t value, std::uint64_
       absl::StrCat("spec.", field, ": ", value, " is more than the limit of ", limit));
 }
 
+// A field's size in bytes against its limit (`field` in full: "spec.name"); the value itself is
+// not echoed.
+absl::Status SizeLimit(const char* field, std::size_t bytes, int limit) {
+  if (bytes <= static_cast<std::size_t>(limit)) return absl::OkStatus();
+  return absl::ResourceExhaustedError(
+      absl::StrCat(field, ": ", bytes, " bytes is more than the limit of ", limit, " bytes"));
+}
+
 }  // namespace
 
 std::string ModeName(v1::ExperimentMode mode) {
@@ -105,6 +113,19 @@ v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
 
 absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& raw,
                                                      const SpecLimits& limits) {
+  // Sizes first, before anything is copied or echoed in a message.
+  const auto sizes = {
+      SizeLimit("spec", raw.ByteSizeLong(), limits.max_spec_bytes),
+      SizeLimit("spec.name", raw.name().size(), limits.max_name_bytes),
+      SizeLimit("spec.robot", raw.robot().size(), limits.max_identifier_bytes),
+      SizeLimit("spec.configuration.name", raw.configuration().name().size(), limits.max_name_bytes),
+      SizeLimit("spec.nlopt.algorithm", raw.nlopt().algorithm().size(), limits.max_identifier_bytes),
+      SizeLimit("spec.nlopt.local_algorithm", raw.nlopt().local_algorithm().size(), limits.max_identifier_bytes),
+  };
+  for (const auto& st : sizes) {
+    if (!st.ok()) return st;
+  }
+
   PreparedExperiment out;
   out.spec = ResolveSpec(raw);
   const v1::ExperimentSpec& s = out.spec;

@@ -26,6 +26,11 @@ struct SpecLimits {
   std::uint64_t max_evaluations = 1000000000;  // the evaluation budget `evaluations`
   // The estimated memory of one experiment (api/experiment_cost.h), all fields together.
   int max_experiment_mb = 512;
+  // Sizes: the spec as a message (its unknown fields too), its name, and the names it gives
+  // (robot, nlopt.algorithm, nlopt.local_algorithm, configuration.name).
+  int max_spec_bytes = 64 << 10;
+  int max_name_bytes = 256;
+  int max_identifier_bytes = 64;
 };
 
 inline constexpr char kDefaultRobot[] = "worm5";

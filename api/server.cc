@@ -19,6 +19,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& option
   s->registry_ = *std::move(registry);
   ServiceLimits limits;
   limits.max_pairs_per_request = options.server.max_pairs_per_request;
+  limits.max_stored_experiments = options.max_stored_experiments;
+  limits.max_message_bytes = options.max_message_bytes;
   s->service_ = std::make_unique<CoevoService>(s->registry_.get(), limits);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;

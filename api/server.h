@@ -19,6 +19,7 @@ struct ServeOptions {
   std::string db = "coevo.db";               // where the store keeps the experiments
   StoreFactory stores = DefaultStoreFactory();  // the store back end (SQLite)
   int max_message_bytes = 16 << 20;
+  int max_stored_experiments = 1000;  // every stored experiment, whatever its state
   ServerOptions server;
 };
 

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <optional>
 #include <string>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "api/quote.h"
 #include "eval/evaluator.h"
@@ -46,12 +48,27 @@ grpc::Status Reply(absl::StatusOr<T> result, Out* out) {
   return grpc::Status::OK;
 }
 
+// What a gRPC client receives at most unless told otherwise (GRPC_DEFAULT_MAX_RECV_MESSAGE_LENGTH).
+constexpr std::size_t kClientReceiveBytes = 4 << 20;
+
+// An id of the SQLite store's form, "exp-N" (store.h: N is the creation number), as N.
+std::optional<std::uint64_t> CreationNumber(const std::string& id) {
+  std::uint64_t n = 0;
+  if (id.rfind("exp-", 0) != 0 || !absl::SimpleAtoi(absl::string_view(id).substr(4), &n)) return std::nullopt;
+  return n;
+}
+
 // Checks what Ask and AskPairs share before the registry sees them: the count against the limit
-// with the value sent (the registry takes an int).
+// with the value sent (the registry takes an int), the id and the client key's size.
 absl::Status CheckAsk(const v1::AskRequest& request, const ServiceLimits& limits) {
   if (request.count() > static_cast<std::uint32_t>(limits.max_pairs_per_request)) {
     return absl::ResourceExhaustedError(
         absl::StrCat("count: ", request.count(), " is more than the limit of ", limits.max_pairs_per_request));
+  }
+  if (request.client_key().size() > limits.max_client_key_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat("client_key: ", request.client_key().size(),
+                                                     " bytes is more than the limit of ", limits.max_client_key_bytes,
+                                                     " bytes"));
   }
   return absl::OkStatus();
 }
@@ -70,7 +87,17 @@ absl::Status CoevoService::CheckId(const std::string& id) const {
 
 grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest* request,
                                             v1::Experiment* response) {
-  return Guarded([&] { return Reply(registry_->Create(request->spec()), response); });
+  return Guarded([&] {
+    // Counted and created under one lock, so that concurrent Creates cannot pass the limit together.
+    std::lock_guard<std::mutex> lock(create_mu_);
+    const std::size_t stored = registry_->List().size();
+    if (stored >= static_cast<std::size_t>(limits_.max_stored_experiments)) {
+      return ToGrpc(absl::ResourceExhaustedError(absl::StrCat(
+          "experiments: ", stored, " are stored, the limit of this server (", limits_.max_stored_experiments,
+          "); delete finished ones (DeleteExperiment) to create more")));
+    }
+    return Reply(registry_->Create(request->spec()), response);
+  });
 }
 
 grpc::ServerUnaryReactor* CoevoService::GetExperiment(grpc::CallbackServerContext* context,
@@ -82,13 +109,56 @@ grpc::ServerUnaryReactor* CoevoService::GetExperiment(grpc::CallbackServerContex
   });
 }
 
+absl::StatusOr<v1::ListExperimentsResponse> CoevoService::List(const v1::ListExperimentsRequest& request) const {
+  std::vector<v1::Experiment> all = registry_->List();  // oldest first
+  std::size_t start = 0;
+  const std::string& token = request.page_token();
+  if (!token.empty()) {
+    // The token is the id of the last experiment of the previous page; the page starts after it.
+    // If that one was deleted since, after where it was: ids are "exp-N" in creation order (store.h).
+    auto at = std::find_if(all.begin(), all.end(), [&](const v1::Experiment& e) { return e.id() == token; });
+    if (at != all.end()) {
+      start = static_cast<std::size_t>(at - all.begin()) + 1;
+    } else if (const auto n = CreationNumber(token)) {
+      start = all.size();
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        const auto m = CreationNumber(all[i].id());
+        if (m && *m > *n) {
+          start = i;
+          break;
+        }
+      }
+    } else {
+      return absl::InvalidArgumentError(
+          absl::StrCat("page_token: ", Quoted(token), " is not a next_page_token of this server"));
+    }
+  }
+  const std::size_t page_size =
+      request.page_size() == 0 ? static_cast<std::size_t>(limits_.max_page_size)
+                               : std::min<std::size_t>(request.page_size(), static_cast<std::size_t>(limits_.max_page_size));
+  // What fits: the reply's bytes under the message limit, and under what a client takes by
+  // default (gRPC's 4 MiB), less room for the token and framing.
+  const std::size_t limit = std::min<std::size_t>(static_cast<std::size_t>(limits_.max_message_bytes), kClientReceiveBytes);
+  const std::size_t budget = limit - std::min<std::size_t>(limit / 2, 4096);
+  v1::ListExperimentsResponse response;
+  std::size_t bytes = 0;
+  std::size_t i = start;
+  for (; i < all.size() && static_cast<std::size_t>(response.experiments_size()) < page_size; ++i) {
+    const std::size_t size = all[i].ByteSizeLong() + 8;  // the field's tag and length
+    if (response.experiments_size() > 0 && bytes + size > budget) break;
+    bytes += size;
+    *response.add_experiments() = std::move(all[i]);
+  }
+  if (i < all.size() && response.experiments_size() > 0) {
+    response.set_next_page_token(response.experiments(response.experiments_size() - 1).id());
+  }
+  return response;
+}
+
 grpc::ServerUnaryReactor* CoevoService::ListExperiments(grpc::CallbackServerContext* context,
-                                                        const v1::ListExperimentsRequest*,
+                                                        const v1::ListExperimentsRequest* request,
                                                         v1::ListExperimentsResponse* response) {
-  return FinishNow(context, [&] {
-    for (auto& e : registry_->List()) *response->add_experiments() = std::move(e);
-    return grpc::Status::OK;
-  });
+  return FinishNow(context, [&] { return Reply(List(*request), response); });
 }
 
 grpc::Status CoevoService::CancelExperiment(grpc::ServerContext*, const v1::CancelExperimentRequest* request,

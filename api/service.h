@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstddef>
+#include <mutex>
 
 #include <grpcpp/grpcpp.h>
 
@@ -32,7 +33,11 @@ using CoevoServiceBase = v1::CoevoService::WithCallbackMethod_GetExperiment<
 // What the service checks itself, before the registry sees a request (docs/SERVICE.md, "Limits").
 struct ServiceLimits {
   int max_pairs_per_request = 4096;   // Ask count: the registry's limit, here with the value sent
+  int max_stored_experiments = 1000;  // every stored experiment, whatever its state
+  int max_message_bytes = 16 << 20;   // a ListExperiments reply stays under it (and under 4 MiB)
+  int max_page_size = 1000;           // experiments per ListExperiments page
   std::size_t max_id_bytes = 64;      // an experiment id longer than this names none
+  std::size_t max_client_key_bytes = 256;
 };
 
 class CoevoService final : public CoevoServiceBase {
@@ -61,8 +66,10 @@ class CoevoService final : public CoevoServiceBase {
   grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);
   // NOT_FOUND for an id longer than any this server gives, quoted short.
   absl::Status CheckId(const std::string& id) const;
+  absl::StatusOr<v1::ListExperimentsResponse> List(const v1::ListExperimentsRequest& request) const;
   Registry* registry_;
   ServiceLimits limits_;
+  std::mutex create_mu_;  // a Create counts the stored experiments and adds one, alone
 };
 
 }  // namespace coevo::api

@@ -85,6 +85,7 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
                  at_least_1("--max-control-steps", o.server.limits.max_control_steps),
                  at_least_1("--max-hidden", o.server.limits.max_hidden_size),
                  at_least_1("--max-experiment-mb", o.server.limits.max_experiment_mb),
+                 at_least_1("--max-stored-experiments", o.max_stored_experiments),
                  at_least_1("--max-message-bytes", o.max_message_bytes)}) {
     if (!s.ok()) return s;
   }
@@ -205,6 +206,8 @@ void RegisterService(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   cmd->add_option("--max-experiment-mb", o.server.limits.max_experiment_mb,
                   "Largest estimated memory of one experiment (MiB)")
+      ->capture_default_str();
+  cmd->add_option("--max-stored-experiments", o.max_stored_experiments, "Experiments stored, in any state")
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
   cmd->add_option("--evaluator", serve->evaluator, kEvaluatorFlagHelp)->capture_default_str();

@@ -81,9 +81,21 @@ absl::StatusOr<v1::Experiment> Client::GetExperiment(const std::string& id, bool
 }
 
 absl::StatusOr<std::vector<v1::Experiment>> Client::ListExperiments() {
-  auto response = Unary(&Async::ListExperiments, v1::ListExperimentsRequest());
-  if (!response.ok()) return response.status();
-  return std::vector<v1::Experiment>(response->experiments().begin(), response->experiments().end());
+  std::vector<v1::Experiment> all;
+  v1::ListExperimentsRequest request;
+  do {
+    auto response = ListExperimentsPage(request);
+    if (!response.ok()) return response.status();
+    for (auto& e : *response->mutable_experiments()) all.push_back(std::move(e));
+    // A server that returned no experiment yet a token would loop forever: stop instead.
+    if (response->experiments_size() == 0 || response->next_page_token() == request.page_token()) break;
+    request.set_page_token(response->next_page_token());
+  } while (!request.page_token().empty());
+  return all;
+}
+
+absl::StatusOr<v1::ListExperimentsResponse> Client::ListExperimentsPage(const v1::ListExperimentsRequest& request) {
+  return Unary(&Async::ListExperiments, request);
 }
 
 absl::StatusOr<v1::Experiment> Client::CancelExperiment(const std::string& id) {

@@ -22,7 +22,10 @@ class Client {
 
   absl::StatusOr<v1::Experiment> CreateExperiment(const v1::ExperimentSpec& spec);
   absl::StatusOr<v1::Experiment> GetExperiment(const std::string& id, bool include_history = false);
+  // Every experiment, oldest first, page after page.
   absl::StatusOr<std::vector<v1::Experiment>> ListExperiments();
+  // One page (page_size, page_token; next_page_token says where the next one starts).
+  absl::StatusOr<v1::ListExperimentsResponse> ListExperimentsPage(const v1::ListExperimentsRequest& request);
   absl::StatusOr<v1::Experiment> CancelExperiment(const std::string& id);
   absl::Status DeleteExperiment(const std::string& id);
   absl::StatusOr<std::vector<v1::PairTask>> Ask(const std::string& id, v1::Population population, int count,

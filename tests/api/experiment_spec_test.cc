@@ -209,6 +209,17 @@ INSTANTIATE_TEST_SUITE_P(
                   s.mutable_nlopt()->set_instances(64);
                   s.mutable_nlopt()->set_generation_size(64);
                 }, absl::StatusCode::kResourceExhausted, "nlopt.nlopt_population 0 (NLopt's own: 10 or 20 per weight)"},
+        // Sizes (issue 14: 10 MB names grew the database and broke ListExperiments).
+        Refusal{"name over 256 bytes", [](v1::ExperimentSpec& s) { s.set_name(std::string(257, 'n')); },
+                absl::StatusCode::kResourceExhausted, "spec.name: 257 bytes is more than the limit of 256 bytes"},
+        Refusal{"robot name over 64 bytes", [](v1::ExperimentSpec& s) { s.set_robot(std::string(65, 'r')); },
+                absl::StatusCode::kResourceExhausted, "spec.robot: 65 bytes is more than the limit of 64 bytes"},
+        Refusal{"NLopt algorithm name over 64 bytes", [](v1::ExperimentSpec& s) {
+                  s.mutable_nlopt()->set_local_algorithm(std::string(1000, 'L'));
+                }, absl::StatusCode::kResourceExhausted, "spec.nlopt.local_algorithm: 1000 bytes"},
+        Refusal{"a spec over 64 KiB", [](v1::ExperimentSpec& s) {
+                  for (int i = 0; i < 20000; ++i) s.mutable_configuration()->add_modules()->set_id(i);
+                }, absl::StatusCode::kResourceExhausted, "spec: "},
         Refusal{"settle time of 1e308", [](v1::ExperimentSpec& s) { s.mutable_physics()->set_settle_time_s(1e308); },
                 absl::StatusCode::kInvalidArgument, "spec.physics: params.settle_time_s: 1e+308 s of settling"}));
 

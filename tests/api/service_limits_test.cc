@@ -1,5 +1,5 @@
 // The service against careless and hostile requests that are well formed (issue 14): values
-// beyond what physics allows, and strings echoed back.
+// beyond what physics allows, strings echoed back, quotas on what is stored and listed.
 #include <cmath>
 #include <string>
 
@@ -12,7 +12,6 @@ namespace coevo::api {
 namespace {
 
 using ::testing::HasSubstr;
-
 v1::PairFitness Fitness(std::uint64_t id, double distance, bool failed = false) {
   v1::PairFitness r;
   r.set_id(id);
@@ -95,13 +94,12 @@ TEST(ServiceLimits, AnUnknownIdOfAMegabyteIsNotFoundWithAShortMessage) {
 
 TEST(ServiceLimits, EveryMessageStaysShortWhateverTheRequestEchoes) {
   TestServer t;
-  // A robot name of a megabyte, echoed by the Evaluate RPC's refusal: cut.
+  // A robot name of a megabyte, through the Evaluate RPC and a spec.
   v1::EvaluateRequest evaluate = LongEvaluation(1);
   evaluate.set_robot(std::string(1 << 20, 'r'));
   auto evaluated = t.client->Evaluate(evaluate);
-  EXPECT_EQ(evaluated.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(evaluated.status().message()), HasSubstr("unknown built-in robot 'rrrr"));
-  EXPECT_LT(evaluated.status().message().size(), 1100u);
+  EXPECT_EQ(evaluated.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(std::string(evaluated.status().message()), HasSubstr("robot: 1048576 bytes is more than the limit"));
   v1::ExperimentSpec spec = SmallSpec();
   spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
   spec.mutable_nlopt()->set_algorithm(std::string(60, 'G'));  // under the size limit, unknown
@@ -128,6 +126,89 @@ TEST(ServiceLimits, ACountOverTheLimitIsNamedWithTheValueSent) {
     EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
     EXPECT_EQ(s.error_message(), "count: 2147483648 is more than the limit of 4096");
   }
+  auto key = t.client->AskPairs(e->id(), 1, std::string(100000, 'k'));
+  EXPECT_EQ(key.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(std::string(key.status().message()), HasSubstr("client_key: 100000 bytes"));
+}
+
+// --- Quotas -----------------------------------------------------------------------------------
+
+TEST(ServiceLimits, NoMoreExperimentsAreStoredThanTheLimitWhateverTheirState) {
+  ServeOptions options;
+  options.max_stored_experiments = 3;
+  TestServer t(options);
+  auto& c = *t.client;
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) {
+    auto e = c.CreateExperiment(SmallSpec());
+    ASSERT_TRUE(e.ok()) << e.status();
+    ASSERT_TRUE(c.CancelExperiment(e->id()).ok());  // no longer counted as created or running
+    ids.push_back(e->id());
+  }
+  auto refused = c.CreateExperiment(SmallSpec());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("experiments: 3 are stored, the limit"));
+  ASSERT_TRUE(c.DeleteExperiment(ids[0]).ok());
+  EXPECT_TRUE(c.CreateExperiment(SmallSpec()).ok()) << "a deleted experiment frees its place";
+}
+
+TEST(ServiceLimits, AStoredExperimentsNameAndSpecAreBoundedInSize) {
+  TestServer t;
+  auto spec = SmallSpec();
+  spec.set_name(std::string(10 << 20, 'n'));
+  auto refused = t.client->CreateExperiment(spec);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("spec: 10485"));
+  spec.set_name(std::string(300, 'n'));
+  refused = t.client->CreateExperiment(spec);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(refused.status().message(), "spec.name: 300 bytes is more than the limit of 256 bytes");
+  spec.set_name(std::string(256, 'n'));
+  EXPECT_TRUE(t.client->CreateExperiment(spec).ok());
+}
+
+TEST(ServiceLimits, ListExperimentsPagesSoThatNoReplyExceedsTheMessageLimit) {
+  ServeOptions options;
+  options.max_message_bytes = 32 << 10;
+  options.server.max_experiments = 100;
+  TestServer t(options);
+  auto& c = *t.client;
+  std::vector<std::string> created;
+  for (int i = 0; i < 60; ++i) {
+    auto spec = SmallSpec();
+    spec.set_name(std::string(250, static_cast<char>('a' + i % 26)));
+    auto e = c.CreateExperiment(spec);
+    ASSERT_TRUE(e.ok()) << e.status();
+    created.push_back(e->id());
+  }
+  // An old client's request (no page size, no token): the first page, as large as fits.
+  auto first = c.ListExperimentsPage({});
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_LT(first->ByteSizeLong(), static_cast<size_t>(options.max_message_bytes));
+  EXPECT_GT(first->experiments_size(), 10);
+  EXPECT_LT(first->experiments_size(), 60) << "60 experiments of about 1 KB do not fit in 32 KB";
+  EXPECT_FALSE(first->next_page_token().empty());
+  // The client follows the pages: every experiment once, oldest first.
+  auto all = c.ListExperiments();
+  ASSERT_TRUE(all.ok()) << all.status();
+  std::vector<std::string> listed;
+  for (const auto& e : *all) listed.push_back(e.id());
+  EXPECT_EQ(listed, created);
+  // page_size; and a page whose last experiment was deleted meanwhile continues after it.
+  v1::ListExperimentsRequest request;
+  request.set_page_size(7);
+  auto page = c.ListExperimentsPage(request);
+  ASSERT_TRUE(page.ok());
+  ASSERT_EQ(page->experiments_size(), 7);
+  EXPECT_EQ(page->next_page_token(), created[6]);
+  ASSERT_TRUE(c.DeleteExperiment(created[6]).ok());
+  request.set_page_token(page->next_page_token());
+  page = c.ListExperimentsPage(request);
+  ASSERT_TRUE(page.ok()) << page.status();
+  ASSERT_GE(page->experiments_size(), 1);
+  EXPECT_EQ(page->experiments(0).id(), created[7]);
+  request.set_page_token("not a token");
+  EXPECT_EQ(c.ListExperimentsPage(request).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

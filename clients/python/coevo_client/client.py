@@ -205,8 +205,13 @@ class Client:
 
     def experiments(self):
         """Every experiment the server holds, oldest first."""
-        response = self._call("ListExperiments", service_pb2.ListExperimentsRequest())
-        return [Experiment(self, e) for e in response.experiments]
+        out, token = [], ""
+        while True:
+            response = self._call("ListExperiments", service_pb2.ListExperimentsRequest(page_token=token))
+            out.extend(Experiment(self, e) for e in response.experiments)
+            if not response.next_page_token or not response.experiments or response.next_page_token == token:
+                return out
+            token = response.next_page_token
 
     def evaluate(self, pairs, robot=None, configuration=None, physics=None, experiment_id=None, timeout_s=None):
         """Simulates `pairs` (EvaluationPairs, PairTasks or dicts) on the server and returns one
