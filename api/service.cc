@@ -1,22 +1,33 @@
 #include "api/service.h"
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <limits>
+#include <optional>
 #include <string>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "api/quote.h"
+#include "eval/evaluator.h"
 
 namespace coevo::api {
 namespace {
+
+// Every message capped (api/quote.h): gRPC sends it in a header.
+grpc::Status CappedStatus(const grpc::Status& status) {
+  if (status.error_message().size() <= kMaxMessageBytes) return status;
+  return grpc::Status(status.error_code(), Capped(status.error_message()));
+}
 
 // Runs `body`, turning any escaped exception into INTERNAL instead of gRPC's UNKNOWN.
 template <typename F>
 grpc::Status Guarded(F body) {
   try {
-    return body();
+    return CappedStatus(body());
   } catch (const std::exception& e) {
-    return grpc::Status(grpc::StatusCode::INTERNAL, absl::StrCat("internal error: ", e.what()));
+    return grpc::Status(grpc::StatusCode::INTERNAL, Capped(absl::StrCat("internal error: ", e.what())));
   } catch (...) {
     return grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
   }
@@ -37,46 +48,133 @@ grpc::Status Reply(absl::StatusOr<T> result, Out* out) {
   return grpc::Status::OK;
 }
 
-// A count beyond int stays beyond every limit instead of wrapping negative.
-int ClampedCount(std::uint32_t count) {
-  return static_cast<int>(std::min<std::uint32_t>(count, std::numeric_limits<int>::max()));
+// What a gRPC client receives at most unless told otherwise (GRPC_DEFAULT_MAX_RECV_MESSAGE_LENGTH).
+constexpr std::size_t kClientReceiveBytes = 4 << 20;
+
+// An id of the SQLite store's form, "exp-N" (store.h: N is the creation number), as N.
+std::optional<std::uint64_t> CreationNumber(const std::string& id) {
+  std::uint64_t n = 0;
+  if (id.rfind("exp-", 0) != 0 || !absl::SimpleAtoi(absl::string_view(id).substr(4), &n)) return std::nullopt;
+  return n;
+}
+
+// Checks what Ask and AskPairs share before the registry sees them: the count against the limit
+// with the value sent (the registry takes an int), the id and the client key's size.
+absl::Status CheckAsk(const v1::AskRequest& request, const ServiceLimits& limits) {
+  if (request.count() > static_cast<std::uint32_t>(limits.max_pairs_per_request)) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("count: ", request.count(), " is more than the limit of ", limits.max_pairs_per_request));
+  }
+  if (request.client_key().size() > limits.max_client_key_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat("client_key: ", request.client_key().size(),
+                                                     " bytes is more than the limit of ", limits.max_client_key_bytes,
+                                                     " bytes"));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace
 
 grpc::Status ToGrpc(const absl::Status& status) {
   if (status.ok()) return grpc::Status::OK;
-  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), Capped(status.message()));
+}
+
+absl::Status CoevoService::CheckId(const std::string& id) const {
+  if (id.size() <= limits_.max_id_bytes) return absl::OkStatus();
+  return absl::NotFoundError(absl::StrCat("experiment_id: no experiment ", Quoted(id)));
 }
 
 grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest* request,
                                             v1::Experiment* response) {
-  return Guarded([&] { return Reply(registry_->Create(request->spec()), response); });
+  return Guarded([&] {
+    // Counted and created under one lock, so that concurrent Creates cannot pass the limit together.
+    std::lock_guard<std::mutex> lock(create_mu_);
+    const std::size_t stored = registry_->List().size();
+    if (stored >= static_cast<std::size_t>(limits_.max_stored_experiments)) {
+      return ToGrpc(absl::ResourceExhaustedError(absl::StrCat(
+          "experiments: ", stored, " are stored, the limit of this server (", limits_.max_stored_experiments,
+          "); delete finished ones (DeleteExperiment) to create more")));
+    }
+    return Reply(registry_->Create(request->spec()), response);
+  });
 }
 
 grpc::ServerUnaryReactor* CoevoService::GetExperiment(grpc::CallbackServerContext* context,
                                                       const v1::GetExperimentRequest* request,
                                                       v1::Experiment* response) {
-  return FinishNow(context, [&] { return Reply(registry_->Get(request->experiment_id(), request->include_history()), response); });
+  return FinishNow(context, [&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->Get(request->experiment_id(), request->include_history()), response);
+  });
+}
+
+absl::StatusOr<v1::ListExperimentsResponse> CoevoService::List(const v1::ListExperimentsRequest& request) const {
+  std::vector<v1::Experiment> all = registry_->List();  // oldest first
+  std::size_t start = 0;
+  const std::string& token = request.page_token();
+  if (!token.empty()) {
+    // The token is the id of the last experiment of the previous page; the page starts after it.
+    // If that one was deleted since, after where it was: ids are "exp-N" in creation order (store.h).
+    auto at = std::find_if(all.begin(), all.end(), [&](const v1::Experiment& e) { return e.id() == token; });
+    if (at != all.end()) {
+      start = static_cast<std::size_t>(at - all.begin()) + 1;
+    } else if (const auto n = CreationNumber(token)) {
+      start = all.size();
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        const auto m = CreationNumber(all[i].id());
+        if (m && *m > *n) {
+          start = i;
+          break;
+        }
+      }
+    } else {
+      return absl::InvalidArgumentError(
+          absl::StrCat("page_token: ", Quoted(token), " is not a next_page_token of this server"));
+    }
+  }
+  const std::size_t page_size =
+      request.page_size() == 0 ? static_cast<std::size_t>(limits_.max_page_size)
+                               : std::min<std::size_t>(request.page_size(), static_cast<std::size_t>(limits_.max_page_size));
+  // What fits: the reply's bytes under the message limit, and under what a client takes by
+  // default (gRPC's 4 MiB), less room for the token and framing.
+  const std::size_t limit = std::min<std::size_t>(static_cast<std::size_t>(limits_.max_message_bytes), kClientReceiveBytes);
+  const std::size_t budget = limit - std::min<std::size_t>(limit / 2, 4096);
+  v1::ListExperimentsResponse response;
+  std::size_t bytes = 0;
+  std::size_t i = start;
+  for (; i < all.size() && static_cast<std::size_t>(response.experiments_size()) < page_size; ++i) {
+    const std::size_t size = all[i].ByteSizeLong() + 8;  // the field's tag and length
+    if (response.experiments_size() > 0 && bytes + size > budget) break;
+    bytes += size;
+    *response.add_experiments() = std::move(all[i]);
+  }
+  if (i < all.size() && response.experiments_size() > 0) {
+    response.set_next_page_token(response.experiments(response.experiments_size() - 1).id());
+  }
+  return response;
 }
 
 grpc::ServerUnaryReactor* CoevoService::ListExperiments(grpc::CallbackServerContext* context,
-                                                        const v1::ListExperimentsRequest*,
+                                                        const v1::ListExperimentsRequest* request,
                                                         v1::ListExperimentsResponse* response) {
-  return FinishNow(context, [&] {
-    for (auto& e : registry_->List()) *response->add_experiments() = std::move(e);
-    return grpc::Status::OK;
-  });
+  return FinishNow(context, [&] { return Reply(List(*request), response); });
 }
 
 grpc::Status CoevoService::CancelExperiment(grpc::ServerContext*, const v1::CancelExperimentRequest* request,
                                             v1::Experiment* response) {
-  return Guarded([&] { return Reply(registry_->Cancel(request->experiment_id()), response); });
+  return Guarded([&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->Cancel(request->experiment_id()), response);
+  });
 }
 
 grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext*, const v1::DeleteExperimentRequest* request,
                                             v1::DeleteExperimentResponse*) {
-  return Guarded([&] { return ToGrpc(registry_->Delete(request->experiment_id())); });
+  return Guarded([&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return ToGrpc(registry_->Delete(request->experiment_id()));
+  });
 }
 
 grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context, const v1::AskRequest* request,
@@ -86,7 +184,9 @@ grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "population: Ask needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS (or use AskPairs)");
     }
-    return Reply(registry_->Ask(request->experiment_id(), request->population(), ClampedCount(request->count()),
+    if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
                                 request->client_key()),
                  response);
   });
@@ -95,8 +195,10 @@ grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context
 grpc::ServerUnaryReactor* CoevoService::AskPairs(grpc::CallbackServerContext* context, const v1::AskRequest* request,
                                                  v1::AskResponse* response) {
   return FinishNow(context, [&] {
+    if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
-                                ClampedCount(request->count()), request->client_key()),
+                                static_cast<int>(request->count()), request->client_key()),
                  response);
   });
 }
@@ -108,6 +210,21 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
   auto done = [reactor, response](absl::StatusOr<v1::TellResponse> told) {
     reactor->Finish(Guarded([&] { return Reply(std::move(told), response); }));
   };
+  if (auto s = CheckId(request->experiment_id()); !s.ok()) {
+    reactor->Finish(ToGrpc(s));
+    return reactor;
+  }
+  // A distance beyond the physical bound is refused like a non-finite one (which the registry
+  // refuses): no module robot covers 10 km, and a generation's statistics stay finite.
+  for (int i = 0; i < request->results_size(); ++i) {
+    const v1::PairFitness& r = request->results(i);
+    if (!r.failed() && std::isfinite(r.distance_cm()) && std::abs(r.distance_cm()) > eval::kMaxDistanceCm) {
+      reactor->Finish(ToGrpc(absl::InvalidArgumentError(
+          absl::StrCat("results[", i, "].distance_cm: ", r.distance_cm(), " is beyond the bound of +-",
+                       eval::kMaxDistanceCm, " cm (10 km; mark a broken simulation failed)"))));
+      return reactor;
+    }
+  }
   std::vector<v1::PairFitness> results;
   try {
     results.assign(request->results().begin(), request->results().end());
@@ -122,6 +239,9 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
 grpc::Status CoevoService::Evaluate(grpc::ServerContext*, const v1::EvaluateRequest* request,
                                     v1::EvaluateResponse* response) {
   return Guarded([&] {
+    if (!request->experiment_id().empty()) {
+      if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    }
     auto evaluations = registry_->Evaluate(*request);
     if (!evaluations.ok()) return ToGrpc(evaluations.status());
     for (auto& e : *evaluations) *response->add_evaluations() = std::move(e);
@@ -138,6 +258,7 @@ grpc::Status CoevoService::Stream(grpc::ServerContext* context, const std::strin
 grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunRequest* request,
                                grpc::ServerWriter<v1::Progress>* writer) {
   return Guarded([&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = registry_->StartRun(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Stream(context, request->experiment_id(), writer);
   });
@@ -145,12 +266,18 @@ grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunReques
 
 grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRequest* request,
                                  grpc::ServerWriter<v1::Progress>* writer) {
-  return Guarded([&] { return Stream(context, request->experiment_id(), writer); });
+  return Guarded([&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Stream(context, request->experiment_id(), writer);
+  });
 }
 
 grpc::ServerUnaryReactor* CoevoService::GetBest(grpc::CallbackServerContext* context,
                                                 const v1::GetBestRequest* request, v1::GetBestResponse* response) {
-  return FinishNow(context, [&] { return Reply(registry_->GetBest(request->experiment_id()), response); });
+  return FinishNow(context, [&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->GetBest(request->experiment_id()), response);
+  });
 }
 
 }  // namespace coevo::api

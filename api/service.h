@@ -11,6 +11,9 @@
 // on the sync server's own thread pool.
 #pragma once
 
+#include <cstddef>
+#include <mutex>
+
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
@@ -27,9 +30,20 @@ using CoevoServiceBase = v1::CoevoService::WithCallbackMethod_GetExperiment<
         v1::CoevoService::WithCallbackMethod_AskPairs<v1::CoevoService::WithCallbackMethod_Tell<
             v1::CoevoService::WithCallbackMethod_GetBest<v1::CoevoService::Service>>>>>>;
 
+// What the service checks itself, before the registry sees a request (docs/SERVICE.md, "Limits").
+struct ServiceLimits {
+  int max_pairs_per_request = 4096;   // Ask count: the registry's limit, here with the value sent
+  int max_stored_experiments = 1000;  // every stored experiment, whatever its state
+  int max_message_bytes = 16 << 20;   // a ListExperiments reply stays under it (and under 4 MiB)
+  int max_page_size = 1000;           // experiments per ListExperiments page
+  std::size_t max_id_bytes = 64;      // an experiment id longer than this names none
+  std::size_t max_client_key_bytes = 256;
+};
+
 class CoevoService final : public CoevoServiceBase {
  public:
-  explicit CoevoService(Registry* registry) : registry_(registry) {}
+  explicit CoevoService(Registry* registry, const ServiceLimits& limits = {})
+      : registry_(registry), limits_(limits) {}
 
   grpc::Status CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest*, v1::Experiment*) override;
   grpc::ServerUnaryReactor* GetExperiment(grpc::CallbackServerContext*, const v1::GetExperimentRequest*,
@@ -50,7 +64,12 @@ class CoevoService final : public CoevoServiceBase {
 
  private:
   grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);
+  // NOT_FOUND for an id longer than any this server gives, quoted short.
+  absl::Status CheckId(const std::string& id) const;
+  absl::StatusOr<v1::ListExperimentsResponse> List(const v1::ListExperimentsRequest& request) const;
   Registry* registry_;
+  ServiceLimits limits_;
+  std::mutex create_mu_;  // a Create counts the stored experiments and adds one, alone
 };
 
 }  // namespace coevo::api

@@ -1,6 +1,7 @@
 coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coevo_experiment coevo_io)
 coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
 coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client)
+coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo_api coevo_client)
 
 # Kills a real `coevo serve` process: needs the binary.
 add_executable(api_crash_recovery_test crash_recovery_test.cc)
@@ -16,6 +17,7 @@ coevo_add_test(api_commit_log_test SOURCES commit_log_test.cc LIBS coevo_api)
 coevo_add_test(api_store_conformance_test SOURCES store_conformance_test.cc store_conformance.cc
                LIBS coevo_sqlite_store absl::strings)
 coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
+coevo_add_test(api_quote_test SOURCES quote_test.cc LIBS coevo_experiment)
 coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)
 
 # Compiler-checked locking: api/'s mutexes are absl::Mutex, and what each one guards is annotated

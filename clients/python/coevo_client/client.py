@@ -374,8 +374,14 @@ class Client:
 
     def experiments(self, timeout_s: Optional[float] = None) -> List["Experiment"]:
         """Every experiment the server holds, oldest first."""
-        response = self._unary("ListExperiments", timeout_s=timeout_s)
-        return [Experiment(self, e) for e in response.experiments]
+        out: List["Experiment"] = []
+        token = ""
+        while True:
+            response = self._unary("ListExperiments", page_token=token, timeout_s=timeout_s)
+            out.extend(Experiment(self, e) for e in response.experiments)
+            if not response.next_page_token or not response.experiments or response.next_page_token == token:
+                return out
+            token = response.next_page_token
 
     def evaluate(self, pairs: Iterable[PairLike], robot: Optional[str] = None,
                  configuration: Union[robot_pb2.Configuration, Dict[str, Any], None] = None,
