@@ -572,6 +572,7 @@ absl::StatusOr<eval::Evaluator*> Registry::EvaluatorLocked(Live& e) {
   if (!e.evaluator) {
     eval::EvaluatorOptions options;
     options.max_threads = options_.threads;
+    options.stop = &shutting_down_;  // a server-driven batch stops at shutdown (never acknowledged)
     auto evaluator = eval::MakeEvaluator(options_.evaluators, e.prepared.robot, e.prepared.spec.physics(), options);
     if (!evaluator.ok()) return evaluator.status();
     e.evaluator = *std::move(evaluator);
@@ -579,9 +580,10 @@ absl::StatusOr<eval::Evaluator*> Registry::EvaluatorLocked(Live& e) {
   return e.evaluator.get();
 }
 
-absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request) {
+absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request,
+                                                              const EvaluationService::Cancelled& cancelled) {
   if (auto s = evaluations_.CheckCount(request); !s.ok()) return s;
-  if (request.experiment_id().empty()) return evaluations_.Evaluate(request);
+  if (request.experiment_id().empty()) return evaluations_.Evaluate(request, cancelled);
   auto found = Find(request.experiment_id());
   if (!found.ok()) return found.status();
   // The experiment's robot and physics, copied: no lock held while simulating.
@@ -592,7 +594,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::Evaluat
     robot = (*found)->prepared.robot;
     physics = (*found)->prepared.spec.physics();
   }
-  return evaluations_.Evaluate(request, robot, physics);
+  return evaluations_.Evaluate(request, robot, physics, cancelled);
 }
 
 absl::StatusOr<v1::GetBestResponse> Registry::GetBest(const std::string& id) {

@@ -73,7 +73,9 @@ class Registry {
   // error, or duplicates of durable tells only), else on the committer's.
   using TellDone = std::function<void(absl::StatusOr<v1::TellResponse>)>;
   void TellAsync(const std::string& id, const std::vector<v1::PairFitness>& results, TellDone done);
-  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
+  // `cancelled`: see EvaluationService::Cancelled.
+  absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request,
+                                                       const EvaluationService::Cancelled& cancelled = {});
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
 
   // Starts the server-driven run of `id` (idempotent).

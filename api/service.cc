@@ -236,13 +236,15 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
   return reactor;
 }
 
-grpc::Status CoevoService::Evaluate(grpc::ServerContext*, const v1::EvaluateRequest* request,
+grpc::Status CoevoService::Evaluate(grpc::ServerContext* context, const v1::EvaluateRequest* request,
                                     v1::EvaluateResponse* response) {
   return Guarded([&] {
     if (!request->experiment_id().empty()) {
       if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     }
-    auto evaluations = registry_->Evaluate(*request);
+    // The simulations stop once the caller cancels or its deadline passes (or the server's
+    // shutdown grace ends, which cancels the call).
+    auto evaluations = registry_->Evaluate(*request, [context] { return context->IsCancelled(); });
     if (!evaluations.ok()) return ToGrpc(evaluations.status());
     for (auto& e : *evaluations) *response->add_evaluations() = std::move(e);
     return grpc::Status::OK;

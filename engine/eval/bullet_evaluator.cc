@@ -33,7 +33,7 @@ absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pa
 absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::EvaluationPair& pair,
                                             const v1::SimulationParams& params,
                                             const model::ReconfigurationOptions& reconfiguration,
-                                            v1::Trajectory* trajectory) {
+                                            v1::Trajectory* trajectory, const std::atomic<bool>* stop) {
   auto controller = model::Controller::Create(pair.controller());
   if (!controller.ok()) return controller.status();
   auto reconfigured = model::ApplyMotionSequence(base, pair.motions(), reconfiguration);
@@ -42,15 +42,15 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
                         absl::StrCat("motions.", reconfigured.status().message()));
   }
   sim::NeuralPolicy policy(*controller);
-  v1::Evaluation eval = sim::Rollout(reconfigured->robot, reconfigured->pose, policy, params, trajectory);
+  v1::Evaluation eval = sim::Rollout(reconfigured->robot, reconfigured->pose, policy, params, trajectory, {}, stop);
   if (params.robust_samples() > 1) {
     // Robust fitness: the mean distance over the samples; a failure under any sample fails the
     // pair (a gait that breaks under a 10% change of the physics is not a sound one).
     double sum = eval.distance_cm();
     eval.add_sample_distances_cm(eval.distance_cm());
     for (int k = 1; k < static_cast<int>(params.robust_samples()); ++k) {
-      const v1::Evaluation sample =
-          sim::Rollout(reconfigured->robot, reconfigured->pose, policy, sim::RobustSampleParams(params, k));
+      const v1::Evaluation sample = sim::Rollout(reconfigured->robot, reconfigured->pose, policy,
+                                                 sim::RobustSampleParams(params, k), nullptr, {}, stop);
       sum += sample.distance_cm();
       eval.add_sample_distances_cm(sample.distance_cm());
       eval.set_peak_contact_impulse(std::max(eval.peak_contact_impulse(), sample.peak_contact_impulse()));
@@ -98,6 +98,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
   }
   std::vector<v1::Evaluation> results(pairs.size());
   std::vector<absl::Status> errors(pairs.size());
+  auto stopped = [this] { return options_.stop != nullptr && options_.stop->load(std::memory_order_relaxed); };
   auto work = [&] {
     // One task per pair (simple_partitioner, grain 1): pairs cost from milliseconds to a second,
     // and a thread must never sit idle at the end of a batch while another runs a chunk of them.
@@ -105,7 +106,8 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
         tbb::blocked_range<size_t>(0, pairs.size(), 1),
         [&](const auto& range) {
           for (size_t i = range.begin(); i != range.end(); ++i) {
-            auto eval = EvaluatePair(base_, pairs[i], params_, options_.reconfiguration);
+            if (stopped()) return;  // the batch is cancelled: nothing more starts
+            auto eval = EvaluatePair(base_, pairs[i], params_, options_.reconfiguration, nullptr, options_.stop);
             if (eval.ok()) {
               results[i] = *std::move(eval);
             } else {
@@ -121,6 +123,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
   } else {
     work();
   }
+  if (stopped()) return absl::CancelledError("the evaluation was stopped");
   for (size_t i = 0; i < errors.size(); ++i) {
     if (!errors[i].ok()) return Prefixed(errors[i], i);
   }

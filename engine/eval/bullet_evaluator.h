@@ -14,11 +14,13 @@
 
 namespace coevo::eval {
 
-// Evaluates one pair on the calling thread. `params` must be resolved and valid.
+// Evaluates one pair on the calling thread. `params` must be resolved and valid. `stop`: see
+// sim::Rollout (a stopped evaluation is failed with reason "stopped").
 absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::EvaluationPair& pair,
                                             const v1::SimulationParams& params,
                                             const model::ReconfigurationOptions& reconfiguration = {},
-                                            v1::Trajectory* trajectory = nullptr);
+                                            v1::Trajectory* trajectory = nullptr,
+                                            const std::atomic<bool>* stop = nullptr);
 
 // Checks a pair's genomes against the base robot without simulating it.
 absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pair,

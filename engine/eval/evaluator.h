@@ -8,6 +8,7 @@
 // Env::Default(). A new back end is its own files plus a factory.
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -40,6 +41,10 @@ class Evaluator {
 struct EvaluatorOptions {
   int max_threads = 0;  // 0: all cores
   model::ReconfigurationOptions reconfiguration;
+  // Not owned; outlives the evaluator's calls. Once true, a batch in progress ends early with
+  // CANCELLED: pairs not started are not simulated and running ones stop within a physics step
+  // (in-process Bullet). A back end that cannot stop a batch (MPI) finishes it.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Makes an evaluator of pairs on `base` under `params`. A factory resolves `params` (unset

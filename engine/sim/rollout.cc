@@ -30,7 +30,7 @@ void AddFrame(const SimWorld& world, int step, double time_s, const Eigen::Vecto
 
 v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, ControlPolicy& policy,
                        const v1::SimulationParams& params, v1::Trajectory* trajectory,
-                       const BuildOptions& build) {
+                       const BuildOptions& build, const std::atomic<bool>* stop) {
   v1::Evaluation eval;
   *eval.mutable_params() = params;
   eval.set_module_count(robot.module_count());
@@ -52,8 +52,17 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
     eval.set_distance_cm(0);
   };
   auto simulated = [&] { return steps_done * params.timestep_s(); };
+  auto stopped = [&] {
+    if (stop == nullptr || !stop->load(std::memory_order_relaxed)) return false;
+    fail("stopped");
+    eval.set_simulated_s(simulated());
+    return true;
+  };
 
-  for (int s = 0; s < settle_steps; ++s, ++steps_done) world->Step();
+  for (int s = 0; s < settle_steps; ++s, ++steps_done) {
+    if (stopped()) return eval;
+    world->Step();
+  }
   if (auto reason = world->CheckHealth(); !reason.empty()) {
     fail("while settling: " + reason);
     eval.set_simulated_s(simulated());
@@ -76,7 +85,10 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
                         (model::IsFace(decision.connector) && robot.ConnectionAt(m, decision.connector) >= 0);
       if (acts) world->SetTarget(m, decision.connector, decision.target_deg);
     }
-    for (int s = 0; s < substeps; ++s, ++steps_done) world->Step();
+    for (int s = 0; s < substeps; ++s, ++steps_done) {
+      if (stopped()) return eval;
+      world->Step();
+    }
     peak = std::max(peak, world->TakePeakContactImpulse());
     std::string reason = world->CheckHealth();
     if (reason.empty() && params.max_contact_impulse() > 0 && peak > params.max_contact_impulse()) {

@@ -3,6 +3,8 @@
 // with a flag and a reason, never a NaN.
 #pragma once
 
+#include <atomic>
+
 #include "absl/status/statusor.h"
 #include "coevo/v1/sim.pb.h"
 #include "model/controller.h"
@@ -43,9 +45,10 @@ class NeuralPolicy : public ControlPolicy {
 // `params` must be resolved and valid. Fills distance_cm, peak_contact_impulse, simulated_s,
 // failed, failure_reason, module_count and params of the evaluation; if `trajectory` is not
 // null, also a frame per control step (frame 0 is the settled start). `build` changes how the
-// world computes, never its results.
+// world computes, never its results. If `stop` is given and becomes true, the rollout ends after
+// the physics step in progress, failed with reason "stopped" (a result its caller discards).
 v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, ControlPolicy& policy,
                        const v1::SimulationParams& params, v1::Trajectory* trajectory = nullptr,
-                       const BuildOptions& build = {});
+                       const BuildOptions& build = {}, const std::atomic<bool>* stop = nullptr);
 
 }  // namespace coevo::sim

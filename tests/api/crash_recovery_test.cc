@@ -211,5 +211,38 @@ TEST(CrashRecovery, ASigtermWhileClientsTellLosesNoAcknowledgedTellAndExitsClean
   EXPECT_EQ(again->duplicates(), acknowledged.size());
 }
 
+TEST(CrashRecovery, ASigtermWhileAnEvaluateAndARunSimulateExitsWithinTheDocumentedFiveSeconds) {
+  const std::string db = TempDir() + "/coevo.db";
+  ServerProcess server(db);
+  client::Client admin(server.target());
+  // Pairs of about a minute each on one core: a server-driven run and an Evaluate.
+  v1::ExperimentSpec spec = Spec();
+  spec.mutable_physics()->set_control_steps(5000);
+  auto e = admin.CreateExperiment(spec);
+  ASSERT_TRUE(e.ok()) << e.status();
+  std::thread run([&] {
+    client::Client c(server.target());
+    (void)c.Run(e->id(), [](const v1::Progress&) { return true; });
+  });
+  std::thread evaluate([&] {
+    v1::EvaluateRequest request;
+    request.set_robot("worm5");
+    request.mutable_physics()->set_control_steps(5000);
+    auto* controller = request.add_pairs()->mutable_controller();
+    controller->set_hidden_size(5);
+    for (int i = 0; i < 32; ++i) controller->add_weights(0.1 * (i % 7) - 0.3);
+    client::Client c(server.target(), 600);
+    (void)c.Evaluate(request);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto start = std::chrono::steady_clock::now();
+  const int status = server.Kill(SIGTERM);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.join();
+  evaluate.join();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "wait status " << status;
+  EXPECT_LT(took, 7.0) << "docs/SERVICE.md: in-flight calls get 5 s";
+}
+
 }  // namespace
 }  // namespace coevo::api

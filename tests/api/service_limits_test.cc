@@ -1,7 +1,12 @@
 // The service against careless and hostile requests that are well formed (issue 14): values
-// beyond what physics allows, strings echoed back, quotas on what is stored and listed.
+// beyond what physics allows, strings echoed back, quotas on what is stored and listed, and calls
+// whose caller went away or whose server is shutting down.
+#include <chrono>
 #include <cmath>
+#include <future>
+#include <set>
 #include <string>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,6 +17,10 @@ namespace coevo::api {
 namespace {
 
 using ::testing::HasSubstr;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
 v1::PairFitness Fitness(std::uint64_t id, double distance, bool failed = false) {
   v1::PairFitness r;
   r.set_id(id);
@@ -209,6 +218,53 @@ TEST(ServiceLimits, ListExperimentsPagesSoThatNoReplyExceedsTheMessageLimit) {
   EXPECT_EQ(page->experiments(0).id(), created[7]);
   request.set_page_token("not a token");
   EXPECT_EQ(c.ListExperimentsPage(request).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// --- Calls whose caller went away -------------------------------------------------------------
+
+TEST(ServiceLimits, AnEvaluateWhoseDeadlinePassesStopsItsSimulations) {
+  ServeOptions options;
+  options.server.engine_workers = 1;  // one request at a time: the next waits for the first
+  options.server.threads = 1;
+  TestServer t(options);
+  auto stub = v1::CoevoService::NewStub(grpc::CreateChannel(t.target(), grpc::InsecureChannelCredentials()));
+  const auto start = Clock::now();
+  {
+    grpc::ClientContext impatient;
+    impatient.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
+    v1::EvaluateResponse response;
+    // About a minute of simulation on one core of the machine this was written on.
+    const grpc::Status gone = stub->Evaluate(&impatient, LongEvaluation(5000), &response);
+    EXPECT_EQ(gone.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << gone.error_message();
+  }
+  // The engine is free again at once: a short request is not queued behind the abandoned one.
+  auto next = t.client->Evaluate(LongEvaluation(2));
+  ASSERT_TRUE(next.ok()) << next.status();
+  EXPECT_LT(Seconds(Clock::now() - start), 5.0);
+}
+
+TEST(ServiceLimits, AShutdownEndsWithinItsGraceWhileAnEvaluateAndARunSimulate) {
+  TestServer t;
+  // A server-driven run whose every batch simulates for long, and a long Evaluate.
+  auto spec = SmallSpec(2, 4);
+  spec.mutable_physics()->set_control_steps(5000);
+  auto e = t.client->CreateExperiment(spec);
+  ASSERT_TRUE(e.ok()) << e.status();
+  auto run = std::async(std::launch::async, [&] {
+    client::Client c(t.target());
+    return c.Run(e->id(), [](const v1::Progress&) { return true; });
+  });
+  auto evaluate = std::async(std::launch::async, [&] {
+    client::Client c(t.target(), 600);
+    return c.Evaluate(LongEvaluation(5000)).status();
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto start = Clock::now();
+  t.server->Shutdown(1.0);
+  const double took = Seconds(Clock::now() - start);
+  EXPECT_LT(took, 4.0) << "the grace is 1 s";
+  EXPECT_FALSE(evaluate.get().ok());
+  EXPECT_FALSE(run.get().ok());
 }
 
 }  // namespace

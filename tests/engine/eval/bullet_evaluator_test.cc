@@ -2,7 +2,10 @@
 // refused for the whole batch with the pair and field named.
 #include "eval/bullet_evaluator.h"
 
+#include <atomic>
+#include <chrono>
 #include <limits>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -168,6 +171,28 @@ TEST(BulletEvaluator, GivesIdenticalRobustBitsWithOneAndTwoThreads) {
   for (size_t i = 0; i < pairs.size(); ++i) {
     EXPECT_EQ((*one)[i].SerializeAsString(), (*two)[i].SerializeAsString()) << "pair " << i;
   }
+}
+
+TEST(BulletEvaluator, AStopFlagEndsABatchOfLongPairsWithinAPhysicsStep) {
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok());
+  v1::SimulationParams params;
+  params.set_control_steps(5000);  // about a minute a pair on one core
+  std::atomic<bool> stop{false};
+  EvaluatorOptions options;
+  options.max_threads = 1;
+  options.stop = &stop;
+  auto evaluator = BulletEvaluator::Create(*robot, params, options);
+  ASSERT_TRUE(evaluator.ok()) << evaluator.status();
+  const auto start = std::chrono::steady_clock::now();
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    stop.store(true);
+  });
+  auto results = (*evaluator)->Evaluate(RandomPairs(*robot, 4, 1));
+  stopper.join();
+  EXPECT_EQ(results.status().code(), absl::StatusCode::kCancelled) << results.status();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
 }
 
 }  // namespace
