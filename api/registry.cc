@@ -179,13 +179,14 @@ void Registry::TellAsync(const std::string& id, const std::vector<v1::PairFitnes
   }
 }
 
-absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request) {
+absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::EvaluateRequest& request,
+                                                              const EvaluationService::Cancelled& cancelled) {
   if (auto s = evaluations_.CheckCount(request); !s.ok()) return s;
-  if (request.experiment_id().empty()) return evaluations_.Evaluate(request);
+  if (request.experiment_id().empty()) return evaluations_.Evaluate(request, cancelled);
   auto e = Find(request.experiment_id());
   if (!e.ok()) return e.status();
   // The experiment's robot and physics (fixed for its life): no lock held while simulating.
-  return evaluations_.Evaluate(request, (*e)->robot(), (*e)->physics());
+  return evaluations_.Evaluate(request, (*e)->robot(), (*e)->physics(), cancelled);
 }
 
 absl::StatusOr<v1::GetBestResponse> Registry::GetBest(const std::string& id) {
