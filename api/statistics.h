@@ -1,7 +1,16 @@
-// Small statistics for studies: medians and rank correlation. Written here because each is a few
-// lines and no Debian C++ library offers them without a large dependency.
+// Small statistics for studies: medians, quantiles, rank correlation, and what `coevo paper` needs
+// to compare two arms of runs: the two-sided Mann-Whitney U test, the Vargha-Delaney A12 effect
+// size, a bootstrap confidence interval of the difference of medians and Holm's correction.
+//
+// Written here rather than taken from a library: each is a few lines on top of std::erfc (the
+// normal tail) and an exact counting recursion; Debian's C++ libraries offer them only as part of
+// large dependencies (Boost.Math has the distributions but not the tests), and the project needs
+// results that are the same bit for bit on every machine, which a generator and a draw of our own
+// (std::mt19937_64 is specified by the standard; its distributions are not) guarantee.
 #pragma once
 
+#include <cstdint>
+#include <string>
 #include <vector>
 
 namespace coevo::api {
@@ -9,11 +18,57 @@ namespace coevo::api {
 // The median (mean of the two middle values for an even count); 0 for no values.
 double Median(std::vector<double> values);
 
+// The q-quantile with linear interpolation between order statistics (R's type 7, NumPy's
+// default); 0 for no values.
+double Quantile(std::vector<double> values, double q);
+
 // Ranks from 1 to n, ties given the mean of the ranks they span.
 std::vector<double> Ranks(const std::vector<double>& values);
 
 // Spearman's rank correlation (Pearson's correlation of the ranks, ties averaged), in [-1, 1].
 // NaN when fewer than two values or when either side is constant.
 double SpearmanRho(const std::vector<double>& a, const std::vector<double>& b);
+
+// The two-sided Mann-Whitney U test of x against y.
+struct MannWhitney {
+  double u = 0;        // U of x: the pairs (x_i, y_j) with x_i > y_j, a tie counting one half
+  double p = 1;        // two-sided p-value
+  bool exact = false;  // the exact distribution of U, or else its normal approximation
+  // "exact", or "normal, tie and continuity corrected".
+  std::string Method() const;
+};
+
+// Both samples must be non-empty (p is NaN otherwise). The exact null distribution of U is used
+// when there are no ties and both samples have at most kMannWhitneyExactMax values; otherwise the
+// normal approximation with the tie correction of the variance and a continuity correction of
+// one half. The two-sided p-value is 2 P(U >= max(U_x, U_y)), at most 1: what SciPy's
+// mannwhitneyu(x, y, alternative='two-sided') returns with method='exact' or with
+// method='asymptotic', use_continuity=True.
+inline constexpr int kMannWhitneyExactMax = 50;
+MannWhitney MannWhitneyU(const std::vector<double>& x, const std::vector<double>& y);
+
+// P(X > Y) + P(X = Y) / 2 over all pairs of x and y (= U_x / (n_x n_y)): 0.5 is no effect, 1 is
+// every x above every y. Vargha and Delaney (2000) call 0.56, 0.64 and 0.71 small, medium and
+// large. NaN when either sample is empty.
+double VarghaDelaneyA12(const std::vector<double>& x, const std::vector<double>& y);
+
+// A percentile bootstrap confidence interval of median(x) - median(y): `resamples` times, each
+// sample is resampled with replacement on its own, and the interval is the (1 - confidence) / 2
+// and (1 + confidence) / 2 quantiles (type 7) of the resampled differences. Draws come from
+// std::mt19937_64 seeded with `seed` (never a clock), so the interval is the same on every
+// machine. NaN bounds when either sample is empty.
+struct Interval {
+  double low = 0;
+  double high = 0;
+};
+inline constexpr int kBootstrapResamples = 10000;
+Interval BootstrapMedianDifference(const std::vector<double>& x, const std::vector<double>& y,
+                                   double confidence = 0.95, int resamples = kBootstrapResamples,
+                                   std::uint64_t seed = 1);
+
+// Holm's step-down adjustment of m p-values (family-wise error rate): sorted ascending, the k-th
+// (from 0) becomes max over j <= k of min(1, (m - j) p_(j)). Returned in the input's order. NaN
+// entries are left NaN and are not counted in m.
+std::vector<double> HolmAdjust(const std::vector<double>& p);
 
 }  // namespace coevo::api
