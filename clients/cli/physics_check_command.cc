@@ -123,7 +123,7 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
   std::vector<Series> series;
   for (auto& [robot, p] : points) {
     std::sort(p.begin(), p.end());
-    Series s{robot, {}, {}};
+    Series s{robot, {}, {}, {}, {}};
     for (const auto& [x, y] : p) {
       s.x.push_back(x);
       s.y.push_back(y);

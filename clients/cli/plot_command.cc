@@ -24,7 +24,7 @@ int RunPlot(const PlotFlags& flags) {
   for (const auto& dir : flags.runs) {
     auto curve = ReadRunCurve(dir);
     if (!curve.ok()) return ReportError(curve.status());
-    Series line{curve->label, {}, flags.so_far ? curve->best_so_far : curve->best};
+    Series line{curve->label, {}, flags.so_far ? curve->best_so_far : curve->best, {}, {}};
     for (size_t g = 0; g < line.y.size(); ++g) line.x.push_back(static_cast<double>(g));
     series.push_back(std::move(line));
   }

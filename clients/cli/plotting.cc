@@ -3,11 +3,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "api/statistics.h"
 #include "io/message_file.h"
 
 namespace coevo::cli {
@@ -20,34 +23,17 @@ std::string Quote(const std::string& s) {
   return out + "'";
 }
 
-}  // namespace
-
-absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labels, const std::string& png) {
+// Runs gnuplot on what `write` puts in the script (data files go to the temporary directory it is
+// given), writing `png` atomically.
+absl::Status RunGnuplot(const std::string& png,
+                        const std::function<absl::Status(const std::string& tmp, const std::string& partial,
+                                                         std::ostringstream& script)>& write) {
   char tmpl[] = "/tmp/coevo-plot-XXXXXX";
   if (::mkdtemp(tmpl) == nullptr) return absl::InternalError("cannot create a temporary directory");
   const std::string tmp = tmpl;
   const std::string partial = png + ".tmp";
   std::ostringstream script;
-  // noenhanced: names such as GN_CRS2_LM are text, not subscripts.
-  script << "set terminal pngcairo size 900,560 font 'sans,11' noenhanced\n"
-         << "set output " << Quote(partial) << "\n"
-         << "set title " << Quote(labels.title) << "\n"
-         << "set xlabel " << Quote(labels.x) << "\nset ylabel " << Quote(labels.y) << "\n"
-         << "set grid\nset key left top reverse Left\nset yrange " << labels.y_range << "\nplot ";
-  absl::Status status;
-  for (size_t i = 0; i < series.size() && status.ok(); ++i) {
-    const std::string data = absl::StrCat(tmp, "/series", i, ".dat");
-    std::string text;
-    for (size_t k = 0; k < series[i].x.size() && k < series[i].y.size(); ++k) {
-      absl::StrAppend(&text, series[i].x[k], " ", series[i].y[k], "\n");
-    }
-    status = io::WriteFileAtomically(data, text);
-    // gnuplot cycles 8 colours: later series get a dash pattern of their own.
-    script << (i ? ", " : "") << Quote(data) << " using 1:2 with " << (labels.points ? "linespoints pointtype 7" : "lines")
-           << " linewidth 2 linecolor " << (i % 8 + 1)
-           << " dashtype " << (i / 8 + 1) << " title " << Quote(series[i].label);
-  }
-  script << "\n";
+  absl::Status status = write(tmp, partial, script);
   const std::string script_path = tmp + "/plot.gp";
   if (status.ok()) status = io::WriteFileAtomically(script_path, script.str());
   if (status.ok()) {
@@ -65,6 +51,85 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
   std::remove(partial.c_str());
   (void)std::system(absl::StrCat("rm -rf ", tmp).c_str());
   return status;
+}
+
+// noenhanced: names such as GN_CRS2_LM are text, not subscripts.
+void Header(std::ostringstream& script, const std::string& partial, const PlotLabels& labels) {
+  script << "set terminal pngcairo size 900,560 font 'sans,11' noenhanced\n"
+         << "set output " << Quote(partial) << "\n"
+         << "set title " << Quote(labels.title) << "\n"
+         << "set xlabel " << Quote(labels.x) << "\nset ylabel " << Quote(labels.y) << "\n"
+         << "set grid\nset yrange " << labels.y_range << "\n";
+}
+
+}  // namespace
+
+absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labels, const std::string& png) {
+  return RunGnuplot(png, [&](const std::string& tmp, const std::string& partial, std::ostringstream& script) {
+    Header(script, partial, labels);
+    script << "set key left top reverse Left\nplot ";
+    absl::Status status;
+    std::string lines, bands;
+    for (size_t i = 0; i < series.size() && status.ok(); ++i) {
+      const Series& s = series[i];
+      const bool band = !s.low.empty() && !s.high.empty();
+      const std::string data = absl::StrCat(tmp, "/series", i, ".dat");
+      std::string text;
+      for (size_t k = 0; k < s.x.size() && k < s.y.size(); ++k) {
+        absl::StrAppend(&text, s.x[k], " ", s.y[k]);
+        if (band) absl::StrAppend(&text, " ", k < s.low.size() ? s.low[k] : s.y[k], " ", k < s.high.size() ? s.high[k] : s.y[k]);
+        absl::StrAppend(&text, "\n");
+      }
+      status = io::WriteFileAtomically(data, text);
+      // gnuplot cycles 8 colours: later series get a dash pattern of their own.
+      absl::StrAppend(&lines, lines.empty() ? "" : ", ", Quote(data), " using 1:2 with ",
+                      labels.points ? "linespoints pointtype 7" : "lines", " linewidth 2 linecolor ", i % 8 + 1,
+                      " dashtype ", i / 8 + 1, " title ", Quote(s.label));
+      // Bands first, so that every line is drawn over them.
+      if (band) {
+        absl::StrAppend(&bands, Quote(data), " using 1:3:4 with filledcurves linecolor ", i % 8 + 1,
+                        " fillstyle transparent solid 0.2 noborder notitle, ");
+      }
+    }
+    script << bands << lines << "\n";
+    return status;
+  });
+}
+
+absl::Status PlotBoxes(const std::vector<BoxGroup>& groups, const PlotLabels& labels, const std::string& png) {
+  return RunGnuplot(png, [&](const std::string& tmp, const std::string& partial, std::ostringstream& script) {
+    Header(script, partial, labels);
+    script << "set key off\nset grid noxtics\nset boxwidth 0.45\nset xrange [0.4:" << groups.size() + 0.6
+           << "]\nset xtics (";
+    for (size_t i = 0; i < groups.size(); ++i) script << (i ? ", " : "") << Quote(groups[i].label) << " " << i + 1;
+    script << ")\n";
+    std::string boxes, medians, points;
+    for (size_t i = 0; i < groups.size(); ++i) {
+      const std::vector<double>& v = groups[i].values;
+      if (v.empty()) continue;
+      // x, first quartile, minimum, maximum, third quartile, median: candlesticks' columns.
+      absl::StrAppend(&boxes, i + 1, " ", api::Quantile(v, 0.25), " ", *std::min_element(v.begin(), v.end()), " ",
+                      *std::max_element(v.begin(), v.end()), " ", api::Quantile(v, 0.75), " ",
+                      api::Quantile(v, 0.5), " ", i % 8 + 1, "\n");
+      for (size_t k = 0; k < v.size(); ++k) {
+        const double spread = v.size() > 1 ? -0.12 + 0.24 * k / (v.size() - 1) : 0.0;
+        absl::StrAppend(&points, i + 1 + spread, " ", v[k], " ", i % 8 + 1, "\n");
+      }
+    }
+    const std::string box_data = tmp + "/boxes.dat", point_data = tmp + "/points.dat";
+    if (auto s = io::WriteFileAtomically(box_data, boxes); !s.ok()) return s;
+    if (auto s = io::WriteFileAtomically(point_data, points); !s.ok()) return s;
+    if (boxes.empty()) {  // nothing to draw: an empty frame rather than gnuplot's error
+      script << "set yrange [0:1]\nplot 2 notitle\n";
+      return absl::OkStatus();
+    }
+    script << "set style fill solid 0.25 border -1\n"
+           << "plot " << Quote(box_data) << " using 1:2:3:4:5:7 with candlesticks linecolor variable linewidth 2 "
+           << "whiskerbars 0.5, " << Quote(box_data) << " using 1:6:6:6:6:7 with candlesticks linecolor variable "
+           << "linewidth 3, " << Quote(point_data) << " using 1:2:3 with points pointtype 7 pointsize 1.1 "
+           << "linecolor variable\n";
+    return absl::OkStatus();
+  });
 }
 
 }  // namespace coevo::cli

@@ -1,4 +1,5 @@
-// Line plots through gnuplot (Debian's gnuplot-nox), written atomically to a PNG.
+// Line plots (with optional bands) and box plots through gnuplot (Debian's gnuplot-nox), written
+// atomically to a PNG.
 #pragma once
 
 #include <string>
@@ -12,6 +13,10 @@ struct Series {
   std::string label;
   std::vector<double> x;
   std::vector<double> y;
+  // A band from low to high around the line (an interquartile range), shaded in the line's
+  // colour; none when empty.
+  std::vector<double> low;
+  std::vector<double> high;
 };
 
 struct PlotLabels {
@@ -24,5 +29,15 @@ struct PlotLabels {
 
 // FAILED_PRECONDITION when gnuplot is missing or fails; nothing is left at `png` then.
 absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labels, const std::string& png);
+
+// One box per group: the box from the first to the third quartile (type 7, as the study tables),
+// a bar at the median, whiskers to the smallest and largest values, and every value as a point
+// (spread sideways by its order in `values`, so that equal values stay visible). `labels.x` names
+// the axis under the groups; `labels.points` is ignored. Same errors as PlotLines.
+struct BoxGroup {
+  std::string label;
+  std::vector<double> values;
+};
+absl::Status PlotBoxes(const std::vector<BoxGroup>& groups, const PlotLabels& labels, const std::string& png);
 
 }  // namespace coevo::cli

@@ -131,7 +131,7 @@ absl::Status MakeDir(const std::string& dir) {
 // Median over runs of a per-generation (or per-point) series, up to the shortest run.
 Series MedianSeries(const std::string& label, const std::vector<std::vector<double>>& runs,
                     const std::vector<double>& x) {
-  Series s{label, {}, {}};
+  Series s{label, {}, {}, {}, {}};
   size_t n = x.size();
   for (const auto& r : runs) n = std::min(n, r.size());
   for (size_t i = 0; i < n; ++i) {
