@@ -1,14 +1,22 @@
-// `coevo paper`: the paper's table (4 robots x {controllers, coevolution} x seeds) beside the
-// paper's figures, with a plot per robot. `coevo compare`: the GA against NLopt algorithms on the
-// controllers at equal evaluation budgets. Both keep one run directory per run and skip runs that
-// have already completed, so a long study can be stopped and continued.
+// `coevo paper`: the paper's claim, tested: per robot, the controllers alone and the co-evolution
+// at the paper's protocol and the controllers alone at the co-evolution's evaluations, seeds per
+// arm, rank tests between the arms (Holm over the robots), the paper's Figs. 6c-9c and box plots.
+// `coevo compare`: the GA against NLopt algorithms on the controllers at equal evaluation budgets.
+// Both keep one run directory per run and skip runs of the same spec that have already completed,
+// so a long study can be stopped, continued and spread over machines.
 #include <sys/stat.h>
 
+#include <google/protobuf/util/message_differencer.h>
+
 #include <algorithm>
+#include <array>
+#include <cstdint>
+#include <limits>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -18,6 +26,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "api/statistics.h"
 #include "api/local_run.h"
 #include "cli/commands.h"
 #include "cli/plotting.h"
@@ -47,27 +56,25 @@ int StudyStopped(const absl::Status& status) {
   return status.code() == absl::StatusCode::kCancelled ? kExitInterrupted : code;
 }
 
-// Quantile with linear interpolation between order statistics (R's type 7).
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
+using api::Quantile;
 
-std::string MedianIqr(const std::vector<double>& v) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "%.2f [%.2f, %.2f]", Quantile(v, 0.5), Quantile(v, 0.25), Quantile(v, 0.75));
+// "median [first quartile, third quartile]" in `format`, or "-" for no values.
+std::string MedianIqr(const std::vector<double>& v, const char* format = "%.2f") {
+  if (v.empty()) return "-";
+  const std::string f = absl::StrCat(format, " [", format, ", ", format, "]");
+  char buf[128];
+  std::snprintf(buf, sizeof buf, f.c_str(), Quantile(v, 0.5), Quantile(v, 0.25), Quantile(v, 0.75));
   return buf;
 }
 
-// The median in `format`, or "-" for no values (runs made before the field existed).
-std::string MedianOf(const std::vector<double>& v, const char* format) {
-  if (v.empty()) return "-";
+// `value` in `format`, or "-" when it is NaN; a value that prints as zero prints without a minus.
+std::string Format(double value, const char* format) {
+  if (std::isnan(value)) return "-";
   char buf[64];
-  std::snprintf(buf, sizeof buf, format, Quantile(v, 0.5));
+  std::snprintf(buf, sizeof buf, format, value);
+  if (value < 0 && std::string(buf).find_first_of("123456789") == std::string::npos) {
+    std::snprintf(buf, sizeof buf, format, 0.0);
+  }
   return buf;
 }
 
@@ -82,9 +89,29 @@ bool Completed(const std::string& dir) {
   return summary.stop_reason() != "running" && summary.stop_reason() != "cancelled";
 }
 
-// Runs `spec` into `dir` unless a completed run is already there; returns its curve.
+// OK when `dir` holds no spec.json or the one `spec` resolves to; FAILED_PRECONDITION naming the
+// first difference otherwise (a study's directory reused with other flags, or after a default
+// changed), so that a run is never counted under a spec it did not run.
+absl::Status SameSpec(const v1::ExperimentSpec& spec, const std::string& dir) {
+  v1::ExperimentSpec stored;
+  if (!io::ReadMessageFile(dir + "/spec.json", &stored).ok()) return absl::OkStatus();
+  google::protobuf::util::MessageDifferencer differencer;
+  std::string report;
+  differencer.ReportDifferencesToString(&report);
+  if (differencer.Compare(stored, api::ResolveSpec(spec))) return absl::OkStatus();
+  const std::string first = report.substr(0, report.find('\n'));
+  return absl::FailedPreconditionError(absl::StrCat(
+      dir, " holds a completed run of another spec (", first,
+      "): choose another --out, or move that run away to run it again"));
+}
+
+// Runs `spec` into `dir` unless a completed run of the same spec is already there; returns its
+// curve.
 absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::string& dir, int threads,
                                     const std::string& evaluator) {
+  if (Completed(dir)) {
+    if (auto s = SameSpec(spec, dir); !s.ok()) return s;
+  }
   if (!Completed(dir)) {
     auto backend = EvaluatorBackend(evaluator);
     if (!backend.ok()) return backend.status();
@@ -128,9 +155,10 @@ absl::Status MakeDir(const std::string& dir) {
   return absl::OkStatus();
 }
 
-// Median over runs of a per-generation (or per-point) series, up to the shortest run.
+// Median over runs of a per-generation (or per-point) series, up to the shortest run; with
+// `band`, also its interquartile range.
 Series MedianSeries(const std::string& label, const std::vector<std::vector<double>>& runs,
-                    const std::vector<double>& x) {
+                    const std::vector<double>& x, bool band = false) {
   Series s{label, {}, {}, {}, {}};
   size_t n = x.size();
   for (const auto& r : runs) n = std::min(n, r.size());
@@ -139,6 +167,10 @@ Series MedianSeries(const std::string& label, const std::vector<std::vector<doub
     for (const auto& r : runs) column.push_back(r[i]);
     s.x.push_back(x[i]);
     s.y.push_back(Quantile(column, 0.5));
+    if (band) {
+      s.low.push_back(Quantile(column, 0.25));
+      s.high.push_back(Quantile(column, 0.75));
+    }
   }
   return s;
 }
@@ -154,12 +186,14 @@ std::string PhysicsLine(const v1::SimulationParams& p) {
 }
 
 struct PaperFlags {
-  int seeds = 3;
+  int seeds = 10;
   unsigned generations = 100;
   unsigned population = 60;
   std::optional<unsigned> steps;
   std::vector<std::string> robots = {"worm5", "linear7", "quadruped16", "spider17"};
   std::string out = "paper";
+  std::string markdown;  // also write the study's section into this file
+  bool no_run = false;   // only tabulate the completed runs already there
   int threads = 0;
   std::string evaluator = "bullet";
 };
@@ -174,66 +208,419 @@ constexpr PaperFigure kPaper[] = {{"worm5", 20.96, 54.48},
                                   {"quadruped16", 42.56, 69.64},
                                   {"spider17", 31.80, 94.58}};
 
-int RunPaper(const PaperFlags& flags) {
-  if (flags.seeds < 1) return ReportError(absl::InvalidArgumentError("--seeds: must be at least 1"));
-  if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
-  InterruptGuard interrupts;
-  std::string table =
-      "| robot | controllers (paper) | controllers, median [IQR] | coevolution (paper) | "
-      "coevolution, median [IQR] | coevolution > controllers | peak contact impulse, controllers / coevolution | "
-      "kept at the check physics, controllers / coevolution |\n|---|---:|---:|---:|---:|---|---:|---:|\n";
-  v1::SimulationParams physics;
-  for (const auto& robot : flags.robots) {
-    const PaperFigure* paper = nullptr;
-    for (const auto& f : kPaper) paper = robot == f.robot ? &f : paper;
-    std::map<std::string, std::vector<double>> finals, impulses, kept;
-    std::vector<Series> lines;
-    for (const char* mode : {"controllers", "coevolution"}) {
-      std::vector<std::vector<double>> curves;
-      for (int seed = 1; seed <= flags.seeds; ++seed) {
-        v1::ExperimentSpec spec;
-        spec.set_name(absl::StrCat(robot, "-", mode, "-seed", seed));
-        spec.set_robot(robot);
-        spec.set_mode(std::string(mode) == "controllers" ? v1::MODE_CONTROLLERS : v1::MODE_COEVOLUTION);
-        spec.set_generations(flags.generations);
-        spec.mutable_configuration_ga()->set_population_size(flags.population);
-        spec.mutable_controller_ga()->set_population_size(flags.population);
-        spec.set_seed(seed);
-        if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
-        physics = api::ResolveSpec(spec).physics();
-        auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads, flags.evaluator);
-        if (!curve.ok()) return StudyStopped(curve.status());
-        finals[mode].push_back(curve->summary.best_distance_cm());
-        impulses[mode].push_back(curve->summary.best_peak_contact_impulse());
-        if (curve->summary.has_best_kept_fraction()) kept[mode].push_back(curve->summary.best_kept_fraction());
-        curves.push_back(curve->best_so_far);
-      }
-      std::vector<double> x;
-      for (unsigned g = 0; g < flags.generations; ++g) x.push_back(g);
-      lines.push_back(MedianSeries(absl::StrCat(mode, " (median of ", flags.seeds, ")"), curves, x));
-    }
-    const double c = Quantile(finals["controllers"], 0.5), e = Quantile(finals["coevolution"], 0.5);
-    absl::StrAppend(&table, "| ", robot, " | ", paper ? absl::StrCat(paper->controllers_cm) : "-", " | ",
-                    MedianIqr(finals["controllers"]), " | ", paper ? absl::StrCat(paper->coevolution_cm) : "-",
-                    " | ", MedianIqr(finals["coevolution"]), " | ", e > c ? "yes" : "no", " | ",
-                    MedianOf(impulses["controllers"], "%.3g"), " / ", MedianOf(impulses["coevolution"], "%.3g"), " | ",
-                    MedianOf(kept["controllers"], "%.2f"), " / ", MedianOf(kept["coevolution"], "%.2f"), " |\n");
-    PlotLabels labels;
-    labels.title = absl::StrCat(robot, ": best distance so far");
-    if (auto s = PlotLines(lines, labels, absl::StrCat(flags.out, "/", robot, ".png")); !s.ok()) return ReportError(s);
+// The study's three arms. Co-evolution evaluates both populations every generation, so it makes
+// twice the evaluations of controllers alone at the same generations; the third arm gives the
+// controllers alone the co-evolution's number of evaluations (twice the generations).
+struct Arm {
+  const char* id;     // in run directory names
+  const char* short_label;
+  v1::ExperimentMode mode;
+  unsigned generation_factor;
+};
+constexpr Arm kArms[] = {
+    {"controllers", "controllers", v1::MODE_CONTROLLERS, 1},
+    {"coevolution", "co-evolution", v1::MODE_COEVOLUTION, 1},
+    {"controllers-equal", "controllers, equal evaluations", v1::MODE_CONTROLLERS, 2},
+};
+constexpr size_t kArmCount = std::size(kArms);
+enum ArmIndex : size_t { kControllers = 0, kCoevolution = 1, kControllersEqual = 2 };
+
+// The pairs of arms compared: first against second.
+struct Comparison {
+  ArmIndex first, second;
+  const char* label;
+};
+constexpr Comparison kComparisons[] = {
+    {kCoevolution, kControllers, "co-evolution against controllers, the paper's protocol"},
+    {kCoevolution, kControllersEqual, "co-evolution against controllers, equal evaluations"},
+    {kControllersEqual, kControllers, "controllers: twice the generations against the paper's protocol"},
+};
+constexpr double kAlpha = 0.05;
+
+// The arms' seeds are disjoint (controllers 1..N, co-evolution 1001.., controllers at equal
+// evaluations 2001..), so that the arms are the independent samples the rank test assumes: with
+// a shared seed, the controllers at equal evaluations would repeat the protocol's run for its
+// first generations, and the co-evolution would start from the same controllers.
+constexpr int kSeedsPerArm = 1000;
+int ArmSeed(size_t arm, int k) { return static_cast<int>(arm) * kSeedsPerArm + k; }
+constexpr std::uint64_t kBootstrapSeed = 1;
+
+const PaperFigure* PaperFigureOf(const std::string& robot) {
+  for (const auto& p : kPaper) {
+    if (robot == p.robot) return &p;
   }
-  const std::string doc = absl::StrCat(
-      "# The paper's table, measured\n\nBest distance (cm) of the best individual at the end of each run, median ",
-      "and interquartile range over seeds 1..", flags.seeds, "; ", flags.generations, " generations of ",
-      flags.population, " per population (the paper: 100 of 60). Beside them, medians over seeds of the best ",
-      "pair's peak contact impulse (kg*cm/s, the largest single contact impulse of a physics step) and of the share ",
-      "of its distance it keeps at the check physics (half the timestep, three times the solver iterations). ",
-      "The paper's figures are single runs in ",
-      "PhysX; ours are in Bullet with: ", PhysicsLine(physics), ".\n\n", table,
-      "\nPlots: ", absl::StrJoin(flags.robots, ", ", [](std::string* o, const std::string& r) {
-        absl::StrAppend(o, "`", r, ".png`");
-      }), " (median best-so-far per generation).\n");
-  if (auto s = io::WriteFileAtomically(flags.out + "/paper.md", doc); !s.ok()) return ReportError(s);
+  return nullptr;
+}
+
+std::uint64_t ArmGenerations(const PaperFlags& f, const Arm& arm) { return std::uint64_t{f.generations} * arm.generation_factor; }
+
+std::uint64_t ArmEvaluations(const PaperFlags& f, const Arm& arm) {
+  const std::uint64_t per_generation =
+      arm.mode == v1::MODE_COEVOLUTION ? 2 * std::uint64_t{f.population} : std::uint64_t{f.population};
+  return ArmGenerations(f, arm) * per_generation;
+}
+
+std::string ArmBudget(const PaperFlags& f, const Arm& arm) {
+  return absl::StrCat(ArmGenerations(f, arm), " generations of ", f.population, ", ", ArmEvaluations(f, arm),
+                      " evaluations");
+}
+
+// The study's directory under --out: one per budget, so that budgets accumulate side by side.
+std::string BudgetKey(const PaperFlags& f) {
+  return absl::StrCat("g", f.generations, "-p", f.population, f.steps ? absl::StrCat("-s", *f.steps) : "");
+}
+
+// The spec of one run: the budget in generations and in evaluations (they end together).
+v1::ExperimentSpec ArmSpec(const PaperFlags& f, const std::string& robot, const Arm& arm, int seed) {
+  // `seed` is the run's own (ArmSeed).
+  v1::ExperimentSpec spec;
+  spec.set_name(absl::StrCat(robot, "-", arm.id, "-seed", seed));
+  spec.set_robot(robot);
+  spec.set_mode(arm.mode);
+  spec.set_generations(static_cast<std::uint32_t>(ArmGenerations(f, arm)));
+  spec.set_evaluations(ArmEvaluations(f, arm));
+  spec.mutable_configuration_ga()->set_population_size(f.population);
+  spec.mutable_controller_ga()->set_population_size(f.population);
+  spec.set_seed(seed);
+  if (f.steps) spec.mutable_physics()->set_control_steps(*f.steps);
+  return spec;
+}
+
+// What the study keeps of one arm of one robot: its completed runs.
+struct ArmRuns {
+  std::vector<RunCurve> runs;
+  int missing = 0;
+  std::vector<double> Finals() const {
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(r.summary.best_distance_cm());
+    return v;
+  }
+};
+
+struct RobotResult {
+  std::string robot;
+  std::array<ArmRuns, kArmCount> arms;
+};
+
+struct TestResult {
+  api::MannWhitney u;
+  double a12 = std::numeric_limits<double>::quiet_NaN();
+  api::Interval ci{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  double median_difference = std::numeric_limits<double>::quiet_NaN();
+  double p_holm = std::numeric_limits<double>::quiet_NaN();
+  bool tested = false;
+};
+
+std::string Verdict(const TestResult& t) {
+  if (!t.tested || std::isnan(t.p_holm)) return "-";
+  if (t.p_holm >= kAlpha) return "no difference detected";
+  return t.a12 > 0.5 ? "better" : "worse";
+}
+
+// "verdict (p Holm, A12, difference [CI] cm)".
+std::string VerdictCell(const TestResult& t) {
+  if (!t.tested) return "-";
+  return absl::StrCat("**", Verdict(t), "** (p ", Format(t.p_holm, "%.3g"), " after Holm, A12 ", Format(t.a12, "%.2f"),
+                      ", ", Format(t.median_difference, "%+.2f"), " cm [", Format(t.ci.low, "%.2f"), ", ",
+                      Format(t.ci.high, "%.2f"), "])");
+}
+
+std::string CheckPhysicsLine(const v1::SimulationParams& p) {
+  const v1::SimulationParams c = sim::CheckParams(p);
+  return absl::StrCat("timestep ", c.timestep_s(), " s, ", c.solver_iterations(), " solver iterations");
+}
+
+// `target` relative to the directory `from_dir`, for links in a markdown file there.
+std::string RelativeTo(const std::string& target, const std::string& from_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path t = fs::weakly_canonical(fs::absolute(target), ec);
+  const fs::path d = fs::weakly_canonical(fs::absolute(from_dir.empty() ? "." : from_dir), ec);
+  const fs::path rel = t.lexically_relative(d);
+  return rel.empty() ? target : rel.generic_string();
+}
+
+// The study's section: budgets, physics, the final bests beside their impulses and check
+// distances, the tests, the verdicts and the figures, with links relative to `link_dir`.
+std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& results,
+                         const std::array<std::vector<TestResult>, std::size(kComparisons)>& tests,
+                         const v1::SimulationParams& physics, const std::string& study_dir,
+                         const std::string& link_dir) {
+  std::string s = absl::StrCat(
+      "Budget `", BudgetKey(f), "`: ", f.generations, " generations of ", f.population,
+      " per population (the paper: 100 of 60), ", f.seeds, " seeds per arm and robot. The arms:\n\n",
+      "- **controllers**: the controllers alone on the robot's fixed configuration, the paper's first test: ",
+      ArmBudget(f, kArms[kControllers]), ";\n",
+      "- **co-evolution**: the configuration and the controllers, the paper's second test: ",
+      ArmBudget(f, kArms[kCoevolution]), " (both populations are evaluated every generation);\n",
+      "- **controllers, equal evaluations**: the controllers alone at the co-evolution's number of evaluations: ",
+      ArmBudget(f, kArms[kControllersEqual]), ".\n\n",
+      "Seeds ", ArmSeed(kControllers, 1), "..", ArmSeed(kControllers, f.seeds), ", ", ArmSeed(kCoevolution, 1), "..",
+      ArmSeed(kCoevolution, f.seeds), " and ", ArmSeed(kControllersEqual, 1), "..", ArmSeed(kControllersEqual, f.seeds),
+      " respectively: disjoint, so that the arms are independent samples (a shared seed would make the controllers at ",
+      "equal evaluations repeat the protocol's run for its first generations). ",
+      "Physics: ", PhysicsLine(physics), ". Check physics: ", CheckPhysicsLine(physics), ".\n\n");
+
+  int missing = 0;
+  for (const auto& r : results) {
+    for (const auto& a : r.arms) missing += a.missing;
+  }
+  absl::StrAppend(
+      &s, "#### Final best distances\n\n",
+      "The best distance of each run, median [interquartile range] over its seeds; beside it, of the same best ",
+      "pairs, the peak contact impulse (the largest single contact impulse of a physics step, kg*cm/s), the ",
+      "distance at the check physics and the share of the distance kept there. Wall time: all the runs of the ",
+      "row together, as their summary.json files record it.\n\n",
+      "| robot | arm | budget | runs | best distance (cm) | the paper (cm) | peak contact impulse | ",
+      "at the check physics (cm) | kept | wall time (s) | evaluations/s |\n",
+      "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const auto& r : results) {
+    const PaperFigure* paper = PaperFigureOf(r.robot);
+    for (size_t a = 0; a < kArmCount; ++a) {
+      const ArmRuns& arm = r.arms[a];
+      std::vector<double> impulse, check, kept;
+      double wall = 0, evaluations = 0;
+      for (const auto& run : arm.runs) {
+        impulse.push_back(run.summary.best_peak_contact_impulse());
+        if (run.summary.has_best_check_distance_cm()) check.push_back(run.summary.best_check_distance_cm());
+        if (run.summary.has_best_kept_fraction()) kept.push_back(run.summary.best_kept_fraction());
+        wall += run.summary.wall_s();
+        evaluations += static_cast<double>(run.summary.evaluations());
+      }
+      std::string paper_cm = "-";
+      if (paper && a == kControllers) paper_cm = Format(paper->controllers_cm, "%.2f");
+      if (paper && a == kCoevolution) paper_cm = Format(paper->coevolution_cm, "%.2f");
+      absl::StrAppend(&s, "| ", r.robot, " | ", kArms[a].short_label, " | ", ArmGenerations(f, kArms[a]), " x ",
+                      f.population, " = ", ArmEvaluations(f, kArms[a]), " | ", arm.runs.size(),
+                      arm.missing ? absl::StrCat(" of ", arm.runs.size() + arm.missing) : "", " | ",
+                      MedianIqr(arm.Finals()), " | ", paper_cm, " | ", MedianIqr(impulse, "%.3g"), " | ",
+                      MedianIqr(check), " | ", kept.empty() ? "-" : Format(Quantile(kept, 0.5), "%.2f"), " | ",
+                      arm.runs.empty() ? "-" : Format(wall, "%.0f"), " | ",
+                      wall > 0 ? Format(evaluations / wall, "%.1f") : "-", " |\n");
+    }
+  }
+  if (missing > 0) {
+    absl::StrAppend(&s, "\n", missing, " run", missing == 1 ? " is" : "s are",
+                    " not there yet; the statistics are over the runs that are.\n");
+  }
+
+  absl::StrAppend(
+      &s, "\n#### Tests\n\n",
+      "Per robot and pair of arms (first against second): the two-sided Mann-Whitney U test of the final best ",
+      "distances (U of the first arm; exact null distribution without ties and up to ", api::kMannWhitneyExactMax,
+      " runs an arm, the normal approximation with tie and continuity corrections otherwise), its p-value ",
+      "adjusted by Holm's method over the robots tested (per pair of arms), the Vargha-Delaney A12 (the chance that ",
+      "a run of the first arm beats one of the second; 0.5: none), and a 95% percentile bootstrap interval of the ",
+      "difference of the medians (", api::kBootstrapResamples, " resamples, generator seed ", kBootstrapSeed,
+      "). Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
+      "by A12), or **no difference detected**.\n\n",
+      "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |\n",
+      "|---|---|---:|---:|---:|---|---:|---:|---:|---|\n");
+  for (size_t c = 0; c < std::size(kComparisons); ++c) {
+    const Comparison& cmp = kComparisons[c];
+    for (size_t i = 0; i < results.size(); ++i) {
+      const TestResult& t = tests[c][i];
+      absl::StrAppend(&s, "| ", results[i].robot, " | ", kArms[cmp.first].short_label, " against ",
+                      kArms[cmp.second].short_label, " | ", results[i].arms[cmp.first].runs.size(), " / ",
+                      results[i].arms[cmp.second].runs.size(), " | ");
+      if (!t.tested) {
+        absl::StrAppend(&s, "- | - | - | - | - | - | - |\n");
+        continue;
+      }
+      absl::StrAppend(&s, Format(t.u.u, "%g"), " | ", Format(t.u.p, "%.3g"), " | ", t.u.Method(), " | ",
+                      Format(t.p_holm, "%.3g"), " | ", Format(t.a12, "%.2f"), " | ",
+                      Format(t.median_difference, "%+.2f"), " [", Format(t.ci.low, "%.2f"), ", ",
+                      Format(t.ci.high, "%.2f"), "] | ", Verdict(t), " |\n");
+    }
+  }
+
+  absl::StrAppend(&s, "\n#### Verdicts\n\n",
+                  "| robot | co-evolution against controllers, the paper's protocol | the paper (one run each) | ",
+                  "co-evolution against controllers, equal evaluations |\n|---|---|---|---|\n");
+  for (size_t i = 0; i < results.size(); ++i) {
+    const PaperFigure* paper = PaperFigureOf(results[i].robot);
+    std::string paper_cell = "-";
+    if (paper) {
+      const std::string v = Verdict(tests[0][i]);
+      paper_cell = absl::StrCat("better (", Format(paper->coevolution_cm, "%.2f"), " against ",
+                                Format(paper->controllers_cm, "%.2f"), " cm)",
+                                v == "-" ? "" : v == "better" ? ": agrees" : ": differs");
+    }
+    absl::StrAppend(&s, "| ", results[i].robot, " | ", VerdictCell(tests[0][i]), " | ", paper_cell, " | ",
+                    VerdictCell(tests[1][i]), " |\n");
+  }
+
+  absl::StrAppend(&s, "\n#### Figures\n\n",
+                  "Median best distance so far against evaluations, with the interquartile range over seeds shaded ",
+                  "(the paper's Figs. 6c-9c), and the final best of every run per arm (box: quartiles, bar: ",
+                  "median, whiskers: smallest and largest). Every run: [`paper.md`](",
+                  RelativeTo(study_dir + "/paper.md", link_dir), ").\n\n");
+  for (const auto& r : results) {
+    absl::StrAppend(&s, "| ", r.robot, " |  |\n|---|---|\n| ![", r.robot, "](",
+                    RelativeTo(absl::StrCat(study_dir, "/", r.robot, ".png"), link_dir), ") | ![", r.robot,
+                    " final bests](", RelativeTo(absl::StrCat(study_dir, "/", r.robot, "-box.png"), link_dir),
+                    ") |\n\n");
+  }
+  return s;
+}
+
+// Every run's best beside its impulse and its check distance.
+std::string RunsTable(const std::vector<RobotResult>& results) {
+  std::string s =
+      "| robot | arm | seed | best distance (cm) | peak contact impulse | at the check physics (cm) | kept | "
+      "evaluations | wall time (s) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& r : results) {
+    for (size_t a = 0; a < kArmCount; ++a) {
+      for (const auto& run : r.arms[a].runs) {
+        const v1::RunSummary& m = run.summary;
+        absl::StrAppend(&s, "| ", r.robot, " | ", kArms[a].short_label, " | ", m.seed(), " | ",
+                        Format(m.best_distance_cm(), "%.2f"), " | ", Format(m.best_peak_contact_impulse(), "%.3g"),
+                        " | ", m.has_best_check_distance_cm() ? Format(m.best_check_distance_cm(), "%.2f") : "-",
+                        " | ", m.has_best_kept_fraction() ? Format(m.best_kept_fraction(), "%.2f") : "-", " | ",
+                        m.evaluations(), " | ", Format(m.wall_s(), "%.1f"), " |\n");
+      }
+    }
+  }
+  return s;
+}
+
+// Writes `section` into `path` between its markers: replacing what is between them when the file
+// has them, appending them with the section when it has not, creating the file when it is missing.
+absl::Status WriteMarkdownSection(const std::string& path, const std::string& key, const std::string& section) {
+  const std::string begin = absl::StrCat("<!-- coevo paper ", key, ": begin (written by coevo paper --markdown) -->\n");
+  const std::string end = absl::StrCat("<!-- coevo paper ", key, ": end -->\n");
+  std::string text;
+  const bool exists = FileExists(path);
+  if (exists) {
+    if (auto s = io::ReadFile(path, &text); !s.ok()) return s;
+  }
+  const size_t b = text.find(begin);
+  const size_t e = b == std::string::npos ? std::string::npos : text.find(end, b);
+  if (b != std::string::npos && e != std::string::npos) {
+    text = absl::StrCat(text.substr(0, b + begin.size()), section, text.substr(e));
+  } else {
+    if (!text.empty() && text.back() != '\n') text += "\n";
+    absl::StrAppend(&text, text.empty() ? "" : "\n", begin, section, end);
+  }
+  return io::WriteFileAtomically(path, text);
+}
+
+int RunPaper(const PaperFlags& flags) {
+  if (flags.seeds < 1 || flags.seeds >= kSeedsPerArm) {
+    return ReportError(absl::InvalidArgumentError(absl::StrCat("--seeds: must be in [1, ", kSeedsPerArm - 1, "]")));
+  }
+  if (flags.generations < 1) return ReportError(absl::InvalidArgumentError("--generations: must be at least 1"));
+  if (flags.population < 1) return ReportError(absl::InvalidArgumentError("--population: must be at least 1"));
+  const std::string study_dir = absl::StrCat(flags.out, "/", BudgetKey(flags));
+  if (!flags.no_run) {
+    if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
+    if (auto s = MakeDir(study_dir); !s.ok()) return ReportError(s);
+  } else if (!FileExists(study_dir)) {
+    return ReportError(absl::NotFoundError(absl::StrCat(study_dir, ": no study of this budget there")));
+  }
+  InterruptGuard interrupts;
+  std::vector<RobotResult> results;
+  v1::SimulationParams physics;
+  bool physics_known = false;
+  for (const auto& robot : flags.robots) {
+    RobotResult result;
+    result.robot = robot;
+    for (size_t a = 0; a < kArmCount; ++a) {
+      for (int seed = 1; seed <= flags.seeds; ++seed) {
+        const v1::ExperimentSpec spec = ArmSpec(flags, robot, kArms[a], ArmSeed(a, seed));
+        const v1::ExperimentSpec resolved = api::ResolveSpec(spec);
+        const std::string dir = absl::StrCat(study_dir, "/", spec.name());
+        absl::StatusOr<RunCurve> curve = absl::NotFoundError("not run");
+        if (flags.no_run) {
+          if (!Completed(dir)) {
+            ++result.arms[a].missing;
+            continue;
+          }
+          if (auto s = SameSpec(spec, dir); !s.ok()) return ReportError(s);
+          curve = ReadRunCurve(dir);
+          if (!curve.ok()) return ReportError(curve.status());
+        } else {
+          curve = RunOrReuse(spec, dir, flags.threads, flags.evaluator);
+          if (!curve.ok()) return StudyStopped(curve.status());
+        }
+        // The physics the runs ran with (every run of a study has the same; SameSpec sees to it).
+        if (!physics_known) {
+          physics = resolved.physics();
+          physics_known = true;
+        }
+        result.arms[a].runs.push_back(*std::move(curve));
+      }
+    }
+    results.push_back(std::move(result));
+  }
+  if (!physics_known) physics = api::ResolveSpec(ArmSpec(flags, "worm5", kArms[0], 1)).physics();
+
+  // The tests, and Holm's correction per pair of arms over the robots tested.
+  std::array<std::vector<TestResult>, std::size(kComparisons)> tests;
+  for (size_t c = 0; c < std::size(kComparisons); ++c) {
+    std::vector<double> p;
+    for (const auto& r : results) {
+      TestResult t;
+      const std::vector<double> x = r.arms[kComparisons[c].first].Finals(), y = r.arms[kComparisons[c].second].Finals();
+      if (!x.empty() && !y.empty()) {
+        t.tested = true;
+        t.u = api::MannWhitneyU(x, y);
+        t.a12 = api::VarghaDelaneyA12(x, y);
+        t.median_difference = api::Median(x) - api::Median(y);
+        t.ci = api::BootstrapMedianDifference(x, y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
+      }
+      p.push_back(t.tested ? t.u.p : std::numeric_limits<double>::quiet_NaN());
+      tests[c].push_back(t);
+    }
+    const std::vector<double> adjusted = api::HolmAdjust(p);
+    for (size_t i = 0; i < results.size(); ++i) tests[c][i].p_holm = adjusted[i];
+  }
+
+  // Figures.
+  for (const auto& r : results) {
+    std::vector<Series> lines;
+    std::vector<BoxGroup> boxes;
+    for (size_t a = 0; a < kArmCount; ++a) {
+      const ArmRuns& arm = r.arms[a];
+      std::vector<std::vector<double>> curves;
+      std::vector<double> x;
+      for (const auto& run : arm.runs) {
+        curves.push_back(run.best_so_far);
+        if (x.empty() || run.evaluations.size() < x.size()) {
+          x.clear();
+          for (long long e : run.evaluations) x.push_back(static_cast<double>(e));
+        }
+      }
+      lines.push_back(MedianSeries(absl::StrCat(kArms[a].short_label, " (", ArmGenerations(flags, kArms[a]),
+                                                " generations)"),
+                                   curves, x, /*band=*/true));
+      boxes.push_back({kArms[a].short_label, arm.Finals()});
+    }
+    size_t n = 0;
+    for (const auto& a : r.arms) n = std::max(n, a.runs.size());
+    PlotLabels labels;
+    labels.title = absl::StrCat(r.robot, ": best distance so far, median and interquartile range of ", n, " seeds");
+    labels.x = "evaluations";
+    if (auto s = PlotLines(lines, labels, absl::StrCat(study_dir, "/", r.robot, ".png")); !s.ok()) {
+      return ReportError(s);
+    }
+    PlotLabels box_labels;
+    box_labels.title = absl::StrCat(r.robot, ": final best distance of each run (", BudgetKey(flags), ")");
+    box_labels.x = "arm";
+    if (auto s = PlotBoxes(boxes, box_labels, absl::StrCat(study_dir, "/", r.robot, "-box.png")); !s.ok()) {
+      return ReportError(s);
+    }
+  }
+
+  const std::string doc = absl::StrCat("# The paper's claim, tested (", BudgetKey(flags), ")\n\n",
+                                       PaperSection(flags, results, tests, physics, study_dir, study_dir),
+                                       "#### Every run\n\n", RunsTable(results));
+  if (auto s = io::WriteFileAtomically(study_dir + "/paper.md", doc); !s.ok()) return ReportError(s);
+  if (!flags.markdown.empty()) {
+    const std::string link_dir = std::filesystem::path(flags.markdown).parent_path().string();
+    const std::string section = PaperSection(flags, results, tests, physics, study_dir, link_dir);
+    if (auto s = WriteMarkdownSection(flags.markdown, BudgetKey(flags), section); !s.ok()) return ReportError(s);
+  }
   std::printf("%s", doc.c_str());
   return kExitOk;
 }
@@ -319,14 +706,23 @@ int RunCompare(const CompareFlags& flags) {
 
 void RegisterPaper(CLI::App& app, int* exit_code) {
   auto flags = std::make_shared<PaperFlags>();
-  auto* cmd = app.add_subcommand("paper", "Run the paper's table: robots x {controllers, coevolution} x seeds");
-  cmd->add_option("--seeds", flags->seeds, "Seeds per cell (1..N)")->capture_default_str();
-  cmd->add_option("--generations", flags->generations, "Generations per run")->capture_default_str();
+  auto* cmd = app.add_subcommand(
+      "paper", "The paper's claim, tested: robots x {controllers, co-evolution, controllers at equal evaluations} "
+               "x seeds, with rank tests");
+  cmd->add_option("--seeds", flags->seeds, "Seeds per arm and robot (1..N)")->capture_default_str();
+  cmd->add_option("--generations", flags->generations,
+                  "Generations of the paper's protocol (controllers at equal evaluations: twice as many)")
+      ->capture_default_str();
   cmd->add_option("--population", flags->population, "Size of each population")->capture_default_str();
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
   cmd->add_option("--robots", flags->robots, "Robots")->delimiter(',')->capture_default_str();
-  cmd->add_option("--out", flags->out, "Study directory (paper.md, ROBOT.png, a run directory per run)")
+  cmd->add_option("--out", flags->out,
+                  "Studies' directory: OUT/gG-pP holds a run directory per run, paper.md, ROBOT.png, ROBOT-box.png")
       ->capture_default_str();
+  cmd->add_option("--markdown", flags->markdown,
+                  "Also write the study's tables and figures into FILE, between its markers for this budget "
+                  "(appended when FILE has none)");
+  cmd->add_flag("--no-run", flags->no_run, "Run nothing: tabulate the completed runs already under --out");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
   cmd->add_option("--evaluator", flags->evaluator, kEvaluatorFlagHelp)->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });

@@ -142,18 +142,68 @@ check "plot draws a PNG of the best distance per generation" \
 refuses "plotting a directory without results" "not a run directory with results" plot "$work"
 
 # coevo paper and coevo compare, at toy budgets.
-"$coevo" paper --seeds 2 --generations 2 --population 4 --steps 8 --robots worm5 --out "$work/paper" >/dev/null 2>&1
-check "paper writes the table beside the paper's figures, and a plot" \
-  bash -c "grep -qE '^\| worm5 \| 20.96 \| [0-9.]+ \[[0-9., ]+\] \| 54.48 \|' '$work/paper/paper.md' && [ -s '$work/paper/worm5.png' ] && \
-           [ \$(ls -d '$work/paper'/worm5-* | wc -l) -eq 4 ]"
-check "paper reuses completed runs" \
-  bash -c "'$coevo' paper --seeds 2 --generations 2 --population 4 --steps 8 --robots worm5 --out '$work/paper' 2>&1 >/dev/null | grep -c reusing | grep -qx 4"
+study="$work/paper/g1-p4-s8"
+mkdir -p "$work/doc"
+printf '# Results\n\nText before.\n\n<!-- coevo paper g1-p4-s8: begin (written by coevo paper --markdown) -->\nold table\n<!-- coevo paper g1-p4-s8: end -->\n\nText after.\n' \
+  >"$work/doc/RESULTS.md"
+paper_toy=(paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out "$work/paper")
+"$coevo" "${paper_toy[@]}" --markdown "$work/doc/RESULTS.md" >/dev/null 2>"$work/paper.err"
+check "paper keeps a run directory with its small files per robot, arm and seed" \
+  bash -c "[ \$(ls -d '$study'/*-seed* | wc -l) -eq 18 ] && \
+           for r in worm5 linear7; do for d in controllers-seed{1,2,3} coevolution-seed100{1,2,3} controllers-equal-seed200{1,2,3}; do \
+             for f in spec.json history.csv summary.json best.json; do [ -s '$study'/\$r-\$d/\$f ] || exit 1; done; \
+           done; done"
+check "paper gives the controllers at equal evaluations the co-evolution's evaluations, in twice the generations" \
+  bash -c "grep -q '\"evaluations\": \"4\"' '$study/worm5-controllers-seed1/summary.json' && \
+           grep -q '\"evaluations\": \"8\"' '$study/worm5-coevolution-seed1001/summary.json' && \
+           grep -q '\"evaluations\": \"8\"' '$study/worm5-controllers-equal-seed2001/summary.json' && \
+           grep -q '\"generations\": 2,' '$study/worm5-controllers-equal-seed2001/summary.json' && \
+           grep -q '\"evaluations\": \"8\"' '$study/worm5-controllers-equal-seed2001/spec.json' && \
+           grep -q '\"seed\": \"2001\"' '$study/worm5-controllers-equal-seed2001/spec.json'"
+check "paper tabulates final bests beside their impulses and check distances, per arm with its budget" \
+  bash -c "grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 \| [0-9.]+ \[[0-9., ]+\] \| 20.96 \| [0-9.e+-]+ \[' '$study/paper.md' && \
+           grep -qE '^\| linear7 \| controllers, equal evaluations \| 2 x 4 = 8 \| 3 \| ' '$study/paper.md' && \
+           grep -qE '^\| worm5 \| co-evolution \| 1 x 4 = 8 \| 3 \| [0-9.]+ \[[0-9., ]+\] \| 54.48 \|' '$study/paper.md' && \
+           grep -qE '^\| worm5 \| co-evolution \| 1003 \| [0-9.]+ \| [0-9.e+-]+ \| [0-9.-]+ \| [0-9.-]+ \| 8 \|' '$study/paper.md'"
+check "paper tests each pair of arms: U, p, method, p after Holm, A12, the interval and a verdict" \
+  bash -c "grep -qF '| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |' '$study/paper.md' && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| [a-z, -]+ against [a-z, -]+ \| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity corrected) \| [0-9.e-]+ \| [0-9.]+ \| [+-][0-9.]+ \[[0-9.-]+, [0-9.-]+\] \| (better|worse|no difference detected) \|\$' '$study/paper.md') -eq 6 ] && \
+           grep -qE '^\| worm5 \| \*\*(better|worse|no difference detected)\*\* \(p .* after Holm, A12 .*\) \| better \(54.48 against 20.96 cm\): (agrees|differs) \| \*\*' '$study/paper.md'"
+check "paper draws the curves against evaluations and a box plot of the final bests per robot" \
+  bash -c "for f in worm5.png worm5-box.png linear7.png linear7-box.png; do \
+             [ \"\$(head -c 8 '$study'/\$f | od -An -tx1 | tr -d ' ')\" = 89504e470d0a1a0a ] || exit 1; done"
+check "paper --markdown replaces its section between the markers and keeps the rest" \
+  bash -c "grep -q '^Text before.\$' '$work/doc/RESULTS.md' && grep -q '^Text after.\$' '$work/doc/RESULTS.md' && \
+           ! grep -q '^old table' '$work/doc/RESULTS.md' && grep -qF '| p after Holm |' '$work/doc/RESULTS.md' && \
+           grep -qF '](../paper/g1-p4-s8/worm5-box.png)' '$work/doc/RESULTS.md' && \
+           [ \$(grep -c 'coevo paper g1-p4-s8: begin' '$work/doc/RESULTS.md') -eq 1 ]"
+cp "$work/doc/RESULTS.md" "$work/doc/RESULTS.first.md"
+cp "$study/paper.md" "$work/paper.first.md"
+"$coevo" "${paper_toy[@]}" --markdown "$work/doc/RESULTS.md" >/dev/null 2>"$work/paper.again.err"
+check "paper reuses every completed run and writes the same table byte for byte" \
+  bash -c "[ \$(grep -c '^reusing' '$work/paper.again.err') -eq 18 ] && ! grep -q '^running' '$work/paper.again.err' && \
+           cmp -s '$work/doc/RESULTS.md' '$work/doc/RESULTS.first.md' && cmp -s '$study/paper.md' '$work/paper.first.md'"
+cp -r "$work/paper" "$work/paper-copy"
+check "paper --no-run regenerates the table from the run directories alone, byte for byte" \
+  bash -c "'$coevo' paper --no-run --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out '$work/paper-copy' >/dev/null 2>&1 && \
+           cmp -s '$work/paper-copy/g1-p4-s8/paper.md' '$work/paper.first.md'"
+check "paper --no-run counts the runs not there yet" \
+  bash -c "'$coevo' paper --no-run --seeds 4 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-copy' >/dev/null 2>&1 && \
+           grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 of 4 \|' '$work/paper-copy/g1-p4-s8/paper.md' && \
+           grep -q '^3 runs are not there yet' '$work/paper-copy/g1-p4-s8/paper.md' && \
+           [ ! -e '$work/paper-copy/g1-p4-s8/worm5-controllers-seed4' ] && [ ! -e '$work/paper-copy/g1-p4-s8/worm5-coevolution-seed1004' ]"
+python3 -c "
+import json; p = '$work/paper-copy/g1-p4-s8/worm5-coevolution-seed1002/spec.json'
+d = json.load(open(p)); d['physics']['friction'] = 0.5; json.dump(d, open(p, 'w'))"
+check "paper refuses a completed run of another spec under its name" \
+  bash -c "! '$coevo' paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-copy' >/dev/null 2>'$work/other.err' && \
+           grep -q 'worm5-coevolution-seed1002 holds a completed run of another spec (modified: physics.friction' '$work/other.err'"
 paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")
 "$coevo" "${paper_flags[@]}" >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 200); do [ "$(cat "$work"/paper-cut/worm5-*/history.csv 2>/dev/null | wc -l)" -ge 4 ] && break; sleep 0.05; done
+for _ in $(seq 200); do [ "$(cat "$work"/paper-cut/g12-p6-s8/worm5-*/history.csv 2>/dev/null | wc -l)" -ge 4 ] && break; sleep 0.05; done
 kill -INT $pid; wait $pid
-cut_run=$(ls -d "$work"/paper-cut/worm5-* | head -1)
+cut_run=$(ls -d "$work"/paper-cut/g12-p6-s8/worm5-* | head -1)
 "$coevo" "${paper_flags[@]}" 2>"$work/paper-cut.err" >/dev/null
 "$coevo" run --spec "$cut_run/spec.json" --quiet --out "$work/paper-whole" >/dev/null
 check "paper resumes an interrupted run to the files of an uninterrupted one" \
