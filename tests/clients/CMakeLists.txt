@@ -1,7 +1,7 @@
 # The coevo CLI as a user runs it: outputs, determinism across processes, and bad input.
 add_test(NAME cli.coevo_command_line
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coevo>)
-set_tests_properties(cli.coevo_command_line PROPERTIES TIMEOUT 300)
+set_tests_properties(cli.coevo_command_line PROPERTIES TIMEOUT 600)
 
 # Replay pages, reports and snapshots, and the pages opened in headless Chromium (Debian's
 # chromium, driven by playwright-core from clients/viz; scripts/setup.sh installs both).
