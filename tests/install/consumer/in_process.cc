@@ -4,16 +4,11 @@
 #include "api/experiment_spec.h"
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
+#include "spec.h"
 
 int main() {
   using namespace coevo;
-  v1::ExperimentSpec spec;
-  spec.set_robot("worm5");
-  spec.set_generations(2);
-  spec.set_seed(7);
-  spec.mutable_configuration_ga()->set_population_size(4);
-  spec.mutable_controller_ga()->set_population_size(4);
-  spec.mutable_physics()->set_control_steps(20);
+  const v1::ExperimentSpec spec = SmallWorm5Spec();
   auto prepared = api::PrepareExperiment(spec);
   if (!prepared.ok()) return std::fprintf(stderr, "%s\n", std::string(prepared.status().message()).c_str()), 1;
   auto evaluator = eval::MakeEvaluator(eval::DefaultEvaluatorFactory(), prepared->robot, prepared->spec.physics(), {});

@@ -6,18 +6,13 @@
 #include <thread>
 
 #include "cpp/client.h"
+#include "spec.h"
 
 int main(int argc, char** argv) {
   using namespace coevo;
   if (argc != 2) return std::fprintf(stderr, "usage: through_server HOST:PORT\n"), 2;
   client::Client c(argv[1]);
-  v1::ExperimentSpec spec;
-  spec.set_robot("worm5");
-  spec.set_generations(2);
-  spec.set_seed(7);
-  spec.mutable_configuration_ga()->set_population_size(4);
-  spec.mutable_controller_ga()->set_population_size(4);
-  spec.mutable_physics()->set_control_steps(20);
+  const v1::ExperimentSpec spec = SmallWorm5Spec();
   auto created = c.CreateExperiment(spec);
   if (!created.ok()) return std::fprintf(stderr, "%s\n", std::string(created.status().message()).c_str()), 1;
   for (;;) {
