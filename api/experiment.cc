@@ -32,6 +32,10 @@ v1::ExperimentState StateFor(v1::StopReason reason) {
 
 std::string StateName(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
 
+// An AskResponse's bytes besides its tasks' (its state), and each task's tag and length.
+constexpr std::size_t kReplyOverhead = 16;
+constexpr std::size_t kTaskOverhead = 8;
+
 v1::PairTask ToTask(const opt::PairCandidate& c, double lease_s) {
   v1::PairTask t;
   t.set_id(c.id);
@@ -53,6 +57,7 @@ Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
     : Journal(replayed.stored.id),
       context_(context),
       prepared_(std::move(replayed.prepared)),
+      cost_(EstimateExperimentCost(prepared_.spec)),
       stored_(std::move(replayed.stored)),
       run_(std::move(replayed.run)),
       pool_(std::move(replayed.pool)),
@@ -101,9 +106,13 @@ absl::StatusOr<Experiment::Replayed> Experiment::Replay(StoredExperiment stored,
     if (r.run->running()) r.run->Cancel();  // CANCELLED or FAILED: nothing more is handed out
     return r;
   }
-  for (const auto& c : r.run->PendingPairs()) r.pool.Add(c);
+  // A RUNNING experiment may have handed these pairs out before it was read back (a restart):
+  // their tells are taken without a lease, so that a client's tell retried after a crash is
+  // accepted. A CREATED one has handed out nothing (its first Ask commits RUNNING first).
+  const bool maybe_handed_out = r.stored.state == v1::RUNNING;
+  for (const auto& c : r.run->PendingPairs()) r.pool.Add(c, maybe_handed_out);
   if (r.run->running()) {
-    for (auto& c : r.run->AskPairs(kAll)) r.pool.Add(std::move(c));
+    for (auto& c : r.run->AskPairs(kAll)) r.pool.Add(std::move(c), maybe_handed_out);
   }
   return r;
 }
@@ -111,6 +120,13 @@ absl::StatusOr<Experiment::Replayed> Experiment::Replay(StoredExperiment stored,
 bool Experiment::active() {
   absl::MutexLock lock(&mu);
   return !Terminal(stored_.state);
+}
+
+std::uint64_t Experiment::StoredBytesToCome() {
+  absl::MutexLock lock(&mu);
+  if (Terminal(stored_.state) || cost_.evaluations == 0) return 0;
+  const double done = std::min(1.0, static_cast<double>(run_->evaluations()) / static_cast<double>(cost_.evaluations));
+  return static_cast<std::uint64_t>(static_cast<double>(cost_.stored_bytes) * (1.0 - done));
 }
 
 std::int64_t Experiment::created() {
@@ -257,7 +273,7 @@ void Experiment::JoinDriver() {
 }
 
 absl::StatusOr<v1::AskResponse> Experiment::Ask(v1::Population population, int count,
-                                                const std::string& client_key) {
+                                                const std::string& client_key, std::size_t max_reply_bytes) {
   absl::MutexLock lock(&mu);
   if (auto s = FreshLocked(); !s.ok()) return s;
   if (population == v1::POPULATION_CONFIGURATION && prepared_.spec.mode() == v1::MODE_CONTROLLERS) {
@@ -278,10 +294,35 @@ absl::StatusOr<v1::AskResponse> Experiment::Ask(v1::Population population, int c
   if (!pool_.ReclaimExpired(now)) PullLocked();
   // Anonymous callers each get a key of their own, so that they never share pending pairs.
   const std::string key = client_key.empty() ? absl::StrCat("\x02anonymous-", ++anonymous_) : client_key;
-  for (const auto& c : pool_.Lease(key, count, now, Lease(context_->lease_s), [&](const opt::PairCandidate& c) {
-         return population == v1::POPULATION_UNSPECIFIED || c.population == population;
-       })) {
+  // The reply's size, counted pair by pair as they are leased: a pair that would take the reply
+  // past `max_reply_bytes` is neither sent nor leased (kReplyOverhead: the state field, and room
+  // for each task's tag and length).
+  std::size_t bytes = kReplyOverhead;
+  std::size_t refused_bytes = 0;
+  LeasePool::Filter fits = nullptr;
+  if (max_reply_bytes > 0) {
+    fits = [&](const opt::PairCandidate& c) {
+      const std::size_t size = ToTask(c, context_->lease_s).ByteSizeLong() + kTaskOverhead;
+      if (bytes + size > max_reply_bytes) {
+        refused_bytes = size;
+        return false;
+      }
+      bytes += size;
+      return true;
+    };
+  }
+  for (const auto& c : pool_.Lease(
+           key, count, now, Lease(context_->lease_s),
+           [&](const opt::PairCandidate& c) {
+             return population == v1::POPULATION_UNSPECIFIED || c.population == population;
+           },
+           fits)) {
     *response.add_tasks() = ToTask(c, context_->lease_s);
+  }
+  if (response.tasks_size() == 0 && refused_bytes > 0) {
+    return absl::ResourceExhaustedError(absl::StrCat("max_reply_bytes: a reply of ", max_reply_bytes,
+                                                     " bytes cannot hold one pair of this experiment (",
+                                                     refused_bytes + kReplyOverhead, " bytes)"));
   }
   response.set_state(stored_.state);
   return response;
@@ -358,6 +399,10 @@ absl::StatusOr<Experiment::Applied> Experiment::TellLocked(const std::vector<v1:
     if (!pool_.Contains(r.id())) {
       return absl::NotFoundError(absl::StrCat("results[", i, "].id: no pending pair ", r.id(), " in experiment ",
                                               stored_.id));
+    }
+    if (!pool_.HandedOut(r.id())) {
+      return absl::NotFoundError(absl::StrCat("results[", i, "].id: pair ", r.id(), " of experiment ", stored_.id,
+                                              " was never handed out (Ask or AskPairs for it first)"));
     }
     in_batch[r.id()] = &r;
     fresh.push_back(&r);

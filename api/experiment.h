@@ -28,6 +28,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "api/commit_log.h"
+#include "api/experiment_cost.h"
 #include "api/experiment_spec.h"
 #include "api/lease_pool.h"
 #include "api/store.h"
@@ -69,8 +70,11 @@ class Experiment final : public Journal {
   // Deletes its record; every call after this is NOT_FOUND, its driver stops (JoinDriver).
   absl::Status Delete();
 
-  // Checked by the registry: count within 1..max_pairs_per_request, a known population.
-  absl::StatusOr<v1::AskResponse> Ask(v1::Population population, int count, const std::string& client_key);
+  // Checked by the registry: count within 1..max_pairs_per_request, a known population. With
+  // max_reply_bytes, the reply stays within it: the pairs that would not fit are left for the next
+  // Ask, not leased (RESOURCE_EXHAUSTED if not even one fits).
+  absl::StatusOr<v1::AskResponse> Ask(v1::Population population, int count, const std::string& client_key,
+                                      std::size_t max_reply_bytes = 0);
   // Never throws; `done` is called exactly once: here when there is nothing to wait for (an
   // error, or duplicates of durable tells only), else by the committer.
   void TellAsync(const std::vector<v1::PairFitness>& results, TellDone done);
@@ -78,6 +82,13 @@ class Experiment final : public Journal {
   // The robot and the physics its pairs are simulated on (fixed for its life).
   const model::Robot& robot() const { return prepared_.robot; }
   const v1::SimulationParams& physics() const { return prepared_.spec.physics(); }
+  // Its estimated memory (ExperimentCost::bytes), for the server's --max-memory-mb: held until it
+  // is deleted, whatever its state.
+  std::uint64_t memory_bytes() const { return cost_.bytes; }
+  std::uint64_t stored_bytes() const { return cost_.stored_bytes; }  // its whole record, estimated
+  // What its record may still add to the store (for --max-db-mb): the estimated growth of the
+  // evaluations it has not made yet; none once it has ended.
+  std::uint64_t StoredBytesToCome();
 
   // Starts the server-driven run (idempotent).
   absl::Status StartRun();
@@ -156,6 +167,7 @@ class Experiment final : public Journal {
 
   const ExperimentContext* const context_;
   const PreparedExperiment prepared_;  // its spec (resolved), robot and options: never change
+  const ExperimentCost cost_;          // estimated from the spec, for the server's budgets
   absl::CondVar changed_;  // a tell, a state change: watchers and the driver wake up
   StoredExperiment stored_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<opt::Coevolution> run_ ABSL_GUARDED_BY(mu);

@@ -32,6 +32,11 @@ constexpr std::uint64_t kPerNloptEvaluation = 32;  // NLopt's replay log: a valu
 // by default (hidden size 256: 190 MiB measured, 190 estimated); every other algorithm is counted
 // as ISRES, whose default is 20 (n + 1) points of a position and a step size each (2 (n + 1)
 // values), which also covers the O(n^2) local methods (BOBYQA, COBYLA).
+// The store (SqliteStore): a tell's row with its two index entries, keyed by the experiment's id,
+// measured at 120-180 bytes; the record's fixed part holds the spec (at most 64 KiB).
+constexpr std::uint64_t kStoredPerEvaluation = 256;
+constexpr std::uint64_t kStoredFixedBytes = 128 << 10;
+constexpr std::uint64_t kStoredCheckpointCopies = 3;  // the row, the write-ahead log, a page split
 constexpr std::uint64_t kCrsPointsPerDimension = 10;
 constexpr std::uint64_t kOtherPointsPerDimension = 20;
 
@@ -73,6 +78,13 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
                cost.nlopt_points * values_per_point * kWeightBytes +
                cost.evaluations * (kPerEvaluation + (nlopt ? kPerNloptEvaluation : 0));
 
+  // A checkpoint holds the generation's pairs and both populations, once each.
+  const std::uint64_t checkpoint_bytes =
+      cost.pairs_per_generation * (kPairOverhead + controller_bytes + sequence_bytes) +
+      configurations * sequence_bytes + controllers * controller_bytes +
+      cost.nlopt_points * values_per_point * kWeightBytes;
+  cost.stored_bytes = kStoredFixedBytes + kStoredCheckpointCopies * checkpoint_bytes +
+                      cost.evaluations * kStoredPerEvaluation;
   std::vector<std::string> fields;
   if (coevolution) {
     fields.push_back(absl::StrCat("configuration_ga.population_size ", s.configuration_ga().population_size()));

@@ -23,7 +23,10 @@ struct ExperimentCost {
   std::uint64_t genome_length = 0;       // controller weights
   std::uint64_t evaluations = 0;         // over the whole run: its budget
   std::uint64_t nlopt_points = 0;        // NLopt's own populations, all instances (0: GA)
-  std::uint64_t bytes = 0;               // the estimate
+  std::uint64_t bytes = 0;               // the estimate, in memory
+  // What its record grows to in the store over the whole run: its spec, its checkpoint (with the
+  // copies a write-ahead log keeps) and a row per evaluation.
+  std::uint64_t stored_bytes = 0;
   // The spec fields the estimate grows with and their values, for a refusal's message
   // ("configuration_ga.population_size 10000, controller_ga.population_size 10000, hidden_size 256").
   std::string fields;

@@ -2,10 +2,10 @@
 
 namespace coevo::api {
 
-void LeasePool::Add(opt::PairCandidate candidate) {
+void LeasePool::Add(opt::PairCandidate candidate, bool handed_out) {
   const std::uint64_t id = candidate.id;
   if (entries_.count(id)) return;
-  entries_.emplace(id, Entry{std::move(candidate), "", {}});
+  entries_.emplace(id, Entry{std::move(candidate), "", {}, handed_out});
   free_.insert(id);
 }
 
@@ -56,23 +56,37 @@ void LeasePool::Take(std::uint64_t id, Entry& entry, const std::string& client, 
   }
   entry.client = client;
   entry.expiry = expiry;
+  entry.handed_out = true;
   held_[client].insert(id);
   deadlines_.push({expiry, id});
 }
 
 std::vector<opt::PairCandidate> LeasePool::Lease(const std::string& client, int count, Clock::time_point now,
-                                                 Clock::duration lease, const Filter& filter) {
+                                                 Clock::duration lease, const Filter& filter, const Filter& fits) {
   ReclaimExpired(now);
   std::vector<std::uint64_t> picked;
+  bool full = false;
+  // Picks `id` if it passes the filter; false once no more may be picked.
+  auto pick = [&](std::uint64_t id) {
+    if (static_cast<int>(picked.size()) >= count) return false;
+    const auto& candidate = entries_.at(id).candidate;
+    if (!filter(candidate)) return true;
+    if (fits && !fits(candidate)) {
+      full = true;
+      return false;
+    }
+    picked.push_back(id);
+    return true;
+  };
   if (auto own = held_.find(client); own != held_.end()) {
     for (std::uint64_t id : own->second) {
-      if (static_cast<int>(picked.size()) >= count) break;
-      if (filter(entries_.at(id).candidate)) picked.push_back(id);
+      if (!pick(id)) break;
     }
   }
-  for (std::uint64_t id : free_) {
-    if (static_cast<int>(picked.size()) >= count) break;
-    if (filter(entries_.at(id).candidate)) picked.push_back(id);
+  if (!full) {
+    for (std::uint64_t id : free_) {
+      if (!pick(id)) break;
+    }
   }
   std::vector<opt::PairCandidate> out;
   for (std::uint64_t id : picked) {

@@ -24,23 +24,35 @@ class LeasePool {
   using Clock = std::chrono::steady_clock;
   using Filter = std::function<bool(const opt::PairCandidate&)>;
 
-  void Add(opt::PairCandidate candidate);
+  // `handed_out`: the pair may already be with a client, although no lease says so (a pair
+  // pending when the experiment was read back from its store after a restart).
+  void Add(opt::PairCandidate candidate, bool handed_out = false);
   bool Contains(std::uint64_t id) const { return entries_.count(id) != 0; }
+  // A client was given the pair (a lease, now or before), or it was added as handed out: only
+  // such a pair may be told (a tell for an id nobody was given, say one learned from another
+  // experiment of the same spec, is refused).
+  bool HandedOut(std::uint64_t id) const {
+    auto it = entries_.find(id);
+    return it != entries_.end() && it->second.handed_out;
+  }
   void Remove(std::uint64_t id);
   void Clear();
   std::size_t size() const { return entries_.size(); }
   // Frees the pairs whose lease ended by `now`; true if any pair is free.
   bool ReclaimExpired(Clock::time_point now);
   // Up to `count` pairs for `client` (non-empty), in id order: first those it already holds (their
-  // lease renewed), then free ones; each passes `filter`.
+  // lease renewed), then free ones; each passes `filter`. With `fits`, leasing stops at the first
+  // pair it refuses (the reply that carries them would grow too large): a pair not sent is not
+  // leased.
   std::vector<opt::PairCandidate> Lease(const std::string& client, int count, Clock::time_point now,
-                                        Clock::duration lease, const Filter& filter);
+                                        Clock::duration lease, const Filter& filter, const Filter& fits = nullptr);
 
  private:
   struct Entry {
     opt::PairCandidate candidate;
     std::string client;  // empty: free
     Clock::time_point expiry;
+    bool handed_out = false;
   };
   void Take(std::uint64_t id, Entry& entry, const std::string& client, Clock::time_point expiry);
   void Release(const std::string& client, std::uint64_t id);

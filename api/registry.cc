@@ -2,11 +2,19 @@
 
 #include <algorithm>
 #include <future>
+#include <unordered_set>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "api/experiment_cost.h"
 
 namespace coevo::api {
+namespace {
+
+// Bytes as MiB for a message, rounded up (a budget of 1 MiB refusing 0.2 MiB says 1, not 0).
+std::uint64_t Mib(std::uint64_t bytes) { return (bytes + (std::uint64_t{1} << 20) - 1) >> 20; }
+
+}  // namespace
 
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
     : store_(store),
@@ -70,19 +78,68 @@ absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) 
   if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
   auto prepared = PrepareExperiment(spec, options_.limits);
   if (!prepared.ok()) return prepared.status();
+  const ExperimentCost cost = EstimateExperimentCost(prepared->spec);
+  // The store's size is read before the lock: it may take a moment, and it only grows meanwhile
+  // by the commits of experiments already counted below.
+  std::uint64_t store_bytes = 0;
+  if (options_.max_store_bytes > 0) {
+    auto size = store_->SizeBytes();
+    if (!size.ok()) return size.status();
+    store_bytes = *size;
+  }
+  // What the experiments hold now, read with no registry lock held: each answer waits for its
+  // experiment's own lock, which a large generation may hold a while, and the registry's lock
+  // would stop every other experiment's calls meanwhile.
+  const std::vector<std::shared_ptr<Experiment>> counted = All();
+  int active = 0;
+  std::uint64_t memory = 0, to_come = 0;
+  for (const auto& e : counted) {
+    active += e->active();
+    memory += e->memory_bytes();
+    to_come += e->StoredBytesToCome();
+  }
   {
     absl::MutexLock lock(&mutex_);
-    int active = 0;
-    for (auto& [id, e] : experiments_) active += e->active();
+    // Those created since (the lookups need no experiment lock): counted whole. Those deleted
+    // since are still counted, which errs on the safe side.
+    const std::unordered_set<const Experiment*> seen = [&] {
+      std::unordered_set<const Experiment*> out;
+      for (const auto& e : counted) out.insert(e.get());
+      return out;
+    }();
+    for (auto& [id, e] : experiments_) {
+      if (seen.count(e.get())) continue;
+      ++active;
+      memory += e->memory_bytes();
+      to_come += e->stored_bytes();
+    }
+    memory += creating_memory_;
+    to_come += creating_stored_;
     if (active + creating_ >= options_.max_experiments) {
       return absl::ResourceExhaustedError(absl::StrCat("experiments: ", active + creating_,
                                                        " are created or running, the limit of this server"));
     }
+    if (memory + cost.bytes > options_.max_memory_bytes) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "spec: its estimated memory of ", Mib(cost.bytes), " MiB (", cost.fields, ") would bring this server's ",
+          experiments_.size(), " experiments to ", Mib(memory + cost.bytes), " MiB, over its budget of ",
+          Mib(options_.max_memory_bytes), " MiB (--max-memory-mb); delete finished experiments or ask for less"));
+    }
+    if (options_.max_store_bytes > 0 && store_bytes + to_come + cost.stored_bytes > options_.max_store_bytes) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "spec: its record may take ", Mib(cost.stored_bytes), " MiB in the store, which holds ", Mib(store_bytes),
+          " MiB with ", Mib(to_come), " MiB to come from the running experiments, over its bound of ",
+          Mib(options_.max_store_bytes), " MiB (--max-db-mb); delete finished experiments or ask for fewer evaluations"));
+    }
     ++creating_;  // a slot held until the experiment is in experiments_
+    creating_memory_ += cost.bytes;
+    creating_stored_ += cost.stored_bytes;
   }
-  auto release = [this] {
+  auto release = [this, &cost] {
     absl::MutexLock lock(&mutex_);
     --creating_;
+    creating_memory_ -= cost.bytes;
+    creating_stored_ -= cost.stored_bytes;
   };
   StoredExperiment stored;
   stored.spec = prepared->spec;
@@ -99,6 +156,8 @@ absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) 
   }
   absl::MutexLock lock(&mutex_);
   --creating_;
+  creating_memory_ -= cost.bytes;
+  creating_stored_ -= cost.stored_bytes;
   experiments_[id] = *e;
   return (*e)->Snapshot(false);
 }
@@ -138,7 +197,7 @@ absl::Status Registry::Delete(const std::string& id) {
 }
 
 absl::StatusOr<v1::AskResponse> Registry::Ask(const std::string& id, v1::Population population, int count,
-                                             const std::string& client_key) {
+                                             const std::string& client_key, std::size_t max_reply_bytes) {
   if (count < 1) return absl::InvalidArgumentError("count: must be at least 1");
   if (count > options_.max_pairs_per_request) {
     return absl::ResourceExhaustedError(
@@ -150,7 +209,7 @@ absl::StatusOr<v1::AskResponse> Registry::Ask(const std::string& id, v1::Populat
   }
   auto e = Find(id);
   if (!e.ok()) return e.status();
-  return (*e)->Ask(population, count, client_key);
+  return (*e)->Ask(population, count, client_key, max_reply_bytes);
 }
 
 absl::StatusOr<v1::TellResponse> Registry::Tell(const std::string& id, const std::vector<v1::PairFitness>& results) {

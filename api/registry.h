@@ -41,6 +41,11 @@ struct ServerOptions {
   double lease_s = 60;             // an asked pair not told within this is offered again
   int max_experiments = 16;        // concurrently CREATED or RUNNING
   int max_pairs_per_request = 4096;  // Ask count and Evaluate pairs
+  // What all the experiments held may take together: their estimated memory (every stored
+  // experiment is held, whatever its state, until deleted), and the store's bytes with what the
+  // active ones may still add (ExperimentCost). A Create beyond either is RESOURCE_EXHAUSTED.
+  std::uint64_t max_memory_bytes = std::uint64_t{4096} << 20;  // --max-memory-mb
+  std::uint64_t max_store_bytes = std::uint64_t{10240} << 20;  // --max-db-mb
   int threads = 0;                 // evaluation threads; 0 = all cores
   int engine_workers = 2;          // concurrent Evaluate requests
   SpecLimits limits;
@@ -60,8 +65,9 @@ class Registry {
   absl::Status Delete(const std::string& id);
 
   // population POPULATION_UNSPECIFIED: either (AskPairs).
+  // max_reply_bytes: see Experiment::Ask (0: no limit).
   absl::StatusOr<v1::AskResponse> Ask(const std::string& id, v1::Population population, int count,
-                                      const std::string& client_key);
+                                      const std::string& client_key, std::size_t max_reply_bytes = 0);
   absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
   // Tell without waiting: `done` is called exactly once, with the response once the tell is
   // durable or with the error: on the caller's thread when there is nothing to wait for (an
@@ -97,6 +103,9 @@ class Registry {
   absl::Mutex mutex_;
   std::map<std::string, std::shared_ptr<Experiment>> experiments_ ABSL_GUARDED_BY(mutex_);
   int creating_ ABSL_GUARDED_BY(mutex_) = 0;  // Creates between their limit check and their insert
+  // Their estimates (ExperimentCost), counted against the budgets meanwhile.
+  std::uint64_t creating_memory_ ABSL_GUARDED_BY(mutex_) = 0;
+  std::uint64_t creating_stored_ ABSL_GUARDED_BY(mutex_) = 0;
   CommitLog commit_log_;  // last member, destroyed first: drivers and tells in flight wait for it
 };
 

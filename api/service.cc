@@ -73,6 +73,13 @@ absl::Status CheckAsk(const v1::AskRequest& request, const ServiceLimits& limits
   return absl::OkStatus();
 }
 
+// The largest AskResponse for `request`: what the client says it takes (gRPC's default when it
+// says nothing), within what this server sends.
+std::size_t ReplyBytes(const v1::AskRequest& request, const ServiceLimits& limits) {
+  const std::size_t wanted = request.max_reply_bytes() > 0 ? request.max_reply_bytes() : kClientReceiveBytes;
+  return std::min<std::size_t>(wanted, static_cast<std::size_t>(limits.max_message_bytes));
+}
+
 }  // namespace
 
 grpc::Status ToGrpc(const absl::Status& status) {
@@ -187,7 +194,7 @@ grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context
     if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
-                                request->client_key()),
+                                request->client_key(), ReplyBytes(*request, limits_)),
                  response);
   });
 }
@@ -198,7 +205,8 @@ grpc::ServerUnaryReactor* CoevoService::AskPairs(grpc::CallbackServerContext* co
     if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
-                                static_cast<int>(request->count()), request->client_key()),
+                                static_cast<int>(request->count()), request->client_key(),
+                                ReplyBytes(*request, limits_)),
                  response);
   });
 }

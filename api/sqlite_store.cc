@@ -1,5 +1,7 @@
 #include "api/sqlite_store.h"
 
+#include <algorithm>
+
 #include <sqlite3.h>
 
 #include "absl/strings/str_cat.h"
@@ -254,6 +256,18 @@ absl::Status SqliteStore::Delete(const std::string& id) {
   if (st.Step() != SQLITE_DONE) return Error(db_, "delete experiment");
   rows_.erase(id);
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::uint64_t> SqliteStore::SizeBytes() {
+  absl::MutexLock lock(&mutex_);
+  std::int64_t values[3] = {0, 0, 0};
+  const char* pragmas[3] = {"PRAGMA page_count", "PRAGMA freelist_count", "PRAGMA page_size"};
+  for (int i = 0; i < 3; ++i) {
+    Statement st(db_, pragmas[i]);
+    if (!st.ok() || st.Step() != SQLITE_ROW) return Error(db_, "size");
+    values[i] = st.ColumnInt(0);
+  }
+  return static_cast<std::uint64_t>(std::max<std::int64_t>(values[0] - values[1], 0) * values[2]);
 }
 
 StoreFactory DefaultStoreFactory() {

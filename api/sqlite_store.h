@@ -35,6 +35,8 @@ class SqliteStore : public ExperimentStore {
                       const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
                       const std::string& status_message, bool server_driven) override;
   absl::Status Delete(const std::string& id) override;
+  // The database's pages less its free ones (a deleted experiment's pages are reused).
+  absl::StatusOr<std::uint64_t> SizeBytes() override;
 
  private:
   // The experiment row's mutable columns as last committed: a commit that changes none of them

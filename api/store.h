@@ -106,6 +106,12 @@ class ExperimentStore {
   // Removes the experiment `id`, its tells and its checkpoint, in one transaction; OK when there
   // is no such experiment. Its id is not given again.
   virtual absl::Status Delete(const std::string& id) = 0;
+
+  // The bytes the storage holds now, for the server's bound on it (--max-db-mb): it grows with
+  // the records committed (whatever the store's unit of allocation, committing 10000 tells to an
+  // experiment makes it larger), and space a Delete frees counts as free again once the store can
+  // reuse it. UNAVAILABLE when the storage cannot be read.
+  virtual absl::StatusOr<std::uint64_t> SizeBytes() = 0;
 };
 
 // Opens the store a server keeps its experiments in, from `coevo serve --db`'s argument: the seam

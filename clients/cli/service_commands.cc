@@ -51,6 +51,9 @@ bool PrintProgress(const v1::Progress& p) {
 struct ServeFlags {
   api::ServeOptions options;
   std::string evaluator = "bullet";
+  // ServerOptions keeps bytes; the flags take MiB.
+  int max_memory_mb = static_cast<int>(api::ServerOptions{}.max_memory_bytes >> 20);
+  int max_db_mb = static_cast<int>(api::ServerOptions{}.max_store_bytes >> 20);
 };
 
 // The longest --lease-s taken: a week. A longer one is more likely a slip than a plan, and the
@@ -60,7 +63,8 @@ constexpr double kMaxLeaseS = 7 * 24 * 3600;
 // Every flag of `coevo serve`, checked before the store is opened or a port bound. The server
 // takes its options as given: a negative spec limit is compared as unsigned (no limit at all), a
 // negative --threads fails every Evaluate, --max-experiments 0 refuses every experiment.
-absl::Status ValidateServe(const api::ServeOptions& o) {
+absl::Status ValidateServe(const ServeFlags& flags) {
+  const api::ServeOptions& o = flags.options;
   auto at_least_1 = [](const char* flag, int value) {
     return value >= 1 ? absl::OkStatus() : absl::InvalidArgumentError(absl::StrCat(flag, ": ", value, " must be >= 1"));
   };
@@ -85,6 +89,7 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
                  at_least_1("--max-hidden", o.server.limits.max_hidden_size),
                  at_least_1("--max-experiment-mb", o.server.limits.max_experiment_mb),
                  at_least_1("--max-stored-experiments", o.max_stored_experiments),
+                 at_least_1("--max-memory-mb", flags.max_memory_mb), at_least_1("--max-db-mb", flags.max_db_mb),
                  at_least_1("--max-message-bytes", o.max_message_bytes)}) {
     if (!s.ok()) return s;
   }
@@ -93,7 +98,14 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
 
 int RunServe(const ServeFlags& given) {
   ServeFlags flags = given;
-  if (auto s = ValidateServe(flags.options); !s.ok()) return ReportError(s);
+  if (auto s = ValidateServe(flags); !s.ok()) return ReportError(s);
+  if (flags.options.server.limits.max_experiment_mb > flags.max_memory_mb) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--max-experiment-mb: ", flags.options.server.limits.max_experiment_mb,
+                     " is more than --max-memory-mb ", flags.max_memory_mb, ", so no experiment could be that large")));
+  }
+  flags.options.server.max_memory_bytes = static_cast<std::uint64_t>(flags.max_memory_mb) << 20;
+  flags.options.server.max_store_bytes = static_cast<std::uint64_t>(flags.max_db_mb) << 20;
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
   flags.options.server.evaluators = *std::move(backend);
@@ -206,6 +218,12 @@ void RegisterService(CLI::App& app, int* exit_code) {
                   "Largest estimated memory of one experiment (MiB)")
       ->capture_default_str();
   cmd->add_option("--max-stored-experiments", o.max_stored_experiments, "Experiments stored, in any state")
+      ->capture_default_str();
+  cmd->add_option("--max-memory-mb", serve->max_memory_mb,
+                  "Estimated memory of all the experiments held, together (MiB); a Create beyond it is refused")
+      ->capture_default_str();
+  cmd->add_option("--max-db-mb", serve->max_db_mb,
+                  "Bound on the database with what its running experiments may still add (MiB); a Create beyond it is refused")
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
   cmd->add_option("--evaluator", serve->evaluator, EvaluatorFlagHelp())->capture_default_str();

@@ -18,6 +18,7 @@ class FaultyStore : public ExperimentStore {
   FaultyStore() : inner_(*SqliteStore::Open(":memory:")) {}
   absl::Status Create(StoredExperiment* e) override { return inner_->Create(e); }
   absl::StatusOr<std::vector<StoredExperiment>> LoadAll() override { return inner_->LoadAll(); }
+  absl::StatusOr<std::uint64_t> SizeBytes() override { return inner_->SizeBytes(); }
   absl::StatusOr<std::vector<StoredTell>> LoadTells(const std::string& id, std::int64_t after) override {
     return inner_->LoadTells(id, after);
   }

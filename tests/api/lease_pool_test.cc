@@ -80,4 +80,32 @@ TEST(LeasePool, FiltersByPopulationAndForgetsRemovedPairs) {
 }
 
 }  // namespace
+TEST(LeasePool, APairCountsAsHandedOutOnceLeasedOrWhenAddedAsSuch) {
+  LeasePool pool;
+  pool.Add(Pair(1));
+  pool.Add(Pair(2));
+  pool.Add(Pair(3), /*handed_out=*/true);
+  EXPECT_FALSE(pool.HandedOut(1));
+  EXPECT_TRUE(pool.HandedOut(3));
+  const auto now = Clock::now();
+  ASSERT_EQ(Ids(pool.Lease("a", 1, now, kLease, kAny)), (std::vector<std::uint64_t>{1}));
+  EXPECT_TRUE(pool.HandedOut(1));
+  EXPECT_FALSE(pool.HandedOut(2));
+  // An expired lease frees the pair, but it was handed out: a late tell still counts.
+  pool.ReclaimExpired(now + kLease + std::chrono::milliseconds(1));
+  EXPECT_TRUE(pool.HandedOut(1));
+  EXPECT_FALSE(pool.HandedOut(99));
+}
+
+TEST(LeasePool, LeasingStopsAtTheFirstPairThatDoesNotFitAndLeavesTheRestFree) {
+  LeasePool pool;
+  for (std::uint64_t id = 1; id <= 5; ++id) pool.Add(Pair(id));
+  const auto now = Clock::now();
+  int room = 2;
+  const auto fits = [&](const opt::PairCandidate&) { return room-- > 0; };
+  EXPECT_EQ(Ids(pool.Lease("a", 5, now, kLease, kAny, fits)), (std::vector<std::uint64_t>{1, 2}));
+  EXPECT_FALSE(pool.HandedOut(3));
+  EXPECT_EQ(Ids(pool.Lease("b", 5, now, kLease, kAny)), (std::vector<std::uint64_t>{3, 4, 5}));
+}
+
 }  // namespace coevo::api

@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "api/experiment_cost.h"
 #include "api/faulty_store.h"
 
 namespace coevo::api {
@@ -258,4 +259,94 @@ TEST(Registry, RefusesToOpenWithoutAnEvaluatorFactory) {
 }
 
 }  // namespace
+TEST(Registry, ATellForAPairNeverHandedOutIsRefusedEvenWithTheIdsOfTheSameSpec) {
+  FaultyStore store;
+  auto registry = *Registry::Open(&store, {});
+  const auto a = *registry->Create(SmallSpec());
+  const auto b = *registry->Create(SmallSpec());
+  const auto asked = *registry->Ask(a.id(), v1::POPULATION_UNSPECIFIED, 2, "k");
+  ASSERT_EQ(asked.tasks_size(), 2);
+  // b has the same pairs with the same ids, pending, but nobody was given them.
+  (void)*registry->Ask(b.id(), v1::POPULATION_UNSPECIFIED, 1, "other");
+  const auto refused = registry->Tell(b.id(), {Fitness(asked.tasks(1).id(), 1)});
+  ASSERT_EQ(refused.status().code(), absl::StatusCode::kNotFound) << refused.status();
+  EXPECT_NE(refused.status().message().find("results[0].id"), std::string::npos) << refused.status();
+  EXPECT_NE(refused.status().message().find("never handed out"), std::string::npos) << refused.status();
+  EXPECT_TRUE(registry->Tell(a.id(), {Fitness(asked.tasks(1).id(), 1)}).ok());
+}
+
+TEST(Registry, AfterARestartAPairAskedBeforeItIsToldWithoutAskingAgain) {
+  FaultyStore store;
+  std::string running, created;
+  std::vector<std::uint64_t> ids;
+  {
+    auto registry = *Registry::Open(&store, {});
+    running = registry->Create(SmallSpec())->id();
+    created = registry->Create(SmallSpec())->id();
+    const auto asked = *registry->Ask(running, v1::POPULATION_UNSPECIFIED, 3, "k");
+    for (const auto& t : asked.tasks()) ids.push_back(t.id());
+  }
+  auto registry = *Registry::Open(&store, {});
+  const auto told = registry->Tell(running, {Fitness(ids[0], 1), Fitness(ids[2], 2)});
+  ASSERT_TRUE(told.ok()) << told.status();
+  EXPECT_EQ(told->accepted(), 2u);
+  // An experiment that was never asked handed nothing out, before the restart or since.
+  EXPECT_EQ(registry->Tell(created, {Fitness(ids[0], 1)}).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(Registry, AnAskLeasesOnlyThePairsItsReplyHolds) {
+  FaultyStore store;
+  auto registry = *Registry::Open(&store, {});
+  const auto e = *registry->Create(SmallSpec());
+  const auto one = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 1, "probe");
+  ASSERT_EQ(one.tasks_size(), 1);
+  const std::size_t budget = 2 * one.tasks(0).ByteSizeLong() + 40;
+  // Room for a pair or two of the seven left: what is sent fits, and only that is leased.
+  const auto small = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "small", budget);
+  EXPECT_GE(small.tasks_size(), 1);
+  EXPECT_LE(small.tasks_size(), 3);
+  EXPECT_LE(small.ByteSizeLong(), budget);
+  const auto rest = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "rest");
+  EXPECT_EQ(rest.tasks_size(), 8 - 1 - small.tasks_size());  // a generation of 4 + 4 pairs
+  for (const auto& t : rest.tasks()) {
+    for (const auto& s : small.tasks()) EXPECT_NE(t.id(), s.id());
+  }
+  const auto none = registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 1, "probe", 10);
+  ASSERT_EQ(none.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(none.status().message().find("max_reply_bytes"), std::string::npos) << none.status();
+}
+
+TEST(Registry, ACreateBeyondTheServersMemoryBudgetIsRefusedNamingTheFlagAndADeleteMakesRoom) {
+  FaultyStore store;
+  ServerOptions options;
+  const std::uint64_t one = EstimateExperimentCost(ResolveSpec(SmallSpec())).bytes;
+  options.max_memory_bytes = 2 * one + one / 2;  // two fit, a third does not
+  auto registry = *Registry::Open(&store, options);
+  const auto a = *registry->Create(SmallSpec());
+  ASSERT_TRUE(registry->Create(SmallSpec()).ok());
+  ASSERT_TRUE(registry->Cancel(a.id()).ok());  // an ended experiment is still held
+  const auto refused = registry->Create(SmallSpec());
+  ASSERT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted) << refused.status();
+  EXPECT_NE(refused.status().message().find("--max-memory-mb"), std::string::npos) << refused.status();
+  EXPECT_NE(refused.status().message().find("controller_ga.population_size 4"), std::string::npos) << refused.status();
+  ASSERT_TRUE(registry->Delete(a.id()).ok());
+  EXPECT_TRUE(registry->Create(SmallSpec()).ok());
+}
+
+TEST(Registry, ACreateWhoseRecordWouldTakeTheStorePastItsBoundIsRefused) {
+  FaultyStore store;
+  ServerOptions options;
+  const std::uint64_t record = EstimateExperimentCost(ResolveSpec(SmallSpec())).stored_bytes;
+  const std::uint64_t empty = *store.SizeBytes();
+  options.max_store_bytes = empty + record + record / 2;  // room for one record to come, not two
+  auto registry = *Registry::Open(&store, options);
+  const auto a = *registry->Create(SmallSpec());
+  const auto refused = registry->Create(SmallSpec());
+  ASSERT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted) << refused.status();
+  EXPECT_NE(refused.status().message().find("--max-db-mb"), std::string::npos) << refused.status();
+  // Once the first has ended, it adds nothing more: the bound counts what the store holds.
+  ASSERT_TRUE(registry->Cancel(a.id()).ok());
+  EXPECT_TRUE(registry->Create(SmallSpec()).ok());
+}
+
 }  // namespace coevo::api

@@ -460,6 +460,27 @@ TEST_P(StoreConformance, DeleteOfAnIdWithoutExperimentIsOk) {
   EXPECT_TRUE(All(store()).empty());
 }
 
+// -- Size --------------------------------------------------------------------------------------
+
+TEST_P(StoreConformance, SizeGrowsWithTheRecordsCommittedAndADeleteFreesRoomForNewOnes) {
+  const auto empty = store().SizeBytes();
+  ASSERT_TRUE(empty.ok()) << empty.status();
+  auto a = Created(store(), NewExperiment("a", v1::RUNNING));
+  std::vector<StoredTell> tells;
+  for (int i = 1; i <= 10000; ++i) tells.push_back(Tell(i, static_cast<std::uint64_t>(i)));
+  ASSERT_TRUE(CommitTo(store(), a, tells).ok());
+  const auto full = store().SizeBytes();
+  ASSERT_TRUE(full.ok()) << full.status();
+  EXPECT_GT(*full, *empty + 10000 * 8) << "10000 tells of at least two 8-byte numbers each";
+  // Once a is deleted, the same records again take no more than they did.
+  ASSERT_TRUE(store().Delete(a.id).ok());
+  auto b = Created(store(), NewExperiment("b", v1::RUNNING));
+  ASSERT_TRUE(CommitTo(store(), b, tells).ok());
+  const auto again = store().SizeBytes();
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_LE(*again, *full + *full / 10);
+}
+
 // -- Reopening, sizes, threads ----------------------------------------------------------------
 
 TEST_P(StoreConformance, AReopenedStoreGoesOnWhereTheOldOneStopped) {
