@@ -16,7 +16,7 @@ target_link_libraries(coevo_sqlite_store PUBLIC coevo_store absl::synchronizatio
 
 # The gRPC service: the registry of experiments, the server (over the SQLite store).
 add_library(coevo_api commit_log.cc executor.cc evaluation_service.cc experiment.cc lease_pool.cc registry.cc service.cc
-                      server.cc)
+                      server.cc undecodable_request.cc)
 target_include_directories(coevo_api PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto coevo_sqlite_store gRPC::grpc++
                                        absl::synchronization

@@ -2,6 +2,9 @@ coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coe
 coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
 coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client)
 coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo_api coevo_client)
+coevo_add_test(api_hostile_corpus_test SOURCES hostile_corpus_test.cc LIBS coevo_api coevo_client)
+target_compile_definitions(api_hostile_corpus_test PRIVATE
+                           COEVO_HOSTILE_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/hostile/corpus.txt")
 
 # Kills a real `coevo serve` process: needs the binary.
 add_executable(api_crash_recovery_test crash_recovery_test.cc)

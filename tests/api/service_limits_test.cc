@@ -9,6 +9,7 @@
 #include <thread>
 
 #include <gmock/gmock.h>
+#include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 
 #include "api/service_test_support.h"
@@ -268,4 +269,38 @@ TEST(ServiceLimits, AShutdownEndsWithinItsGraceWhileAnEvaluateAndARunSimulate) {
 }
 
 }  // namespace
+// --- Undecodable requests ---------------------------------------------------------------------
+
+// `bytes` sent as the request of `method`, whatever message it expects.
+grpc::Status CallWithRawBytes(const std::string& target, const std::string& method, const std::string& bytes) {
+  grpc::GenericStub stub(grpc::CreateChannel(target, grpc::InsecureChannelCredentials()));
+  grpc::Slice slice(bytes);
+  grpc::ByteBuffer request(&slice, 1), response;
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
+                 [&done](grpc::Status status) { done.set_value(std::move(status)); });
+  return done.get_future().get();
+}
+
+TEST(ServiceLimits, ARequestWhoseBytesAreNotItsMessageIsInvalidArgumentNamingTheMethod) {
+  TestServer t;
+  // A field 1 of length 100 with 3 bytes after it, and a tag of field number 0: neither parses.
+  for (const std::string& bytes : {std::string("\x0a\x64" "abc"), std::string("\x00\x01", 2)}) {
+    // Tell and Ask use gRPC's callback API, CreateExperiment and Evaluate its synchronous one.
+    for (const char* method : {"Tell", "AskPairs", "CreateExperiment", "Evaluate"}) {
+      const std::string path = std::string("/coevo.v1.CoevoService/") + method;
+      const grpc::Status status = CallWithRawBytes(t.target(), path, bytes);
+      EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << method << ": " << status.error_message();
+      EXPECT_THAT(status.error_message(), HasSubstr("request: "));
+      EXPECT_THAT(status.error_message(), HasSubstr(path));
+    }
+  }
+  // A request that parses goes through untouched, and the server is still there.
+  const grpc::Status unknown = CallWithRawBytes(t.target(), "/coevo.v1.CoevoService/GetExperiment", "");
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::NOT_FOUND) << unknown.error_message();
+  EXPECT_THAT(unknown.error_message(), HasSubstr("experiment_id"));
+}
+
 }  // namespace coevo::api

@@ -253,8 +253,13 @@ class Client:
         self.stream_timeout_s = stream_timeout_s
         self.retry = retry
         self.wait_for_ready = wait_for_ready
+        # Sent with every Ask, so that the server never leases pairs this channel could not receive.
+        self.max_receive_bytes = 64 << 20
+        for key, value in options or ():
+            if key == "grpc.max_receive_message_length" and isinstance(value, int) and value > 0:
+                self.max_receive_bytes = value
         channel_options: List[Tuple[str, Any]] = [
-            ("grpc.max_receive_message_length", 64 << 20),
+            ("grpc.max_receive_message_length", self.max_receive_bytes),
             ("grpc.max_send_message_length", 64 << 20),
             ("grpc.service_config_disable_resolution", 1),  # this policy, not one from DNS
         ]
@@ -467,7 +472,9 @@ class Experiment:
     def _ask(self, rpc: str, population: int, count: int, client_key: Optional[str],
              timeout_s: Optional[float]) -> Tasks:
         response = self.client._unary(rpc, experiment_id=self.id, population=population, count=count,
-                                      client_key=client_key or "", timeout_s=timeout_s)
+                                      client_key=client_key or "",
+                                      max_reply_bytes=min(self.client.max_receive_bytes, 2**32 - 1),
+                                      timeout_s=timeout_s)
         self.message.state = response.state
         return Tasks(response.tasks, response.state)
 
