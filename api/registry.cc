@@ -177,6 +177,11 @@ std::vector<v1::Experiment> Registry::List() {
   return out;
 }
 
+std::size_t Registry::size() {
+  absl::MutexLock lock(&mutex_);
+  return experiments_.size();
+}
+
 absl::StatusOr<v1::Experiment> Registry::Cancel(const std::string& id) {
   auto e = Find(id);
   if (!e.ok()) return e.status();

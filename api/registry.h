@@ -61,6 +61,8 @@ class Registry {
   absl::StatusOr<v1::Experiment> Create(const v1::ExperimentSpec& spec);
   absl::StatusOr<v1::Experiment> Get(const std::string& id, bool include_history);
   std::vector<v1::Experiment> List();
+  // How many experiments it holds (every stored one), without asking any of them.
+  std::size_t size();
   absl::StatusOr<v1::Experiment> Cancel(const std::string& id);
   absl::Status Delete(const std::string& id);
 

@@ -95,9 +95,10 @@ absl::Status CoevoService::CheckId(const std::string& id) const {
 grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest* request,
                                             v1::Experiment* response) {
   return Guarded([&] {
-    // Counted and created under one lock, so that concurrent Creates cannot pass the limit together.
+    // Counted and created under one lock, so that concurrent Creates cannot pass the limit together;
+    // counting asks no experiment (one busy with a large generation would hold every Create up).
     std::lock_guard<std::mutex> lock(create_mu_);
-    const std::size_t stored = registry_->List().size();
+    const std::size_t stored = registry_->size();
     if (stored >= static_cast<std::size_t>(limits_.max_stored_experiments)) {
       return ToGrpc(absl::ResourceExhaustedError(absl::StrCat(
           "experiments: ", stored, " are stored, the limit of this server (", limits_.max_stored_experiments,

@@ -11,3 +11,7 @@ target_link_libraries(coevo_bench_experiment_memory PRIVATE coevo_api coevo_expe
 # The same batches on MPI worker ranks and in one process (run the former under mpirun).
 add_executable(coevo_bench_mpi mpi_bench.cc)
 target_link_libraries(coevo_bench_mpi PRIVATE coevo_mpi_eval coevo_eval coevo_sim)
+
+# The service under a soak of many clients creating, running and deleting experiments.
+add_executable(coevo_bench_soak soak_bench.cc)
+target_link_libraries(coevo_bench_soak PRIVATE coevo_client CLI11::CLI11)
