@@ -135,6 +135,16 @@ v1::Experiment Experiment::SnapshotLocked(bool include_history) const {
   if (include_history) {
     for (const auto& row : run_->history()) *x.add_history() = opt::ToProto(row);
   }
+  if (!Terminal(stored_.state)) {
+    for (const opt::AwaitedProposal& a : run_->AwaitedProposals()) {
+      v1::AwaitedProposal* p = x.add_awaiting_proposals();
+      p->set_population(a.population);
+      p->set_generation(static_cast<std::uint32_t>(a.generation));
+      p->set_count(static_cast<std::uint32_t>(a.count));
+      p->set_missing(static_cast<std::uint32_t>(a.missing));
+      p->set_genome_length(static_cast<std::uint32_t>(a.genome_length));
+    }
+  }
   return x;
 }
 
@@ -193,6 +203,7 @@ bool Experiment::ReloadLocked() {
     pool_ = std::move(fresh->pool);
     told_ = std::move(fresh->told);
     seq_ = fresh->seq;
+    proposal_ticket_ = 0;  // what the store holds is durable
     stale_ = false;
     return true;
   }
@@ -442,6 +453,72 @@ absl::StatusOr<v1::GetBestResponse> Experiment::GetBest() {
     *b->mutable_pair() = best->pair;
     *b->mutable_evaluation() = best->evaluation;
   }
+  return response;
+}
+
+absl::StatusOr<v1::ProposeResponse> Experiment::Propose(const v1::ProposeRequest& request) {
+  absl::MutexLock lock(&mu);
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  const v1::Population population = request.population();
+  if (population == v1::POPULATION_CONFIGURATION && prepared_.spec.mode() == v1::MODE_CONTROLLERS) {
+    return absl::FailedPreconditionError(
+        "population: a controllers-mode experiment has no configuration population");
+  }
+  const std::vector<v1::Genome> genomes(request.genomes().begin(), request.genomes().end());
+  auto outcome = run_->ProposeGenomes(population, static_cast<int>(request.generation()),
+                                      static_cast<int>(request.first_index()), genomes);
+  if (!outcome.ok()) {
+    // On an experiment that has ended, only a repeat of what it holds is accepted.
+    if (Terminal(stored_.state) && run_->external(population) &&
+        outcome.status().code() == absl::StatusCode::kFailedPrecondition) {
+      return absl::FailedPreconditionError(absl::StrCat("experiment_id: experiment ", stored_.id, " is ",
+                                                        StateName(stored_.state)));
+    }
+    return outcome.status();
+  }
+  std::uint64_t ticket = proposal_ticket_;
+  if (outcome->accepted > 0) {
+    if (stored_.state == v1::CREATED) stored_.state = v1::RUNNING;
+    // Durable as a checkpoint of the whole state, the genomes included, in order with the tells:
+    // a restart restores it and replays the tells after it.
+    ticket = proposal_ticket_ = EnqueueLocked({}, Checkpoint{seq_, run_->SaveState()});
+    PullLocked();  // the pairs of the individuals proposed
+    changed_.SignalAll();  // a driver waiting for genomes goes on
+  }
+  if (ticket > 0) {
+    if (auto s = context_->commit_log->Await(*this, ticket); !s.ok()) return s;
+    // The lock was released meanwhile: the experiment may have been deleted.
+    if (auto s = FreshLocked(); !s.ok()) return s;
+  }
+  v1::ProposeResponse response;
+  response.set_accepted(static_cast<std::uint32_t>(outcome->accepted));
+  response.set_duplicates(static_cast<std::uint32_t>(outcome->duplicates));
+  *response.mutable_experiment() = SnapshotLocked(false);
+  return response;
+}
+
+absl::StatusOr<v1::GetProposalResultsResponse> Experiment::ProposalResults(v1::Population population,
+                                                                          int generation) {
+  absl::MutexLock lock(&mu);
+  if (auto s = FreshLocked(); !s.ok()) return s;
+  if (population == v1::POPULATION_CONFIGURATION && prepared_.spec.mode() == v1::MODE_CONTROLLERS) {
+    return absl::FailedPreconditionError(
+        "population: a controllers-mode experiment has no configuration population");
+  }
+  auto results = run_->ResultsOf(population, generation);
+  if (!results.ok()) return results.status();
+  v1::GetProposalResultsResponse response;
+  response.set_generation(static_cast<std::uint32_t>(results->generation));
+  response.set_complete(results->complete);
+  for (std::size_t i = 0; i < results->individuals.size(); ++i) {
+    const auto& r = results->individuals[i];
+    v1::ProposalResult* out = response.add_results();
+    out->set_index(static_cast<std::uint32_t>(i));
+    out->set_evaluated(r.evaluated);
+    out->set_fitness(r.fitness);
+    out->set_failed(r.failed);
+  }
+  response.set_state(stored_.state);
   return response;
 }
 

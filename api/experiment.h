@@ -75,6 +75,13 @@ class Experiment final : public Journal {
   // error, or duplicates of durable tells only), else by the committer.
   void TellAsync(const std::vector<v1::PairFitness>& results, TellDone done);
   absl::StatusOr<v1::GetBestResponse> GetBest();
+  // Genomes for an external population (opt::Coevolution::ProposeGenomes); answers once they are
+  // durable: a checkpoint holding them, committed in order with the tells. A repeat of a proposal
+  // is answered as duplicates once the proposal it repeats is durable. Waits on the store
+  // (releasing the mutex meanwhile). Checked by the registry: a known population, fields in range.
+  absl::StatusOr<v1::ProposeResponse> Propose(const v1::ProposeRequest& request);
+  // The credited fitness of each individual of an external population's generation.
+  absl::StatusOr<v1::GetProposalResultsResponse> ProposalResults(v1::Population population, int generation);
   // The robot and the physics its pairs are simulated on (fixed for its life).
   const model::Robot& robot() const { return prepared_.robot; }
   const v1::SimulationParams& physics() const { return prepared_.spec.physics(); }
@@ -165,6 +172,9 @@ class Experiment final : public Journal {
   std::int64_t seq_ ABSL_GUARDED_BY(mu) = 0;  // the last applied tell
   std::vector<Waiter> waiters_ ABSL_GUARDED_BY(mu);
   std::uint64_t anonymous_ ABSL_GUARDED_BY(mu) = 0;  // keys handed to callers that gave none
+  // The commit of the latest accepted proposal (0: every proposal in the state is durable): what a
+  // repeated proposal waits for.
+  std::uint64_t proposal_ticket_ ABSL_GUARDED_BY(mu) = 0;
   bool stale_ ABSL_GUARDED_BY(mu) = false;  // a failed commit could not be undone yet: refuse everything until it is
   bool deleted_ ABSL_GUARDED_BY(mu) = false;
   bool driving_ ABSL_GUARDED_BY(mu) = false;

@@ -41,14 +41,23 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
   ExperimentCost cost;
   const bool coevolution = s.mode() != v1::MODE_CONTROLLERS;
   const bool nlopt = s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT;
-  const std::uint64_t configurations = coevolution ? s.configuration_ga().population_size() : 0;
-  const std::uint64_t controllers = nlopt ? s.nlopt().generation_size() : s.controller_ga().population_size();
+  const bool external_controllers = s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_EXTERNAL;
+  const bool external_configurations =
+      coevolution && s.configuration_optimizer() == v1::CONFIGURATION_OPTIMIZER_EXTERNAL;
+  const std::uint64_t configurations = !coevolution              ? 0
+                                       : external_configurations ? s.external_configurations().population_size()
+                                                                 : s.configuration_ga().population_size();
+  const std::uint64_t controllers = nlopt                  ? s.nlopt().generation_size()
+                                    : external_controllers ? s.external_controllers().population_size()
+                                                           : s.controller_ga().population_size();
   const std::uint64_t per_individual =
       coevolution && s.collaborators() == v1::COLLABORATORS_BEST_AND_RANDOM ? 2 : 1;
   cost.pairs_per_generation = (configurations + controllers) * per_individual;
   cost.genome_length = static_cast<std::uint64_t>(model::ControllerGenomeLength(static_cast<int>(s.hidden_size())));
   const std::uint64_t controller_bytes = cost.genome_length * kWeightBytes;
-  const std::uint64_t sequence_bytes = coevolution ? s.configuration_ga().max_length() * kActionBytes : 0;
+  const std::uint64_t max_length =
+      external_configurations ? s.external_configurations().max_length() : s.configuration_ga().max_length();
+  const std::uint64_t sequence_bytes = coevolution ? max_length * kActionBytes : 0;
 
   // The whole run: its generations, or its evaluation budget if that ends it first.
   const std::uint64_t by_generations =
@@ -74,7 +83,10 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
                cost.evaluations * (kPerEvaluation + (nlopt ? kPerNloptEvaluation : 0));
 
   std::vector<std::string> fields;
-  if (coevolution) {
+  if (external_configurations) {
+    fields.push_back(absl::StrCat("external_configurations.population_size ", configurations));
+    fields.push_back(absl::StrCat("external_configurations.max_length ", max_length));
+  } else if (coevolution) {
     fields.push_back(absl::StrCat("configuration_ga.population_size ", s.configuration_ga().population_size()));
     fields.push_back(absl::StrCat("configuration_ga.max_length ", s.configuration_ga().max_length()));
   }
@@ -84,6 +96,8 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
     fields.push_back(absl::StrCat("nlopt.nlopt_population ", s.nlopt().nlopt_population(),
                                   s.nlopt().nlopt_population() == 0 ? " (NLopt's own: 10 or 20 per weight)" : ""));
     fields.push_back(absl::StrCat("nlopt.algorithm ", s.nlopt().algorithm()));
+  } else if (external_controllers) {
+    fields.push_back(absl::StrCat("external_controllers.population_size ", controllers));
   } else {
     fields.push_back(absl::StrCat("controller_ga.population_size ", s.controller_ga().population_size()));
   }

@@ -82,6 +82,14 @@ v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
   if (!c->has_min_length()) c->set_min_length(cd.min_length);
   if (!c->has_max_length()) c->set_max_length(cd.max_length);
   if (!c->has_initial_max_actions()) c->set_initial_max_actions(cd.initial.max_actions);
+  if (s.configuration_optimizer() == v1::CONFIGURATION_OPTIMIZER_UNSPECIFIED) {
+    s.set_configuration_optimizer(run.configuration_optimizer);
+  }
+  // An external configuration population follows the GA's generation and lengths by default.
+  auto* x = s.mutable_external_configurations();
+  if (!x->has_population_size()) x->set_population_size(c->population_size());
+  if (!x->has_min_length()) x->set_min_length(c->min_length());
+  if (!x->has_max_length()) x->set_max_length(c->max_length());
 
   // Every controller optimizer's spec message, whichever the spec selects (its table row).
   for (const auto& row : opt::ControllerOptimizers()) row.resolve(&s);
@@ -117,6 +125,9 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   if (!v1::ExperimentMode_IsValid(s.mode())) return unknown("mode", s.mode());
   if (!v1::Collaborators_IsValid(s.collaborators())) return unknown("collaborators", s.collaborators());
   if (!v1::Credit_IsValid(s.credit())) return unknown("credit", s.credit());
+  if (!v1::ConfigurationOptimizer_IsValid(s.configuration_optimizer())) {
+    return unknown("configuration_optimizer", s.configuration_optimizer());
+  }
   for (const auto& row : opt::ControllerOptimizers()) {
     if (!row.check) continue;
     if (auto st = row.check(s); !st.ok()) return Prefixed(st, "spec.");
@@ -134,6 +145,9 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   std::vector<absl::Status> checks = {
       Limit(s.configuration_ga().population_size() <= static_cast<uint32_t>(limits.max_population),
             "configuration_ga.population_size", s.configuration_ga().population_size(), limits.max_population),
+      Limit(s.external_configurations().population_size() <= static_cast<uint32_t>(limits.max_population),
+            "external_configurations.population_size", s.external_configurations().population_size(),
+            limits.max_population),
   };
   for (const auto& row : opt::ControllerOptimizers()) {
     const std::uint64_t population = row.population(s);
@@ -157,6 +171,10 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
             s.configuration_ga().min_length(), kMaxSequenceLength),
       Limit(s.configuration_ga().max_length() <= kMaxSequenceLength, "configuration_ga.max_length",
             s.configuration_ga().max_length(), kMaxSequenceLength),
+      Limit(s.external_configurations().min_length() <= kMaxSequenceLength, "external_configurations.min_length",
+            s.external_configurations().min_length(), kMaxSequenceLength),
+      Limit(s.external_configurations().max_length() <= kMaxSequenceLength, "external_configurations.max_length",
+            s.external_configurations().max_length(), kMaxSequenceLength),
       Limit(s.configuration_ga().initial_max_actions() <= kMaxSequenceLength,
             "configuration_ga.initial_max_actions", s.configuration_ga().initial_max_actions(), kMaxSequenceLength),
       Limit(s.nlopt().instances() <= static_cast<uint32_t>(limits.max_nlopt_instances), "nlopt.instances",
@@ -206,6 +224,12 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   o.configuration.initial.min_actions = 1;
   o.configuration.initial.max_actions = static_cast<int>(c.initial_max_actions());
   o.configuration.module_count = out.robot.module_count();
+  o.configuration_optimizer = s.configuration_optimizer();
+  const auto& x = s.external_configurations();
+  o.external_configurations.population_size = static_cast<int>(x.population_size());
+  o.external_configurations.min_length = static_cast<int>(x.min_length());
+  o.external_configurations.max_length = static_cast<int>(x.max_length());
+  o.external_configurations.module_count = out.robot.module_count();
 
   o.controller_optimizer = s.controller_optimizer();
   for (const auto& row : opt::ControllerOptimizers()) row.read(s, &o);

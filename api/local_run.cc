@@ -101,6 +101,19 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   if (!options.evaluators) return absl::InvalidArgumentError("evaluators: no evaluator factory given");
   auto prepared = PrepareExperiment(raw);
   if (!prepared.ok()) return prepared.status();
+  // An external population's genomes come from a client, through a server: nothing here proposes them.
+  if (prepared->spec.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_EXTERNAL) {
+    return absl::InvalidArgumentError(
+        "spec.controller_optimizer: CONTROLLER_OPTIMIZER_EXTERNAL: a client proposes the controllers (Propose), so "
+        "the experiment runs on a server (coevo serve, then coevo submit or CreateExperiment), not here");
+  }
+  if (prepared->spec.mode() == v1::MODE_COEVOLUTION &&
+      prepared->spec.configuration_optimizer() == v1::CONFIGURATION_OPTIMIZER_EXTERNAL) {
+    return absl::InvalidArgumentError(
+        "spec.configuration_optimizer: CONFIGURATION_OPTIMIZER_EXTERNAL: a client proposes the motion sequences "
+        "(Propose), so the experiment runs on a server (coevo serve, then coevo submit or CreateExperiment), not "
+        "here");
+  }
   LocalRunResult result;
   result.spec = prepared->spec;
   // The back end first: a run it cannot start leaves no run directory behind.

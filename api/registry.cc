@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <future>
+#include <limits>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -193,6 +194,52 @@ absl::StatusOr<v1::GetBestResponse> Registry::GetBest(const std::string& id) {
   auto e = Find(id);
   if (!e.ok()) return e.status();
   return (*e)->GetBest();
+}
+
+namespace {
+
+// A population Propose and GetProposalResults can name.
+absl::Status CheckExternalPopulation(v1::Population population, const char* call) {
+  if (population == v1::POPULATION_UNSPECIFIED) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("population: ", call, " needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS"));
+  }
+  if (population != v1::POPULATION_CONFIGURATION && population != v1::POPULATION_CONTROLLERS) {
+    return absl::InvalidArgumentError(absl::StrCat("population: unknown population ", population));
+  }
+  return absl::OkStatus();
+}
+
+constexpr std::uint32_t kMaxInt = static_cast<std::uint32_t>(std::numeric_limits<int>::max());
+
+}  // namespace
+
+absl::StatusOr<v1::ProposeResponse> Registry::Propose(const v1::ProposeRequest& request) {
+  if (auto s = CheckExternalPopulation(request.population(), "Propose"); !s.ok()) return s;
+  if (request.genomes_size() > options_.limits.max_population) {
+    return absl::ResourceExhaustedError(absl::StrCat("genomes: ", request.genomes_size(),
+                                                     " is more than the limit of ", options_.limits.max_population));
+  }
+  if (request.generation() > kMaxInt) {
+    return absl::FailedPreconditionError(absl::StrCat("generation: ", request.generation(), " has not begun"));
+  }
+  if (request.first_index() > kMaxInt) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("first_index: ", request.first_index(), " is beyond every generation of this server"));
+  }
+  auto e = Find(request.experiment_id());
+  if (!e.ok()) return e.status();
+  return (*e)->Propose(request);
+}
+
+absl::StatusOr<v1::GetProposalResultsResponse> Registry::ProposalResults(const v1::GetProposalResultsRequest& request) {
+  if (auto s = CheckExternalPopulation(request.population(), "GetProposalResults"); !s.ok()) return s;
+  if (request.generation() > kMaxInt) {
+    return absl::FailedPreconditionError(absl::StrCat("generation: ", request.generation(), " has not begun"));
+  }
+  auto e = Find(request.experiment_id());
+  if (!e.ok()) return e.status();
+  return (*e)->ProposalResults(request.population(), static_cast<int>(request.generation()));
 }
 
 absl::Status Registry::StartRun(const std::string& id) {

@@ -72,6 +72,10 @@ class Registry {
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request,
                                                        const EvaluationService::Cancelled& cancelled = {});
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
+  // Genomes for an external population of `request.experiment_id` (Experiment::Propose): answers
+  // once they are durable.
+  absl::StatusOr<v1::ProposeResponse> Propose(const v1::ProposeRequest& request);
+  absl::StatusOr<v1::GetProposalResultsResponse> ProposalResults(const v1::GetProposalResultsRequest& request);
 
   // Starts the server-driven run of `id` (idempotent).
   absl::Status StartRun(const std::string& id);

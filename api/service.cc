@@ -282,4 +282,21 @@ grpc::ServerUnaryReactor* CoevoService::GetBest(grpc::CallbackServerContext* con
   });
 }
 
+grpc::Status CoevoService::Propose(grpc::ServerContext*, const v1::ProposeRequest* request,
+                                   v1::ProposeResponse* response) {
+  return Guarded([&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->Propose(*request), response);
+  });
+}
+
+grpc::ServerUnaryReactor* CoevoService::GetProposalResults(grpc::CallbackServerContext* context,
+                                                           const v1::GetProposalResultsRequest* request,
+                                                           v1::GetProposalResultsResponse* response) {
+  return FinishNow(context, [&] {
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->ProposalResults(*request), response);
+  });
+}
+
 }  // namespace coevo::api

@@ -2,12 +2,12 @@
 // ToGrpc, and lets no exception out.
 //
 // The calls that wait for neither a commit nor a simulation (Ask, AskPairs, GetExperiment,
-// ListExperiments, GetBest) and Tell use gRPC's callback API: they run on gRPC's own threads and
+// ListExperiments, GetBest, GetProposalResults) and Tell use gRPC's callback API: they run on gRPC's own threads and
 // Tell hands its reply to the registry's committer, which finishes it once durable, so no thread
 // is parked per call in flight (8 clients on 2 cores: see docs/PERFORMANCE.md). Two rare cases
 // do touch the disk on such a thread: the first Ask of an experiment commits its RUNNING state,
 // and the first call after a failed commit reads the experiment back from the store. The calls that do
-// wait (Create, Cancel, Delete commit; Evaluate simulates; Run and Watch stream) stay synchronous,
+// wait (Create, Cancel, Delete and Propose commit; Evaluate simulates; Run and Watch stream) stay synchronous,
 // on the sync server's own thread pool.
 #pragma once
 
@@ -28,7 +28,8 @@ grpc::Status ToGrpc(const absl::Status& status);
 using CoevoServiceBase = v1::CoevoService::WithCallbackMethod_GetExperiment<
     v1::CoevoService::WithCallbackMethod_ListExperiments<v1::CoevoService::WithCallbackMethod_Ask<
         v1::CoevoService::WithCallbackMethod_AskPairs<v1::CoevoService::WithCallbackMethod_Tell<
-            v1::CoevoService::WithCallbackMethod_GetBest<v1::CoevoService::Service>>>>>>;
+            v1::CoevoService::WithCallbackMethod_GetBest<
+                v1::CoevoService::WithCallbackMethod_GetProposalResults<v1::CoevoService::Service>>>>>>>;
 
 // What the service checks itself, before the registry sees a request (docs/SERVICE.md, "Limits").
 struct ServiceLimits {
@@ -61,6 +62,9 @@ class CoevoService final : public CoevoServiceBase {
   grpc::Status Watch(grpc::ServerContext*, const v1::WatchRequest*, grpc::ServerWriter<v1::Progress>*) override;
   grpc::ServerUnaryReactor* GetBest(grpc::CallbackServerContext*, const v1::GetBestRequest*,
                                     v1::GetBestResponse*) override;
+  grpc::Status Propose(grpc::ServerContext*, const v1::ProposeRequest*, v1::ProposeResponse*) override;
+  grpc::ServerUnaryReactor* GetProposalResults(grpc::CallbackServerContext*, const v1::GetProposalResultsRequest*,
+                                               v1::GetProposalResultsResponse*) override;
 
  private:
   grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);

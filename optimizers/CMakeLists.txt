@@ -11,6 +11,7 @@ add_library(coevo_optimizers
   configuration_ga.cc
   controller_ga.cc
   nlopt_optimizer.cc
+  external_optimizer.cc
   controller_optimizers.cc
   coevolution.cc)
 target_include_directories(coevo_optimizers PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

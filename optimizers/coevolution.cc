@@ -36,6 +36,33 @@ absl::StatusOr<Enum> ParseName(const std::string& field, const std::string& name
       absl::StrCat(field, ": unknown value \"", name, "\"; expected one of ", known));
 }
 
+// The configuration population's optimizer options, with the coordinator's seed, population and
+// CoordinatedBudget().
+ConfigurationGaOptions ConfigurationGaOptionsOf(const CoevolutionOptions& options) {
+  ConfigurationGaOptions o = options.configuration;
+  o.seed = options.seed;
+  o.budget = CoordinatedBudget();
+  o.population = v1::POPULATION_CONFIGURATION;
+  return o;
+}
+ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options) {
+  ExternalOptions o = options.external_configurations;
+  o.seed = options.seed;
+  o.budget = CoordinatedBudget();
+  o.population = v1::POPULATION_CONFIGURATION;
+  return o;
+}
+
+absl::Status ValidateConfigurationOptimizer(const CoevolutionOptions& options) {
+  switch (options.configuration_optimizer) {
+    case v1::CONFIGURATION_OPTIMIZER_GA: return ConfigurationGaOptionsOf(options).Validate();
+    case v1::CONFIGURATION_OPTIMIZER_EXTERNAL: return ExternalConfigurationOptions(options).Validate();
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("configuration_optimizer: unknown value ", static_cast<int>(options.configuration_optimizer)));
+  }
+}
+
 }  // namespace
 
 std::string ModeName(CoevolutionMode mode) {
@@ -71,11 +98,11 @@ absl::Status CoevolutionOptions::Validate() const {
   if (!seed.has_value()) return absl::InvalidArgumentError("seed: required");
   if (absl::Status status = budget.Validate(); !status.ok()) return status;
   if (mode == CoevolutionMode::kCoevolution) {
-    ConfigurationGaOptions c = configuration;
-    c.seed = seed;
-    c.budget = CoordinatedBudget();
-    c.population = v1::POPULATION_CONFIGURATION;
-    if (absl::Status status = c.Validate(); !status.ok()) return status;
+    if (absl::Status status = ValidateConfigurationOptimizer(*this); !status.ok()) return status;
+  } else if (configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL) {
+    return absl::InvalidArgumentError(
+        "configuration_optimizer: CONFIGURATION_OPTIMIZER_EXTERNAL needs MODE_COEVOLUTION (a controllers-mode "
+        "experiment has no configuration population)");
   }
   auto controllers = FindControllerOptimizer(controller_optimizer);
   if (!controllers.ok()) return controllers.status();
@@ -87,18 +114,24 @@ absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
   if (absl::Status status = options.Validate(); !status.ok()) return status;
   std::unique_ptr<Coevolution> c(new Coevolution(options));
   if (options.mode == CoevolutionMode::kCoevolution) {
-    ConfigurationGaOptions o = options.configuration;
-    o.seed = options.seed;
-    o.budget = CoordinatedBudget();
-    o.population = v1::POPULATION_CONFIGURATION;
-    absl::StatusOr<std::unique_ptr<ConfigurationGa>> ga = ConfigurationGa::Create(o);
-    if (!ga.ok()) return ga.status();
-    c->optimizers_[kConfiguration] = *std::move(ga);
+    if (options.configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL) {
+      absl::StatusOr<std::unique_ptr<ExternalOptimizer>> external =
+          ExternalOptimizer::Create(ExternalConfigurationOptions(options));
+      if (!external.ok()) return external.status();
+      c->optimizers_[kConfiguration] = *std::move(external);
+    } else {
+      absl::StatusOr<std::unique_ptr<ConfigurationGa>> ga = ConfigurationGa::Create(ConfigurationGaOptionsOf(options));
+      if (!ga.ok()) return ga.status();
+      c->optimizers_[kConfiguration] = *std::move(ga);
+    }
   }
   absl::StatusOr<std::unique_ptr<Optimizer>> controllers =
       (*FindControllerOptimizer(options.controller_optimizer))->create(options);  // validated above
   if (!controllers.ok()) return controllers.status();
   c->optimizers_[kControllers] = *std::move(controllers);
+  for (int p : {kConfiguration, kControllers}) {
+    c->external_[p] = dynamic_cast<ExternalOptimizer*>(c->optimizers_[p].get());
+  }
   c->StartGeneration(0);
   return c;
 }
@@ -548,6 +581,11 @@ absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run)
     }
     if (batch.empty()) {
       if (!running()) break;
+      if (const std::vector<AwaitedProposal> awaited = AwaitedProposals(); !awaited.empty()) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "generation ", awaited[0].generation, " awaits the genomes of the external population ",
+            PopulationName(awaited[0].population), ", which a client proposes (Propose) on a server"));
+      }
       return absl::InternalError("the run is not over, yet it has no pair to evaluate");
     }
     absl::StatusOr<std::vector<PairResult>> results = EvaluateCandidates(evaluator, batch);
@@ -561,6 +599,86 @@ absl::Status Coevolution::Run(eval::Evaluator& evaluator, const RunOptions& run)
   }
   report();
   return absl::OkStatus();
+}
+
+bool Coevolution::external(v1::Population population) const {
+  if (population != v1::POPULATION_CONFIGURATION && population != v1::POPULATION_CONTROLLERS) return false;
+  return external_[PopulationIndex(population)] != nullptr;
+}
+
+absl::StatusOr<ProposeOutcome> Coevolution::ProposeGenomes(v1::Population population, int generation,
+                                                           int first_index, absl::Span<const v1::Genome> genomes) {
+  if (!external(population)) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("population: ", v1::Population_Name(population), " is not external in this experiment"));
+  }
+  const int p = PopulationIndex(population);
+  absl::StatusOr<ProposeOutcome> outcome = external_[p]->Propose(generation, first_index, genomes);
+  if (outcome.ok() && outcome->accepted > 0) {
+    settled_ = false;  // Progress pulls the new members and resolves their pairs
+    pull_needed_[p] = true;
+    skips_stale_ = true;
+  }
+  return outcome;
+}
+
+std::vector<AwaitedProposal> Coevolution::AwaitedProposals() const {
+  std::vector<AwaitedProposal> out;
+  if (!running()) return out;
+  for (int p : {kConfiguration, kControllers}) {
+    const ExternalOptimizer* e = external_[p];
+    if (e == nullptr || e->generation() != ledger_.generation() || e->missing() == 0) continue;
+    out.push_back(AwaitedProposal{PopulationOf(p), e->generation(), e->generation_size(), e->missing(),
+                                  e->options().genome_length()});
+  }
+  return out;
+}
+
+absl::StatusOr<ProposalResults> Coevolution::ResultsOf(v1::Population population, int generation) const {
+  if (!external(population)) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("population: ", v1::Population_Name(population), " is not external in this experiment"));
+  }
+  const int p = PopulationIndex(population);
+  const ExternalOptimizer& e = *external_[p];
+  ProposalResults out;
+  out.generation = generation;
+  if (const auto& done = e.completed(); done.has_value() && done->generation == generation) {
+    out.complete = true;
+    for (const Result& r : done->results) out.individuals.push_back({true, r.failed ? 0.0 : r.fitness, r.failed});
+    return out;
+  }
+  if (generation == ledger_.generation() && e.generation() == generation) {
+    // The credits so far, as FinishGeneration would tell them: own pairs, and the pairs whose
+    // random collaborator it was.
+    std::vector<bool> evaluated(members_[p].size(), false);
+    for (const Task& task : tasks_) {
+      if (!task.told) continue;
+      if (task.population == p) evaluated[task.index] = true;
+      if (task.population != p && task.partner == v1::CoevolutionTask::PARTNER_RANDOM && task.partner_index >= 0) {
+        evaluated[task.partner_index] = true;
+      }
+    }
+    const std::vector<std::optional<double>> credits = Credits(p, /*own_pairs_only=*/false);
+    for (std::size_t i = 0; i < members_[p].size(); ++i) {
+      out.individuals.push_back({evaluated[i], credits[i].value_or(0.0), evaluated[i] && !credits[i].has_value()});
+    }
+    return out;
+  }
+  const std::string kept =
+      e.completed().has_value() ? absl::StrCat(" and ", e.completed()->generation, " (the last completed)") : "";
+  if (generation < ledger_.generation()) {
+    return absl::FailedPreconditionError(absl::StrCat("generation: ", generation,
+                                                      " is over and its results are no longer kept; they are for "
+                                                      "generation ",
+                                                      ledger_.generation(), " (the current)", kept));
+  }
+  if (!running()) {
+    return absl::FailedPreconditionError(absl::StrCat("generation: ", generation, " will not begin: the run ended at generation ",
+                                                      ledger_.generation(), " (", StopReasonName(stop_reason()), ")"));
+  }
+  return absl::FailedPreconditionError(
+      absl::StrCat("generation: ", generation, " has not begun; the run is at generation ", ledger_.generation()));
 }
 
 v1::CoevolutionState Coevolution::SaveState() const {

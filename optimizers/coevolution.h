@@ -35,6 +35,13 @@
 // not depend on thread count, batch sizes or the order of tells. SaveState/RestoreState capture
 // everything, the sub-optimizers' states included.
 //
+// External populations. Either population (or both) may be external (ExternalOptimizer): the
+// coordinator pairs, credits and tells it like any generational optimizer, but its genomes come
+// from ProposeGenomes, so a generation's pairs wait for them (a random collaborator waits for the
+// whole other population, as always); AwaitedProposals() says what is missing and ResultsOf() gives
+// back each individual's credit. The pairs, their ids and every draw are the same whatever the
+// order or the pieces the genomes arrive in.
+//
 // Not an Optimizer itself (STYLE.md suggests one): its unit is a pair, not a genome, so
 // AskPairs/TellPairs mirror Ask/Tell with the same rules.
 //
@@ -58,6 +65,7 @@
 #include "optimizers/configuration_ga.h"
 #include "optimizers/controller_ga.h"
 #include "optimizers/controller_optimizers.h"
+#include "optimizers/external_optimizer.h"
 #include "optimizers/generation_ledger.h"
 #include "optimizers/nlopt_optimizer.h"
 #include "optimizers/optimizer.h"
@@ -84,12 +92,18 @@ struct CoevolutionOptions {
   Budget budget;                       // of the whole run, in generations and/or evaluations
   std::optional<std::uint64_t> seed;   // required; the sub-optimizers get the same seed
   // The sub-optimizers. The coordinator sets their seed, population and budget (it owns the
-  // budget); every other field is theirs. `configuration` is unused in controllers mode.
+  // budget); every other field is theirs. The configuration population's are unused in
+  // controllers mode.
+  // Selects the configuration GA (`configuration`) or an external population
+  // (`external_configurations`: a client proposes the motion sequences, ProposeGenomes).
+  v1::ConfigurationOptimizer configuration_optimizer = v1::CONFIGURATION_OPTIMIZER_GA;
   ConfigurationGaOptions configuration;
+  ExternalOptions external_configurations;
   // Selects the row of ControllerOptimizers() whose options below are used.
   v1::ControllerOptimizer controller_optimizer = v1::CONTROLLER_OPTIMIZER_GA;
   ControllerGaOptions controller_ga;
   NloptOptions nlopt;  // nlopt.algorithm names the algorithm
+  ExternalOptions external_controllers;  // CONTROLLER_OPTIMIZER_EXTERNAL
   absl::Status Validate() const;
 };
 
@@ -114,6 +128,28 @@ struct BestPair {
   int generation = 0;
   v1::EvaluationPair pair;
   v1::Evaluation evaluation;
+};
+
+// A generation of an external population that still lacks genomes.
+struct AwaitedProposal {
+  v1::Population population = v1::POPULATION_UNSPECIFIED;
+  int generation = 0;
+  int count = 0;          // individuals of the generation
+  int missing = 0;        // not proposed yet
+  int genome_length = 0;  // controllers: weights per genome; configurations: 0
+};
+
+// The credited fitness of each individual of an external population's generation: the result
+// its optimizer is told (complete) or the credits so far.
+struct ProposalResults {
+  int generation = 0;
+  bool complete = false;  // every pair of the generation is in
+  struct Individual {
+    bool evaluated = false;  // some pair credited to it was told
+    double fitness = 0;      // 0 unless evaluated and not failed
+    bool failed = false;     // evaluated, and every evaluation credited to it failed
+  };
+  std::vector<Individual> individuals;
 };
 
 struct RunOptions {
@@ -146,7 +182,9 @@ class Coevolution {
 
   // Drives the run to its end: pending pairs first, then ask, evaluate the batch, tell. An
   // evaluation with a non-finite distance is told as failed. An evaluator error or exception is
-  // returned, the batch stays pending, and Run can be called again to resume.
+  // returned, the batch stays pending, and Run can be called again to resume. A run that awaits
+  // genomes of an external population is FAILED_PRECONDITION: a server runs those, its clients
+  // proposing.
   absl::Status Run(eval::Evaluator& evaluator, const RunOptions& run = {});
 
   void Cancel();
@@ -161,6 +199,21 @@ class Coevolution {
   // The credit of individual `index` of the current generation from the pairs told so far
   // (nullopt when none, or all failed).
   std::optional<double> CreditOf(v1::Population population, int index) const;
+
+  // External populations (external_optimizer.h): a client proposes their genomes and reads back
+  // their credits. Whether `population` is one.
+  bool external(v1::Population population) const;
+  // Genomes for the current generation of an external population (ExternalOptimizer::Propose,
+  // whose refusals name the field); FAILED_PRECONDITION "population: ... is not external".
+  // Pairs of the individuals proposed become askable as their collaborators allow.
+  absl::StatusOr<ProposeOutcome> ProposeGenomes(v1::Population population, int generation, int first_index,
+                                                absl::Span<const v1::Genome> genomes);
+  // The external populations whose current generation lacks genomes; none once stopped.
+  std::vector<AwaitedProposal> AwaitedProposals() const;
+  // The credits of generation `generation` of an external population: the last one completed
+  // (complete) or the current one (so far; all it will get once the run has stopped). Any other
+  // generation is FAILED_PRECONDITION naming `generation`.
+  absl::StatusOr<ProposalResults> ResultsOf(v1::Population population, int generation) const;
   const CoevolutionOptions& options() const { return options_; }
   // Null in controllers mode.
   const Optimizer* configuration_optimizer() const { return optimizers_[0].get(); }
@@ -215,6 +268,7 @@ class Coevolution {
 
   CoevolutionOptions options_;
   std::unique_ptr<Optimizer> optimizers_[2];  // [kConfiguration], [kControllers]
+  ExternalOptimizer* external_[2] = {nullptr, nullptr};  // the same optimizers where they are external
   GenerationLedger ledger_;  // generation, ids, counts, stop reason, history, budgets
   // Progress has seen every change since the last tell or restore (asks change nothing it reads).
   bool settled_ = false;

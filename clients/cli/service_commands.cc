@@ -26,12 +26,26 @@ constexpr char kDefaultServer[] = "127.0.0.1:50051";
 
 std::string StateLabel(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
 
+// "  awaits genomes: controllers generation 3 (4 of 4, 32 weights each)" per external population
+// whose generation lacks genomes (Experiment.awaiting_proposals).
+std::string AwaitedText(const v1::Experiment& e) {
+  std::string out;
+  for (const auto& a : e.awaiting_proposals()) {
+    absl::StrAppend(&out, "  awaits genomes: ",
+                    a.population() == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers", " generation ",
+                    a.generation(), " (", a.missing(), " of ", a.count(),
+                    a.genome_length() > 0 ? absl::StrCat(", ", a.genome_length(), " weights each") : "", ")");
+  }
+  return out;
+}
+
 void PrintExperiment(const v1::Experiment& e) {
-  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s\n", e.id().c_str(),
+  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s%s\n", e.id().c_str(),
               StateLabel(e.state()).c_str(), e.spec().robot().empty() ? e.spec().configuration().name().c_str()
                                                                       : e.spec().robot().c_str(),
               e.spec().mode() == v1::MODE_CONTROLLERS ? "controllers" : "coevolution", e.generation(),
-              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), e.status_message().c_str());
+              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), e.status_message().c_str(),
+              AwaitedText(e).c_str());
 }
 
 bool PrintProgress(const v1::Progress& p) {

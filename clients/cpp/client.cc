@@ -2,6 +2,9 @@
 
 #include <chrono>
 #include <future>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
 
 namespace coevo::client {
 namespace {
@@ -155,6 +158,44 @@ absl::StatusOr<v1::GetBestResponse> Client::GetBest(const std::string& id) {
   v1::GetBestRequest request;
   request.set_experiment_id(id);
   return Unary(&Async::GetBest, request);
+}
+
+absl::StatusOr<v1::ProposeResponse> Client::Propose(const std::string& id, v1::Population population, int generation,
+                                                    const std::vector<v1::Genome>& genomes, int first_index) {
+  v1::ProposeRequest request;
+  request.set_experiment_id(id);
+  request.set_population(population);
+  request.set_generation(static_cast<std::uint32_t>(generation));
+  request.set_first_index(static_cast<std::uint32_t>(first_index));
+  for (const auto& g : genomes) *request.add_genomes() = g;
+  return Unary(&Async::Propose, request);
+}
+
+absl::StatusOr<v1::GetProposalResultsResponse> Client::GetProposalResults(const std::string& id,
+                                                                          v1::Population population, int generation) {
+  v1::GetProposalResultsRequest request;
+  request.set_experiment_id(id);
+  request.set_population(population);
+  request.set_generation(static_cast<std::uint32_t>(generation));
+  return Unary(&Async::GetProposalResults, request);
+}
+
+absl::StatusOr<v1::GetProposalResultsResponse> Client::AwaitProposalResults(const std::string& id,
+                                                                            v1::Population population, int generation,
+                                                                            double poll_s, double timeout_s) {
+  const auto start = std::chrono::steady_clock::now();
+  for (;;) {
+    auto results = GetProposalResults(id, population, generation);
+    if (!results.ok()) return results.status();
+    const v1::ExperimentState s = results->state();
+    if (results->complete() || s == v1::COMPLETED || s == v1::FAILED || s == v1::CANCELLED) return results;
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (timeout_s > 0 && waited >= timeout_s) {
+      return absl::DeadlineExceededError(absl::StrCat("generation ", generation, ": results not complete after ",
+                                                      timeout_s, " s"));
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(poll_s));
+  }
 }
 
 absl::Status Client::Run(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress) {

@@ -38,6 +38,18 @@ class Client {
   absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request);
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
+  // External populations (docs/SERVICE.md, "External populations"). Propose: genomes[i] becomes
+  // individual first_index + i of `generation`; idempotent, so a repeat after a lost reply is
+  // answered as duplicates.
+  absl::StatusOr<v1::ProposeResponse> Propose(const std::string& id, v1::Population population, int generation,
+                                              const std::vector<v1::Genome>& genomes, int first_index = 0);
+  absl::StatusOr<v1::GetProposalResultsResponse> GetProposalResults(const std::string& id, v1::Population population,
+                                                                    int generation);
+  // Asks GetProposalResults every `poll_s` until the generation's results are complete or the
+  // experiment has ended (its `state`); DEADLINE_EXCEEDED after `timeout_s` (0: no limit).
+  absl::StatusOr<v1::GetProposalResultsResponse> AwaitProposalResults(const std::string& id, v1::Population population,
+                                                                      int generation, double poll_s = 0.05,
+                                                                      double timeout_s = 0);
   // Starts the server-driven run and streams its progress until it ends or `on_progress`
   // returns false (the run goes on on the server).
   absl::Status Run(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress);

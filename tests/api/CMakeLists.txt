@@ -2,6 +2,7 @@ coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coe
 coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
 coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client)
 coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo_api coevo_client)
+coevo_add_test(api_service_external_test SOURCES service_external_test.cc LIBS coevo_api coevo_client)
 
 # Kills a real `coevo serve` process: needs the binary.
 add_executable(api_crash_recovery_test crash_recovery_test.cc)

@@ -157,6 +157,40 @@ TEST(CrashRecovery, EveryAcknowledgedTellSurvivesASigkill) {
   EXPECT_EQ(again->duplicates(), acknowledged.size());
 }
 
+TEST(CrashRecovery, EveryAcknowledgedProposalSurvivesASigkill) {
+  const std::string db = TempDir() + "/coevo.db";
+  v1::ExperimentSpec spec = Spec();
+  spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);  // 6 controllers from a client
+  std::vector<v1::Genome> genomes(6);
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 32; ++j) genomes[i].mutable_controller()->add_weights(0.01 * (i + 1) * (j % 5) - 0.02);
+  }
+  std::string id;
+  {
+    ServerProcess server(db);
+    client::Client c(server.target());
+    auto e = c.CreateExperiment(spec);
+    ASSERT_TRUE(e.ok()) << e.status();
+    id = e->id();
+    // Generation 0's first half, then the rest: both acknowledged, then SIGKILL.
+    ASSERT_TRUE(c.Propose(id, v1::POPULATION_CONTROLLERS, 0, {genomes[0], genomes[1], genomes[2]}).ok());
+    ASSERT_TRUE(c.Propose(id, v1::POPULATION_CONTROLLERS, 0, {genomes[3], genomes[4], genomes[5]}, 3).ok());
+    server.Kill(SIGKILL);
+  }
+  ServerProcess restarted(db);
+  client::Client c(restarted.target());
+  auto e = c.GetExperiment(id);
+  ASSERT_TRUE(e.ok()) << e.status();
+  EXPECT_EQ(e->awaiting_proposals_size(), 0);  // nothing of generation 0 is missing
+  auto again = c.Propose(id, v1::POPULATION_CONTROLLERS, 0, genomes);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->accepted(), 0u);
+  EXPECT_EQ(again->duplicates(), 6u);
+  auto tasks = c.AskPairs(id, 100, "w");  // the pairs of every individual proposed
+  ASSERT_TRUE(tasks.ok());
+  EXPECT_EQ(tasks->size(), 12u);
+}
+
 TEST(CrashRecovery, ASigtermWhileClientsTellLosesNoAcknowledgedTellAndExitsCleanly) {
   const std::string db = TempDir() + "/coevo.db";
   std::string id;

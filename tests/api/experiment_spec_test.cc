@@ -30,6 +30,40 @@ TEST(ResolveSpec, FillsThePapersValues) {
   EXPECT_EQ(s.seed(), 1u);
 }
 
+TEST(ResolveSpec, AnExternalPopulationFollowsItsGasGenerationAndLimitsByDefault) {
+  v1::ExperimentSpec in;
+  in.mutable_configuration_ga()->set_population_size(8);
+  in.mutable_configuration_ga()->set_max_length(12);
+  in.mutable_controller_ga()->set_population_size(6);
+  in.mutable_controller_ga()->set_weight_bound(1.5);
+  const auto s = ResolveSpec(in);
+  EXPECT_EQ(s.configuration_optimizer(), v1::CONFIGURATION_OPTIMIZER_GA);
+  EXPECT_EQ(s.external_controllers().population_size(), 6u);
+  EXPECT_EQ(s.external_controllers().weight_bound(), 1.5);
+  EXPECT_EQ(s.external_configurations().population_size(), 8u);
+  EXPECT_EQ(s.external_configurations().min_length(), 1u);
+  EXPECT_EQ(s.external_configurations().max_length(), 12u);
+}
+
+TEST(PrepareExperiment, ReadsExternalPopulationsIntoTheCoevolutionsOptions) {
+  v1::ExperimentSpec in;
+  in.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+  in.mutable_external_controllers()->set_population_size(5);
+  in.set_configuration_optimizer(v1::CONFIGURATION_OPTIMIZER_EXTERNAL);
+  in.mutable_external_configurations()->set_population_size(7);
+  in.mutable_external_configurations()->set_max_length(9);
+  auto p = PrepareExperiment(in);
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ(p->options.controller_optimizer, v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+  EXPECT_EQ(p->options.external_controllers.population_size, 5);
+  EXPECT_EQ(p->options.external_controllers.hidden_size, 5);
+  EXPECT_EQ(p->options.external_controllers.weight_bound, 2.0);
+  EXPECT_EQ(p->options.configuration_optimizer, v1::CONFIGURATION_OPTIMIZER_EXTERNAL);
+  EXPECT_EQ(p->options.external_configurations.population_size, 7);
+  EXPECT_EQ(p->options.external_configurations.max_length, 9);
+  EXPECT_EQ(p->options.external_configurations.module_count, 5);  // worm5
+}
+
 TEST(ResolveSpec, KeepsWhatIsSet) {
   v1::ExperimentSpec in;
   in.set_robot("spider17");
@@ -125,6 +159,27 @@ INSTANTIATE_TEST_SUITE_P(
         Refusal{"population over the limit", [](v1::ExperimentSpec& s) {
                   s.mutable_controller_ga()->set_population_size(20000);
                 }, absl::StatusCode::kResourceExhausted, "spec.controller_ga.population_size: 20000"},
+        Refusal{"external population over the limit", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+                  s.mutable_external_controllers()->set_population_size(20000);
+                }, absl::StatusCode::kResourceExhausted, "spec.external_controllers.population_size: 20000"},
+        Refusal{"external configurations over the limit", [](v1::ExperimentSpec& s) {
+                  s.mutable_external_configurations()->set_population_size(20000);
+                }, absl::StatusCode::kResourceExhausted, "spec.external_configurations.population_size: 20000"},
+        Refusal{"external motion sequences too long", [](v1::ExperimentSpec& s) {
+                  s.mutable_external_configurations()->set_max_length(1000);
+                }, absl::StatusCode::kResourceExhausted, "spec.external_configurations.max_length: 1000"},
+        Refusal{"unknown configuration optimizer", [](v1::ExperimentSpec& s) {
+                  s.set_configuration_optimizer(static_cast<v1::ConfigurationOptimizer>(9));
+                }, absl::StatusCode::kInvalidArgument, "spec.configuration_optimizer: unknown value 9"},
+        Refusal{"external weight bound not positive", [](v1::ExperimentSpec& s) {
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+                  s.mutable_external_controllers()->set_weight_bound(0);
+                }, absl::StatusCode::kInvalidArgument, "spec.external_controllers.weight_bound: must be finite and > 0"},
+        Refusal{"external configurations in controllers mode", [](v1::ExperimentSpec& s) {
+                  s.set_mode(v1::MODE_CONTROLLERS);
+                  s.set_configuration_optimizer(v1::CONFIGURATION_OPTIMIZER_EXTERNAL);
+                }, absl::StatusCode::kInvalidArgument, "spec.configuration_optimizer: CONFIGURATION_OPTIMIZER_EXTERNAL needs MODE_COEVOLUTION"},
         Refusal{"generations over the limit", [](v1::ExperimentSpec& s) { s.set_generations(1000000); },
                 absl::StatusCode::kResourceExhausted, "spec.generations"},
         Refusal{"control steps over the limit", [](v1::ExperimentSpec& s) {

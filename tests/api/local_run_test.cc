@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <filesystem>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -183,6 +184,20 @@ TEST(RunLocally, RefusesToResumeWithAnotherSpec) {
   resume.resume = true;
   EXPECT_THAT(std::string(RunLocally(other, resume).status().message()),
               HasSubstr("the spec differs from the one the run was started with"));
+}
+
+TEST(RunLocally, RefusesAnExternalPopulationNamingTheFieldAndWritesNothing) {
+  const std::string dir = TempDir() + "/run";
+  v1::ExperimentSpec spec = Small();
+  spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+  auto run = RunLocally(spec, {dir, 1, nullptr, nullptr});
+  EXPECT_EQ(run.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(run.status().message()), HasSubstr("spec.controller_optimizer: CONTROLLER_OPTIMIZER_EXTERNAL"));
+  spec = Small();
+  spec.set_configuration_optimizer(v1::CONFIGURATION_OPTIMIZER_EXTERNAL);
+  run = RunLocally(spec, {dir, 1, nullptr, nullptr});
+  EXPECT_THAT(std::string(run.status().message()), HasSubstr("spec.configuration_optimizer: CONFIGURATION_OPTIMIZER_EXTERNAL"));
+  EXPECT_FALSE(std::filesystem::exists(dir));
 }
 
 }  // namespace

@@ -31,3 +31,10 @@ set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES TIMEOUT 480)
 add_test(NAME cli.workers_complete_an_experiment
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worker_test.sh $<TARGET_FILE:coevo>)
 set_tests_properties(cli.workers_complete_an_experiment PROPERTIES TIMEOUT 300)
+
+# A population of the client's own: the C++ NLopt example drives the controllers of a live coevo
+# serve's experiment, twice, with the same history; and the CLI's side of external populations.
+add_test(NAME cli.nlopt_population_example_completes_the_same_twice
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/external_population_test.sh $<TARGET_FILE:coevo>
+                 $<TARGET_FILE:coevo_nlopt_population>)
+set_tests_properties(cli.nlopt_population_example_completes_the_same_twice PROPERTIES TIMEOUT 300)

@@ -97,7 +97,7 @@ TEST(CoevolutionOptions, AreRefusedNamingTheField) {
 }
 
 TEST(ControllerOptimizers, EveryRowMakesTheControllerOptimizerItsSavedStateNames) {
-  ASSERT_EQ(ControllerOptimizers().size(), 2u);
+  ASSERT_EQ(ControllerOptimizers().size(), 3u);
   for (const auto& row : ControllerOptimizers()) {
     CoevolutionOptions options = SmallOptions();
     options.controller_optimizer = row.kind;
@@ -105,7 +105,7 @@ TEST(ControllerOptimizers, EveryRowMakesTheControllerOptimizerItsSavedStateNames
     ASSERT_TRUE(c.ok()) << row.name << ": " << c.status();
     EXPECT_EQ((*c)->SaveState().controller_optimizer_kind(), row.name);
     EXPECT_EQ((*FindControllerOptimizer(row.kind))->name, row.name);
-    // A state saved by one optimizer is refused by a co-evolution of the other.
+    // A state saved by one optimizer is refused by a co-evolution of another.
     CoevolutionOptions other = options;
     other.controller_optimizer =
         row.kind == v1::CONTROLLER_OPTIMIZER_GA ? v1::CONTROLLER_OPTIMIZER_NLOPT : v1::CONTROLLER_OPTIMIZER_GA;
@@ -128,7 +128,8 @@ TEST(ControllerOptimizers, ASpecResolvedByEveryRowReadsBackAsTheOptionsDefaults)
     row.resolve(&spec);
   }
   CoevolutionOptions read;
-  read.controller_ga.population_size = read.nlopt.generation_size = 0;  // so that read must set them
+  // So that read must set them.
+  read.controller_ga.population_size = read.nlopt.generation_size = read.external_controllers.population_size = 0;
   for (const auto& row : ControllerOptimizers()) row.read(spec, &read);
   const CoevolutionOptions d;
   EXPECT_EQ(read.controller_ga.population_size, d.controller_ga.population_size);
@@ -148,6 +149,9 @@ TEST(ControllerOptimizers, ASpecResolvedByEveryRowReadsBackAsTheOptionsDefaults)
   EXPECT_EQ(read.nlopt.xtol_rel, d.nlopt.xtol_rel);
   EXPECT_EQ(read.nlopt.ftol_rel, d.nlopt.ftol_rel);
   EXPECT_EQ(read.nlopt.restart, d.nlopt.restart);
+  EXPECT_EQ(read.external_controllers.population_size, d.external_controllers.population_size);
+  EXPECT_EQ(read.external_controllers.hidden_size, d.external_controllers.hidden_size);
+  EXPECT_EQ(read.external_controllers.weight_bound, d.external_controllers.weight_bound);
   // Each row's population, as --population sets it.
   for (const auto& row : ControllerOptimizers()) {
     row.set_population(7, &spec);
@@ -174,7 +178,7 @@ TEST(ControllerOptimizers, AnUnknownKindIsRefusedNamingTheField) {
   CoevolutionOptions options = SmallOptions();
   options.controller_optimizer = static_cast<v1::ControllerOptimizer>(7);
   EXPECT_EQ(std::string(Coevolution::Create(options).status().message()),
-            "controller_optimizer: unknown value 7; expected one of ga (1), nlopt (2)");
+            "controller_optimizer: unknown value 7; expected one of ga (1), nlopt (2), external (3)");
 }
 
 TEST(CoevolutionOptions, PolicyNamesRoundTrip) {

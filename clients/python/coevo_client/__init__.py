@@ -12,7 +12,8 @@ The protobuf modules of the protos (package coevo.v1) are generated into the sub
 coevo_client.v1 when the package is built: `pip install ./clients/python` (see its README).
 """
 from . import pb
-from .client import RETRYABLE, Client, Experiment, RetryPolicy, Tasks, population_of, to_message
+from .client import (RETRYABLE, Client, Experiment, ProposalResults, RetryPolicy, Tasks, population_of,
+                     to_message)
 from .errors import (CoevoError, DeadlineExceeded, FailedPrecondition, InvalidArgument, NotFound,
                      ResourceExhausted, Unavailable)
 from .genomes import MOTION_DTYPE, controller, distances, motion_array, motions, pair, weights
@@ -28,7 +29,7 @@ CONFIGURATION = pb.POPULATION_CONFIGURATION
 CONTROLLERS = pb.POPULATION_CONTROLLERS
 
 __all__ = [
-    "Client", "Experiment", "Tasks", "RetryPolicy", "RETRYABLE", "pb", "to_message", "population_of",
+    "Client", "Experiment", "Tasks", "ProposalResults", "RetryPolicy", "RETRYABLE", "pb", "to_message", "population_of",
     "MOTION_DTYPE", "weights", "motion_array", "controller", "motions", "pair", "distances",
     "CoevoError", "InvalidArgument", "NotFound", "FailedPrecondition", "ResourceExhausted", "Unavailable",
     "DeadlineExceeded",

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import time
 from dataclasses import dataclass
 from typing import (Any, Callable, Dict, Generator, Iterable, Iterator, List, Optional, Sequence, Tuple, Type,
                     TypeVar, Union)
@@ -72,10 +73,11 @@ RPCS: Dict[str, Rpc] = {
 # result); Ask and AskPairs (with a client key the repeat gets the same pending pairs back;
 # without one, pairs of a reply that was lost come back to anyone once their lease runs out);
 # Evaluate (a pure simulation); CancelExperiment (idempotent); Run (starts the server's driver
-# once, else watches it) and Watch, while no message has come. Not CreateExperiment (a repeat
+# once, else watches it) and Watch, while no message has come; Propose (idempotent: the same
+# genomes again are duplicates) and GetProposalResults (a read). Not CreateExperiment (a repeat
 # would make a second experiment) nor DeleteExperiment (a repeat answers NOT_FOUND).
 RETRYABLE = frozenset({"GetExperiment", "ListExperiments", "GetBest", "Ask", "AskPairs", "Tell", "Evaluate",
-                       "CancelExperiment", "Run", "Watch"})
+                       "CancelExperiment", "Run", "Watch", "Propose", "GetProposalResults"})
 
 
 @dataclass(frozen=True)
@@ -226,6 +228,82 @@ class Tasks(List[service_pb2.PairTask]):
     def motions(self) -> List["npt.NDArray[np.void]"]:
         """The tasks' motion sequences, one MOTION_DTYPE array per task (their lengths differ)."""
         return [genomes.motion_array(t) for t in self]
+
+
+GenomeLike = Union[optimizer_pb2.Genome, robot_pb2.ControllerGenome, robot_pb2.MotionSequence, npt.ArrayLike]
+
+
+def _genome_of(value: GenomeLike, population: int, hidden_size: int) -> optimizer_pb2.Genome:
+    """A Genome of `population` from a Genome, a ControllerGenome or weights (controllers), a
+    MotionSequence or a motion array (configurations; see genomes.motions)."""
+    if isinstance(value, optimizer_pb2.Genome):
+        return value
+    if population == optimizer_pb2.POPULATION_CONTROLLERS:
+        if isinstance(value, robot_pb2.ControllerGenome):
+            return optimizer_pb2.Genome(controller=value)
+        return optimizer_pb2.Genome(controller=genomes.controller(value, hidden_size))
+    return optimizer_pb2.Genome(motions=genomes.motions(value))
+
+
+def _genomes_of(values: Any, population: int, hidden_size: int) -> List[optimizer_pb2.Genome]:
+    """The genomes of a Propose: a 2-D array of weights (one row per individual) for the
+    controllers, else an iterable of genomes as _genome_of takes them."""
+    if population == optimizer_pb2.POPULATION_CONTROLLERS and isinstance(values, np.ndarray):
+        if values.ndim != 2:
+            raise errors.InvalidArgument(f"genomes: expected a 2-D array (one row of weights per individual), "
+                                         f"got shape {values.shape}")
+        return [_genome_of(row, population, hidden_size) for row in values]
+    return [_genome_of(v, population, hidden_size) for v in values]
+
+
+class ProposalResults:
+    """The credited fitness of each individual of a generation of an external population (a
+    GetProposalResultsResponse in `message`): what its optimizer is told. `complete`: every
+    pair of the generation is in; `done`: complete, or the experiment has ended (then these are
+    all the generation will get, `evaluated` saying which individuals have one)."""
+
+    def __init__(self, message: service_pb2.GetProposalResultsResponse):
+        self.message = message
+
+    def __repr__(self) -> str:
+        return (f"ProposalResults(generation={self.generation}, complete={self.complete}, "
+                f"fitness={self.fitness.tolist()})")
+
+    def __len__(self) -> int:
+        return len(self.message.results)
+
+    def __iter__(self) -> Iterator[service_pb2.ProposalResult]:
+        return iter(self.message.results)
+
+    @property
+    def generation(self) -> int:
+        return self.message.generation
+
+    @property
+    def complete(self) -> bool:
+        return self.message.complete
+
+    @property
+    def state(self) -> int:
+        return self.message.state
+
+    @property
+    def done(self) -> bool:
+        return self.message.complete or self.message.state in _TERMINAL
+
+    @property
+    def fitness(self) -> "npt.NDArray[np.float64]":
+        """Each individual's credited fitness (cm, maximised), a float64 array (0 where failed or
+        not evaluated)."""
+        return np.array([r.fitness for r in self.message.results], dtype=np.float64)
+
+    @property
+    def failed(self) -> "npt.NDArray[np.bool_]":
+        return np.array([r.failed for r in self.message.results], dtype=bool)
+
+    @property
+    def evaluated(self) -> "npt.NDArray[np.bool_]":
+        return np.array([r.evaluated for r in self.message.results], dtype=bool)
 
 
 # -- the client ------------------------------------------------------------------------------------
@@ -503,6 +581,55 @@ class Experiment:
         """Simulates `pairs` (PairTasks, EvaluationPairs or dicts) on the server with this
         experiment's robot and physics; one Evaluation per pair, in order. Tells nothing."""
         return self.client.evaluate(pairs, experiment_id=self.id, timeout_s=timeout_s)
+
+    # -- external populations ----------------------------------------------------------------
+
+    @property
+    def awaiting(self) -> List[service_pb2.AwaitedProposal]:
+        """The external populations whose current generation lacks genomes (AwaitedProposal:
+        population, generation, count, missing, genome_length), as the server last said."""
+        return list(self.message.awaiting_proposals)
+
+    def propose(self, population: PopulationLike, generation: int, genomes: Any, first_index: int = 0,
+                timeout_s: Optional[float] = None) -> service_pb2.ProposeResponse:
+        """Proposes the genomes of `generation` of an external population: genomes[i] becomes
+        individual first_index + i. Controllers: a 2-D array of weights (one row per individual)
+        or ControllerGenomes; configurations: motion arrays (MOTION_DTYPE or (n, 4) rows) or
+        MotionSequences; Genome messages for either. Answers once durable; idempotent (the same
+        genomes again are counted in `duplicates`), so it is retried like Tell. Refusals name the
+        field: InvalidArgument for a wrong length or a value beyond the bound, FailedPrecondition
+        for another generation, a genome already proposed differently, or a population that is
+        not external. Returns the ProposeResponse and updates this object."""
+        number = population_of(population)
+        hidden = self.message.spec.hidden_size if self.message.HasField("spec") else 0
+        response = self.client._unary("Propose", experiment_id=self.id, population=number, generation=generation,
+                                      first_index=first_index, genomes=_genomes_of(genomes, number, hidden),
+                                      timeout_s=timeout_s)
+        self.message = response.experiment
+        return response
+
+    def proposal_results(self, population: PopulationLike, generation: int,
+                         timeout_s: Optional[float] = None) -> ProposalResults:
+        """The credited fitness of every individual of `generation` (the current one, or the last
+        completed) of an external population, as ProposalResults."""
+        return ProposalResults(self.client._unary("GetProposalResults", experiment_id=self.id,
+                                                  population=population_of(population), generation=generation,
+                                                  timeout_s=timeout_s))
+
+    def wait_for_results(self, population: PopulationLike, generation: int, poll_s: float = 0.05,
+                         timeout_s: Optional[float] = None) -> ProposalResults:
+        """proposal_results() every `poll_s` until they are complete or the experiment has ended
+        (ProposalResults.done); DeadlineExceeded after `timeout_s` (None: no limit). The pairs are
+        evaluated meanwhile by the server (run()), workers or your own ask/tell loop."""
+        start = time.monotonic()
+        while True:
+            results = self.proposal_results(population, generation)
+            if results.done:
+                self.message.state = results.message.state
+                return results
+            if timeout_s is not None and time.monotonic() - start >= timeout_s:
+                raise errors.DeadlineExceeded(f"generation {generation}: results not complete after {timeout_s} s")
+            time.sleep(poll_s)
 
     # -- server-driven -----------------------------------------------------------------------
 

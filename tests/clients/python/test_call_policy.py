@@ -97,6 +97,8 @@ def _every_call(client):
     exp.ask_pairs(1)
     exp.tell([(1, 1.0)])
     exp.best()
+    exp.proposal_results("controllers", 0)
+    exp.propose("controllers", 0, [[0.0] * 32])
     exp.cancel()
     exp.delete()
     return exp
@@ -171,6 +173,8 @@ def _call(client, name):
         "Run": exp.run,
         "Watch": lambda: list(exp.watch()),
         "GetBest": exp.best,
+        "Propose": lambda: exp.propose("controllers", 0, [[0.0] * 32]),
+        "GetProposalResults": lambda: exp.proposal_results("controllers", 0),
     }
     assert sorted(calls) == sorted(UNARY + STREAMS)
     return calls[name]()

@@ -23,6 +23,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import coevo_client
@@ -453,3 +454,66 @@ def test_numpy_genomes(make_experiment):
     assert distances.tolist() == coevo_client.distances(exp.evaluate(tasks)).tolist()
     r = exp.tell(zip(tasks, distances))  # NumPy scalars as the told values
     assert (r.accepted, r.duplicates) == (4, 0)
+
+
+# -- external populations: the client's own optimizer --------------------------------------------
+
+# The controllers proposed by the client (Propose), the motion sequences by the server's GA.
+EXTERNAL_SPEC = {
+    "robot": "worm5",
+    "generations": 2,
+    "seed": 5,
+    "physics": {"control_steps": 20},
+    "configuration_ga": {"population_size": 4},
+    "controller_optimizer": "CONTROLLER_OPTIMIZER_EXTERNAL",
+    "external_controllers": {"population_size": 4},
+}
+
+
+def test_propose_then_read_back_the_credited_fitness(make_experiment):
+    exp = make_experiment(EXTERNAL_SPEC)
+    (awaited,) = exp.awaiting
+    assert (awaited.population, awaited.generation, awaited.count, awaited.missing, awaited.genome_length) == (
+        pb.POPULATION_CONTROLLERS, 0, 4, 4, 32)
+    assert not exp.ask_pairs(8)  # nothing to evaluate before the genomes
+    rng = np.random.default_rng(3)
+    weights = rng.uniform(-1, 1, size=(4, 32))
+    r = exp.propose("controllers", 0, weights)
+    assert (r.accepted, r.duplicates) == (4, 0)
+    assert not exp.awaiting
+    assert (exp.propose("controllers", 0, weights[2:], first_index=2).duplicates) == 2  # idempotent
+    with pytest.raises(coevo_client.InvalidArgument) as bad:
+        exp.propose("controllers", 0, weights[:, :31])
+    assert bad.value.field == "genomes[0].controller.weights"
+    assert "expected 32 values, got 31" in bad.value.message
+    with pytest.raises(coevo_client.FailedPrecondition) as other:
+        exp.propose("configuration", 0, [np.zeros((1, 4))])
+    assert other.value.message == "population: POPULATION_CONFIGURATION is not external in this experiment"
+    partial = exp.proposal_results("controllers", 0)
+    assert not partial.complete and not partial.evaluated.any()
+    exp.run(on_progress=lambda p: False)  # the server evaluates the pairs
+    results = exp.wait_for_results("controllers", 0, timeout_s=60)
+    assert results.complete and results.generation == 0
+    assert results.fitness.shape == (4,) and results.fitness.dtype.name == "float64"
+    assert results.evaluated.all()
+    # The generation's row is made of those credits.
+    rows = [row for row in exp.history() if row.population == pb.POPULATION_CONTROLLERS]
+    assert rows[0].best == results.fitness[~results.failed].max()
+    (next_generation,) = exp.awaiting
+    assert next_generation.generation == 1
+
+
+def test_example_optuna_population_twice_gives_the_same_history(server, tmp_path):
+    """Optuna's ask/tell (a seeded TPE sampler) drives the controllers, the server's GA the motion
+    sequences: the experiment completes, and the same seeds give the same history."""
+    histories = []
+    for run in ("a", "b"):
+        out = tmp_path / f"history-{run}.json"
+        done = _example("optuna_population.py", server, tmp_path, "--generations", "3", "--population", "4",
+                        "--steps", "20", "--seed", "3", "--sampler-seed", "5", "--history-out", str(out))
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert len(re.findall(r"^generation \d: best -?[0-9.]+ cm", done.stdout, re.M)) == 3, done.stdout
+        assert re.search(r"^\S+ COMPLETED: 24 evaluations", done.stdout, re.M), done.stdout
+        histories.append(json.loads(out.read_text()))
+    assert len(histories[0]) == 6  # 3 generations x 2 populations
+    assert histories[0] == histories[1]
