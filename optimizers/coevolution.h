@@ -94,6 +94,7 @@ struct CoevolutionOptions {
   // The sub-optimizers. The coordinator sets their seed, population and budget (it owns the
   // budget); every other field is theirs. The configuration population's are unused in
   // controllers mode.
+  //
   // Selects the configuration GA (`configuration`) or an external population
   // (`external_configurations`: a client proposes the motion sequences, ProposeGenomes).
   v1::ConfigurationOptimizer configuration_optimizer = v1::CONFIGURATION_OPTIMIZER_GA;
