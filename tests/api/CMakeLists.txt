@@ -5,6 +5,7 @@ coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo
 coevo_add_test(api_hostile_corpus_test SOURCES hostile_corpus_test.cc LIBS coevo_api coevo_client)
 target_compile_definitions(api_hostile_corpus_test PRIVATE
                            COEVO_HOSTILE_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/hostile/corpus.txt")
+coevo_add_test(api_service_external_test SOURCES service_external_test.cc LIBS coevo_api coevo_client)
 
 # Kills a real `coevo serve` process: needs the binary.
 add_executable(api_crash_recovery_test crash_recovery_test.cc)
