@@ -128,7 +128,8 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
     if (auto s = io::ReadMessageFile(dir + "/spec.json", &stored); !s.ok()) {
       return absl::Status(s.code(), absl::StrCat("--resume ", dir, ": ", s.message()));
     }
-    if (stored.SerializeAsString() != result.spec.SerializeAsString()) {
+    // Resolved again, so that a run written before a spec field was added still resumes.
+    if (ResolveSpec(stored).SerializeAsString() != result.spec.SerializeAsString()) {
       return absl::InvalidArgumentError(
           absl::StrCat("--resume ", dir, ": the spec differs from the one the run was started with (spec.json)"));
     }

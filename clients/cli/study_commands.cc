@@ -99,7 +99,9 @@ absl::Status SameSpec(const v1::ExperimentSpec& spec, const std::string& dir) {
   google::protobuf::util::MessageDifferencer differencer;
   std::string report;
   differencer.ReportDifferencesToString(&report);
-  if (differencer.Compare(stored, api::ResolveSpec(spec))) return absl::OkStatus();
+  // The stored spec resolved again: a field added to the spec since the run was written takes its
+  // default there too, so that a committed study stays reusable by later versions.
+  if (differencer.Compare(api::ResolveSpec(stored), api::ResolveSpec(spec))) return absl::OkStatus();
   const std::string first = report.substr(0, report.find('\n'));
   return absl::FailedPreconditionError(absl::StrCat(
       dir, " holds a completed run of another spec (", first,

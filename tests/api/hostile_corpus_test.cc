@@ -176,9 +176,14 @@ TEST(HostileCorpus, EveryRequestGetsItsDocumentedCodeAndFieldAndTheServerStaysSe
   ask.set_experiment_id(other->id());
   ask.set_client_key("someone");
   ASSERT_TRUE(t.client->AskPairs(ask).ok());  // other is RUNNING too, its first pair with someone
+  v1::ExperimentSpec external_spec = SmallSpec();
+  external_spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+  const auto external = t.client->CreateExperiment(external_spec);
+  ASSERT_TRUE(external.ok()) << external.status();
   const std::map<std::string, std::string> names = {
       {"$EXP", created->id()},           {"$RUNNING", running->id()},
       {"$OTHER", other->id()},           {"$ASKED", absl::StrCat(asked_id)},
+      {"$EXTERNAL", external->id()},
       {"$LEARNED", absl::StrCat(asked->tasks(1).id())}, {"$UNASKED", absl::StrCat(asked->tasks(1).id() + 1)},
   };
 
