@@ -11,13 +11,17 @@ target_link_libraries(coevo_store INTERFACE coevo_proto absl::status absl::statu
 
 # Its SQLite implementation, the embedded default.
 find_package(SQLite3 REQUIRED)
-add_library(coevo_sqlite_store sqlite_store.cc)
+add_library(coevo_sqlite_store experiment_id.cc sqlite_store.cc)
 target_link_libraries(coevo_sqlite_store PUBLIC coevo_store absl::synchronization PRIVATE SQLite::SQLite3 absl::strings)
 
-# The gRPC service: the registry of experiments, the server (over the SQLite store).
-add_library(coevo_api commit_log.cc executor.cc evaluation_service.cc experiment.cc lease_pool.cc registry.cc service.cc
-                      server.cc)
+# The gRPC service: the registry of experiments, the server (over the SQLite store), its tokens
+# and TLS files (OpenSSL's libcrypto, which gRPC uses too, checks certificates and keys and
+# hashes tokens).
+find_package(OpenSSL REQUIRED)
+add_library(coevo_api auth.cc commit_log.cc executor.cc evaluation_service.cc experiment.cc lease_pool.cc registry.cc
+                      service.cc server.cc tls.cc)
 target_include_directories(coevo_api PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto coevo_sqlite_store gRPC::grpc++
                                        absl::synchronization
-                                PRIVATE coevo_sim absl::strings absl::time Threads::Threads)
+                                PRIVATE coevo_sim absl::strings absl::str_format absl::time OpenSSL::Crypto
+                                        Threads::Threads)

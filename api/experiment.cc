@@ -53,6 +53,7 @@ Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
     : Journal(replayed.stored.id),
       context_(context),
       prepared_(std::move(replayed.prepared)),
+      owner_(replayed.stored.owner),
       stored_(std::move(replayed.stored)),
       run_(std::move(replayed.run)),
       pool_(std::move(replayed.pool)),
@@ -129,6 +130,7 @@ v1::Experiment Experiment::SnapshotLocked(bool include_history) const {
   *x.mutable_spec() = stored_.spec;
   x.set_state(stored_.state);
   x.set_status_message(stored_.status_message);
+  x.set_owner(stored_.owner);
   x.set_generation(run_->generation());
   x.set_evaluations(run_->evaluations());
   x.set_best_distance_cm(run_->best_pair() ? run_->best_pair()->evaluation.distance_cm() : 0.0);

@@ -61,6 +61,8 @@ class Experiment final : public Journal {
   // CREATED or RUNNING: what counts against the server's limit.
   bool active();
   std::int64_t created();  // the store's creation time, the order of List
+  // The name of the token that created it; empty: nobody's (fixed for its life).
+  const std::string& owner() const { return owner_; }
   // As it is now (List): no reload after a failed commit.
   v1::Experiment Snapshot(bool include_history);
   // As the store holds it (reloaded if a commit failed).
@@ -156,6 +158,7 @@ class Experiment final : public Journal {
 
   const ExperimentContext* const context_;
   const PreparedExperiment prepared_;  // its spec (resolved), robot and options: never change
+  const std::string owner_;
   absl::CondVar changed_;  // a tell, a state change: watchers and the driver wake up
   StoredExperiment stored_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<opt::Coevolution> run_ ABSL_GUARDED_BY(mu);

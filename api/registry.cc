@@ -66,7 +66,7 @@ absl::StatusOr<std::shared_ptr<Experiment>> Registry::Find(const std::string& id
   return it->second;
 }
 
-absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) {
+absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec, const std::string& owner) {
   if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
   auto prepared = PrepareExperiment(spec, options_.limits);
   if (!prepared.ok()) return prepared.status();
@@ -86,6 +86,7 @@ absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec) 
   };
   StoredExperiment stored;
   stored.spec = prepared->spec;
+  stored.owner = owner;
   stored.state = v1::CREATED;
   if (auto s = store_->Create(&stored); !s.ok()) {
     release();
@@ -109,13 +110,17 @@ absl::StatusOr<v1::Experiment> Registry::Get(const std::string& id, bool include
   return (*e)->Get(include_history);
 }
 
-std::vector<v1::Experiment> Registry::List() {
-  std::vector<std::pair<std::int64_t, v1::Experiment>> snapshots;
-  for (auto& e : All()) snapshots.emplace_back(e->created(), e->Snapshot(false));
-  std::sort(snapshots.begin(), snapshots.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<v1::Experiment> out;
-  for (auto& [created, snapshot] : snapshots) out.push_back(std::move(snapshot));
+std::vector<Registry::Listed> Registry::List() {
+  std::vector<Listed> out;
+  for (auto& e : All()) out.push_back({e->created(), e->Snapshot(false)});
+  std::sort(out.begin(), out.end(), [](const Listed& a, const Listed& b) { return a.created < b.created; });
   return out;
+}
+
+absl::StatusOr<std::string> Registry::Owner(const std::string& id) {
+  auto e = Find(id);
+  if (!e.ok()) return e.status();
+  return (*e)->owner();
 }
 
 absl::StatusOr<v1::Experiment> Registry::Cancel(const std::string& id) {

@@ -53,9 +53,16 @@ class Registry {
   static absl::StatusOr<std::unique_ptr<Registry>> Open(ExperimentStore* store, const ServerOptions& options);
   ~Registry();  // stops the drivers
 
-  absl::StatusOr<v1::Experiment> Create(const v1::ExperimentSpec& spec);
+  // `owner`: the name of the caller's token (docs/SERVICE.md, "Security"); empty: nobody's.
+  absl::StatusOr<v1::Experiment> Create(const v1::ExperimentSpec& spec, const std::string& owner = "");
   absl::StatusOr<v1::Experiment> Get(const std::string& id, bool include_history);
-  std::vector<v1::Experiment> List();
+  struct Listed {
+    std::int64_t created;  // the creation order (store.h), which ListExperiments pages by
+    v1::Experiment experiment;
+  };
+  std::vector<Listed> List();  // oldest first
+  // The owner of `id` (fixed for its life; "" if nobody's), NOT_FOUND if there is no such one.
+  absl::StatusOr<std::string> Owner(const std::string& id);
   absl::StatusOr<v1::Experiment> Cancel(const std::string& id);
   absl::Status Delete(const std::string& id);
 

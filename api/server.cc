@@ -8,8 +8,42 @@
 
 namespace coevo::api {
 
+namespace {
+
+// TLS when its files are given (checked), else plaintext on a loopback address only.
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const ServeOptions& options) {
+  if (!options.tls.enabled()) {
+    if (!IsLoopbackListen(options.listen)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--listen ", options.listen,
+          ": plaintext is served on a loopback address only (127.0.0.0/8, ::1, localhost): give "
+          "--tls-cert and --tls-key to serve on a network (docs/SERVICE.md, \"Security\")"));
+    }
+    return grpc::InsecureServerCredentials();
+  }
+  auto tls = ReadServerTls(options.tls);
+  if (!tls.ok()) return tls.status();
+  grpc::SslServerCredentialsOptions ssl(tls->client_ca.empty()
+                                            ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                            : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  ssl.pem_key_cert_pairs.push_back({tls->private_key, tls->cert_chain});
+  ssl.pem_root_certs = tls->client_ca;
+  return grpc::SslServerCredentials(ssl);
+}
+
+}  // namespace
+
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& options) {
   if (!options.stores) return absl::InvalidArgumentError("stores: no store factory given");
+  // Transport and tokens first: a bad file is refused before the store is opened.
+  auto credentials = Credentials(options);
+  if (!credentials.ok()) return credentials.status();
+  std::shared_ptr<const TokenTable> tokens;
+  if (!options.tokens_file.empty()) {
+    auto table = TokenTable::Read(options.tokens_file);
+    if (!table.ok()) return table.status();
+    tokens = std::make_shared<const TokenTable>(*std::move(table));
+  }
   std::unique_ptr<Server> s(new Server());
   auto store = options.stores(options.db);
   if (!store.ok()) return store.status();
@@ -21,10 +55,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServeOptions& option
   limits.max_pairs_per_request = options.server.max_pairs_per_request;
   limits.max_stored_experiments = options.max_stored_experiments;
   limits.max_message_bytes = options.max_message_bytes;
-  s->service_ = std::make_unique<CoevoService>(s->registry_.get(), limits);
+  s->service_ = std::make_unique<CoevoService>(s->registry_.get(), limits, std::move(tokens));
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.AddListeningPort(options.listen, *credentials, &s->port_);
   builder.RegisterService(s->service_.get());
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);

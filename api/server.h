@@ -8,14 +8,19 @@
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/statusor.h"
+#include "api/auth.h"
 #include "api/registry.h"
 #include "api/service.h"
 #include "api/store.h"
+#include "api/tls.h"
 
 namespace coevo::api {
 
 struct ServeOptions {
-  std::string listen = "127.0.0.1:50051";  // loopback only unless told otherwise
+  // Loopback only unless told otherwise; another address needs TLS (IsLoopbackListen).
+  std::string listen = "127.0.0.1:50051";
+  TlsOptions tls;           // none: plaintext, on a loopback address only
+  std::string tokens_file;  // --tokens: `NAME TOKEN` lines (TokenTable); empty: no authentication
   std::string db = "coevo.db";               // where the store keeps the experiments
   StoreFactory stores = DefaultStoreFactory();  // the store back end (SQLite)
   int max_message_bytes = 16 << 20;

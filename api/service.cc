@@ -9,6 +9,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
 #include "api/quote.h"
 #include "eval/evaluator.h"
 
@@ -51,10 +52,14 @@ grpc::Status Reply(absl::StatusOr<T> result, Out* out) {
 // What a gRPC client receives at most unless told otherwise (GRPC_DEFAULT_MAX_RECV_MESSAGE_LENGTH).
 constexpr std::size_t kClientReceiveBytes = 4 << 20;
 
-// An id of the SQLite store's form, "exp-N" (store.h: N is the creation number), as N.
-std::optional<std::uint64_t> CreationNumber(const std::string& id) {
-  std::uint64_t n = 0;
-  if (id.rfind("exp-", 0) != 0 || !absl::SimpleAtoi(absl::string_view(id).substr(4), &n)) return std::nullopt;
+// A ListExperiments page token: "after:N", N the creation number (store.h) of the previous page's
+// last experiment. Ids are random, so the page after one goes by creation numbers, which keep
+// their order whatever is deleted.
+constexpr absl::string_view kPageTokenPrefix = "after:";
+
+std::optional<std::int64_t> PageTokenCreated(absl::string_view token) {
+  std::int64_t n = 0;
+  if (!absl::ConsumePrefix(&token, kPageTokenPrefix) || !absl::SimpleAtoi(token, &n) || n < 0) return std::nullopt;
   return n;
 }
 
@@ -85,9 +90,29 @@ absl::Status CoevoService::CheckId(const std::string& id) const {
   return absl::NotFoundError(absl::StrCat("experiment_id: no experiment ", Quoted(id)));
 }
 
-grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest* request,
+absl::StatusOr<std::string> CoevoService::Caller(const grpc::ServerContextBase& context) const {
+  if (!tokens_) return std::string();
+  std::vector<absl::string_view> values;
+  const auto range = context.client_metadata().equal_range("authorization");
+  for (auto it = range.first; it != range.second; ++it) values.emplace_back(it->second.data(), it->second.size());
+  return tokens_->Authenticate(values);
+}
+
+absl::Status CoevoService::MayChange(const std::string& caller, const std::string& id, const char* what) const {
+  if (!tokens_) return absl::OkStatus();
+  if (auto s = CheckId(id); !s.ok()) return s;
+  auto owner = registry_->Owner(id);
+  if (!owner.ok()) return owner.status();
+  if (owner->empty() || *owner == caller) return absl::OkStatus();
+  return absl::PermissionDeniedError(
+      absl::StrCat("experiment_id: experiment ", id, " is owned by ", *owner, ": only its owner may ", what));
+}
+
+grpc::Status CoevoService::CreateExperiment(grpc::ServerContext* context, const v1::CreateExperimentRequest* request,
                                             v1::Experiment* response) {
   return Guarded([&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
     // Counted and created under one lock, so that concurrent Creates cannot pass the limit together.
     std::lock_guard<std::mutex> lock(create_mu_);
     const std::size_t stored = registry_->List().size();
@@ -96,7 +121,7 @@ grpc::Status CoevoService::CreateExperiment(grpc::ServerContext*, const v1::Crea
           "experiments: ", stored, " are stored, the limit of this server (", limits_.max_stored_experiments,
           "); delete finished ones (DeleteExperiment) to create more")));
     }
-    return Reply(registry_->Create(request->spec()), response);
+    return Reply(registry_->Create(request->spec(), *caller), response);
   });
 }
 
@@ -104,34 +129,28 @@ grpc::ServerUnaryReactor* CoevoService::GetExperiment(grpc::CallbackServerContex
                                                       const v1::GetExperimentRequest* request,
                                                       v1::Experiment* response) {
   return FinishNow(context, [&] {
+    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Get(request->experiment_id(), request->include_history()), response);
   });
 }
 
 absl::StatusOr<v1::ListExperimentsResponse> CoevoService::List(const v1::ListExperimentsRequest& request) const {
-  std::vector<v1::Experiment> all = registry_->List();  // oldest first
+  std::vector<Registry::Listed> all = registry_->List();  // oldest first
   std::size_t start = 0;
   const std::string& token = request.page_token();
   if (!token.empty()) {
-    // The token is the id of the last experiment of the previous page; the page starts after it.
-    // If that one was deleted since, after where it was: ids are "exp-N" in creation order (store.h).
-    auto at = std::find_if(all.begin(), all.end(), [&](const v1::Experiment& e) { return e.id() == token; });
-    if (at != all.end()) {
-      start = static_cast<std::size_t>(at - all.begin()) + 1;
-    } else if (const auto n = CreationNumber(token)) {
-      start = all.size();
-      for (std::size_t i = 0; i < all.size(); ++i) {
-        const auto m = CreationNumber(all[i].id());
-        if (m && *m > *n) {
-          start = i;
-          break;
-        }
-      }
-    } else {
+    // The page starts after the previous page's last experiment, or after where it was if it was
+    // deleted since.
+    const auto after = PageTokenCreated(token);
+    if (!after) {
       return absl::InvalidArgumentError(
           absl::StrCat("page_token: ", Quoted(token), " is not a next_page_token of this server"));
     }
+    start = static_cast<std::size_t>(
+        std::upper_bound(all.begin(), all.end(), *after,
+                         [](std::int64_t created, const Registry::Listed& e) { return created < e.created; }) -
+        all.begin());
   }
   const std::size_t page_size =
       request.page_size() == 0 ? static_cast<std::size_t>(limits_.max_page_size)
@@ -144,13 +163,13 @@ absl::StatusOr<v1::ListExperimentsResponse> CoevoService::List(const v1::ListExp
   std::size_t bytes = 0;
   std::size_t i = start;
   for (; i < all.size() && static_cast<std::size_t>(response.experiments_size()) < page_size; ++i) {
-    const std::size_t size = all[i].ByteSizeLong() + 8;  // the field's tag and length
+    const std::size_t size = all[i].experiment.ByteSizeLong() + 8;  // the field's tag and length
     if (response.experiments_size() > 0 && bytes + size > budget) break;
     bytes += size;
-    *response.add_experiments() = std::move(all[i]);
+    *response.add_experiments() = std::move(all[i].experiment);
   }
   if (i < all.size() && response.experiments_size() > 0) {
-    response.set_next_page_token(response.experiments(response.experiments_size() - 1).id());
+    response.set_next_page_token(absl::StrCat(kPageTokenPrefix, all[i - 1].created));
   }
   return response;
 }
@@ -158,21 +177,30 @@ absl::StatusOr<v1::ListExperimentsResponse> CoevoService::List(const v1::ListExp
 grpc::ServerUnaryReactor* CoevoService::ListExperiments(grpc::CallbackServerContext* context,
                                                         const v1::ListExperimentsRequest* request,
                                                         v1::ListExperimentsResponse* response) {
-  return FinishNow(context, [&] { return Reply(List(*request), response); });
+  return FinishNow(context, [&] {
+    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
+    return Reply(List(*request), response);
+  });
 }
 
-grpc::Status CoevoService::CancelExperiment(grpc::ServerContext*, const v1::CancelExperimentRequest* request,
+grpc::Status CoevoService::CancelExperiment(grpc::ServerContext* context, const v1::CancelExperimentRequest* request,
                                             v1::Experiment* response) {
   return Guarded([&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayChange(*caller, request->experiment_id(), "cancel it"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Cancel(request->experiment_id()), response);
   });
 }
 
-grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext*, const v1::DeleteExperimentRequest* request,
+grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext* context, const v1::DeleteExperimentRequest* request,
                                             v1::DeleteExperimentResponse*) {
   return Guarded([&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayChange(*caller, request->experiment_id(), "delete it"); !s.ok()) return ToGrpc(s);
     return ToGrpc(registry_->Delete(request->experiment_id()));
   });
 }
@@ -180,12 +208,16 @@ grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext*, const v1::Dele
 grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context, const v1::AskRequest* request,
                                             v1::AskResponse* response) {
   return FinishNow(context, [&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
     if (request->population() == v1::POPULATION_UNSPECIFIED) {
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "population: Ask needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS (or use AskPairs)");
     }
     if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    // Its pairs are leased to the asker: a worker acts for the owner, with the owner's token.
+    if (auto s = MayChange(*caller, request->experiment_id(), "ask for its pairs"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
                                 request->client_key()),
                  response);
@@ -195,8 +227,11 @@ grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context
 grpc::ServerUnaryReactor* CoevoService::AskPairs(grpc::CallbackServerContext* context, const v1::AskRequest* request,
                                                  v1::AskResponse* response) {
   return FinishNow(context, [&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayChange(*caller, request->experiment_id(), "ask for its pairs"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
                                 static_cast<int>(request->count()), request->client_key()),
                  response);
@@ -210,8 +245,15 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
   auto done = [reactor, response](absl::StatusOr<v1::TellResponse> told) {
     reactor->Finish(Guarded([&] { return Reply(std::move(told), response); }));
   };
-  if (auto s = CheckId(request->experiment_id()); !s.ok()) {
-    reactor->Finish(ToGrpc(s));
+  // Who asks, and whether it may tell this experiment.
+  const grpc::Status allowed = Guarded([&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return ToGrpc(MayChange(*caller, request->experiment_id(), "tell it"));
+  });
+  if (!allowed.ok()) {
+    reactor->Finish(allowed);
     return reactor;
   }
   // A distance beyond the physical bound is refused like a non-finite one (which the registry
@@ -239,6 +281,7 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
 grpc::Status CoevoService::Evaluate(grpc::ServerContext* context, const v1::EvaluateRequest* request,
                                     v1::EvaluateResponse* response) {
   return Guarded([&] {
+    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
     if (!request->experiment_id().empty()) {
       if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     }
@@ -260,7 +303,10 @@ grpc::Status CoevoService::Stream(grpc::ServerContext* context, const std::strin
 grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunRequest* request,
                                grpc::ServerWriter<v1::Progress>* writer) {
   return Guarded([&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayChange(*caller, request->experiment_id(), "run it"); !s.ok()) return ToGrpc(s);
     if (auto s = registry_->StartRun(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Stream(context, request->experiment_id(), writer);
   });
@@ -269,6 +315,7 @@ grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunReques
 grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRequest* request,
                                  grpc::ServerWriter<v1::Progress>* writer) {
   return Guarded([&] {
+    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Stream(context, request->experiment_id(), writer);
   });
@@ -277,6 +324,7 @@ grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRe
 grpc::ServerUnaryReactor* CoevoService::GetBest(grpc::CallbackServerContext* context,
                                                 const v1::GetBestRequest* request, v1::GetBestResponse* response) {
   return FinishNow(context, [&] {
+    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->GetBest(request->experiment_id()), response);
   });

@@ -12,11 +12,14 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <mutex>
+#include <string>
 
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
+#include "api/auth.h"
 #include "api/registry.h"
 #include "coevo/v1/service.grpc.pb.h"
 
@@ -40,10 +43,17 @@ struct ServiceLimits {
   std::size_t max_client_key_bytes = 256;
 };
 
+// Who may do what (docs/SERVICE.md, "Security"). With `tokens`, every call must carry one of them
+// (UNAUTHENTICATED); an experiment is owned by the token that created it, and only its owner may
+// Ask, AskPairs, Tell, Run, cancel or delete it (PERMISSION_DENIED); reads (Get, List, Watch,
+// GetBest, Evaluate) are shared among the tokens. An experiment without an owner (created while
+// the server had no tokens) is anyone's. Without tokens, nobody is asked who they are. The gRPC
+// health service is not this service's: it answers everyone.
 class CoevoService final : public CoevoServiceBase {
  public:
-  explicit CoevoService(Registry* registry, const ServiceLimits& limits = {})
-      : registry_(registry), limits_(limits) {}
+  explicit CoevoService(Registry* registry, const ServiceLimits& limits = {},
+                        std::shared_ptr<const TokenTable> tokens = nullptr)
+      : registry_(registry), limits_(limits), tokens_(std::move(tokens)) {}
 
   grpc::Status CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest*, v1::Experiment*) override;
   grpc::ServerUnaryReactor* GetExperiment(grpc::CallbackServerContext*, const v1::GetExperimentRequest*,
@@ -67,8 +77,15 @@ class CoevoService final : public CoevoServiceBase {
   // NOT_FOUND for an id longer than any this server gives, quoted short.
   absl::Status CheckId(const std::string& id) const;
   absl::StatusOr<v1::ListExperimentsResponse> List(const v1::ListExperimentsRequest& request) const;
+  // Who the call is from: the owner of its token; "" when this server has no tokens.
+  absl::StatusOr<std::string> Caller(const grpc::ServerContextBase& context) const;
+  // OK if `caller` may change experiment `id` (`what`: "tell it", "cancel it", ...): it owns it,
+  // nobody does, or this server has no tokens. PERMISSION_DENIED if another owns it, NOT_FOUND
+  // if there is no such experiment.
+  absl::Status MayChange(const std::string& caller, const std::string& id, const char* what) const;
   Registry* registry_;
   ServiceLimits limits_;
+  std::shared_ptr<const TokenTable> tokens_;  // null: no authentication
   std::mutex create_mu_;  // a Create counts the stored experiments and adds one, alone
 };
 

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include "absl/strings/str_cat.h"
+#include "api/experiment_id.h"
 
 namespace coevo::api {
 namespace {
@@ -52,7 +53,7 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
       "CREATE TABLE IF NOT EXISTS experiments ("
       "  created INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT UNIQUE NOT NULL, spec BLOB NOT NULL, state INTEGER NOT NULL,"
       "  status_message TEXT NOT NULL, server_driven INTEGER NOT NULL,"
-      "  checkpoint BLOB, checkpoint_seq INTEGER)",
+      "  checkpoint BLOB, checkpoint_seq INTEGER, owner TEXT NOT NULL DEFAULT '')",
       "CREATE TABLE IF NOT EXISTS tells ("
       "  experiment_id TEXT NOT NULL REFERENCES experiments(id) ON DELETE CASCADE,"
       "  seq INTEGER NOT NULL, pair_id INTEGER NOT NULL, evaluation BLOB NOT NULL,"
@@ -65,8 +66,21 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
         return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
       }
     }
+    if (auto s = store->AddOwnerColumn(); !s.ok()) {
+      return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
+    }
   }
   return store;
+}
+
+absl::Status SqliteStore::AddOwnerColumn() {
+  // A database of a version before owners: its experiments are owned by nobody ("").
+  Statement columns(db_, "SELECT 1 FROM pragma_table_info('experiments') WHERE name = 'owner'");
+  if (!columns.ok()) return Error(db_, "read the schema");
+  const int rc = columns.Step();
+  if (rc == SQLITE_ROW) return absl::OkStatus();
+  if (rc != SQLITE_DONE) return Error(db_, "read the schema");
+  return Exec("ALTER TABLE experiments ADD COLUMN owner TEXT NOT NULL DEFAULT ''");
 }
 
 SqliteStore::~SqliteStore() {
@@ -103,36 +117,36 @@ absl::Status SqliteStore::Fail(const std::string& what) {
 
 absl::Status SqliteStore::Create(StoredExperiment* e) {
   absl::MutexLock lock(&mutex_);
-  if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
-  Statement st(db_,
-               "INSERT INTO experiments (id, spec, state, status_message, server_driven) "
-               "VALUES (hex(randomblob(16)), ?, ?, ?, ?)");
-  if (!st.ok()) {
-    (void)Exec("ROLLBACK");
-    return Error(db_, "prepare");
-  }
-  st.Blob(1, e->spec.SerializeAsString());
-  st.Int(2, e->state);
-  st.Text(3, e->status_message);
-  st.Int(4, e->server_driven);
-  if (st.Step() != SQLITE_DONE) {
-    absl::Status s = Error(db_, "create experiment");
-    (void)Exec("ROLLBACK");
-    return s;
-  }
-  e->created = sqlite3_last_insert_rowid(db_);
-  e->id = absl::StrCat("exp-", e->created);
-  Statement name(db_, "UPDATE experiments SET id = ? WHERE created = ?");
-  name.Text(1, e->id);
-  name.Int(2, e->created);
-  if (!name.ok() || name.Step() != SQLITE_DONE) {
-    absl::Status s = Error(db_, "name experiment");
-    (void)Exec("ROLLBACK");
-    return s;
-  }
-  if (auto s = Exec("COMMIT"); !s.ok()) {
-    (void)Exec("ROLLBACK");
-    return s;
+  // A fresh random id (experiment_id.h); one equal to a stored id, which 96 random bits make
+  // unlikely beyond concern, is drawn again.
+  for (int attempt = 0;; ++attempt) {
+    auto id = NewExperimentId();
+    if (!id.ok()) return id.status();
+    if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+    Statement st(db_,
+                 "INSERT INTO experiments (id, spec, state, status_message, server_driven, owner) "
+                 "VALUES (?, ?, ?, ?, ?, ?)");
+    if (!st.ok()) return Fail("prepare");
+    st.Text(1, *id);
+    st.Blob(2, e->spec.SerializeAsString());
+    st.Int(3, e->state);
+    st.Text(4, e->status_message);
+    st.Int(5, e->server_driven);
+    st.Text(6, e->owner);
+    const int rc = st.Step();
+    if (rc == SQLITE_CONSTRAINT && attempt < 3) {
+      (void)Exec("ROLLBACK");
+      continue;
+    }
+    if (rc != SQLITE_DONE) return Fail("create experiment");
+    const std::int64_t created = sqlite3_last_insert_rowid(db_);
+    if (auto s = Exec("COMMIT"); !s.ok()) {
+      (void)Exec("ROLLBACK");
+      return s;
+    }
+    e->id = *std::move(id);
+    e->created = created;
+    break;
   }
   rows_[e->id] = Row{e->state, e->status_message, e->server_driven};
   return absl::OkStatus();
@@ -141,7 +155,7 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
 absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
   absl::MutexLock lock(&mutex_);
   Statement st(db_,
-               "SELECT id, created, spec, state, status_message, server_driven, checkpoint, checkpoint_seq "
+               "SELECT id, created, spec, state, status_message, server_driven, checkpoint, checkpoint_seq, owner "
                "FROM experiments ORDER BY created");
   if (!st.ok()) return Error(db_, "prepare");
   std::vector<StoredExperiment> out;
@@ -154,6 +168,7 @@ absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
     e.state = static_cast<v1::ExperimentState>(st.ColumnInt(3));
     e.status_message = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 4));
     e.server_driven = st.ColumnInt(5) != 0;
+    e.owner = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 8));
     if (sqlite3_column_type(st.get(), 6) != SQLITE_NULL) {
       Checkpoint c;
       if (!c.state.ParseFromString(st.ColumnBytes(6))) {

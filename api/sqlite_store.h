@@ -1,7 +1,8 @@
 // The embedded ExperimentStore (store.h, whose contract it keeps): one SQLite database in WAL
 // mode with synchronous=FULL, so a call that returned OK is on disk. An AUTOINCREMENT creation
-// number is what keeps the ids of deleted experiments from coming back; tells go with their
-// experiment (ON DELETE CASCADE). One connection, serialized by a mutex.
+// number keeps `created` growing past deleted experiments; ids are random (experiment_id.h) and
+// unique; tells go with their experiment (ON DELETE CASCADE). A database of an earlier version
+// gains the owner column when opened. One connection, serialized by a mutex.
 #pragma once
 
 #include <cstdint>
@@ -51,6 +52,8 @@ class SqliteStore : public ExperimentStore {
 
   explicit SqliteStore(sqlite3* db) : db_(db) {}
   absl::Status Exec(const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  // Adds the owner column to a database made before experiments had owners.
+  absl::Status AddOwnerColumn() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // The connection's error in `what`, once the open transaction is rolled back.
   absl::Status Fail(const std::string& what) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // A statement prepared once and kept for the life of the connection (reset before each use).

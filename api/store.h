@@ -4,18 +4,22 @@
 // store passes the conformance suite of tests/api/store_conformance.h, one test per clause below.
 //
 // Records. A stored experiment is a StoredExperiment: its id and creation number, given by
-// Create; its spec, fixed by Create; its state, status message and server_driven flag, as last
-// committed; and at most one checkpoint, the latest committed. Its tells are StoredTells, each
+// Create; its spec and owner, fixed by Create; its state, status message and server_driven flag,
+// as last committed; and at most one checkpoint, the latest committed. Its tells are StoredTells, each
 // with a seq (the registry numbers them 1, 2, ... in the order it acknowledged them) and the id of
 // the pair it evaluated; within an experiment no two tells share a seq, nor a pair id. The store
 // gives these no meaning: it checks neither states nor a checkpoint's after_seq against the tells.
 // Specs, checkpoints and evaluations round-trip bit for bit, at any size up to 64 MiB each; a
-// status message is UTF-8 text without NUL.
+// status message and an owner are UTF-8 text without NUL.
 //
-// Ids. Create names an experiment "exp-N" and sets its `created` to N, where N is 1 for the first
-// experiment on fresh storage and then greater than every N given before on the same storage,
-// deleted experiments and earlier sessions included. An id is never reused, so a client holding
-// the id of a deleted experiment meets NOT_FOUND, never another experiment.
+// Ids. Create names an experiment with a fresh NewExperimentId() ("exp-" and 96 random bits in
+// hex, experiment_id.h) and sets its `created` to N, where N is 1 for the first experiment on
+// fresh storage and then greater than every N given before on the same storage, deleted
+// experiments and earlier sessions included. An id is never the id of another stored experiment,
+// and 96 random bits make one that repeats a deleted experiment's unlikely beyond concern (below
+// 1e-10 among a billion ids), so a client holding the id of a deleted experiment meets NOT_FOUND,
+// never another experiment. Ids are unordered and say nothing of each other: `created` alone is
+// the creation order. (Experiments stored by an earlier version keep their ids, "exp-N".)
 //
 // Atomicity and durability. Each call that changes something (Create, Commit, Delete) is one
 // transaction: when it returns OK, all of it is durable (for a store on disk, on the disk: a crash
@@ -72,6 +76,7 @@ struct StoredExperiment {
   std::string id;
   std::int64_t created = 0;  // creation order
   v1::ExperimentSpec spec;   // resolved
+  std::string owner;         // the name of the token that created it; empty: nobody's
   v1::ExperimentState state = v1::CREATED;
   std::string status_message;
   bool server_driven = false;  // a Run drives it: resumed by the server after a restart
@@ -82,9 +87,10 @@ class ExperimentStore {
  public:
   virtual ~ExperimentStore() = default;
 
-  // Stores a new experiment (its spec, state, status message and server_driven) and sets its id
-  // ("exp-N") and `created` (N). A checkpoint in `*experiment` is not stored: the first one comes
-  // with a Commit. On error nothing is stored and the id and `created` are unspecified.
+  // Stores a new experiment (its spec, owner, state, status message and server_driven) and sets
+  // its id (a fresh NewExperimentId()) and `created`. A checkpoint in `*experiment` is not stored:
+  // the first one comes with a Commit. On error nothing is stored and the id and `created` are
+  // unspecified.
   virtual absl::Status Create(StoredExperiment* experiment) = 0;
 
   // Every stored experiment, in creation order, each as last committed and with its latest

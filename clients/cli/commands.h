@@ -12,6 +12,10 @@
 
 #include "absl/status/status.h"
 
+namespace coevo::client {
+struct ConnectionFiles;
+}
+
 namespace coevo::cli {
 
 // Exit codes: 0 success, 1 failure at run time, 2 bad input (the message names the field).
@@ -49,8 +53,11 @@ void RegisterReplay(CLI::App& app, int* exit_code);
 void RegisterReport(CLI::App& app, int* exit_code);
 void RegisterSnapshot(CLI::App& app, int* exit_code);
 void RegisterPhysicsCheck(CLI::App& app, int* exit_code);
-// serve, submit, status, watch, best, cancel
+// serve, submit, status, watch, best, cancel, delete
 void RegisterService(CLI::App& app, int* exit_code);
+// A client command's --tls, --tls-ca, --tls-cert, --tls-key and --token-file (or
+// $COEVO_TOKEN_FILE), read with client::ReadConnection (service_commands.cc).
+void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files);
 void RegisterWorker(CLI::App& app, int* exit_code);
 
 }  // namespace coevo::cli

@@ -1,5 +1,5 @@
 // `coevo serve` and the client subcommands that talk to a server: submit, status, watch, best,
-// cancel.
+// cancel, delete.
 #include <unistd.h>
 
 #include <atomic>
@@ -65,6 +65,8 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
     return value >= 1 ? absl::OkStatus() : absl::InvalidArgumentError(absl::StrCat(flag, ": ", value, " must be >= 1"));
   };
   if (o.listen.empty()) return absl::InvalidArgumentError("--listen: must not be empty");
+  // The TLS files, the tokens and a plaintext --listen that is not loopback: api::Server::Start,
+  // before it opens the store.
   if (o.db.empty()) return absl::InvalidArgumentError("--db: must not be empty");
   if (o.server.threads < 0) {
     return absl::InvalidArgumentError(absl::StrCat("--threads: ", o.server.threads, " must be >= 0 (0 = all cores)"));
@@ -99,8 +101,11 @@ int RunServe(const ServeFlags& given) {
   flags.options.server.evaluators = *std::move(backend);
   auto server = api::Server::Start(flags.options);
   if (!server.ok()) return ReportError(server.status());
-  std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s\n", (*server)->port(),
-               flags.options.listen.c_str(), flags.options.db.c_str());
+  std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s, %s, %s\n", (*server)->port(),
+               flags.options.listen.c_str(), flags.options.db.c_str(),
+               flags.options.tls.enabled() ? (flags.options.tls.client_ca_file.empty() ? "TLS" : "TLS with client certificates")
+                                           : "plaintext (loopback)",
+               flags.options.tokens_file.empty() ? "no tokens (anyone may do anything)" : "tokens required");
   std::fflush(stderr);
   g_signal.store(0);
   std::signal(SIGTERM, OnServeSignal);
@@ -113,6 +118,7 @@ int RunServe(const ServeFlags& given) {
 
 struct ClientFlags {
   std::string server = kDefaultServer;
+  client::ConnectionFiles connection;
   std::string id;
   std::string spec_file;
   bool watch = false;
@@ -120,10 +126,18 @@ struct ClientFlags {
   bool history = false;
 };
 
+absl::StatusOr<std::unique_ptr<client::Client>> Connect(const ClientFlags& flags) {
+  auto connection = client::ReadConnection(flags.connection);
+  if (!connection.ok()) return connection.status();
+  return std::make_unique<client::Client>(flags.server, *connection);
+}
+
 int RunSubmit(const ClientFlags& flags) {
   v1::ExperimentSpec spec;
   if (auto s = io::ReadMessageFile(flags.spec_file, &spec); !s.ok()) return ReportError(s);
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto created = c.CreateExperiment(spec);
   if (!created.ok()) return ReportError(created.status());
   if (flags.no_run) {  // clients (coevo worker) drive it
@@ -138,7 +152,9 @@ int RunSubmit(const ClientFlags& flags) {
 }
 
 int RunStatus(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   if (flags.id.empty()) {
     auto all = c.ListExperiments();
     if (!all.ok()) return ReportError(all.status());
@@ -156,21 +172,35 @@ int RunStatus(const ClientFlags& flags) {
 }
 
 int RunWatch(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto s = c.Watch(flags.id, PrintProgress);
   return s.ok() ? kExitOk : ReportError(s);
 }
 
 int RunBest(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto best = c.GetBest(flags.id);
   if (!best.ok()) return ReportError(best.status());
   std::printf("%s\n", io::ToJson(best->best(), true).c_str());
   return kExitOk;
 }
 
+int RunDelete(const ClientFlags& flags) {
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  if (auto s = (*connected)->DeleteExperiment(flags.id); !s.ok()) return ReportError(s);
+  std::printf("deleted %s\n", flags.id.c_str());
+  return kExitOk;
+}
+
 int RunCancel(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto e = c.CancelExperiment(flags.id);
   if (!e.ok()) return ReportError(e.status());
   PrintExperiment(*e);
@@ -180,10 +210,20 @@ int RunCancel(const ClientFlags& flags) {
 CLI::App* ClientCommand(CLI::App& app, const char* name, const char* help, std::shared_ptr<ClientFlags> flags) {
   auto* cmd = app.add_subcommand(name, help);
   cmd->add_option("--server", flags->server, "The coevo server")->capture_default_str();
+  AddConnectionFlags(cmd, &flags->connection);
   return cmd;
 }
 
 }  // namespace
+
+void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files) {
+  cmd->add_flag("--tls", files->tls, "Connect over TLS, trusting the system's certificate authorities");
+  cmd->add_option("--tls-ca", files->tls_ca, "Connect over TLS, trusting this CA certificate (PEM)");
+  cmd->add_option("--tls-cert", files->tls_cert, "This client's certificate (PEM), for a server that asks for one");
+  cmd->add_option("--tls-key", files->tls_key, "Its private key (PEM)");
+  cmd->add_option("--token-file", files->token_file, "A file holding this client's token, sent with every call")
+      ->envname("COEVO_TOKEN_FILE");
+}
 
 void RegisterService(CLI::App& app, int* exit_code) {
   auto serve = std::make_shared<ServeFlags>();
@@ -209,6 +249,13 @@ void RegisterService(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
   cmd->add_option("--evaluator", serve->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  cmd->add_option("--tls-cert", o.tls.cert_file, "Serve over TLS with this certificate chain (PEM)");
+  cmd->add_option("--tls-key", o.tls.key_file, "The certificate's private key (PEM; others may not read the file)");
+  cmd->add_option("--tls-client-ca", o.tls.client_ca_file,
+                  "Ask every client for a certificate signed by this CA (PEM): mutual TLS");
+  cmd->add_option("--tokens", o.tokens_file,
+                  "Require a token on every call: a file of NAME TOKEN lines (others may not read it); an experiment "
+                  "is owned by the token that created it");
   cmd->callback([serve, exit_code] { *exit_code = RunServe(*serve); });
 
   auto submit = std::make_shared<ClientFlags>();
@@ -240,6 +287,11 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd = ClientCommand(app, "cancel", "Cancel an experiment", cancel);
   cmd->add_option("id", cancel->id, "Experiment id")->required();
   cmd->callback([cancel, exit_code] { *exit_code = RunCancel(*cancel); });
+
+  auto del = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "delete", "Delete an experiment and its record from the server", del);
+  cmd->add_option("id", del->id, "Experiment id")->required();
+  cmd->callback([del, exit_code] { *exit_code = RunDelete(*del); });
 }
 
 }  // namespace coevo::cli

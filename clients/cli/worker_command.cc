@@ -18,12 +18,16 @@ extern "C" void OnWorkerSignal(int signal) { g_worker_signal.store(signal); }
 
 struct WorkerFlags {
   client::WorkerOptions options;
+  client::ConnectionFiles connection;
   std::string evaluator = "bullet";
   bool quiet = false;
 };
 
 int RunWorkerCommand(const WorkerFlags& flags) {
   client::WorkerOptions options = flags.options;
+  auto connection = client::ReadConnection(flags.connection);
+  if (!connection.ok()) return ReportError(connection.status());
+  options.connection = *std::move(connection);
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
   options.evaluators = *std::move(backend);
@@ -72,6 +76,7 @@ void RegisterWorker(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand(
       "worker", "Evaluate pairs for a coevo server: ask, simulate here, tell (start and stop any number of them)");
   cmd->add_option("--server", o.server, "The coevo server")->capture_default_str();
+  AddConnectionFlags(cmd, &flags->connection);
   cmd->add_option("--experiment", o.experiments,
                   "An experiment to work on (repeatable; stops once all have ended). Default: every created or running "
                   "one, until stopped");

@@ -1,10 +1,41 @@
 #include "cpp/client.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <fstream>
 #include <future>
+#include <sstream>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
 
 namespace coevo::client {
 namespace {
+
+// A PEM or token file of at most 1 MiB; errors "FLAG PATH: ...".
+absl::StatusOr<std::string> ReadFile(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::InvalidArgumentError(absl::StrCat(flag, " ", path, ": cannot read: ", std::strerror(errno)));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad() || text.str().size() > (1u << 20)) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, " ", path, ": cannot read it (or more than 1 MiB)"));
+  }
+  return text.str();
+}
+
+absl::StatusOr<std::string> ReadPem(const std::string& flag, const std::string& path, absl::string_view marker,
+                                    const char* what) {
+  auto pem = ReadFile(flag, path);
+  if (!pem.ok()) return pem.status();
+  if (!absl::StrContains(*pem, marker)) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, " ", path, ": holds no PEM ", what));
+  }
+  return pem;
+}
 
 // A unary call made through the stub's callback interface and waited for here. The blocking stub
 // builds and polls a completion queue of its own for every call; this one leaves the transport to
@@ -25,13 +56,83 @@ absl::Status FromGrpc(const grpc::Status& status) {
   return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
 }
 
-Client::Client(const std::string& target, double timeout_s)
-    : channel_(grpc::CreateChannel(target, grpc::InsecureChannelCredentials())),
+absl::StatusOr<Connection> ReadConnection(const ConnectionFiles& files) {
+  Connection c;
+  if (files.tls_cert.empty() != files.tls_key.empty()) {
+    return absl::InvalidArgumentError(files.tls_cert.empty() ? "--tls-cert: needed with --tls-key"
+                                                             : "--tls-key: needed with --tls-cert");
+  }
+  c.tls = files.tls || !files.tls_ca.empty() || !files.tls_cert.empty();
+  if (!files.tls_ca.empty()) {
+    auto ca = ReadPem("--tls-ca", files.tls_ca, "-----BEGIN CERTIFICATE-----", "certificate");
+    if (!ca.ok()) return ca.status();
+    c.root_certificates = *std::move(ca);
+  }
+  if (!files.tls_cert.empty()) {
+    auto cert = ReadPem("--tls-cert", files.tls_cert, "-----BEGIN CERTIFICATE-----", "certificate");
+    if (!cert.ok()) return cert.status();
+    auto key = ReadPem("--tls-key", files.tls_key, "PRIVATE KEY-----", "private key");
+    if (!key.ok()) return key.status();
+    c.certificate_chain = *std::move(cert);
+    c.private_key = *std::move(key);
+  }
+  if (!files.token_file.empty()) {
+    auto text = ReadFile("--token-file", files.token_file);
+    if (!text.ok()) return text.status();
+    const absl::string_view token = absl::StripAsciiWhitespace(*text);
+    if (token.empty()) return absl::InvalidArgumentError(absl::StrCat("--token-file ", files.token_file, ": empty"));
+    if (std::any_of(token.begin(), token.end(), [](char ch) { return absl::ascii_isspace(ch) || !absl::ascii_isprint(ch); })) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--token-file ", files.token_file, ": holds more than a token (the token alone, on one line)"));
+    }
+    c.token = std::string(token);
+  }
+  return c;
+}
+
+namespace {
+
+std::shared_ptr<grpc::ChannelCredentials> ChannelCredentials(const Connection& c) {
+  if (!c.tls) return grpc::InsecureChannelCredentials();
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = c.root_certificates;
+  ssl.pem_cert_chain = c.certificate_chain;
+  ssl.pem_private_key = c.private_key;
+  return grpc::SslCredentials(ssl);
+}
+
+}  // namespace
+
+Client::Client(const std::string& target, double timeout_s) : Client(target, Connection{}, timeout_s) {}
+
+absl::Status Client::Explained(const grpc::Status& status) const {
+  absl::Status s = FromGrpc(status);
+  if (s.code() != absl::StatusCode::kUnavailable) return s;
+  // gRPC says what failed, not what to do about it.
+  const absl::string_view message = s.message();
+  if (tls_ && absl::StrContains(message, "andshake failed")) {
+    return absl::UnavailableError(absl::StrCat(
+        message, " (TLS: the server's certificate was not accepted; give the CA that signed it, --tls-ca, and "
+                 "connect by a name or address the certificate holds)"));
+  }
+  if (!tls_ && absl::StrContains(message, "Socket closed")) {
+    return absl::UnavailableError(absl::StrCat(message, " (if the server serves TLS, connect with --tls-ca)"));
+  }
+  return s;
+}
+
+Client::Client(const std::string& target, const Connection& connection, double timeout_s)
+    : channel_(grpc::CreateChannel(target, ChannelCredentials(connection))),
       stub_(v1::CoevoService::NewStub(channel_)),
-      timeout_s_(timeout_s) {}
+      timeout_s_(timeout_s),
+      authorization_(connection.token.empty() ? "" : absl::StrCat("Bearer ", connection.token)),
+      tls_(connection.tls) {}
 
 std::unique_ptr<grpc::ClientContext> Client::Context(bool streaming) const {
   auto context = std::make_unique<grpc::ClientContext>();
+  // Per call, not as call credentials: gRPC sends those over TLS only, and a loopback server in
+  // plaintext wants the token too.
+  if (!authorization_.empty()) context->AddMetadata("authorization", authorization_);
   if (!streaming) {
     context->set_deadline(std::chrono::system_clock::now() +
                           std::chrono::milliseconds(static_cast<long>(timeout_s_ * 1000)));
@@ -47,7 +148,7 @@ absl::StatusOr<Response> Client::Unary(UnaryMethod<Request, Response> method, co
   Async* async = stub_->async();
   const grpc::Status status =
       Await([&](auto done) { (async->*method)(context.get(), &request, &response, std::move(done)); });
-  if (auto s = FromGrpc(status); !s.ok()) return s;
+  if (auto s = Explained(status); !s.ok()) return s;
   return response;
 }
 
@@ -64,7 +165,7 @@ absl::Status Client::Stream(StreamMethod<Request> method, const Request& request
       return absl::OkStatus();
     }
   }
-  return FromGrpc(reader->Finish());
+  return Explained(reader->Finish());
 }
 
 absl::StatusOr<v1::Experiment> Client::CreateExperiment(const v1::ExperimentSpec& spec) {

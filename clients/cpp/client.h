@@ -1,5 +1,7 @@
 // The C++ client of the coevo service: one method per RPC, absl::Status errors (the server's
-// codes and messages, unchanged), streams delivered to a callback.
+// codes and messages, unchanged), streams delivered to a callback. It reaches the server in
+// plaintext (a server on a loopback address) or over TLS, and sends a bearer token with every
+// call when given one (docs/SERVICE.md, "Security").
 #pragma once
 
 #include <functional>
@@ -15,10 +17,32 @@
 
 namespace coevo::client {
 
+// How a client reaches its server and who it says it is.
+struct Connection {
+  bool tls = false;               // TLS; else plaintext, which a server takes on loopback only
+  std::string root_certificates;  // PEM: the CA that signed the server's certificate; empty: the system's
+  std::string certificate_chain;  // PEM: this client's certificate, for a server that asks (mTLS)
+  std::string private_key;        // PEM: its key
+  std::string token;              // sent as "authorization: Bearer TOKEN" with every call; empty: none
+};
+
+// The files a client is given, as the CLI's flags name them: --tls-ca (TLS, trusting that CA),
+// --tls (TLS, trusting the system's CAs), --tls-cert and --tls-key (a client certificate, with
+// TLS), --token-file (the token alone, on one line). Errors name the flag and the file.
+struct ConnectionFiles {
+  bool tls = false;
+  std::string tls_ca;
+  std::string tls_cert;
+  std::string tls_key;
+  std::string token_file;
+};
+absl::StatusOr<Connection> ReadConnection(const ConnectionFiles& files);
+
 class Client {
  public:
   // `target` as gRPC takes it: "127.0.0.1:50051", "dns:///host:port".
   explicit Client(const std::string& target, double timeout_s = 30);
+  Client(const std::string& target, const Connection& connection, double timeout_s = 30);
 
   absl::StatusOr<v1::Experiment> CreateExperiment(const v1::ExperimentSpec& spec);
   absl::StatusOr<v1::Experiment> GetExperiment(const std::string& id, bool include_history = false);
@@ -55,8 +79,10 @@ class Client {
       v1::CoevoService::StubInterface::*)(grpc::ClientContext*, const Request&);
 
   std::unique_ptr<grpc::ClientContext> Context(bool streaming = false) const;
+  // FromGrpc, with a hint where a connection failed for want of the right TLS settings.
+  absl::Status Explained(const grpc::Status& status) const;
   // Every unary RPC: calls `method` with the client's deadline (none if `deadline` is false),
-  // waits for it, and returns the response or the server's status (FromGrpc).
+  // waits for it, and returns the response or the server's status (Explained).
   template <typename Request, typename Response>
   absl::StatusOr<Response> Unary(UnaryMethod<Request, Response> method, const Request& request, bool deadline = true);
   // Run and Watch: no deadline; hands each Progress to `on_progress` until it returns false
@@ -68,6 +94,8 @@ class Client {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::CoevoService::Stub> stub_;
   double timeout_s_;
+  std::string authorization_;  // "Bearer TOKEN", or empty
+  bool tls_ = false;
 };
 
 absl::Status FromGrpc(const grpc::Status& status);

@@ -47,7 +47,7 @@ api::SpecLimits NoLimits() {
 class Worker {
  public:
   explicit Worker(const WorkerOptions& options)
-      : options_(options), client_(options.server, options.timeout_s) {}
+      : options_(options), client_(options.server, options.connection, options.timeout_s) {}
 
   absl::StatusOr<WorkerStats> Run();
 
@@ -57,6 +57,7 @@ class Worker {
     std::shared_ptr<eval::Evaluator> evaluator;  // made at the first pairs
     bool ended = false;
     bool seen = false;  // the server has answered an ask for it
+    bool named = false;  // given in WorkerOptions::experiments
   };
 
   bool Stopped() const { return options_.stop && options_.stop(); }
@@ -175,6 +176,13 @@ absl::StatusOr<bool> Worker::Serve(Experiment& e) {
     e.ended = true;
     return false;
   }
+  // Another's experiment, found by listing them all: not this worker's to work on. One named on
+  // the command line is an error.
+  if (asked.status().code() == absl::StatusCode::kPermissionDenied && !e.named) {
+    Log(absl::StrCat("experiment ", e.id, ": ", asked.status().message(), "; leaving it"));
+    e.ended = true;
+    return false;
+  }
   if (!asked.ok()) return asked.status();
   e.seen = true;
   if (asked->tasks().empty()) {
@@ -236,7 +244,10 @@ absl::StatusOr<WorkerStats> Worker::Run() {
   const int threads = options_.threads > 0 ? options_.threads
                                            : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   batch_ = options_.batch > 0 ? options_.batch : 2 * threads;
-  for (const std::string& id : options_.experiments) experiments_[id].id = id;
+  for (const std::string& id : options_.experiments) {
+    experiments_[id].id = id;
+    experiments_[id].named = true;
+  }
   const bool named = !options_.experiments.empty();
 
   double idle_s = 0.05;

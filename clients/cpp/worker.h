@@ -13,14 +13,19 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "cpp/client.h"
 #include "eval/evaluator.h"
 
 namespace coevo::client {
 
 struct WorkerOptions {
   std::string server = "127.0.0.1:50051";
-  // The experiments to work on; empty: every CREATED or RUNNING one, listed again while idle.
-  // With ids, the worker returns once each has ended (or is gone).
+  // TLS and the token: a worker acts for the owner of the experiments it works on, with the
+  // owner's token (a server with tokens lets only the owner ask and tell).
+  Connection connection;
+  // The experiments to work on; empty: every CREATED or RUNNING one its token may work on (the
+  // others' are left once refused), listed again while idle. With ids, the worker returns once
+  // each has ended (or is gone).
   std::vector<std::string> experiments;
   std::string client_key;  // empty: "worker-HOST-PID"
   int threads = 0;         // evaluation threads; 0 = all cores

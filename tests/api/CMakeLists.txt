@@ -2,6 +2,9 @@ coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coe
 coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
 coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client)
 coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo_api coevo_client)
+# TLS (certificates made with openssl at run time), tokens and owners.
+coevo_add_test(api_security_test SOURCES security_test.cc LIBS coevo_api coevo_client)
+coevo_add_test(api_auth_test SOURCES auth_test.cc LIBS coevo_api)
 
 # Kills a real `coevo serve` process: needs the binary.
 add_executable(api_crash_recovery_test crash_recovery_test.cc)
@@ -14,8 +17,10 @@ coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api)
 coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api)
 coevo_add_test(api_commit_log_test SOURCES commit_log_test.cc LIBS coevo_api)
 # The store contract (store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
+# SQLite itself too, to write a database as an earlier version did.
+find_package(SQLite3 REQUIRED)
 coevo_add_test(api_store_conformance_test SOURCES store_conformance_test.cc store_conformance.cc
-               LIBS coevo_sqlite_store absl::strings)
+               LIBS coevo_sqlite_store absl::strings SQLite::SQLite3)
 coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
 coevo_add_test(api_quote_test SOURCES quote_test.cc LIBS coevo_experiment)
 coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)

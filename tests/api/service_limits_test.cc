@@ -209,7 +209,7 @@ TEST(ServiceLimits, ListExperimentsPagesSoThatNoReplyExceedsTheMessageLimit) {
   auto page = c.ListExperimentsPage(request);
   ASSERT_TRUE(page.ok());
   ASSERT_EQ(page->experiments_size(), 7);
-  EXPECT_EQ(page->next_page_token(), created[6]);
+  EXPECT_FALSE(page->next_page_token().empty());
   ASSERT_TRUE(c.DeleteExperiment(created[6]).ok());
   request.set_page_token(page->next_page_token());
   page = c.ListExperimentsPage(request);

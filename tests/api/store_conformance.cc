@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "api/experiment_id.h"
 #include "google/protobuf/message.h"
 
 namespace coevo::api::testing {
@@ -62,9 +63,11 @@ v1::ExperimentSpec Spec(const std::string& name) {
 }
 
 StoredExperiment NewExperiment(const std::string& name, v1::ExperimentState state = v1::CREATED,
-                               const std::string& message = "", bool server_driven = false) {
+                               const std::string& message = "", bool server_driven = false,
+                               const std::string& owner = "") {
   StoredExperiment e;
   e.spec = Spec(name);
+  e.owner = owner;
   e.state = state;
   e.status_message = message;
   e.server_driven = server_driven;
@@ -116,6 +119,7 @@ void ExpectExperiment(const StoredExperiment& want, const StoredExperiment& got)
   EXPECT_EQ(got.id, want.id);
   EXPECT_EQ(got.created, want.created);
   EXPECT_TRUE(SameMessage(want.spec, got.spec));
+  EXPECT_EQ(got.owner, want.owner);
   EXPECT_EQ(got.state, want.state);
   EXPECT_EQ(got.status_message, want.status_message);
   EXPECT_EQ(got.server_driven, want.server_driven);
@@ -189,34 +193,69 @@ TEST_P(StoreConformance, StartsEmpty) {
   EXPECT_TRUE(Tells(store(), "exp-1").empty());
 }
 
-TEST_P(StoreConformance, CreateNamesExperimentsExpNCountingFromOne) {
+TEST_P(StoreConformance, CreateGivesRandomIdsAndCreationNumbersCountingFromOne) {
+  std::set<std::string> ids;
   for (int n = 1; n <= 3; ++n) {
     auto e = NewExperiment(absl::StrCat("e", n));
     ASSERT_TRUE(store().Create(&e).ok());
     EXPECT_EQ(e.created, n);
-    EXPECT_EQ(e.id, absl::StrCat("exp-", n));
+    EXPECT_TRUE(IsRandomExperimentId(e.id)) << e.id;
+    ids.insert(e.id);
   }
+  EXPECT_EQ(ids.size(), 3u);
+}
+
+TEST_P(StoreConformance, TwoFreshStoresGiveDifferentIds) {
+  // The same creations on fresh storage elsewhere: same creation numbers, other ids, so that an
+  // id learnt from one server (or a guess from the order of creation) names nothing on another.
+  std::string dir = (std::filesystem::path(::testing::TempDir()) / ("coevo-store-" + std::string(6, 'X'))).string();
+  ASSERT_NE(mkdtemp(dir.data()), nullptr) << dir << ": " << std::strerror(errno);
+  auto other = GetParam().open(dir);
+  ASSERT_TRUE(other.ok()) << other.status();
+  std::vector<StoredExperiment> mine, theirs;
+  for (int n = 1; n <= 3; ++n) {
+    mine.push_back(Created(store(), NewExperiment("same")));
+    theirs.push_back(Created(**other, NewExperiment("same")));
+  }
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(mine[i].created, theirs[i].created);
+    for (int j = 0; j < 3; ++j) EXPECT_NE(mine[i].id, theirs[j].id);
+  }
+  other->reset();
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
 }
 
 TEST_P(StoreConformance, IdsAreNeverReusedAfterDelete) {
-  for (int n = 1; n <= 3; ++n) Created(store(), NewExperiment("e"));
+  std::set<std::string> given;
+  std::vector<StoredExperiment> e;
+  auto create = [&] {
+    e.push_back(Created(store(), NewExperiment("e")));
+    EXPECT_TRUE(given.insert(e.back().id).second) << e.back().id << " given twice";
+    return e.back();
+  };
+  for (int n = 1; n <= 3; ++n) create();
   // The latest one too: its number must not come back.
-  ASSERT_TRUE(store().Delete("exp-3").ok());
-  ASSERT_TRUE(store().Delete("exp-1").ok());
-  EXPECT_EQ(Created(store(), NewExperiment("e")).id, "exp-4");
+  ASSERT_TRUE(store().Delete(e[2].id).ok());
+  ASSERT_TRUE(store().Delete(e[0].id).ok());
+  EXPECT_EQ(create().created, 4);
   ASSERT_TRUE(Reopen().ok());
-  EXPECT_EQ(Created(store(), NewExperiment("e")).id, "exp-5");
+  EXPECT_EQ(create().created, 5);
   // Not even once the storage holds no experiment at all.
-  for (const char* id : {"exp-2", "exp-4", "exp-5"}) ASSERT_TRUE(store().Delete(id).ok());
+  for (int i : {1, 3, 4}) ASSERT_TRUE(store().Delete(e[i].id).ok());
   ASSERT_TRUE(All(store()).empty());
   ASSERT_TRUE(Reopen().ok());
-  const auto e = Created(store(), NewExperiment("e"));
-  EXPECT_EQ(e.id, "exp-6");
-  EXPECT_EQ(e.created, 6);
+  const auto last = create();
+  EXPECT_EQ(last.created, 6);
+  // The deleted ones are gone for good: nothing is found under their ids.
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(Tells(store(), e[i].id).empty());
+  const auto all = All(store());
+  ASSERT_EQ(all.size(), 1u);
+  EXPECT_EQ(all[0].id, last.id);
 }
 
 TEST_P(StoreConformance, CreateStoresTheRecordButNoCheckpoint) {
-  auto e = NewExperiment("x", v1::RUNNING, "given at creation", true);
+  auto e = NewExperiment("x", v1::RUNNING, "given at creation", true, "alice");
   e.checkpoint = MakeCheckpoint(5);
   e = Created(store(), e);
   StoredExperiment want = e;
@@ -231,13 +270,14 @@ TEST_P(StoreConformance, CreateStoresTheRecordButNoCheckpoint) {
 // -- LoadAll ----------------------------------------------------------------------------------
 
 TEST_P(StoreConformance, LoadAllGivesEveryExperimentInCreationOrderAsLastCommitted) {
-  // Twelve, so that creation order is not the order of the ids as strings ("exp-10" < "exp-2").
+  // Twelve with random ids: creation order is not the order of the ids (as strings or otherwise).
   std::vector<StoredExperiment> want;
   for (int n = 1; n <= 12; ++n) {
     want.push_back(Created(store(), NewExperiment(absl::StrCat("e", n), n % 2 ? v1::CREATED : v1::RUNNING,
-                                                  absl::StrCat("message ", n), n % 3 == 0)));
+                                                  absl::StrCat("message ", n), n % 3 == 0,
+                                                  n % 4 == 0 ? "" : absl::StrCat("owner ", n % 3))));
   }
-  ASSERT_TRUE(store().Delete("exp-5").ok());
+  ASSERT_TRUE(store().Delete(want[4].id).ok());
   want.erase(want.begin() + 4);
   // Last committed: state, message (UTF-8), flag and checkpoint.
   StoredExperiment& e = want[1];
@@ -272,7 +312,7 @@ TEST_P(StoreConformance, CommitStoresTellsCheckpointAndStateTogether) {
 }
 
 TEST_P(StoreConformance, ACommitOfStateAloneKeepsTellsAndCheckpoint) {
-  auto e = Created(store(), NewExperiment("x", v1::RUNNING, "", true));
+  auto e = Created(store(), NewExperiment("x", v1::RUNNING, "", true, "bob"));
   e.checkpoint = MakeCheckpoint(2);
   const std::vector<StoredTell> tells = {Tell(1, 101), Tell(2, 102)};
   ASSERT_TRUE(CommitTo(store(), e, tells, e.checkpoint).ok());
@@ -386,7 +426,7 @@ TEST_P(StoreConformance, CommitToAnExperimentNeverCreatedIsNotFound) {
     EXPECT_TRUE(Tells(store(), id).empty());
   }
   EXPECT_EQ(All(store()).size(), 1u);
-  EXPECT_EQ(Created(store(), NewExperiment("y")).id, "exp-2");
+  EXPECT_EQ(Created(store(), NewExperiment("y")).created, 2);
 }
 
 TEST_P(StoreConformance, CommitToADeletedExperimentIsNotFound) {
@@ -476,7 +516,7 @@ TEST_P(StoreConformance, AReopenedStoreGoesOnWhereTheOldOneStopped) {
   ASSERT_TRUE(s.ok()) << s;
   ExpectExperiment(a, All(store()).at(0));
   EXPECT_EQ(Seqs(Tells(store(), a.id)), (std::vector<std::int64_t>{1, 2, 3, 4}));
-  EXPECT_EQ(Created(store(), NewExperiment("c")).id, "exp-3");
+  EXPECT_EQ(Created(store(), NewExperiment("c")).created, 3);
   ExpectSameAfterReopen();
 }
 
