@@ -27,11 +27,13 @@ constexpr char kDefaultServer[] = "127.0.0.1:50051";
 std::string StateLabel(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
 
 void PrintExperiment(const v1::Experiment& e) {
-  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s\n", e.id().c_str(),
+  const std::string owner = e.owner().empty() ? "" : absl::StrCat("owner ", e.owner(), "  ");
+  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s%s\n", e.id().c_str(),
               StateLabel(e.state()).c_str(), e.spec().robot().empty() ? e.spec().configuration().name().c_str()
                                                                       : e.spec().robot().c_str(),
               e.spec().mode() == v1::MODE_CONTROLLERS ? "controllers" : "coevolution", e.generation(),
-              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), e.status_message().c_str());
+              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), owner.c_str(),
+              e.status_message().c_str());
 }
 
 bool PrintProgress(const v1::Progress& p) {

@@ -31,3 +31,8 @@ set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES TIMEOUT 480)
 add_test(NAME cli.workers_complete_an_experiment
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worker_test.sh $<TARGET_FILE:coevo>)
 set_tests_properties(cli.workers_complete_an_experiment PROPERTIES TIMEOUT 300)
+
+# TLS, tokens and owners with coevo serve and its clients (certificates made with openssl).
+add_test(NAME cli.security_tls_tokens_owners
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security_test.sh $<TARGET_FILE:coevo>)
+set_tests_properties(cli.security_tls_tokens_owners PROPERTIES TIMEOUT 300)

@@ -14,7 +14,7 @@ coevo_client.v1 when the package is built: `pip install ./clients/python` (see i
 from . import pb
 from .client import RETRYABLE, Client, Experiment, RetryPolicy, Tasks, population_of, to_message
 from .errors import (CoevoError, DeadlineExceeded, FailedPrecondition, InvalidArgument, NotFound,
-                     ResourceExhausted, Unavailable)
+                     PermissionDenied, ResourceExhausted, Unauthenticated, Unavailable)
 from .genomes import MOTION_DTYPE, controller, distances, motion_array, motions, pair, weights
 
 # The experiment states and populations, for comparisons: exp.state == coevo_client.COMPLETED.
@@ -31,6 +31,6 @@ __all__ = [
     "Client", "Experiment", "Tasks", "RetryPolicy", "RETRYABLE", "pb", "to_message", "population_of",
     "MOTION_DTYPE", "weights", "motion_array", "controller", "motions", "pair", "distances",
     "CoevoError", "InvalidArgument", "NotFound", "FailedPrecondition", "ResourceExhausted", "Unavailable",
-    "DeadlineExceeded",
+    "DeadlineExceeded", "Unauthenticated", "PermissionDenied",
     "CREATED", "RUNNING", "PAUSED", "COMPLETED", "FAILED", "CANCELLED", "CONFIGURATION", "CONTROLLERS",
 ]

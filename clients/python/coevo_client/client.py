@@ -189,6 +189,10 @@ def _fitness_of(item: ResultLike) -> service_pb2.PairFitness:
                     f"got {item!r}")
 
 
+def _pem(value: Union[bytes, str, None]) -> Optional[bytes]:
+    return value.encode() if isinstance(value, str) else value
+
+
 def _varint(n: int) -> bytes:
     out = bytearray()
     while True:
@@ -234,7 +238,12 @@ class Tasks(List[service_pb2.PairTask]):
 class Client:
     """A connection to a coevo server.
 
-    `target` as gRPC takes it ("127.0.0.1:50051", "dns:///host:port"). Deadlines: every unary
+    `target` as gRPC takes it ("127.0.0.1:50051", "dns:///host:port"). Security
+    (docs/SERVICE.md): `root_certificates` (PEM bytes or str: the CA that signed the server's
+    certificate) connects over TLS, as does `tls=True` alone (the system's CAs);
+    `certificate_chain` and `private_key` are this client's certificate for a server that asks
+    for one (mutual TLS); `token` is sent as "authorization: Bearer TOKEN" with every call, over
+    TLS or plaintext (a server on loopback). Without them the channel is plaintext. Deadlines: every unary
     call has `timeout_s` seconds unless the call passes its own `timeout_s`; Run and Watch have
     `stream_timeout_s` (none by default: a run lasts as long as it lasts). A call's
     `timeout_s=math.inf` (or a client's None) means no deadline. `retry`: the RPCs that are safe
@@ -247,8 +256,18 @@ class Client:
 
     def __init__(self, target: str, timeout_s: Optional[float] = 30, channel: Optional[grpc.Channel] = None,
                  options: Optional[Sequence[Tuple[str, Any]]] = None, stream_timeout_s: Optional[float] = None,
-                 retry: Optional[RetryPolicy] = RetryPolicy(), wait_for_ready: bool = False):
+                 retry: Optional[RetryPolicy] = RetryPolicy(), wait_for_ready: bool = False, *,
+                 root_certificates: Union[bytes, str, None] = None, certificate_chain: Union[bytes, str, None] = None,
+                 private_key: Union[bytes, str, None] = None, tls: Optional[bool] = None,
+                 token: Optional[str] = None):
+        if (certificate_chain is None) != (private_key is None):
+            raise errors.InvalidArgument("certificate_chain: comes with private_key (a client certificate and its key)")
+        if token is not None and (not token or any(c.isspace() or not c.isprintable() for c in token)):
+            raise errors.InvalidArgument("token: must be one word of printable characters")
         self.target = target
+        self.tls = bool(tls) or root_certificates is not None or certificate_chain is not None
+        self._metadata: Optional[Tuple[Tuple[str, str], ...]] = (
+            (("authorization", f"Bearer {token}"),) if token else None)
         self.timeout_s = timeout_s
         self.stream_timeout_s = stream_timeout_s
         self.retry = retry
@@ -265,7 +284,15 @@ class Client:
                 ("grpc.per_rpc_retry_buffer_size", 64 << 20),  # a large Tell or Evaluate stays retryable
             ]
         channel_options += list(options or [])
-        self._channel = channel if channel is not None else grpc.insecure_channel(target, options=channel_options)
+        if channel is not None:
+            self._channel = channel
+        elif self.tls:
+            credentials = grpc.ssl_channel_credentials(root_certificates=_pem(root_certificates),
+                                                       private_key=_pem(private_key),
+                                                       certificate_chain=_pem(certificate_chain))
+            self._channel = grpc.secure_channel(target, credentials, options=channel_options)
+        else:
+            self._channel = grpc.insecure_channel(target, options=channel_options)
         self._callables: Dict[str, Any] = {}
 
     # -- plumbing ----------------------------------------------------------------------------
@@ -336,7 +363,7 @@ class Client:
         try:
             return self._callable(rpc)(self._request(rpc, request, fields),
                                        timeout=self._deadline(timeout_s, self.timeout_s),
-                                       wait_for_ready=self.wait_for_ready)
+                                       metadata=self._metadata, wait_for_ready=self.wait_for_ready)
         except grpc.RpcError as e:
             raise errors.from_rpc_error(e) from None
 
@@ -347,7 +374,7 @@ class Client:
         rpc = RPCS[rpc] if isinstance(rpc, str) else rpc
         call = self._callable(rpc)(self._request(rpc, request, fields),
                                    timeout=self._deadline(timeout_s, self.stream_timeout_s),
-                                   wait_for_ready=self.wait_for_ready)
+                                   metadata=self._metadata, wait_for_ready=self.wait_for_ready)
         try:
             for item in call:
                 yield item
@@ -456,6 +483,12 @@ class Experiment:
     @property
     def status_message(self) -> str:
         return self.message.status_message
+
+    @property
+    def owner(self) -> str:
+        """The name of the token that created it ("" if none): only that token may ask, tell,
+        run, cancel or delete it on a server with tokens."""
+        return self.message.owner
 
     def refresh(self, include_history: bool = False, timeout_s: Optional[float] = None) -> "Experiment":
         """Fetches the experiment again; returns self."""

@@ -62,8 +62,19 @@ class DeadlineExceeded(CoevoError, TimeoutError):
     code = grpc.StatusCode.DEADLINE_EXCEEDED
 
 
+class Unauthenticated(CoevoError, PermissionError):
+    """The server wants a token and the call had none, or one it does not know (UNAUTHENTICATED)."""
+    code = grpc.StatusCode.UNAUTHENTICATED
+
+
+class PermissionDenied(CoevoError, PermissionError):
+    """A change to an experiment another token owns (PERMISSION_DENIED)."""
+    code = grpc.StatusCode.PERMISSION_DENIED
+
+
 _BY_CODE: Dict[Optional[grpc.StatusCode], Type[CoevoError]] = {cls.code: cls for cls in (InvalidArgument, NotFound, FailedPrecondition, ResourceExhausted,
-                                      Unavailable, DeadlineExceeded)}
+                                      Unavailable, DeadlineExceeded, Unauthenticated,
+                                      PermissionDenied)}
 
 
 def from_rpc_error(error: Any) -> CoevoError:

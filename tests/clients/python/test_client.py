@@ -65,10 +65,12 @@ class Server:
         self.lines = lines  # stderr after the first line
 
 
-def _start_server(db):
+def _start_server(db, *flags):
+    """`coevo serve` on a free port of 127.0.0.1 over `db`, with further `flags` (test_security.py:
+    TLS and tokens)."""
     assert COEVO_BIN.exists(), f"no coevo binary at {COEVO_BIN} (set COEVO_BIN)"
     process = subprocess.Popen(
-        [str(COEVO_BIN), "serve", "--listen", "127.0.0.1:0", "--db", str(db), "--lease-s", str(LEASE_S)],
+        [str(COEVO_BIN), "serve", "--listen", "127.0.0.1:0", "--db", str(db), "--lease-s", str(LEASE_S), *flags],
         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     lines = queue.Queue()
 
