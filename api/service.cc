@@ -78,6 +78,13 @@ absl::Status CheckAsk(const v1::AskRequest& request, const ServiceLimits& limits
   return absl::OkStatus();
 }
 
+// The largest AskResponse for `request`: what the client says it takes (gRPC's default when it
+// says nothing), within what this server sends.
+std::size_t ReplyBytes(const v1::AskRequest& request, const ServiceLimits& limits) {
+  const std::size_t wanted = request.max_reply_bytes() > 0 ? request.max_reply_bytes() : kClientReceiveBytes;
+  return std::min<std::size_t>(wanted, static_cast<std::size_t>(limits.max_message_bytes));
+}
+
 }  // namespace
 
 grpc::Status ToGrpc(const absl::Status& status) {
@@ -113,9 +120,10 @@ grpc::Status CoevoService::CreateExperiment(grpc::ServerContext* context, const 
   return Guarded([&] {
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
-    // Counted and created under one lock, so that concurrent Creates cannot pass the limit together.
+    // Counted and created under one lock, so that concurrent Creates cannot pass the limit together;
+    // counting asks no experiment (one busy with a large generation would hold every Create up).
     std::lock_guard<std::mutex> lock(create_mu_);
-    const std::size_t stored = registry_->List().size();
+    const std::size_t stored = registry_->size();
     if (stored >= static_cast<std::size_t>(limits_.max_stored_experiments)) {
       return ToGrpc(absl::ResourceExhaustedError(absl::StrCat(
           "experiments: ", stored, " are stored, the limit of this server (", limits_.max_stored_experiments,
@@ -219,7 +227,7 @@ grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context
     // Its pairs are leased to the asker: a worker acts for the owner, with the owner's token.
     if (auto s = MayChange(*caller, request->experiment_id(), "ask for its pairs"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
-                                request->client_key()),
+                                request->client_key(), ReplyBytes(*request, limits_)),
                  response);
   });
 }
@@ -233,7 +241,8 @@ grpc::ServerUnaryReactor* CoevoService::AskPairs(grpc::CallbackServerContext* co
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = MayChange(*caller, request->experiment_id(), "ask for its pairs"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
-                                static_cast<int>(request->count()), request->client_key()),
+                                static_cast<int>(request->count()), request->client_key(),
+                                ReplyBytes(*request, limits_)),
                  response);
   });
 }
