@@ -64,7 +64,7 @@ lost_rank() {
 check "a lost worker rank ends the job naming it, and --resume under mpirun ends as an uninterrupted run" lost_rank
 
 # coevo serve under mpirun: its server-driven runs on the worker ranks, the same history as a
-# server without MPI.
+# server without MPI (all of the experiment but its id, which is random).
 cat >"$work/spec.json" <<'SPEC'
 {"robot": "linear7", "generations": 2, "seed": 4, "configurationGa": {"populationSize": 4},
  "controllerGa": {"populationSize": 4}, "physics": {"controlSteps": 30}}
@@ -89,7 +89,8 @@ serve_and_run() {  # serve_and_run NAME EVALUATOR [LAUNCHER...]: a server, the s
 serve_both() {
   serve_and_run one bullet &&
     serve_and_run mpi mpi "${mpirun[@]}" &&
-    grep -q '"COMPLETED"' "$work/mpi.history" && cmp -s "$work/one.history" "$work/mpi.history"
+    grep -q '"COMPLETED"' "$work/mpi.history" &&
+    cmp -s <(grep -v '^ *"id": "exp-' "$work/one.history") <(grep -v '^ *"id": "exp-' "$work/mpi.history")
 }
 check "coevo serve under mpirun runs a server-driven experiment on the worker ranks, same history" serve_both
 
