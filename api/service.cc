@@ -339,4 +339,25 @@ grpc::ServerUnaryReactor* CoevoService::GetBest(grpc::CallbackServerContext* con
   });
 }
 
+grpc::Status CoevoService::Propose(grpc::ServerContext* context, const v1::ProposeRequest* request,
+                                   v1::ProposeResponse* response) {
+  return Guarded([&] {
+    auto caller = Caller(*context);
+    if (!caller.ok()) return ToGrpc(caller.status());
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayChange(*caller, request->experiment_id(), "propose its genomes"); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->Propose(*request), response);
+  });
+}
+
+grpc::ServerUnaryReactor* CoevoService::GetProposalResults(grpc::CallbackServerContext* context,
+                                                           const v1::GetProposalResultsRequest* request,
+                                                           v1::GetProposalResultsResponse* response) {
+  return FinishNow(context, [&] {
+    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
+    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    return Reply(registry_->ProposalResults(*request), response);
+  });
+}
+
 }  // namespace coevo::api

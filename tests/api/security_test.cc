@@ -355,6 +355,38 @@ TEST(Security, OnlyTheOwnerMayChangeAnExperimentWhileEveryTokenMayReadIt) {
   EXPECT_EQ(bob.GetExperiment(id).status().code(), absl::StatusCode::kNotFound);
 }
 
+TEST(Security, OnlyTheOwnerMayProposeAnExternalPopulationsGenomesWhileOthersReadTheirResults) {
+  ServeOptions o = Options();
+  o.tokens_file = TokensFile();
+  auto server = Start(o);
+  ASSERT_NE(server, nullptr);
+  client::Client alice(Target(*server), WithToken(kAliceToken));
+  client::Client bob(Target(*server), WithToken(kBobToken));
+  v1::ExperimentSpec spec = SmallSpec(2, 4);
+  spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+  spec.mutable_external_controllers()->set_population_size(4);
+  auto e = alice.CreateExperiment(spec);
+  ASSERT_TRUE(e.ok()) << e.status();
+  ASSERT_EQ(e->awaiting_proposals_size(), 1);
+  std::vector<v1::Genome> genomes(4);
+  for (int i = 0; i < 4; ++i) {
+    for (std::uint32_t w = 0; w < e->awaiting_proposals(0).genome_length(); ++w) {
+      genomes[i].mutable_controller()->add_weights(0.01 * (i + 1) * (w % 5));
+    }
+  }
+  auto denied = bob.Propose(e->id(), v1::POPULATION_CONTROLLERS, 0, genomes);
+  EXPECT_EQ(denied.status().code(), absl::StatusCode::kPermissionDenied) << denied.status();
+  EXPECT_THAT(std::string(denied.status().message()), HasSubstr("is owned by alice: only its owner may propose its genomes"));
+  auto results = bob.GetProposalResults(e->id(), v1::POPULATION_CONTROLLERS, 0);
+  ASSERT_TRUE(results.ok()) << results.status();
+  EXPECT_FALSE(results->complete());
+  auto proposed = alice.Propose(e->id(), v1::POPULATION_CONTROLLERS, 0, genomes);
+  ASSERT_TRUE(proposed.ok()) << proposed.status();
+  auto after = bob.GetExperiment(e->id());
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ(after->awaiting_proposals_size(), 0) << "alice's genomes, not bob's, filled the generation";
+}
+
 TEST(Security, OwnersSurviveARestartAndExperimentsFromBeforeTokensAreAnyones) {
   ServeOptions o = Options();
   std::string owned_id, unowned_id;
