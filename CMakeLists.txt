@@ -22,6 +22,7 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(CLI11 CONFIG QUIET)
 include(CoevoBullet)
+include(CoevoTables)
 
 add_subdirectory(proto)
 add_subdirectory(engine)

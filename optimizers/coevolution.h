@@ -48,9 +48,11 @@
 // Not thread-safe: one instance per experiment; the caller serializes calls.
 #pragma once
 
+#include <any>
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -105,6 +107,9 @@ struct CoevolutionOptions {
   ControllerGaOptions controller_ga;
   NloptOptions nlopt;  // nlopt.algorithm names the algorithm
   ExternalOptions external_controllers;  // CONTROLLER_OPTIMIZER_EXTERNAL
+  // The options of a row added with no field above, by its kind (controller_optimizer_row.h: its
+  // `read` sets them; unset, its optimizer takes its options struct's defaults).
+  std::map<v1::ControllerOptimizer, std::any> row_options;
   absl::Status Validate() const;
 };
 

@@ -4,6 +4,9 @@
 // it: its spec message resolved to the defaults of its options struct, read into its options in
 // CoevolutionOptions, and its instance made with the coordinator's seed, population and budget.
 // Nothing outside this table (specs, local runs, the service, the CLI) names one optimizer.
+// Each row is a function in its own file (controller_ga_row.cc, nlopt_row.cc, ..., made with
+// controller_optimizer_row.h), and the table lists them in the order of their
+// coevo_controller_optimizer lines in optimizers/CMakeLists.txt (cmake/CoevoTables.cmake).
 // Adding an optimizer: docs/ARCHITECTURE.md, "Adding things".
 #pragma once
 

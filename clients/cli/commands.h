@@ -27,16 +27,10 @@ inline constexpr int kExitInterrupted = 130;  // stopped by Ctrl-C, files consis
 // Prints "coevo: error: MESSAGE" and returns the exit code for the status.
 int ReportError(const absl::Status& status);
 
-// The evaluation back ends an --evaluator flag names, a row each (run_commands.cc): "bullet"
-// (this process) and "mpi" (the worker ranks of the MPI job this process is rank 0 of;
-// docs/CLUSTER.md).
-struct EvaluatorBackendInfo {
-  const char* name;
-  const char* description;  // --evaluator's help
-  eval::EvaluatorFactory (*factory)();
-  absl::Status (*usable)() = nullptr;  // why it cannot be used here, if it cannot (nullptr: always)
-};
-const std::vector<EvaluatorBackendInfo>& EvaluatorBackends();
+// The evaluation back ends an --evaluator flag names, a row each, generated from the
+// coevo_evaluator_backend calls (cmake/CoevoTables.cmake) in their order: "bullet" (this process)
+// and "mpi" (the worker ranks of the MPI job this process is rank 0 of; docs/CLUSTER.md).
+const std::vector<eval::EvaluatorBackendInfo>& EvaluatorBackends();
 // The back end of that name; INVALID_ARGUMENT naming --evaluator and the names it takes.
 absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name);
 // "Where pairs are evaluated: bullet (this process, --threads) or mpi (...)".

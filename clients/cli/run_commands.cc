@@ -13,7 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "api/local_run.h"
 #include "cli/commands.h"
-#include "eval/mpi_evaluator.h"
+#include "cli/evaluator_backend_table.h"  // generated: the coevo_evaluator_backend calls
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"
 #include "optimizers/nlopt_optimizer.h"
@@ -140,23 +140,11 @@ int RunRun(const RunFlags& flags) {
 
 }  // namespace
 
-namespace {
-
-// Checked when the flag is read, not at the first evaluation: outside an MPI job with worker ranks
-// the command is refused before it does any work (or writes a run directory).
-absl::Status MpiWorkerRanksPresent() {
-  const eval::MpiSession* mpi = eval::MpiSession::Current();
-  if (mpi != nullptr && mpi->size() >= 2) return absl::OkStatus();
-  return absl::FailedPreconditionError(
-      "this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, N >= 2)");
-}
-
-}  // namespace
-
-const std::vector<EvaluatorBackendInfo>& EvaluatorBackends() {
-  static const auto* table = new std::vector<EvaluatorBackendInfo>{
-      {"bullet", "this process, --threads", &eval::DefaultEvaluatorFactory},
-      {"mpi", "the worker ranks of mpirun -np N", &eval::MpiEvaluatorFactory, &MpiWorkerRanksPresent},
+const std::vector<eval::EvaluatorBackendInfo>& EvaluatorBackends() {
+  static const auto* table = new std::vector<eval::EvaluatorBackendInfo>{
+#define COEVO_ROW(row) row(),
+      COEVO_EVALUATOR_BACKEND_ROWS(COEVO_ROW)
+#undef COEVO_ROW
   };
   return *table;
 }
@@ -164,7 +152,7 @@ const std::vector<EvaluatorBackendInfo>& EvaluatorBackends() {
 namespace {
 
 // "a", "a or b", "a, b or c": the back ends, each as `item` writes it.
-std::string JoinBackends(const std::function<std::string(const EvaluatorBackendInfo&)>& item) {
+std::string JoinBackends(const std::function<std::string(const eval::EvaluatorBackendInfo&)>& item) {
   const auto& rows = EvaluatorBackends();
   std::string out;
   for (size_t i = 0; i < rows.size(); ++i) {

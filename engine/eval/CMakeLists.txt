@@ -3,9 +3,13 @@ add_library(coevo_evaluator INTERFACE)
 target_include_directories(coevo_evaluator INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/engine>)
 target_link_libraries(coevo_evaluator INTERFACE coevo_proto coevo_model absl::statusor)
 
-# Its Bullet implementation, oneTBB-parallel.
+# The back ends, each a library and a row of `--evaluator` (coevo_evaluator_backend,
+# cmake/CoevoTables.cmake). Adding one: its files, its library and its call.
+#
+# Bullet, in this process, oneTBB-parallel: the default.
 add_library(coevo_eval bullet_evaluator.cc)
 target_link_libraries(coevo_eval PUBLIC coevo_evaluator coevo_sim PRIVATE TBB::tbb absl::strings)
+coevo_evaluator_backend(coevo_eval eval/bullet_evaluator.h coevo::eval::BulletBackend)
 
 # Its MPI back end: pairs evaluated on worker ranks (mpirun -np N coevo run --evaluator mpi).
 # The C API from C++ (MPI_CXX_SKIP_MPICXX: not the deprecated C++ bindings).
@@ -14,3 +18,4 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 add_library(coevo_mpi_eval mpi_evaluator.cc)
 target_link_libraries(coevo_mpi_eval PUBLIC coevo_evaluator PRIVATE coevo_eval coevo_sim MPI::MPI_CXX TBB::tbb
                                      absl::strings)
+coevo_evaluator_backend(coevo_mpi_eval eval/mpi_evaluator.h coevo::eval::MpiBackend)

@@ -146,6 +146,8 @@ absl::StatusOr<std::unique_ptr<Evaluator>> MakeEvaluator(const EvaluatorFactory&
   return made;
 }
 
+EvaluatorBackendInfo BulletBackend() { return {"bullet", "this process, --threads", &DefaultEvaluatorFactory}; }
+
 EvaluatorFactory DefaultEvaluatorFactory() {
   return [](const model::Robot& base, const v1::SimulationParams& params,
             const EvaluatorOptions& options) -> absl::StatusOr<std::unique_ptr<Evaluator>> {

@@ -26,6 +26,9 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
 absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pair,
                           const model::ReconfigurationOptions& reconfiguration = {});
 
+// `--evaluator bullet`: DefaultEvaluatorFactory(), in this process on --threads.
+EvaluatorBackendInfo BulletBackend();
+
 class BulletEvaluator : public Evaluator {
  public:
   // Resolves and validates `params`; INVALID_ARGUMENT names the field.

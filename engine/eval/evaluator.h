@@ -5,7 +5,8 @@
 // The back end is chosen in one place, an EvaluatorFactory, which every user of evaluations (the
 // registry, local runs, the physics check, the CLI) takes in its options and defaults to
 // DefaultEvaluatorFactory() (in-process Bullet), in the way LevelDB defaults Options::env to
-// Env::Default(). A new back end is its own files plus a factory.
+// Env::Default(). A new back end is its own files (an Evaluator, its factory and its
+// EvaluatorBackendInfo, below) and its coevo_evaluator_backend call in engine/eval/CMakeLists.txt.
 #pragma once
 
 #include <atomic>
@@ -13,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "coevo/v1/sim.pb.h"
 #include "model/motion.h"
@@ -55,6 +57,18 @@ using EvaluatorFactory = std::function<absl::StatusOr<std::unique_ptr<Evaluator>
 // In-process Bullet, oneTBB-parallel (BulletEvaluator). Declared here so that options can default
 // to it; defined in the coevo_eval library (bullet_evaluator.cc), which users of the default link.
 EvaluatorFactory DefaultEvaluatorFactory();
+
+// A back end as `--evaluator NAME` offers it (clients/cli). Each back end's own files define the
+// function that gives its row (BulletBackend(), MpiBackend()); its library's
+// `coevo_evaluator_backend(...)` call (cmake/CoevoTables.cmake) adds it to the programs' table.
+struct EvaluatorBackendInfo {
+  const char* name;
+  const char* description;  // --evaluator's help
+  EvaluatorFactory (*factory)();
+  // Why it cannot be used in this process, if it cannot, checked when the flag is read (before any
+  // work is done or any file written). Null: always usable.
+  absl::Status (*usable)() = nullptr;
+};
 
 // Calls `factory`: an empty one, one that throws or one that returns null is an error, never a crash.
 absl::StatusOr<std::unique_ptr<Evaluator>> MakeEvaluator(const EvaluatorFactory& factory, const model::Robot& base,

@@ -277,4 +277,21 @@ EvaluatorFactory MpiEvaluatorFactory() {
   };
 }
 
+namespace {
+
+// Checked when --evaluator is read, not at the first evaluation: outside an MPI job with worker
+// ranks a command is refused before it does any work (or writes a run directory).
+absl::Status MpiWorkerRanksPresent() {
+  const MpiSession* mpi = MpiSession::Current();
+  if (mpi != nullptr && mpi->size() >= 2) return absl::OkStatus();
+  return absl::FailedPreconditionError(
+      "this process is not rank 0 of an MPI job with worker ranks (start it with mpirun -np N, N >= 2)");
+}
+
+}  // namespace
+
+EvaluatorBackendInfo MpiBackend() {
+  return {"mpi", "the worker ranks of mpirun -np N", &MpiEvaluatorFactory, &MpiWorkerRanksPresent};
+}
+
 }  // namespace coevo::eval

@@ -47,4 +47,7 @@ class MpiSession {
 // job with at least one worker.
 EvaluatorFactory MpiEvaluatorFactory();
 
+// `--evaluator mpi`: MpiEvaluatorFactory(), usable in rank 0 of an MPI job with worker ranks.
+EvaluatorBackendInfo MpiBackend();
+
 }  // namespace coevo::eval
