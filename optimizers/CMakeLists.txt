@@ -19,6 +19,7 @@ add_library(coevo_optimizers
 coevo_controller_optimizer(ControllerGaRow controller_ga.cc controller_ga_row.cc)
 coevo_controller_optimizer(NloptRow nlopt_optimizer.cc nlopt_row.cc)
 coevo_controller_optimizer(ExternalControllersRow external_controllers_row.cc)
+coevo_controller_optimizer(RandomSearchRow random_search.cc random_search_row.cc)
 coevo_write_controller_optimizer_table(${CMAKE_CURRENT_BINARY_DIR}/generated/optimizers/controller_optimizer_table.h)
 
 target_include_directories(coevo_optimizers PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

@@ -97,7 +97,7 @@ TEST(CoevolutionOptions, AreRefusedNamingTheField) {
 }
 
 TEST(ControllerOptimizers, EveryRowMakesTheControllerOptimizerItsSavedStateNames) {
-  ASSERT_EQ(ControllerOptimizers().size(), 3u);
+  ASSERT_EQ(ControllerOptimizers().size(), 4u);
   for (const auto& row : ControllerOptimizers()) {
     CoevolutionOptions options = SmallOptions();
     options.controller_optimizer = row.kind;
@@ -178,7 +178,7 @@ TEST(ControllerOptimizers, AnUnknownKindIsRefusedNamingTheField) {
   CoevolutionOptions options = SmallOptions();
   options.controller_optimizer = static_cast<v1::ControllerOptimizer>(7);
   EXPECT_EQ(std::string(Coevolution::Create(options).status().message()),
-            "controller_optimizer: unknown value 7; expected one of ga (1), nlopt (2), external (3)");
+            "controller_optimizer: unknown value 7; expected one of ga (1), nlopt (2), external (3), random_search (4)");
 }
 
 TEST(CoevolutionOptions, PolicyNamesRoundTrip) {
