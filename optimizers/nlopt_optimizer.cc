@@ -41,11 +41,22 @@ std::string AlgorithmName(int a) {
   return name != nullptr ? name : absl::StrCat("#", a);
 }
 
+// The number of the algorithm called `name`, or -1. Not nlopt_algorithm_from_string, which
+// answers an unknown name with -1 as an nlopt_algorithm: a value outside the enumeration, whose
+// load is undefined behaviour in C++ (UBSan: "not a valid value for type 'nlopt_algorithm'").
+int FindAlgorithm(const std::string& name) {
+  for (int a = 0; a < NLOPT_NUM_ALGORITHMS; ++a) {
+    const char* known = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(a));
+    if (known != nullptr && name == known) return a;
+  }
+  return -1;
+}
+
 absl::StatusOr<int> ResolveAlgorithm(const std::string& field, const std::string& requested) {
   std::string name = absl::AsciiStrToUpper(requested);
   if (absl::StartsWith(name, "NLOPT_")) name = name.substr(6);
-  const nlopt_algorithm a = nlopt_algorithm_from_string(name.c_str());
-  if (static_cast<int>(a) < 0 || a >= NLOPT_NUM_ALGORITHMS) {
+  const int found = FindAlgorithm(name);
+  if (found < 0) {
     std::vector<std::string> known;
     for (const NloptAlgorithmInfo& info : ListNloptAlgorithms()) known.push_back(info.name);
     return absl::InvalidArgumentError(absl::StrCat(field, ": unknown NLopt algorithm \"",
@@ -56,6 +67,7 @@ absl::StatusOr<int> ResolveAlgorithm(const std::string& field, const std::string
     return absl::InvalidArgumentError(absl::StrCat(
         field, ": ", name, " needs a gradient, which a simulated robot does not give"));
   }
+  const auto a = static_cast<nlopt_algorithm>(found);
   if (!IsCompiled(a)) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, ": ", name, " is not compiled into this NLopt"));

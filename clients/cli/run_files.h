@@ -21,5 +21,9 @@ struct RunCurve {
 
 // NOT_FOUND or INVALID_ARGUMENT naming the file when the directory holds no complete results.
 absl::StatusOr<RunCurve> ReadRunCurve(const std::string& dir);
+// The same from the files' contents: `summary_json` (summary.json) and `history_csv`
+// (history.csv) of the run directory `dir`, which the messages name.
+absl::StatusOr<RunCurve> ParseRunCurve(const std::string& dir, const std::string& summary_json,
+                                       const std::string& history_csv);
 
 }  // namespace coevo::cli

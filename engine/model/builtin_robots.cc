@@ -6,8 +6,8 @@
 namespace coevo::model {
 namespace {
 
-// Faces, as in geometry.h.
-constexpr int kPlusX = 1, kPlusY = 2, kPlusZ = 3, kMinusX = 4, kMinusY = 5, kMinusZ = 6;
+// Faces, as in geometry.h (+Z, face 3, is not used: no built-in robot grows upwards).
+constexpr int kPlusX = 1, kPlusY = 2, kMinusX = 4, kMinusY = 5, kMinusZ = 6;
 
 int Opposite(int face) { return face <= 3 ? face + 3 : face - 3; }
 

@@ -26,8 +26,20 @@ endif()
 add_test(NAME cli.mpi_ranks_match_one_process
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:coevo>)
 set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES TIMEOUT 480)
+if("address" IN_LIST COEVO_SANITIZERS)
+  # Open MPI's leaks are suppressed by library (tests/sanitizers/lsan.supp): full stacks reach it.
+  set_tests_properties(cli.mpi_ranks_match_one_process PROPERTIES
+                       ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
+endif()
 
 # Elastic workers (coevo worker) against a live coevo serve, with a worker and the server killed.
 add_test(NAME cli.workers_complete_an_experiment
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worker_test.sh $<TARGET_FILE:coevo>)
 set_tests_properties(cli.workers_complete_an_experiment PROPERTIES TIMEOUT 300)
+
+# Reading run directories back (clients/cli/run_files.cc, compiled here as in the coevo binary).
+coevo_add_test(cli_run_files_test SOURCES run_files_test.cc ${PROJECT_SOURCE_DIR}/clients/cli/run_files.cc
+               LIBS coevo_experiment coevo_io absl::strings)
+target_include_directories(cli_run_files_test PRIVATE ${PROJECT_SOURCE_DIR}/clients)
+
+coevo_scale_timeouts()

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Usage: install_test.sh BUILD_DIR CONSUMER_SOURCE_DIR CXX_COMPILER. Installs coevo from BUILD_DIR
+# Usage: install_test.sh BUILD_DIR CONSUMER_SOURCE_DIR CXX_COMPILER [FLAGS]. Installs coevo from BUILD_DIR
 # into a fresh prefix, builds a separate project against it (find_package(coevo CONFIG)), and runs
 # its two programs: an in-process ask/tell loop on worm5, and the same spec through the installed
-# coevo serve with coevo::client. Both must complete, with the same best distance.
+# coevo serve with coevo::client. Both must complete, with the same best distance. FLAGS (the
+# sanitizer flags of a sanitizer build, which its libraries need at link time) go to the consumer's
+# compiler and linker.
 set -u
-build=$1 consumer=$2 cxx=$3
+build=$1 consumer=$2 cxx=$3 flags=${4:-}
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
@@ -20,7 +22,7 @@ check "cmake --install installs the package, the headers, the protos and the CLI
            [ -f '$prefix/include/coevo/api/local_run.h' ] && [ -f '$prefix/include/coevo/coevo/v1/service.pb.h' ] &&
            [ -f '$prefix/share/coevo/proto/coevo/v1/service.proto' ] && [ -x '$prefix/bin/coevo' ]"
 cmake -S "$consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx" \
-  -DCMAKE_BUILD_TYPE=Release >"$work/configure.log" 2>&1 &&
+  -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" >"$work/configure.log" 2>&1 &&
   cmake --build "$work/consumer" >"$work/build.log" 2>&1
 rc=$?
 check "a project builds against the installed prefix with find_package(coevo CONFIG REQUIRED)" [ $rc -eq 0 ]
