@@ -84,6 +84,10 @@ std::vector<std::pair<std::string, v1::ExperimentSpec>> Specs() {
   budget.set_collaborators(v1::COLLABORATORS_BEST);
   specs.push_back({"evaluation_budget", budget});
   specs.push_back({"empty", v1::ExperimentSpec()});  // the paper's spec: over the fuzz limits
+  // What the spec target found (docs/TESTING.md): an unknown NLopt name was undefined behaviour.
+  v1::ExperimentSpec unknown_algorithm = nlopt;
+  unknown_algorithm.mutable_nlopt()->set_algorithm("LN[SBPLX");
+  specs.push_back({"regression_unknown_nlopt_algorithm", unknown_algorithm});
   return specs;
 }
 
@@ -151,6 +155,10 @@ void RunFilesSeeds(const fs::path& dir) {
   if (auto s = io::ReadFile((run / "history.csv").string(), &history); !s.ok()) Fail(s.ToString());
   fs::remove_all(run);
   WriteSeed(dir, "small_run", io::ToJson(summary, /*pretty=*/true) + std::string(1, '\0') + history);
+  // What the run_files target found (docs/TESTING.md): a generation from nowhere sized the curve.
+  const std::string first_row = history.substr(0, history.find('\n', history.find('\n') + 1) + 1);
+  WriteSeed(dir, "regression_generation_from_nowhere",
+            io::ToJson(summary) + std::string(1, '\0') + first_row + "controllers,2147483647,16,4,0,1,1,0,1\n");
 }
 
 // A client's calls, the pair ids and genomes those of a registry asked the same.
