@@ -28,6 +28,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "api/commit_log.h"
+#include "api/experiment_cost.h"
 #include "api/experiment_spec.h"
 #include "api/lease_pool.h"
 #include "api/store.h"
@@ -61,6 +62,8 @@ class Experiment final : public Journal {
   // CREATED or RUNNING: what counts against the server's limit.
   bool active();
   std::int64_t created();  // the store's creation time, the order of List
+  // The name of the token that created it; empty: nobody's (fixed for its life).
+  const std::string& owner() const { return owner_; }
   // As it is now (List): no reload after a failed commit.
   v1::Experiment Snapshot(bool include_history);
   // As the store holds it (reloaded if a commit failed).
@@ -69,15 +72,32 @@ class Experiment final : public Journal {
   // Deletes its record; every call after this is NOT_FOUND, its driver stops (JoinDriver).
   absl::Status Delete();
 
-  // Checked by the registry: count within 1..max_pairs_per_request, a known population.
-  absl::StatusOr<v1::AskResponse> Ask(v1::Population population, int count, const std::string& client_key);
+  // Checked by the registry: count within 1..max_pairs_per_request, a known population. With
+  // max_reply_bytes, the reply stays within it: the pairs that would not fit are left for the next
+  // Ask, not leased (RESOURCE_EXHAUSTED if not even one fits).
+  absl::StatusOr<v1::AskResponse> Ask(v1::Population population, int count, const std::string& client_key,
+                                      std::size_t max_reply_bytes = 0);
   // Never throws; `done` is called exactly once: here when there is nothing to wait for (an
   // error, or duplicates of durable tells only), else by the committer.
   void TellAsync(const std::vector<v1::PairFitness>& results, TellDone done);
   absl::StatusOr<v1::GetBestResponse> GetBest();
+  // Genomes for an external population (opt::Coevolution::ProposeGenomes); answers once they are
+  // durable: a checkpoint holding them, committed in order with the tells. A repeat of a proposal
+  // is answered as duplicates once the proposal it repeats is durable. Waits on the store
+  // (releasing the mutex meanwhile). Checked by the registry: a known population, fields in range.
+  absl::StatusOr<v1::ProposeResponse> Propose(const v1::ProposeRequest& request);
+  // The credited fitness of each individual of an external population's generation.
+  absl::StatusOr<v1::GetProposalResultsResponse> ProposalResults(v1::Population population, int generation);
   // The robot and the physics its pairs are simulated on (fixed for its life).
   const model::Robot& robot() const { return prepared_.robot; }
   const v1::SimulationParams& physics() const { return prepared_.spec.physics(); }
+  // Its estimated memory (ExperimentCost::bytes), for the server's --max-memory-mb: held until it
+  // is deleted, whatever its state.
+  std::uint64_t memory_bytes() const { return cost_.bytes; }
+  std::uint64_t stored_bytes() const { return cost_.stored_bytes; }  // its whole record, estimated
+  // What its record may still add to the store (for --max-db-mb): the estimated growth of the
+  // evaluations it has not made yet; none once it has ended.
+  std::uint64_t StoredBytesToCome();
 
   // Starts the server-driven run (idempotent).
   absl::Status StartRun();
@@ -156,6 +176,8 @@ class Experiment final : public Journal {
 
   const ExperimentContext* const context_;
   const PreparedExperiment prepared_;  // its spec (resolved), robot and options: never change
+  const std::string owner_;
+  const ExperimentCost cost_;          // estimated from the spec, for the server's budgets
   absl::CondVar changed_;  // a tell, a state change: watchers and the driver wake up
   StoredExperiment stored_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<opt::Coevolution> run_ ABSL_GUARDED_BY(mu);
@@ -165,6 +187,9 @@ class Experiment final : public Journal {
   std::int64_t seq_ ABSL_GUARDED_BY(mu) = 0;  // the last applied tell
   std::vector<Waiter> waiters_ ABSL_GUARDED_BY(mu);
   std::uint64_t anonymous_ ABSL_GUARDED_BY(mu) = 0;  // keys handed to callers that gave none
+  // The commit of the latest accepted proposal (0: every proposal in the state is durable): what a
+  // repeated proposal waits for.
+  std::uint64_t proposal_ticket_ ABSL_GUARDED_BY(mu) = 0;
   bool stale_ ABSL_GUARDED_BY(mu) = false;  // a failed commit could not be undone yet: refuse everything until it is
   bool deleted_ ABSL_GUARDED_BY(mu) = false;
   bool driving_ ABSL_GUARDED_BY(mu) = false;

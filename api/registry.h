@@ -41,6 +41,11 @@ struct ServerOptions {
   double lease_s = 60;             // an asked pair not told within this is offered again
   int max_experiments = 16;        // concurrently CREATED or RUNNING
   int max_pairs_per_request = 4096;  // Ask count and Evaluate pairs
+  // What all the experiments held may take together: their estimated memory (every stored
+  // experiment is held, whatever its state, until deleted), and the store's bytes with what the
+  // active ones may still add (ExperimentCost). A Create beyond either is RESOURCE_EXHAUSTED.
+  std::uint64_t max_memory_bytes = std::uint64_t{4096} << 20;  // --max-memory-mb
+  std::uint64_t max_store_bytes = std::uint64_t{10240} << 20;  // --max-db-mb
   int threads = 0;                 // evaluation threads; 0 = all cores
   int engine_workers = 2;          // concurrent Evaluate requests
   SpecLimits limits;
@@ -53,15 +58,25 @@ class Registry {
   static absl::StatusOr<std::unique_ptr<Registry>> Open(ExperimentStore* store, const ServerOptions& options);
   ~Registry();  // stops the drivers
 
-  absl::StatusOr<v1::Experiment> Create(const v1::ExperimentSpec& spec);
+  // `owner`: the name of the caller's token (docs/SERVICE.md, "Security"); empty: nobody's.
+  absl::StatusOr<v1::Experiment> Create(const v1::ExperimentSpec& spec, const std::string& owner = "");
   absl::StatusOr<v1::Experiment> Get(const std::string& id, bool include_history);
-  std::vector<v1::Experiment> List();
+  struct Listed {
+    std::int64_t created;  // the creation order (store.h), which ListExperiments pages by
+    v1::Experiment experiment;
+  };
+  std::vector<Listed> List();  // oldest first
+  // The owner of `id` (fixed for its life; "" if nobody's), NOT_FOUND if there is no such one.
+  absl::StatusOr<std::string> Owner(const std::string& id);
+  // How many experiments it holds (every stored one), without asking any of them.
+  std::size_t size();
   absl::StatusOr<v1::Experiment> Cancel(const std::string& id);
   absl::Status Delete(const std::string& id);
 
   // population POPULATION_UNSPECIFIED: either (AskPairs).
+  // max_reply_bytes: see Experiment::Ask (0: no limit).
   absl::StatusOr<v1::AskResponse> Ask(const std::string& id, v1::Population population, int count,
-                                      const std::string& client_key);
+                                      const std::string& client_key, std::size_t max_reply_bytes = 0);
   absl::StatusOr<v1::TellResponse> Tell(const std::string& id, const std::vector<v1::PairFitness>& results);
   // Tell without waiting: `done` is called exactly once, with the response once the tell is
   // durable or with the error: on the caller's thread when there is nothing to wait for (an
@@ -72,6 +87,10 @@ class Registry {
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const v1::EvaluateRequest& request,
                                                        const EvaluationService::Cancelled& cancelled = {});
   absl::StatusOr<v1::GetBestResponse> GetBest(const std::string& id);
+  // Genomes for an external population of `request.experiment_id` (Experiment::Propose): answers
+  // once they are durable.
+  absl::StatusOr<v1::ProposeResponse> Propose(const v1::ProposeRequest& request);
+  absl::StatusOr<v1::GetProposalResultsResponse> ProposalResults(const v1::GetProposalResultsRequest& request);
 
   // Starts the server-driven run of `id` (idempotent).
   absl::Status StartRun(const std::string& id);
@@ -97,6 +116,9 @@ class Registry {
   absl::Mutex mutex_;
   std::map<std::string, std::shared_ptr<Experiment>> experiments_ ABSL_GUARDED_BY(mutex_);
   int creating_ ABSL_GUARDED_BY(mutex_) = 0;  // Creates between their limit check and their insert
+  // Their estimates (ExperimentCost), counted against the budgets meanwhile.
+  std::uint64_t creating_memory_ ABSL_GUARDED_BY(mutex_) = 0;
+  std::uint64_t creating_stored_ ABSL_GUARDED_BY(mutex_) = 0;
   CommitLog commit_log_;  // last member, destroyed first: drivers and tells in flight wait for it
 };
 

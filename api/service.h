@@ -2,21 +2,24 @@
 // ToGrpc, and lets no exception out.
 //
 // The calls that wait for neither a commit nor a simulation (Ask, AskPairs, GetExperiment,
-// ListExperiments, GetBest) and Tell use gRPC's callback API: they run on gRPC's own threads and
+// ListExperiments, GetBest, GetProposalResults) and Tell use gRPC's callback API: they run on gRPC's own threads and
 // Tell hands its reply to the registry's committer, which finishes it once durable, so no thread
 // is parked per call in flight (8 clients on 2 cores: see docs/PERFORMANCE.md). Two rare cases
 // do touch the disk on such a thread: the first Ask of an experiment commits its RUNNING state,
 // and the first call after a failed commit reads the experiment back from the store. The calls that do
-// wait (Create, Cancel, Delete commit; Evaluate simulates; Run and Watch stream) stay synchronous,
+// wait (Create, Cancel, Delete and Propose commit; Evaluate simulates; Run and Watch stream) stay synchronous,
 // on the sync server's own thread pool.
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <mutex>
+#include <string>
 
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
+#include "api/auth.h"
 #include "api/registry.h"
 #include "coevo/v1/service.grpc.pb.h"
 
@@ -28,7 +31,8 @@ grpc::Status ToGrpc(const absl::Status& status);
 using CoevoServiceBase = v1::CoevoService::WithCallbackMethod_GetExperiment<
     v1::CoevoService::WithCallbackMethod_ListExperiments<v1::CoevoService::WithCallbackMethod_Ask<
         v1::CoevoService::WithCallbackMethod_AskPairs<v1::CoevoService::WithCallbackMethod_Tell<
-            v1::CoevoService::WithCallbackMethod_GetBest<v1::CoevoService::Service>>>>>>;
+            v1::CoevoService::WithCallbackMethod_GetBest<
+                v1::CoevoService::WithCallbackMethod_GetProposalResults<v1::CoevoService::Service>>>>>>>;
 
 // What the service checks itself, before the registry sees a request (docs/SERVICE.md, "Limits").
 struct ServiceLimits {
@@ -40,10 +44,17 @@ struct ServiceLimits {
   std::size_t max_client_key_bytes = 256;
 };
 
+// Who may do what (docs/SERVICE.md, "Security"). With `tokens`, every call must carry one of them
+// (UNAUTHENTICATED); an experiment is owned by the token that created it, and only its owner may
+// Ask, AskPairs, Tell, Propose, Run, cancel or delete it (PERMISSION_DENIED); reads (Get, List,
+// Watch, GetBest, GetProposalResults, Evaluate) are shared among the tokens. An experiment without an owner (created while
+// the server had no tokens) is anyone's. Without tokens, nobody is asked who they are. The gRPC
+// health service is not this service's: it answers everyone.
 class CoevoService final : public CoevoServiceBase {
  public:
-  explicit CoevoService(Registry* registry, const ServiceLimits& limits = {})
-      : registry_(registry), limits_(limits) {}
+  explicit CoevoService(Registry* registry, const ServiceLimits& limits = {},
+                        std::shared_ptr<const TokenTable> tokens = nullptr)
+      : registry_(registry), limits_(limits), tokens_(std::move(tokens)) {}
 
   grpc::Status CreateExperiment(grpc::ServerContext*, const v1::CreateExperimentRequest*, v1::Experiment*) override;
   grpc::ServerUnaryReactor* GetExperiment(grpc::CallbackServerContext*, const v1::GetExperimentRequest*,
@@ -61,14 +72,24 @@ class CoevoService final : public CoevoServiceBase {
   grpc::Status Watch(grpc::ServerContext*, const v1::WatchRequest*, grpc::ServerWriter<v1::Progress>*) override;
   grpc::ServerUnaryReactor* GetBest(grpc::CallbackServerContext*, const v1::GetBestRequest*,
                                     v1::GetBestResponse*) override;
+  grpc::Status Propose(grpc::ServerContext*, const v1::ProposeRequest*, v1::ProposeResponse*) override;
+  grpc::ServerUnaryReactor* GetProposalResults(grpc::CallbackServerContext*, const v1::GetProposalResultsRequest*,
+                                               v1::GetProposalResultsResponse*) override;
 
  private:
   grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);
   // NOT_FOUND for an id longer than any this server gives, quoted short.
   absl::Status CheckId(const std::string& id) const;
   absl::StatusOr<v1::ListExperimentsResponse> List(const v1::ListExperimentsRequest& request) const;
+  // Who the call is from: the owner of its token; "" when this server has no tokens.
+  absl::StatusOr<std::string> Caller(const grpc::ServerContextBase& context) const;
+  // OK if `caller` may change experiment `id` (`what`: "tell it", "cancel it", ...): it owns it,
+  // nobody does, or this server has no tokens. PERMISSION_DENIED if another owns it, NOT_FOUND
+  // if there is no such experiment.
+  absl::Status MayChange(const std::string& caller, const std::string& id, const char* what) const;
   Registry* registry_;
   ServiceLimits limits_;
+  std::shared_ptr<const TokenTable> tokens_;  // null: no authentication
   std::mutex create_mu_;  // a Create counts the stored experiments and adds one, alone
 };
 

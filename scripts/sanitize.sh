@@ -18,7 +18,7 @@ stages=("$@")
 [ ${#stages[@]} -gt 0 ] || stages=(asan tsan fuzz)
 jobs=$(nproc)
 fuzz_seconds=${FUZZ_SECONDS:-30}
-fuzz_targets=(spec robot motion params run_files service)
+fuzz_targets=(spec robot motion params run_files tokens service)
 
 configure=(-G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DCOEVO_BUILD_TESTS=ON
            -DCOEVO_BUILD_BENCH=OFF)

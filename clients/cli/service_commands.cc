@@ -1,5 +1,5 @@
 // `coevo serve` and the client subcommands that talk to a server: submit, status, watch, best,
-// cancel.
+// cancel, delete.
 #include <unistd.h>
 
 #include <atomic>
@@ -26,12 +26,27 @@ constexpr char kDefaultServer[] = "127.0.0.1:50051";
 
 std::string StateLabel(v1::ExperimentState s) { return v1::ExperimentState_Name(s); }
 
+// "  awaits genomes: controllers generation 3 (4 of 4, 32 weights each)" per external population
+// whose generation lacks genomes (Experiment.awaiting_proposals).
+std::string AwaitedText(const v1::Experiment& e) {
+  std::string out;
+  for (const auto& a : e.awaiting_proposals()) {
+    absl::StrAppend(&out, "  awaits genomes: ",
+                    a.population() == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers", " generation ",
+                    a.generation(), " (", a.missing(), " of ", a.count(),
+                    a.genome_length() > 0 ? absl::StrCat(", ", a.genome_length(), " weights each") : "", ")");
+  }
+  return out;
+}
+
 void PrintExperiment(const v1::Experiment& e) {
-  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s\n", e.id().c_str(),
+  const std::string owner = e.owner().empty() ? "" : absl::StrCat("owner ", e.owner(), "  ");
+  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s%s%s\n", e.id().c_str(),
               StateLabel(e.state()).c_str(), e.spec().robot().empty() ? e.spec().configuration().name().c_str()
                                                                       : e.spec().robot().c_str(),
               e.spec().mode() == v1::MODE_CONTROLLERS ? "controllers" : "coevolution", e.generation(),
-              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), e.status_message().c_str());
+              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), owner.c_str(),
+              e.status_message().c_str(), AwaitedText(e).c_str());
 }
 
 bool PrintProgress(const v1::Progress& p) {
@@ -51,6 +66,9 @@ bool PrintProgress(const v1::Progress& p) {
 struct ServeFlags {
   api::ServeOptions options;
   std::string evaluator = "bullet";
+  // ServerOptions keeps bytes; the flags take MiB.
+  int max_memory_mb = static_cast<int>(api::ServerOptions{}.max_memory_bytes >> 20);
+  int max_db_mb = static_cast<int>(api::ServerOptions{}.max_store_bytes >> 20);
 };
 
 // The longest --lease-s taken: a week. A longer one is more likely a slip than a plan, and the
@@ -60,11 +78,14 @@ constexpr double kMaxLeaseS = 7 * 24 * 3600;
 // Every flag of `coevo serve`, checked before the store is opened or a port bound. The server
 // takes its options as given: a negative spec limit is compared as unsigned (no limit at all), a
 // negative --threads fails every Evaluate, --max-experiments 0 refuses every experiment.
-absl::Status ValidateServe(const api::ServeOptions& o) {
+absl::Status ValidateServe(const ServeFlags& flags) {
+  const api::ServeOptions& o = flags.options;
   auto at_least_1 = [](const char* flag, int value) {
     return value >= 1 ? absl::OkStatus() : absl::InvalidArgumentError(absl::StrCat(flag, ": ", value, " must be >= 1"));
   };
   if (o.listen.empty()) return absl::InvalidArgumentError("--listen: must not be empty");
+  // The TLS files, the tokens and a plaintext --listen that is not loopback: api::Server::Start,
+  // before it opens the store.
   if (o.db.empty()) return absl::InvalidArgumentError("--db: must not be empty");
   if (o.server.threads < 0) {
     return absl::InvalidArgumentError(absl::StrCat("--threads: ", o.server.threads, " must be >= 0 (0 = all cores)"));
@@ -85,6 +106,7 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
                  at_least_1("--max-hidden", o.server.limits.max_hidden_size),
                  at_least_1("--max-experiment-mb", o.server.limits.max_experiment_mb),
                  at_least_1("--max-stored-experiments", o.max_stored_experiments),
+                 at_least_1("--max-memory-mb", flags.max_memory_mb), at_least_1("--max-db-mb", flags.max_db_mb),
                  at_least_1("--max-message-bytes", o.max_message_bytes)}) {
     if (!s.ok()) return s;
   }
@@ -93,14 +115,24 @@ absl::Status ValidateServe(const api::ServeOptions& o) {
 
 int RunServe(const ServeFlags& given) {
   ServeFlags flags = given;
-  if (auto s = ValidateServe(flags.options); !s.ok()) return ReportError(s);
+  if (auto s = ValidateServe(flags); !s.ok()) return ReportError(s);
+  if (flags.options.server.limits.max_experiment_mb > flags.max_memory_mb) {
+    return ReportError(absl::InvalidArgumentError(
+        absl::StrCat("--max-experiment-mb: ", flags.options.server.limits.max_experiment_mb,
+                     " is more than --max-memory-mb ", flags.max_memory_mb, ", so no experiment could be that large")));
+  }
+  flags.options.server.max_memory_bytes = static_cast<std::uint64_t>(flags.max_memory_mb) << 20;
+  flags.options.server.max_store_bytes = static_cast<std::uint64_t>(flags.max_db_mb) << 20;
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
   flags.options.server.evaluators = *std::move(backend);
   auto server = api::Server::Start(flags.options);
   if (!server.ok()) return ReportError(server.status());
-  std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s\n", (*server)->port(),
-               flags.options.listen.c_str(), flags.options.db.c_str());
+  std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s, %s, %s\n", (*server)->port(),
+               flags.options.listen.c_str(), flags.options.db.c_str(),
+               flags.options.tls.enabled() ? (flags.options.tls.client_ca_file.empty() ? "TLS" : "TLS with client certificates")
+                                           : "plaintext (loopback)",
+               flags.options.tokens_file.empty() ? "no tokens (anyone may do anything)" : "tokens required");
   std::fflush(stderr);
   g_signal.store(0);
   std::signal(SIGTERM, OnServeSignal);
@@ -113,6 +145,7 @@ int RunServe(const ServeFlags& given) {
 
 struct ClientFlags {
   std::string server = kDefaultServer;
+  client::ConnectionFiles connection;
   std::string id;
   std::string spec_file;
   bool watch = false;
@@ -120,10 +153,18 @@ struct ClientFlags {
   bool history = false;
 };
 
+absl::StatusOr<std::unique_ptr<client::Client>> Connect(const ClientFlags& flags) {
+  auto connection = client::ReadConnection(flags.connection);
+  if (!connection.ok()) return connection.status();
+  return std::make_unique<client::Client>(flags.server, *connection);
+}
+
 int RunSubmit(const ClientFlags& flags) {
   v1::ExperimentSpec spec;
   if (auto s = io::ReadMessageFile(flags.spec_file, &spec); !s.ok()) return ReportError(s);
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto created = c.CreateExperiment(spec);
   if (!created.ok()) return ReportError(created.status());
   if (flags.no_run) {  // clients (coevo worker) drive it
@@ -138,7 +179,9 @@ int RunSubmit(const ClientFlags& flags) {
 }
 
 int RunStatus(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   if (flags.id.empty()) {
     auto all = c.ListExperiments();
     if (!all.ok()) return ReportError(all.status());
@@ -156,21 +199,35 @@ int RunStatus(const ClientFlags& flags) {
 }
 
 int RunWatch(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto s = c.Watch(flags.id, PrintProgress);
   return s.ok() ? kExitOk : ReportError(s);
 }
 
 int RunBest(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto best = c.GetBest(flags.id);
   if (!best.ok()) return ReportError(best.status());
   std::printf("%s\n", io::ToJson(best->best(), true).c_str());
   return kExitOk;
 }
 
+int RunDelete(const ClientFlags& flags) {
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  if (auto s = (*connected)->DeleteExperiment(flags.id); !s.ok()) return ReportError(s);
+  std::printf("deleted %s\n", flags.id.c_str());
+  return kExitOk;
+}
+
 int RunCancel(const ClientFlags& flags) {
-  client::Client c(flags.server);
+  auto connected = Connect(flags);
+  if (!connected.ok()) return ReportError(connected.status());
+  client::Client& c = **connected;
   auto e = c.CancelExperiment(flags.id);
   if (!e.ok()) return ReportError(e.status());
   PrintExperiment(*e);
@@ -180,10 +237,20 @@ int RunCancel(const ClientFlags& flags) {
 CLI::App* ClientCommand(CLI::App& app, const char* name, const char* help, std::shared_ptr<ClientFlags> flags) {
   auto* cmd = app.add_subcommand(name, help);
   cmd->add_option("--server", flags->server, "The coevo server")->capture_default_str();
+  AddConnectionFlags(cmd, &flags->connection);
   return cmd;
 }
 
 }  // namespace
+
+void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files) {
+  cmd->add_flag("--tls", files->tls, "Connect over TLS, trusting the system's certificate authorities");
+  cmd->add_option("--tls-ca", files->tls_ca, "Connect over TLS, trusting this CA certificate (PEM)");
+  cmd->add_option("--tls-cert", files->tls_cert, "This client's certificate (PEM), for a server that asks for one");
+  cmd->add_option("--tls-key", files->tls_key, "Its private key (PEM)");
+  cmd->add_option("--token-file", files->token_file, "A file holding this client's token, sent with every call")
+      ->envname("COEVO_TOKEN_FILE");
+}
 
 void RegisterService(CLI::App& app, int* exit_code) {
   auto serve = std::make_shared<ServeFlags>();
@@ -207,8 +274,21 @@ void RegisterService(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   cmd->add_option("--max-stored-experiments", o.max_stored_experiments, "Experiments stored, in any state")
       ->capture_default_str();
+  cmd->add_option("--max-memory-mb", serve->max_memory_mb,
+                  "Estimated memory of all the experiments held, together (MiB); a Create beyond it is refused")
+      ->capture_default_str();
+  cmd->add_option("--max-db-mb", serve->max_db_mb,
+                  "Bound on the database with what its running experiments may still add (MiB); a Create beyond it is refused")
+      ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
   cmd->add_option("--evaluator", serve->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  cmd->add_option("--tls-cert", o.tls.cert_file, "Serve over TLS with this certificate chain (PEM)");
+  cmd->add_option("--tls-key", o.tls.key_file, "The certificate's private key (PEM; others may not read the file)");
+  cmd->add_option("--tls-client-ca", o.tls.client_ca_file,
+                  "Ask every client for a certificate signed by this CA (PEM): mutual TLS");
+  cmd->add_option("--tokens", o.tokens_file,
+                  "Require a token on every call: a file of NAME TOKEN lines (others may not read it); an experiment "
+                  "is owned by the token that created it");
   cmd->callback([serve, exit_code] { *exit_code = RunServe(*serve); });
 
   auto submit = std::make_shared<ClientFlags>();
@@ -240,6 +320,11 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd = ClientCommand(app, "cancel", "Cancel an experiment", cancel);
   cmd->add_option("id", cancel->id, "Experiment id")->required();
   cmd->callback([cancel, exit_code] { *exit_code = RunCancel(*cancel); });
+
+  auto del = std::make_shared<ClientFlags>();
+  cmd = ClientCommand(app, "delete", "Delete an experiment and its record from the server", del);
+  cmd->add_option("id", del->id, "Experiment id")->required();
+  cmd->callback([del, exit_code] { *exit_code = RunDelete(*del); });
 }
 
 }  // namespace coevo::cli

@@ -22,6 +22,7 @@ coevo_add_fuzzer(params SOURCES params_fuzzer.cc LIBS coevo_eval coevo_sim coevo
 coevo_add_fuzzer(run_files SOURCES run_files_fuzzer.cc ${PROJECT_SOURCE_DIR}/clients/cli/run_files.cc
                  LIBS coevo_experiment coevo_io absl::strings)
 target_include_directories(coevo_fuzz_run_files PRIVATE ${PROJECT_SOURCE_DIR}/clients)
+coevo_add_fuzzer(tokens SOURCES tokens_fuzzer.cc LIBS coevo_api coevo_io)
 coevo_add_fuzzer(service SOURCES service_fuzzer.cc LIBS coevo_api coevo_sqlite_store coevo_sim coevo_io)
 
 # The seeds: `coevo_fuzz_corpus tests/fuzz/corpus` writes them; fuzz.corpus_is_generated checks

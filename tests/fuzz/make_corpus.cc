@@ -161,6 +161,19 @@ void RunFilesSeeds(const fs::path& dir) {
             io::ToJson(summary) + std::string(1, '\0') + first_row + "controllers,2147483647,16,4,0,1,1,0,1\n");
 }
 
+// Token files: two owners, with a comment, a blank line and CRLF line ends; a single one.
+void TokensSeeds(const fs::path& dir) {
+  model::Rng rng(model::DeriveSeed({17}));
+  const auto token = [&rng](int chars) {
+    static const char kHex[] = "0123456789abcdef";
+    std::string t;
+    for (int i = 0; i < chars; ++i) t += kHex[rng.UniformInt(0, 15)];
+    return t;
+  };
+  WriteSeed(dir, "two_owners", "# owner token\nalice " + token(64) + "\n\nbob.lab@example " + token(32) + "=\n");
+  WriteSeed(dir, "crlf", "worker-1\t" + token(40) + "\r\n# done\r\n");
+}
+
 // A client's calls, the pair ids and genomes those of a registry asked the same.
 void ServiceSeeds(const fs::path& dir) {
   auto store = api::SqliteStore::Open(":memory:");
@@ -243,6 +256,41 @@ void ServiceSeeds(const fs::path& dir) {
               JoinCalls({request(Rpc::kCreateExperiment, create), request(Rpc::kAskPairs, ask),
                          request(Rpc::kTell, tell), request(Rpc::kGetExperiment, by_id("@0", v1::GetExperimentRequest()))}));
   }
+  // An external controller population: proposed, read back, asked, told, read back.
+  {
+    v1::CreateExperimentRequest create;
+    *create.mutable_spec() = SmallSpec();
+    create.mutable_spec()->set_mode(v1::MODE_CONTROLLERS);
+    create.mutable_spec()->set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
+    create.mutable_spec()->mutable_external_controllers()->set_population_size(3);
+    v1::ProposeRequest propose = by_id("@0", v1::ProposeRequest());
+    propose.set_population(v1::POPULATION_CONTROLLERS);
+    model::Rng rng(model::DeriveSeed({13}));
+    for (int i = 0; i < 3; ++i) {
+      *propose.add_genomes()->mutable_controller() = model::RandomController(rng, model::kDefaultHiddenSize);
+    }
+    v1::GetProposalResultsRequest results = by_id("@0", v1::GetProposalResultsRequest());
+    results.set_population(v1::POPULATION_CONTROLLERS);
+    const auto e = (*registry)->Create(create.spec());
+    if (!e.ok()) Fail(e.status().ToString());
+    propose.set_experiment_id(e->id());
+    if (auto p = (*registry)->Propose(propose); !p.ok()) Fail(p.status().ToString());
+    propose.set_experiment_id("@0");
+    const auto asked = (*registry)->Ask(e->id(), v1::POPULATION_UNSPECIFIED, 3, "");
+    if (!asked.ok()) Fail(asked.status().ToString());
+    v1::AskRequest ask = by_id("@0", v1::AskRequest());
+    ask.set_count(3);
+    v1::TellRequest tell = by_id("@0", v1::TellRequest());
+    for (const auto& task : asked->tasks()) {
+      auto* r = tell.add_results();
+      r->set_id(task.id());
+      r->set_distance_cm(2.0 + static_cast<double>(task.id()));
+    }
+    WriteSeed(dir, "external_propose_results",
+              JoinCalls({request(Rpc::kCreateExperiment, create), request(Rpc::kPropose, propose),
+                         request(Rpc::kGetProposalResults, results), request(Rpc::kAskPairs, ask),
+                         request(Rpc::kTell, tell), request(Rpc::kGetProposalResults, results)}));
+  }
   // Evaluate alone (a built-in robot, then a configuration) and on an experiment's physics.
   {
     v1::EvaluateRequest evaluate;
@@ -284,6 +332,7 @@ int main(int argc, char** argv) {
   coevo::fuzz::MotionSeeds(out / "motion");
   coevo::fuzz::ParamsSeeds(out / "params");
   coevo::fuzz::RunFilesSeeds(out / "run_files");
+  coevo::fuzz::TokensSeeds(out / "tokens");
   coevo::fuzz::ServiceSeeds(out / "service");
   return 0;
 }

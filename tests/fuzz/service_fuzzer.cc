@@ -131,6 +131,15 @@ class Session {
         break;
       }
       case Rpc::kGetBest: Callback<v1::GetBestRequest, v1::GetBestResponse>(call, &api::CoevoService::GetBest); break;
+      case Rpc::kPropose: {
+        v1::ProposeResponse reply;
+        Sync<v1::ProposeRequest>(call, &api::CoevoService::Propose, &reply);
+        break;
+      }
+      case Rpc::kGetProposalResults:
+        Callback<v1::GetProposalResultsRequest, v1::GetProposalResultsResponse>(call,
+                                                                                &api::CoevoService::GetProposalResults);
+        break;
       case Rpc::kCount: break;
     }
   }
@@ -207,8 +216,8 @@ class Session {
 // Every experiment of the registry, with its history.
 std::vector<v1::Experiment> Snapshot(api::Registry& registry) {
   std::vector<v1::Experiment> out;
-  for (const v1::Experiment& listed : registry.List()) {
-    auto e = registry.Get(listed.id(), /*include_history=*/true);
+  for (const api::Registry::Listed& listed : registry.List()) {
+    auto e = registry.Get(listed.experiment.id(), /*include_history=*/true);
     Check(e.ok(), "a listed experiment cannot be read: " + e.status().ToString());
     CheckFinite(*e, "experiment");
     out.push_back(*std::move(e));

@@ -23,6 +23,8 @@ enum class Rpc : std::uint8_t {
   kTell,
   kEvaluate,
   kGetBest,
+  kPropose,
+  kGetProposalResults,
   kCount,  // Run and Watch stream through a ServerWriter that only a live call has: not here
 };
 
