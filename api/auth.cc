@@ -17,6 +17,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/escaping.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "api/quote.h"
@@ -34,7 +35,8 @@ std::array<unsigned char, 32> Sha256(absl::string_view text) {
 
 bool IsNameChar(char c) { return absl::ascii_isalnum(c) || c == '.' || c == '_' || c == '@' || c == '-'; }
 
-// RFC 6750's b64token: 1*( ALPHA / DIGIT / "-" / "." / "_" / "~" / "+" / "/" ) *"="
+}  // namespace
+
 bool IsBearerToken(absl::string_view token) {
   std::size_t i = 0;
   while (i < token.size() && (absl::ascii_isalnum(token[i]) || absl::string_view("-._~+/").find(token[i]) !=
@@ -45,8 +47,6 @@ bool IsBearerToken(absl::string_view token) {
   while (i < token.size() && token[i] == '=') ++i;
   return i == token.size();
 }
-
-}  // namespace
 
 absl::StatusOr<TokenTable> TokenTable::Parse(absl::string_view text, absl::string_view origin) {
   TokenTable table;
@@ -66,7 +66,8 @@ absl::StatusOr<TokenTable> TokenTable::Parse(absl::string_view text, absl::strin
     const absl::string_view name = fields[0];
     const absl::string_view token = fields[1];
     if (name.size() > kMaxOwnerNameBytes || !std::all_of(name.begin(), name.end(), IsNameChar)) {
-      return absl::InvalidArgumentError(absl::StrCat(at, "name ", Quoted(name), ": must be 1 to ", kMaxOwnerNameBytes,
+      // Escaped (a control byte as \x0c), so that the message is readable and holds only the name.
+      return absl::InvalidArgumentError(absl::StrCat(at, "name ", Quoted(absl::CHexEscape(name)), ": must be 1 to ", kMaxOwnerNameBytes,
                                                      " of A-Z a-z 0-9 . _ @ -"));
     }
     if (token.size() < kMinTokenChars || token.size() > kMaxTokenChars) {

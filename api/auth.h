@@ -18,6 +18,10 @@ inline constexpr std::size_t kMinTokenChars = 16;
 inline constexpr std::size_t kMaxTokenChars = 1024;
 inline constexpr std::size_t kMaxOwnerNameBytes = 64;
 
+// RFC 6750's b64token, what a token file's tokens are made of: 1*( ALPHA / DIGIT / "-" / "." /
+// "_" / "~" / "+" / "/" ) *"=".
+bool IsBearerToken(absl::string_view token);
+
 // The tokens a server accepts, by the name of their owner. Only their SHA-256 digests are kept,
 // and a token is looked up in time that does not depend on where it differs from any of them.
 class TokenTable {

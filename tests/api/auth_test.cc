@@ -46,6 +46,10 @@ TEST(TokenTable, RefusesABadLineNamingTheFileAndLine) {
   EXPECT_THAT(Refusal(absl::StrCat("alice ", kAlice, " extra\n")), HasSubstr("tokens.txt:1: 3 fields"));
   EXPECT_THAT(Refusal(absl::StrCat("al/ice ", kAlice, "\n")), HasSubstr("tokens.txt:1: name 'al/ice'"));
   EXPECT_THAT(Refusal(absl::StrCat(std::string(65, 'n'), " ", kAlice, "\n")), HasSubstr("must be 1 to 64"));
+  // A control byte in a name is shown escaped, never raw (found by the tokens fuzz target).
+  const std::string control = Refusal(absl::StrCat("al\fice ", kAlice, "\n"));
+  EXPECT_THAT(control, HasSubstr("tokens.txt:1: name 'al\\x0cice'"));
+  EXPECT_THAT(control, Not(HasSubstr("\f")));
 }
 
 TEST(TokenTable, RefusesShortAndMalformedTokensWithoutQuotingThem) {

@@ -172,6 +172,9 @@ void TokensSeeds(const fs::path& dir) {
   };
   WriteSeed(dir, "two_owners", "# owner token\nalice " + token(64) + "\n\nbob.lab@example " + token(32) + "=\n");
   WriteSeed(dir, "crlf", "worker-1\t" + token(40) + "\r\n# done\r\n");
+  // What the target found: a name of form feeds, quoted raw in its error (now escaped).
+  WriteSeed(dir, "regression_control_bytes_in_a_name",
+            "n" + std::string(18, '\f') + "\t" + std::string(18, '\f') + "'" + std::string(8, '\f') + "\nali=\n");
 }
 
 // A client's calls, the pair ids and genomes those of a registry asked the same.

@@ -41,8 +41,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
       return false;
     };
+    // Only what can be a token is looked for: 16 or more bearer characters (the target found a
+    // "token" of form feeds and a quote that the quoted name's end spelled by chance).
     for (const auto& [name, token] : entries) {
-      if (token.size() >= api::kMinTokenChars && !in_a_name(token)) {
+      if (token.size() >= api::kMinTokenChars && api::IsBearerToken(token) && !in_a_name(token)) {
         fuzz::Check(!absl::StrContains(table.status().message(), token), "an error that quotes a token");
       }
     }
