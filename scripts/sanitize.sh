@@ -18,6 +18,9 @@ stages=("$@")
 [ ${#stages[@]} -gt 0 ] || stages=(asan tsan fuzz)
 jobs=$(nproc)
 fuzz_seconds=${FUZZ_SECONDS:-30}
+# libFuzzer's own seed: fixed, so that a CI run explores as the last one did and a finding is
+# reproduced by running it again (FUZZ_SEED=0: a new seed each run, for exploring by hand).
+fuzz_seed=${FUZZ_SEED:-1}
 fuzz_targets=(spec robot motion params run_files tokens service)
 
 configure=(-G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DCOEVO_BUILD_TESTS=ON
@@ -53,7 +56,7 @@ tsan() {
 fuzz_one() {  # fuzz_one TARGET: the target for fuzz_seconds; its log in build-asan/fuzz/TARGET.log
   local target=$1 out=build-asan/fuzz
   mkdir -p "$out/$target" "$out/artifacts"
-  if build-asan/tests/fuzz/coevo_fuzz_"$target" -max_total_time="$fuzz_seconds" -timeout=30 -rss_limit_mb=2048 \
+  if build-asan/tests/fuzz/coevo_fuzz_"$target" -max_total_time="$fuzz_seconds" -seed="$fuzz_seed" -timeout=30 -rss_limit_mb=2048 \
        -print_final_stats=1 -artifact_prefix="$out/artifacts/$target-" "$out/$target" "tests/fuzz/corpus/$target" \
        >"$out/$target.log" 2>&1; then
     echo "ok   fuzz $target: $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$out/$target.log" | grep -o '[0-9]*$') runs"
@@ -69,7 +72,7 @@ fuzz() {
   cmake --build build-asan --parallel "$jobs" --target $(printf 'coevo_fuzz_%s ' "${fuzz_targets[@]}")
   stage "fuzz: ${#fuzz_targets[@]} targets, ${fuzz_seconds} s each, $jobs at a time"
   export -f fuzz_one
-  export fuzz_seconds
+  export fuzz_seconds fuzz_seed
   printf '%s\n' "${fuzz_targets[@]}" | xargs -P "$jobs" -I{} bash -c 'fuzz_one {}'
 }
 
