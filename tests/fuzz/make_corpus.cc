@@ -88,6 +88,12 @@ std::vector<std::pair<std::string, v1::ExperimentSpec>> Specs() {
   v1::ExperimentSpec unknown_algorithm = nlopt;
   unknown_algorithm.mutable_nlopt()->set_algorithm("LN[SBPLX");
   specs.push_back({"regression_unknown_nlopt_algorithm", unknown_algorithm});
+  // (Appended: the service seeds take specs by index.)
+  v1::ExperimentSpec random_search = SmallSpec();
+  random_search.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_RANDOM_SEARCH);
+  random_search.mutable_random_search()->set_population_size(4);
+  random_search.mutable_random_search()->set_weight_bound(1.5);
+  specs.push_back({"random_search", random_search});
   return specs;
 }
 
