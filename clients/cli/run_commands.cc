@@ -189,7 +189,17 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--spec", flags->spec_file, "ExperimentSpec file (.json or text format); flags override it");
   cmd->add_option("--robot", flags->robot, "Built-in robot (default worm5)");
   cmd->add_option("--mode", flags->mode, "controllers or coevolution (default)");
-  cmd->add_option("--algorithm", flags->algorithm, "Controller optimizer: ga (default) or an NLopt algorithm");
+  // The rows' names, then the families' (NLopt's algorithms): "ga (default), external, ...".
+  std::string names;
+  for (const auto& row : opt::ControllerOptimizers()) {
+    if (row.choose_algorithm) continue;
+    absl::StrAppend(&names, names.empty() ? "" : ", ", row.name, names.empty() ? " (default)" : "");
+  }
+  for (const auto& row : opt::ControllerOptimizers()) {
+    if (row.choose_algorithm) absl::StrAppend(&names, ", or an algorithm of ", row.name);
+  }
+  cmd->add_option("--algorithm", flags->algorithm,
+                  absl::StrCat("Controller optimizer: ", names, " (`coevo algorithms` lists them)"));
   cmd->add_option("--generations", flags->generations, "Generations (default 100)");
   cmd->add_option("--population", flags->population, "Size of both populations (default 60)");
   cmd->add_option("--evaluations", flags->evaluations, "Evaluation budget (default none)");

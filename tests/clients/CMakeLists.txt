@@ -46,7 +46,8 @@ set_tests_properties(cli.nlopt_population_example_completes_the_same_twice PROPE
 
 # TLS, tokens and owners with coevo serve and its clients (certificates made with openssl).
 add_test(NAME cli.security_tls_tokens_owners
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security_test.sh $<TARGET_FILE:coevo>)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security_test.sh $<TARGET_FILE:coevo>
+                 $<TARGET_FILE:coevo_nlopt_population>)
 set_tests_properties(cli.security_tls_tokens_owners PROPERTIES TIMEOUT 300)
 
 # Reading run directories back (clients/cli/run_files.cc, compiled here as in the coevo binary).

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# Usage: security_test.sh PATH_TO_COEVO. `coevo serve` with TLS and tokens as a user runs it
-# (docs/SERVICE.md, "Security"): a throwaway CA and certificates made with openssl, the flags'
-# refusals, clients with and without the CA, tokens and client certificates, owners, and workers
-# acting for an owner.
+# Usage: security_test.sh PATH_TO_COEVO PATH_TO_COEVO_NLOPT_POPULATION. `coevo serve` with TLS and
+# tokens as a user runs it (docs/SERVICE.md, "Security"): a throwaway CA and certificates made with
+# openssl, the flags' refusals, clients with and without the CA, tokens and client certificates,
+# owners, workers acting for an owner, and the C++ embedding example over TLS with a token.
 set -u
 coevo=$1
+nlopt_population=$2
 work=$(mktemp -d)
 pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
@@ -148,6 +149,15 @@ check "both have the history of the same spec, whoever owns them and whatever th
   cmp -s <(grep -v '"id"\|"owner"' "$work/alice.json") <(grep -v '"id"\|"owner"' "$work/bob.json")
 check "alice may delete hers" bash -c "'$coevo' delete '$id' ${alice[*]} | grep -q 'deleted $id'"
 fails "after which it is gone" 2 "experiment_id: no experiment" "$coevo" status "$id" "${alice[@]}"
+
+# The embedding example (a client's own optimizer, docs/EMBEDDING.md) takes the same client flags.
+example=(--generations 2 --population 3 --steps 10 --seed 2)
+check "the C++ example completes its experiment over TLS with alice's token" \
+  "$nlopt_population" "${alice[@]}" "${example[@]}"
+fails "and is unauthenticated without a token" 1 "authorization: no token" \
+  "$nlopt_population" --server "$server" --tls-ca "$pki/ca.crt" "${example[@]}"
+fails "and names the flag of a file it cannot read" 2 "--token-file $work/none: cannot read" \
+  "$nlopt_population" --server "$server" --tls-ca "$pki/ca.crt" --token-file "$work/none" "${example[@]}"
 kill -TERM "$serve_pid"; wait "$serve_pid"
 
 # Mutual TLS: only clients with a certificate of the CA.

@@ -130,6 +130,7 @@ struct Flags {
   int steps = 20;
   std::uint64_t seed = 1;        // the experiment's
   std::uint64_t start_seed = 1;  // the NLopt runs' start points and nlopt_srand
+  coevo::client::ConnectionFiles connection;  // --tls, --tls-ca, --tls-cert, --tls-key, --token-file
 };
 
 int Usage(const std::string& error) {
@@ -137,7 +138,8 @@ int Usage(const std::string& error) {
                "coevo_nlopt_population: %s\n"
                "usage: coevo_nlopt_population [--server HOST:PORT] [--robot worm5] [--generations 3]\n"
                "       [--population 4] [--steps 20] [--seed 1] [--start-seed 1] [--algorithm LN_COBYLA]\n"
-               "       [--history-out FILE]\n",
+               "       [--history-out FILE] [--tls] [--tls-ca FILE] [--tls-cert FILE --tls-key FILE]\n"
+               "       [--token-file FILE]\n",
                error.c_str());
   return 2;
 }
@@ -153,6 +155,10 @@ int main(int argc, char** argv) {
   Flags flags;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
+    if (arg == "--tls") {  // the one flag without a value
+      flags.connection.tls = true;
+      continue;
+    }
     if (i + 1 >= argc) return Usage(absl::StrCat(arg, ": needs a value"));
     const std::string value = argv[++i];
     bool ok = true;
@@ -165,6 +171,10 @@ int main(int argc, char** argv) {
     else if (arg == "--steps") ok = absl::SimpleAtoi(value, &flags.steps) && flags.steps >= 1;
     else if (arg == "--seed") ok = absl::SimpleAtoi(value, &flags.seed);
     else if (arg == "--start-seed") ok = absl::SimpleAtoi(value, &flags.start_seed);
+    else if (arg == "--tls-ca") flags.connection.tls_ca = value;
+    else if (arg == "--tls-cert") flags.connection.tls_cert = value;
+    else if (arg == "--tls-key") flags.connection.tls_key = value;
+    else if (arg == "--token-file") flags.connection.token_file = value;
     else return Usage(absl::StrCat(arg, ": unknown flag"));
     if (!ok) return Usage(absl::StrCat(arg, ": ", value, " is not a valid value"));
   }
@@ -173,7 +183,10 @@ int main(int argc, char** argv) {
     return Usage(absl::StrCat("--algorithm: ", flags.algorithm, " is not a derivative-free NLopt algorithm"));
   }
 
-  coevo::client::Client client(flags.server);
+  // As the CLI's client flags (docs/SERVICE.md, "Security"): plaintext to a loopback server by default.
+  const absl::StatusOr<coevo::client::Connection> connection = coevo::client::ReadConnection(flags.connection);
+  if (!connection.ok()) return Usage(std::string(connection.status().message()));
+  coevo::client::Client client(flags.server, *connection);
   coevo::v1::ExperimentSpec spec;
   spec.set_name("nlopt-controllers");
   spec.set_robot(flags.robot);

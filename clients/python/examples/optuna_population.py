@@ -14,7 +14,7 @@ The same seeds give the same history, bit for bit.
 import argparse
 import json
 import sys
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 import optuna
@@ -44,7 +44,24 @@ def main() -> int:
     parser.add_argument("--sampler", default="tpe", help="tpe, random or cmaes")
     parser.add_argument("--sampler-seed", type=int, default=1)
     parser.add_argument("--history-out", help="write the experiment's history (JSON) here")
+    # As the CLI's client flags (docs/SERVICE.md, "Security"): plaintext to a loopback server by default.
+    parser.add_argument("--tls", action="store_true", help="TLS, trusting the system's CAs (or --tls-ca)")
+    parser.add_argument("--tls-ca", help="PEM file of the CA that signed the server's certificate (implies TLS)")
+    parser.add_argument("--tls-cert", help="PEM file of this client's certificate, for a server that asks")
+    parser.add_argument("--tls-key", help="PEM file of its private key")
+    parser.add_argument("--token-file", help="file holding this client's bearer token, on one line")
     args = parser.parse_args()
+    if (args.tls_cert is None) != (args.tls_key is None):
+        parser.error("--tls-cert and --tls-key come together")
+
+    def read(path: Optional[str]) -> Optional[bytes]:
+        if path is None:
+            return None
+        try:
+            with open(path, "rb") as f:
+                return f.read()
+        except OSError as e:
+            parser.error(f"{path}: {e.strerror}")
 
     spec = {
         "name": "optuna-controllers",
@@ -58,7 +75,11 @@ def main() -> int:
         "external_controllers": {"population_size": args.population},
     }
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    with coevo_client.Client(args.server) as client:
+    token_bytes = read(args.token_file)
+    with coevo_client.Client(args.server, tls=args.tls or None,
+                             token=token_bytes.decode().strip() if token_bytes is not None else None,
+                             root_certificates=read(args.tls_ca), certificate_chain=read(args.tls_cert),
+                             private_key=read(args.tls_key)) as client:
         client.wait_ready(10)
         exp = client.create_experiment(spec)
         exp.run(on_progress=lambda progress: False)  # the server evaluates; the stream is not needed

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 import coevo_client
-from test_client import CONTROLLERS_SPEC, _start_server
+from test_client import CONTROLLERS_SPEC, _example, _start_server
 
 ALICE = "alice-0123456789abcdef0123456789"
 BOB = "bob-0123456789abcdef0123456789ab"
@@ -33,13 +33,13 @@ def secure(tmp_path_factory):
     tokens.chmod(0o600)
     server = _start_server(d / "coevo.db", "--tls-cert", str(d / "server.crt"), "--tls-key", str(d / "server.key"),
                            "--tokens", str(tokens))
-    yield server, (d / "ca.crt").read_bytes()
+    yield server, (d / "ca.crt").read_bytes(), d
     server.process.send_signal(signal.SIGTERM)
     assert server.process.wait(timeout=20) == 0
 
 
 def test_tls_and_tokens(secure):
-    server, ca = secure
+    server, ca, _ = secure
     with coevo_client.Client(server.target, root_certificates=ca, token=ALICE) as alice, \
             coevo_client.Client(server.target, root_certificates=ca, token=BOB) as bob:
         exp = alice.create_experiment(CONTROLLERS_SPEC)
@@ -61,7 +61,7 @@ def test_tls_and_tokens(secure):
 
 
 def test_without_a_token_or_the_ca_a_call_is_refused(secure):
-    server, ca = secure
+    server, ca, _ = secure
     with coevo_client.Client(server.target, root_certificates=ca, retry=None) as anonymous:
         with pytest.raises(coevo_client.Unauthenticated) as e:
             anonymous.experiments()
@@ -77,3 +77,16 @@ def test_without_a_token_or_the_ca_a_call_is_refused(secure):
                 c.experiments()
     with pytest.raises(coevo_client.InvalidArgument):
         coevo_client.Client(server.target, token="two words")
+
+
+def test_the_optuna_example_over_tls_with_a_token(secure, tmp_path):
+    """The embedding example takes the client flags the CLI has (--tls-ca, --token-file)."""
+    server, _, pki = secure
+    token = tmp_path / "alice.token"
+    token.write_text(ALICE + "\n")
+    done = _example("optuna_population.py", server, tmp_path, "--generations", "2", "--population", "3",
+                    "--steps", "10", "--tls-ca", str(pki / "ca.crt"), "--token-file", str(token))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "COMPLETED" in done.stdout, done.stdout
+    refused = _example("optuna_population.py", server, tmp_path, "--tls-ca", str(pki / "ca.crt"))
+    assert refused.returncode != 0 and "authorization" in refused.stderr, refused.stdout + refused.stderr
