@@ -6,6 +6,8 @@
 // so a long study can be stopped, continued and spread over machines.
 #include <sys/stat.h>
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/util/message_differencer.h>
 
 #include <algorithm>
@@ -193,6 +195,8 @@ struct PaperFlags {
   unsigned generations = 100;
   unsigned population = 60;
   std::optional<unsigned> steps;
+  std::string params_file;        // --params: physics of every run; unset fields take defaults
+  v1::SimulationParams physics;   // read from params_file by RunPaper
   std::vector<std::string> robots = {"worm5", "linear7", "quadruped16", "spider17"};
   std::string out = "paper";
   std::string markdown;  // also write the study's section into this file
@@ -268,9 +272,55 @@ std::string ArmBudget(const PaperFlags& f, const Arm& arm) {
                       " evaluations");
 }
 
-// The study's directory under --out: one per budget, so that budgets accumulate side by side.
+// "" for the default physics; otherwise "-{rate}hz-{iterations}it" and, when any other field differs
+// from its default, "-x" and 8 hex digits of a hash of the resolved parameters. The control steps
+// are the key's own "-s" part.
+std::string PhysicsKey(const v1::SimulationParams& given) {
+  v1::SimulationParams physics = given;
+  physics.clear_control_steps();
+  const v1::SimulationParams resolved = sim::ResolveParams(physics);
+  const v1::SimulationParams defaults = sim::ResolveParams({});
+  if (google::protobuf::util::MessageDifferencer::Equals(resolved, defaults)) return "";
+  std::string key = absl::StrCat("-", Format(1.0 / resolved.timestep_s(), "%.4g"), "hz-",
+                                 resolved.solver_iterations(), "it");
+  // Only the fields that differ from their defaults enter the hash, so that a field added to the
+  // schema later (taking its default) leaves the keys of committed studies as they are.
+  v1::SimulationParams rest = resolved;
+  rest.clear_timestep_s();
+  rest.clear_solver_iterations();
+  const auto* reflection = rest.GetReflection();
+  const auto* descriptor = rest.GetDescriptor();
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const auto* field = descriptor->field(i);
+    v1::SimulationParams a, b;
+    reflection->SwapFields(&a, &rest, {field});  // move the field out of `rest` into `a`
+    b.CopyFrom(defaults);
+    for (int j = 0; j < descriptor->field_count(); ++j) {
+      if (j != i) b.GetReflection()->ClearField(&b, descriptor->field(j));
+    }
+    if (!google::protobuf::util::MessageDifferencer::Equals(a, b)) reflection->SwapFields(&a, &rest, {field});
+  }
+  if (rest.ByteSizeLong() > 0) {
+    std::string bytes;
+    google::protobuf::io::StringOutputStream stream(&bytes);
+    google::protobuf::io::CodedOutputStream coded(&stream);
+    coded.SetSerializationDeterministic(true);
+    rest.SerializeToCodedStream(&coded);
+    coded.Trim();
+    std::uint64_t hash = 14695981039346656037ull;  // FNV-1a: stable across platforms and versions
+    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "%08llx", static_cast<unsigned long long>(hash & 0xffffffffull));
+    absl::StrAppend(&key, "-x", hex);
+  }
+  return key;
+}
+
+// The study's directory under --out: one per budget and physics, so that they accumulate side
+// by side and never mix.
 std::string BudgetKey(const PaperFlags& f) {
-  return absl::StrCat("g", f.generations, "-p", f.population, f.steps ? absl::StrCat("-s", *f.steps) : "");
+  return absl::StrCat("g", f.generations, "-p", f.population, f.steps ? absl::StrCat("-s", *f.steps) : "",
+                      PhysicsKey(f.physics));
 }
 
 // The spec of one run: the budget in generations and in evaluations (they end together).
@@ -285,6 +335,7 @@ v1::ExperimentSpec ArmSpec(const PaperFlags& f, const std::string& robot, const 
   spec.mutable_configuration_ga()->set_population_size(f.population);
   spec.mutable_controller_ga()->set_population_size(f.population);
   spec.set_seed(seed);
+  *spec.mutable_physics() = f.physics;
   if (f.steps) spec.mutable_physics()->set_control_steps(*f.steps);
   return spec;
 }
@@ -508,7 +559,22 @@ absl::Status WriteMarkdownSection(const std::string& path, const std::string& ke
   return io::WriteFileAtomically(path, text);
 }
 
-int RunPaper(const PaperFlags& flags) {
+// Reads the SimulationParams file `path` into `physics` (unset fields stay unset) and checks that
+// they resolve to valid physics; errors name the flag, the file and the field.
+absl::Status ReadPhysicsFlag(const std::string& path, v1::SimulationParams* physics) {
+  if (path.empty()) return absl::OkStatus();
+  if (auto s = io::ReadMessageFile(path, physics); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("--params: ", s.message()));
+  }
+  if (auto s = sim::ValidateParams(sim::ResolveParams(*physics)); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("--params ", path, ": ", s.message()));
+  }
+  return absl::OkStatus();
+}
+
+int RunPaper(const PaperFlags& given) {
+  PaperFlags flags = given;
+  if (auto s = ReadPhysicsFlag(flags.params_file, &flags.physics); !s.ok()) return ReportError(s);
   if (flags.seeds < 1 || flags.seeds >= kSeedsPerArm) {
     return ReportError(absl::InvalidArgumentError(absl::StrCat("--seeds: must be in [1, ", kSeedsPerArm - 1, "]")));
   }
@@ -636,12 +702,15 @@ struct CompareFlags {
   int seeds = 3;
   double target = 10.0;
   std::optional<unsigned> steps;
+  std::string params_file;  // --params: physics of every run; unset fields take defaults
   std::string out = "compare";
   int threads = 0;
   std::string evaluator = "bullet";
 };
 
 int RunCompare(const CompareFlags& flags) {
+  v1::SimulationParams given_physics;
+  if (auto s = ReadPhysicsFlag(flags.params_file, &given_physics); !s.ok()) return ReportError(s);
   if (flags.seeds < 1) return ReportError(absl::InvalidArgumentError("--seeds: must be at least 1"));
   if (flags.evaluations < 1) return ReportError(absl::InvalidArgumentError("--evaluations: must be at least 1"));
   if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
@@ -666,6 +735,7 @@ int RunCompare(const CompareFlags& flags) {
       spec.set_evaluations(flags.evaluations);
       for (const auto& row : opt::ControllerOptimizers()) row.set_population(flags.population, &spec);
       spec.set_seed(seed);
+      *spec.mutable_physics() = given_physics;
       if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
       physics = api::ResolveSpec(spec).physics();
       auto curve = RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), flags.threads, flags.evaluator);
@@ -712,6 +782,9 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   cmd->add_option("--population", flags->population, "Size of each population")->capture_default_str();
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
+  cmd->add_option("--params", flags->params_file,
+                  "SimulationParams file for every run; unset fields take defaults. Other physics than the "
+                  "defaults name the study's directory: gG-pP-RATEhz-ITERATIONSit[-xHASH]");
   cmd->add_option("--robots", flags->robots, "Robots")->delimiter(',')->capture_default_str();
   cmd->add_option("--out", flags->out,
                   "Studies' directory: OUT/gG-pP holds a run directory per run, paper.md, ROBOT.png, ROBOT-box.png")
@@ -735,6 +808,7 @@ void RegisterCompare(CLI::App& app, int* exit_code) {
   cmd->add_option("--seeds", flags->seeds, "Seeds per algorithm (1..N)")->capture_default_str();
   cmd->add_option("--target", flags->target, "Target distance (cm) for evaluations-to-target")->capture_default_str();
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
+  cmd->add_option("--params", flags->params_file, "SimulationParams file for every run; unset fields take defaults");
   cmd->add_option("--out", flags->out, "Study directory (compare.md, compare.png, run directories)")
       ->capture_default_str();
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();

@@ -216,6 +216,35 @@ check "compare writes final distances, evaluations to the target and convergence
            [ -s '$work/compare/compare.png' ]"
 refuses "compare with an unknown algorithm" "nlopt.algorithm" compare --algorithms GN_NOPE --evaluations 4 --out "$work/cmp2"
 
+# Studies at other physics than the defaults: --params, and a study directory named by the physics.
+echo '{"timestepS": 0.0010416666666666667, "solverIterations": 20}' >"$work/finer.json"
+echo '{"timestepS": 0.0010416666666666667, "solverIterations": 20, "friction": 0.6}' >"$work/finer_friction.json"
+paper_finer=(paper --seeds 1 --generations 1 --population 4 --steps 8 --robots worm5 --out "$work/paper-physics")
+"$coevo" "${paper_finer[@]}" --params "$work/finer.json" >/dev/null 2>&1
+"$coevo" "${paper_finer[@]}" --params "$work/finer_friction.json" >/dev/null 2>&1
+check "paper --params runs every run at that physics, in a directory named by its rate and iterations" \
+  bash -c "python3 -c \"
+import json
+d = json.load(open('$work/paper-physics/g1-p4-s8-960hz-20it/worm5-coevolution-seed1001/spec.json'))['physics']
+assert d['solver_iterations'] == 20 and abs(d['timestep_s'] - 1 / 960) < 1e-12 and d['control_steps'] == 8, d
+\" && grep -q 'timestep 0.00104167 s, 8 control steps of 0.1 s, settle 0.5 s, 20 solver iterations' \
+           '$work/paper-physics/g1-p4-s8-960hz-20it/paper.md' && \
+           grep -q 'Check physics: timestep 0.000520833 s, 60 solver iterations' '$work/paper-physics/g1-p4-s8-960hz-20it/paper.md'"
+check "paper --params with other fields changed adds a hash of them, so that studies never mix" \
+  bash -c "ls -d '$work'/paper-physics/g1-p4-s8-960hz-20it-x* | grep -qE -- '-960hz-20it-x[0-9a-f]{8}\$' && \
+           [ \$(ls '$work/paper-physics' | wc -l) -eq 2 ]"
+echo '{"solverIterations": 0}' >"$work/no_iterations.json"
+refuses "paper --params with physics that does not validate" "--params $work/no_iterations.json: params.solver_iterations" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "$work/no_iterations.json" --out "$work/paper-bad"
+check "paper --params that does not validate leaves no study directory" bash -c "[ ! -e '$work/paper-bad' ]"
+refuses "paper --params of a file that is not there" "--params: $work/none.json" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "$work/none.json" --out "$work/paper-bad"
+"$coevo" compare --algorithms ga --evaluations 8 --population 4 --seeds 1 --steps 8 --params "$work/finer.json" \
+  --out "$work/compare-finer" >/dev/null 2>&1
+check "compare --params runs at that physics" \
+  bash -c "grep -q '20 solver iterations' '$work/compare-finer/compare.md' && \
+           grep -q '\"solver_iterations\": 20' '$work/compare-finer/worm5-ga-seed1/spec.json'"
+
 # coevo physics-check, on a tiny ladder.
 cat >"$work/ladder.json" <<'LADDER'
 {"rungs": [{"name": "coarse", "params": {"solverIterations": 5}}],
