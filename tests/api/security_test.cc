@@ -11,7 +11,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <grpcpp/generic/generic_stub.h>
 
 #include "absl/strings/str_cat.h"
 #include "api/experiment_id.h"
@@ -269,19 +268,10 @@ TEST(Security, TheHealthServiceAnswersWithoutAToken) {
   o.tokens_file = TokensFile();
   auto server = Start(o);
   ASSERT_NE(server, nullptr);
-  grpc::GenericStub stub(grpc::CreateChannel(Target(*server), grpc::InsecureChannelCredentials()));
-  grpc::ClientContext context;
-  grpc::Slice empty("");
-  grpc::ByteBuffer request(&empty, 1), response;
-  grpc::Status status;
-  grpc::CompletionQueue cq;
-  auto call = stub.PrepareUnaryCall(&context, "/grpc.health.v1.Health/Check", request, &cq);
-  call->StartCall();
-  call->Finish(&response, &status, reinterpret_cast<void*>(1));
-  void* tag;
-  bool ok;
-  ASSERT_TRUE(cq.Next(&tag, &ok));
+  std::string response;
+  const grpc::Status status = CheckHealth(Target(*server), &response);
   EXPECT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response, std::string("\x08\x01", 2));  // status: SERVING
 }
 
 TEST(Security, OnlyTheOwnerMayChangeAnExperimentWhileEveryTokenMayReadIt) {

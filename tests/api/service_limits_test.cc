@@ -9,7 +9,6 @@
 #include <thread>
 
 #include <gmock/gmock.h>
-#include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 
 #include "api/service_test_support.h"
@@ -273,15 +272,8 @@ TEST(ServiceLimits, AShutdownEndsWithinItsGraceWhileAnEvaluateAndARunSimulate) {
 
 // `bytes` sent as the request of `method`, whatever message it expects.
 grpc::Status CallWithRawBytes(const std::string& target, const std::string& method, const std::string& bytes) {
-  grpc::GenericStub stub(grpc::CreateChannel(target, grpc::InsecureChannelCredentials()));
-  grpc::Slice slice(bytes);
-  grpc::ByteBuffer request(&slice, 1), response;
-  grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  std::promise<grpc::Status> done;
-  stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
-                 [&done](grpc::Status status) { done.set_value(std::move(status)); });
-  return done.get_future().get();
+  std::string response;
+  return RawUnaryCall(target, method, bytes, &response);
 }
 
 TEST(ServiceLimits, ARequestWhoseBytesAreNotItsMessageIsInvalidArgumentNamingTheMethod) {

@@ -9,7 +9,6 @@
 #include <thread>
 
 #include <gmock/gmock.h>
-#include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 
 #include "api/local_run.h"
@@ -330,26 +329,10 @@ TEST(Service, ARestartedServerResumesWithNothingLostOrCountedTwice) {
 
 TEST(Service, AnswersTheGrpcHealthCheck) {
   TestServer t;
-  auto channel = grpc::CreateChannel(t.target(), grpc::InsecureChannelCredentials());
-  grpc::GenericStub stub(channel);
-  grpc::ClientContext context;
-  grpc::ByteBuffer request, response;
-  grpc::Slice empty("");
-  request = grpc::ByteBuffer(&empty, 1);
-  grpc::Status status;
-  grpc::CompletionQueue cq;
-  auto call = stub.PrepareUnaryCall(&context, "/grpc.health.v1.Health/Check", request, &cq);
-  call->StartCall();
-  call->Finish(&response, &status, reinterpret_cast<void*>(1));
-  void* tag;
-  bool ok;
-  ASSERT_TRUE(cq.Next(&tag, &ok));
+  std::string response;
+  const grpc::Status status = CheckHealth(t.target(), &response);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  std::vector<grpc::Slice> slices;
-  ASSERT_TRUE(response.Dump(&slices).ok());
-  std::string bytes;
-  for (const auto& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
-  EXPECT_EQ(bytes, std::string("\x08\x01", 2));  // status: SERVING
+  EXPECT_EQ(response, std::string("\x08\x01", 2));  // status: SERVING
 }
 
 TEST(Service, KeepsItsExperimentsInTheStoreItsFactoryOpens) {

@@ -4,10 +4,14 @@
 
 #include <unistd.h>
 
+#include <chrono>
+#include <future>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <grpcpp/generic/generic_stub.h>
 
 #include "api/server.h"
 #include "cpp/client.h"
@@ -29,6 +33,32 @@ inline v1::ExperimentSpec SmallSpec(int generations = 3, int population = 4) {
   spec.mutable_physics()->set_control_steps(8);
   spec.set_seed(3);
   return spec;
+}
+
+// A unary call of `method` with `bytes` as its request, whatever message it expects, over a plain
+// channel with no credentials: its status, and the reply's bytes in `response`.
+inline grpc::Status RawUnaryCall(const std::string& target, const std::string& method, const std::string& bytes,
+                                 std::string* response) {
+  grpc::GenericStub stub(grpc::CreateChannel(target, grpc::InsecureChannelCredentials()));
+  grpc::Slice slice(bytes);
+  grpc::ByteBuffer request(&slice, 1), reply;
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &reply,
+                 [&done](grpc::Status status) { done.set_value(std::move(status)); });
+  const grpc::Status status = done.get_future().get();
+  response->clear();
+  std::vector<grpc::Slice> slices;
+  if (status.ok() && reply.Dump(&slices).ok()) {
+    for (const auto& s : slices) response->append(reinterpret_cast<const char*>(s.begin()), s.size());
+  }
+  return status;
+}
+
+// gRPC's standard health check of the whole server (grpc.health.v1.Health/Check, empty request).
+inline grpc::Status CheckHealth(const std::string& target, std::string* response) {
+  return RawUnaryCall(target, "/grpc.health.v1.Health/Check", "", response);
 }
 
 // A fitness that depends only on the pair, so any client computes the same one.
