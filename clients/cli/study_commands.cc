@@ -273,8 +273,8 @@ std::string ArmBudget(const PaperFlags& f, const Arm& arm) {
 }
 
 // "" for the default physics; otherwise "-{rate}hz-{iterations}it" and, when any other field differs
-// from its default, "-x" and 8 hex digits of a hash of the resolved parameters. The control steps
-// are the key's own "-s" part.
+// from its default, "-x" and 8 hex digits of a hash of those fields. The control steps are the
+// key's own "-s" part.
 std::string PhysicsKey(const v1::SimulationParams& given) {
   v1::SimulationParams physics = given;
   physics.clear_control_steps();
@@ -594,8 +594,10 @@ int RunPaper(const PaperFlags& given) {
   for (const auto& robot : flags.robots) {
     RobotResult result;
     result.robot = robot;
-    for (size_t a = 0; a < kArmCount; ++a) {
-      for (int seed = 1; seed <= flags.seeds; ++seed) {
+    // Seed by seed, the three arms of each seed in turn: a study stopped part way has as many runs
+    // in every arm, so that the arms can be compared before the study is complete.
+    for (int seed = 1; seed <= flags.seeds; ++seed) {
+      for (size_t a = 0; a < kArmCount; ++a) {
         const v1::ExperimentSpec spec = ArmSpec(flags, robot, kArms[a], ArmSeed(a, seed));
         const v1::ExperimentSpec resolved = api::ResolveSpec(spec);
         const std::string dir = absl::StrCat(study_dir, "/", spec.name());
