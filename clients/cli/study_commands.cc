@@ -195,8 +195,10 @@ struct PaperFlags {
   unsigned generations = 100;
   unsigned population = 60;
   std::optional<unsigned> steps;
-  std::string params_file;        // --params: physics of every run; unset fields take defaults
-  v1::SimulationParams physics;   // read from params_file by RunPaper
+  // --params: FILE (every robot) or ROBOT=FILE (that robot), repeatable; unset fields take defaults.
+  std::vector<std::string> params;
+  v1::SimulationParams physics;                              // of the robots no ROBOT=FILE names
+  std::map<std::string, v1::SimulationParams> robot_physics;  // from the ROBOT=FILE ones
   std::vector<std::string> robots = {"worm5", "linear7", "quadruped16", "spider17"};
   std::string out = "paper";
   std::string markdown;  // also write the study's section into this file
@@ -272,6 +274,16 @@ std::string ArmBudget(const PaperFlags& f, const Arm& arm) {
                       " evaluations");
 }
 
+// FNV-1a of `bytes`, lower 32 bits in 8 hex digits: stable across platforms and versions, for
+// directory names.
+std::string Hash8(const std::string& bytes) {
+  std::uint64_t hash = 14695981039346656037ull;
+  for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "%08llx", static_cast<unsigned long long>(hash & 0xffffffffull));
+  return hex;
+}
+
 // "" for the default physics; otherwise "-{rate}hz-{iterations}it" and, when any other field differs
 // from its default, "-x" and 8 hex digits of a hash of those fields. The control steps are the
 // key's own "-s" part.
@@ -307,20 +319,43 @@ std::string PhysicsKey(const v1::SimulationParams& given) {
     coded.SetSerializationDeterministic(true);
     rest.SerializeToCodedStream(&coded);
     coded.Trim();
-    std::uint64_t hash = 14695981039346656037ull;  // FNV-1a: stable across platforms and versions
-    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
-    char hex[16];
-    std::snprintf(hex, sizeof hex, "%08llx", static_cast<unsigned long long>(hash & 0xffffffffull));
-    absl::StrAppend(&key, "-x", hex);
+    absl::StrAppend(&key, "-x", Hash8(bytes));
   }
   return key;
 }
 
-// The study's directory under --out: one per budget and physics, so that they accumulate side
-// by side and never mix.
-std::string BudgetKey(const PaperFlags& f) {
-  return absl::StrCat("g", f.generations, "-p", f.population, f.steps ? absl::StrCat("-s", *f.steps) : "",
-                      PhysicsKey(f.physics));
+// The physics `robot` runs at: its own --params ROBOT=FILE, or the study's.
+const v1::SimulationParams& PhysicsOf(const PaperFlags& f, const std::string& robot) {
+  const auto it = f.robot_physics.find(robot);
+  return it == f.robot_physics.end() ? f.physics : it->second;
+}
+
+std::string BudgetOnlyKey(const PaperFlags& f) {
+  return absl::StrCat("g", f.generations, "-p", f.population, f.steps ? absl::StrCat("-s", *f.steps) : "");
+}
+
+// The directory under --out that holds `robot`'s runs: one per budget and physics, so that studies
+// accumulate side by side and never mix, and a robot's runs are reused by any study of that budget
+// that runs it at the same physics.
+std::string BudgetKey(const PaperFlags& f, const std::string& robot) {
+  return absl::StrCat(BudgetOnlyKey(f), PhysicsKey(PhysicsOf(f, robot)));
+}
+
+bool OnePhysics(const PaperFlags& f) {
+  for (const auto& robot : f.robots) {
+    if (BudgetKey(f, robot) != BudgetKey(f, f.robots.front())) return false;
+  }
+  return true;
+}
+
+// The study's own key (its paper.md's directory, its --markdown markers): the robots' directory when
+// they all run at one physics; otherwise "gG-pP-per-robot-x" and a hash of the robots' physics keys.
+std::string StudyKey(const PaperFlags& f) {
+  if (OnePhysics(f)) return BudgetKey(f, f.robots.front());
+  std::vector<std::string> pairs;
+  for (const auto& robot : f.robots) pairs.push_back(absl::StrCat(robot, "=", PhysicsKey(PhysicsOf(f, robot))));
+  std::sort(pairs.begin(), pairs.end());
+  return absl::StrCat(BudgetOnlyKey(f), "-per-robot-x", Hash8(absl::StrJoin(pairs, ";")));
 }
 
 // The spec of one run: the budget in generations and in evaluations (they end together).
@@ -335,7 +370,7 @@ v1::ExperimentSpec ArmSpec(const PaperFlags& f, const std::string& robot, const 
   spec.mutable_configuration_ga()->set_population_size(f.population);
   spec.mutable_controller_ga()->set_population_size(f.population);
   spec.set_seed(seed);
-  *spec.mutable_physics() = f.physics;
+  *spec.mutable_physics() = PhysicsOf(f, robot);
   if (f.steps) spec.mutable_physics()->set_control_steps(*f.steps);
   return spec;
 }
@@ -353,6 +388,8 @@ struct ArmRuns {
 
 struct RobotResult {
   std::string robot;
+  std::string dir;               // its runs' study directory
+  v1::SimulationParams physics;  // resolved, as its runs' specs hold it
   std::array<ArmRuns, kArmCount> arms;
 };
 
@@ -394,14 +431,60 @@ std::string RelativeTo(const std::string& target, const std::string& from_dir) {
   return rel.empty() ? target : rel.generic_string();
 }
 
+// The evaluations the missing runs would make, and the hours they would take at the evaluations
+// per second that the completed runs of their arm (else of their robot) recorded.
+std::string RemainingWork(const PaperFlags& f, const std::vector<RobotResult>& results) {
+  double evaluations = 0, seconds = 0;
+  int untimed = 0;
+  for (const auto& r : results) {
+    double robot_evaluations = 0, robot_wall = 0;
+    for (const auto& arm : r.arms) {
+      for (const auto& run : arm.runs) {
+        robot_evaluations += static_cast<double>(run.summary.evaluations());
+        robot_wall += run.summary.wall_s();
+      }
+    }
+    for (size_t a = 0; a < kArmCount; ++a) {
+      const ArmRuns& arm = r.arms[a];
+      if (arm.missing == 0) continue;
+      double arm_evaluations = 0, arm_wall = 0;
+      for (const auto& run : arm.runs) {
+        arm_evaluations += static_cast<double>(run.summary.evaluations());
+        arm_wall += run.summary.wall_s();
+      }
+      const double rate = arm_wall > 0 ? arm_evaluations / arm_wall : robot_wall > 0 ? robot_evaluations / robot_wall : 0;
+      const double more = static_cast<double>(arm.missing) * static_cast<double>(ArmEvaluations(f, kArms[a]));
+      evaluations += more;
+      if (rate > 0) {
+        seconds += more / rate;
+      } else {
+        untimed += arm.missing;
+      }
+    }
+  }
+  std::string s = absl::StrCat("They would make ", Format(evaluations, "%.0f"), " evaluations more");
+  if (seconds > 0) {
+    const std::string duration = seconds >= 3600 ? absl::StrCat(Format(seconds / 3600, "%.1f"), " hours")
+                                 : seconds >= 60  ? absl::StrCat(Format(seconds / 60, "%.0f"), " minutes")
+                                                  : absl::StrCat(Format(seconds, "%.0f"), " seconds");
+    absl::StrAppend(&s, ": about ", duration,
+                    " at the evaluations per second that the completed runs of their arm (else of their robot) ",
+                    "recorded, on the machine those ran on");
+  }
+  if (untimed > 0) {
+    absl::StrAppend(&s, seconds > 0 ? "; " : " (", untimed, " of them with no completed run of their robot to time them by",
+                    seconds > 0 ? "" : ")");
+  }
+  return absl::StrCat(s, ".");
+}
+
 // The study's section: budgets, physics, the final bests beside their impulses and check
 // distances, the tests, the verdicts and the figures, with links relative to `link_dir`.
 std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& results,
                          const std::array<std::vector<TestResult>, std::size(kComparisons)>& tests,
-                         const v1::SimulationParams& physics, const std::string& study_dir,
-                         const std::string& link_dir) {
+                         const std::string& study_dir, const std::string& link_dir) {
   std::string s = absl::StrCat(
-      "Budget `", BudgetKey(f), "`: ", f.generations, " generations of ", f.population,
+      "Budget `", StudyKey(f), "`: ", f.generations, " generations of ", f.population,
       " per population (the paper: 100 of 60), ", f.seeds, " seeds per arm and robot. The arms:\n\n",
       "- **controllers**: the controllers alone on the robot's fixed configuration, the paper's first test: ",
       ArmBudget(f, kArms[kControllers]), ";\n",
@@ -412,8 +495,18 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       "Seeds ", ArmSeed(kControllers, 1), "..", ArmSeed(kControllers, f.seeds), ", ", ArmSeed(kCoevolution, 1), "..",
       ArmSeed(kCoevolution, f.seeds), " and ", ArmSeed(kControllersEqual, 1), "..", ArmSeed(kControllersEqual, f.seeds),
       " respectively: disjoint, so that the arms are independent samples (a shared seed would make the controllers at ",
-      "equal evaluations repeat the protocol's run for its first generations). ",
-      "Physics: ", PhysicsLine(physics), ". Check physics: ", CheckPhysicsLine(physics), ".\n\n");
+      "equal evaluations repeat the protocol's run for its first generations). ");
+  if (OnePhysics(f)) {
+    const v1::SimulationParams& physics = results.front().physics;
+    absl::StrAppend(&s, "Physics: ", PhysicsLine(physics), ". Check physics: ", CheckPhysicsLine(physics), ".\n\n");
+  } else {
+    absl::StrAppend(&s, "Physics, robot by robot (each robot's runs are in the directory of its budget and physics):\n\n");
+    for (const auto& r : results) {
+      absl::StrAppend(&s, "- ", r.robot, " (`", BudgetKey(f, r.robot), "`): ", PhysicsLine(r.physics),
+                      "; check physics: ", CheckPhysicsLine(r.physics), ".\n");
+    }
+    absl::StrAppend(&s, "\n");
+  }
 
   int missing = 0;
   for (const auto& r : results) {
@@ -455,7 +548,7 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
   }
   if (missing > 0) {
     absl::StrAppend(&s, "\n", missing, " run", missing == 1 ? " is" : "s are",
-                    " not there yet; the statistics are over the runs that are.\n");
+                    " not there yet; the statistics are over the runs that are. ", RemainingWork(f, results), "\n");
   }
 
   absl::StrAppend(
@@ -511,8 +604,8 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
                   RelativeTo(study_dir + "/paper.md", link_dir), ").\n\n");
   for (const auto& r : results) {
     absl::StrAppend(&s, "| ", r.robot, " |  |\n|---|---|\n| ![", r.robot, "](",
-                    RelativeTo(absl::StrCat(study_dir, "/", r.robot, ".png"), link_dir), ") | ![", r.robot,
-                    " final bests](", RelativeTo(absl::StrCat(study_dir, "/", r.robot, "-box.png"), link_dir),
+                    RelativeTo(absl::StrCat(r.dir, "/", r.robot, ".png"), link_dir), ") | ![", r.robot,
+                    " final bests](", RelativeTo(absl::StrCat(r.dir, "/", r.robot, "-box.png"), link_dir),
                     ") |\n\n");
   }
   return s;
@@ -572,35 +665,71 @@ absl::Status ReadPhysicsFlag(const std::string& path, v1::SimulationParams* phys
   return absl::OkStatus();
 }
 
+// Reads --params into `f`: FILE for the study's physics, ROBOT=FILE for one robot's (an entry whose
+// part before "=" holds no "/" or "."); each at most once, and ROBOT among --robots.
+absl::Status ReadPaperPhysics(PaperFlags* f) {
+  bool have_default = false;
+  for (const auto& entry : f->params) {
+    const size_t eq = entry.find('=');
+    const bool per_robot = eq != std::string::npos && entry.find_first_of("/.") > eq;
+    if (!per_robot) {
+      if (have_default) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--params ", entry, ": a second file for every robot (name a robot: --params ROBOT=FILE)"));
+      }
+      have_default = true;
+      if (auto s = ReadPhysicsFlag(entry, &f->physics); !s.ok()) return s;
+      continue;
+    }
+    const std::string robot = entry.substr(0, eq);
+    if (std::find(f->robots.begin(), f->robots.end(), robot) == f->robots.end()) {
+      return absl::InvalidArgumentError(absl::StrCat("--params ", entry, ": ", robot, " is not among --robots (",
+                                                     absl::StrJoin(f->robots, ","), ")"));
+    }
+    if (f->robot_physics.count(robot) > 0) {
+      return absl::InvalidArgumentError(absl::StrCat("--params ", entry, ": a second file for ", robot));
+    }
+    if (auto s = ReadPhysicsFlag(entry.substr(eq + 1), &f->robot_physics[robot]); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
 int RunPaper(const PaperFlags& given) {
   PaperFlags flags = given;
-  if (auto s = ReadPhysicsFlag(flags.params_file, &flags.physics); !s.ok()) return ReportError(s);
+  if (flags.robots.empty()) return ReportError(absl::InvalidArgumentError("--robots: name at least one robot"));
+  if (auto s = ReadPaperPhysics(&flags); !s.ok()) return ReportError(s);
   if (flags.seeds < 1 || flags.seeds >= kSeedsPerArm) {
     return ReportError(absl::InvalidArgumentError(absl::StrCat("--seeds: must be in [1, ", kSeedsPerArm - 1, "]")));
   }
   if (flags.generations < 1) return ReportError(absl::InvalidArgumentError("--generations: must be at least 1"));
   if (flags.population < 1) return ReportError(absl::InvalidArgumentError("--population: must be at least 1"));
-  const std::string study_dir = absl::StrCat(flags.out, "/", BudgetKey(flags));
-  if (!flags.no_run) {
-    if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
-    if (auto s = MakeDir(study_dir); !s.ok()) return ReportError(s);
-  } else if (!FileExists(study_dir)) {
-    return ReportError(absl::NotFoundError(absl::StrCat(study_dir, ": no study of this budget there")));
+  // The study's paper.md goes into its robots' directory when they run at one physics, else into a
+  // directory of its own beside theirs.
+  const std::string study_dir = absl::StrCat(flags.out, "/", StudyKey(flags));
+  for (const auto& robot : flags.robots) {
+    const std::string dir = absl::StrCat(flags.out, "/", BudgetKey(flags, robot));
+    if (!flags.no_run) {
+      if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
+      if (auto s = MakeDir(dir); !s.ok()) return ReportError(s);
+    } else if (!FileExists(dir)) {
+      return ReportError(absl::NotFoundError(absl::StrCat(dir, ": no study of this budget and physics there (", robot, ")")));
+    }
   }
+  if (auto s = MakeDir(study_dir); !s.ok()) return ReportError(s);
   InterruptGuard interrupts;
   std::vector<RobotResult> results;
-  v1::SimulationParams physics;
-  bool physics_known = false;
   for (const auto& robot : flags.robots) {
     RobotResult result;
     result.robot = robot;
+    result.dir = absl::StrCat(flags.out, "/", BudgetKey(flags, robot));
+    // The physics the runs run with (every run of a robot has the same; SameSpec sees to it).
+    result.physics = api::ResolveSpec(ArmSpec(flags, robot, kArms[0], 1)).physics();
     // Seed by seed, the three arms of each seed in turn: a study stopped part way has as many runs
     // in every arm, so that the arms can be compared before the study is complete.
     for (int seed = 1; seed <= flags.seeds; ++seed) {
       for (size_t a = 0; a < kArmCount; ++a) {
         const v1::ExperimentSpec spec = ArmSpec(flags, robot, kArms[a], ArmSeed(a, seed));
-        const v1::ExperimentSpec resolved = api::ResolveSpec(spec);
-        const std::string dir = absl::StrCat(study_dir, "/", spec.name());
+        const std::string dir = absl::StrCat(result.dir, "/", spec.name());
         absl::StatusOr<RunCurve> curve = absl::NotFoundError("not run");
         if (flags.no_run) {
           if (!Completed(dir)) {
@@ -614,17 +743,11 @@ int RunPaper(const PaperFlags& given) {
           curve = RunOrReuse(spec, dir, flags.threads, flags.evaluator);
           if (!curve.ok()) return StudyStopped(curve.status());
         }
-        // The physics the runs ran with (every run of a study has the same; SameSpec sees to it).
-        if (!physics_known) {
-          physics = resolved.physics();
-          physics_known = true;
-        }
         result.arms[a].runs.push_back(*std::move(curve));
       }
     }
     results.push_back(std::move(result));
   }
-  if (!physics_known) physics = api::ResolveSpec(ArmSpec(flags, "worm5", kArms[0], 1)).physics();
 
   // The tests, and Holm's correction per pair of arms over the robots tested.
   std::array<std::vector<TestResult>, std::size(kComparisons)> tests;
@@ -672,25 +795,25 @@ int RunPaper(const PaperFlags& given) {
     PlotLabels labels;
     labels.title = absl::StrCat(r.robot, ": best distance so far, median and interquartile range of ", n, " seeds");
     labels.x = "evaluations";
-    if (auto s = PlotLines(lines, labels, absl::StrCat(study_dir, "/", r.robot, ".png")); !s.ok()) {
+    if (auto s = PlotLines(lines, labels, absl::StrCat(r.dir, "/", r.robot, ".png")); !s.ok()) {
       return ReportError(s);
     }
     PlotLabels box_labels;
-    box_labels.title = absl::StrCat(r.robot, ": final best distance of each run (", BudgetKey(flags), ")");
+    box_labels.title = absl::StrCat(r.robot, ": final best distance of each run (", BudgetKey(flags, r.robot), ")");
     box_labels.x = "arm";
-    if (auto s = PlotBoxes(boxes, box_labels, absl::StrCat(study_dir, "/", r.robot, "-box.png")); !s.ok()) {
+    if (auto s = PlotBoxes(boxes, box_labels, absl::StrCat(r.dir, "/", r.robot, "-box.png")); !s.ok()) {
       return ReportError(s);
     }
   }
 
-  const std::string doc = absl::StrCat("# The paper's claim, tested (", BudgetKey(flags), ")\n\n",
-                                       PaperSection(flags, results, tests, physics, study_dir, study_dir),
+  const std::string doc = absl::StrCat("# The paper's claim, tested (", StudyKey(flags), ")\n\n",
+                                       PaperSection(flags, results, tests, study_dir, study_dir),
                                        "#### Every run\n\n", RunsTable(results));
   if (auto s = io::WriteFileAtomically(study_dir + "/paper.md", doc); !s.ok()) return ReportError(s);
   if (!flags.markdown.empty()) {
     const std::string link_dir = std::filesystem::path(flags.markdown).parent_path().string();
-    const std::string section = PaperSection(flags, results, tests, physics, study_dir, link_dir);
-    if (auto s = WriteMarkdownSection(flags.markdown, BudgetKey(flags), section); !s.ok()) return ReportError(s);
+    const std::string section = PaperSection(flags, results, tests, study_dir, link_dir);
+    if (auto s = WriteMarkdownSection(flags.markdown, StudyKey(flags), section); !s.ok()) return ReportError(s);
   }
   std::printf("%s", doc.c_str());
   return kExitOk;
@@ -784,9 +907,11 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   cmd->add_option("--population", flags->population, "Size of each population")->capture_default_str();
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
-  cmd->add_option("--params", flags->params_file,
-                  "SimulationParams file for every run; unset fields take defaults. Other physics than the "
-                  "defaults name the study's directory: gG-pP-RATEhz-ITERATIONSit[-xHASH]");
+  cmd->add_option("--params", flags->params,
+                  "SimulationParams FILE for every robot, or ROBOT=FILE for one robot's runs (repeat it); unset "
+                  "fields take defaults. Other physics than the defaults name the directory of the runs: "
+                  "gG-pP-RATEhz-ITERATIONSit[-xHASH]; robots at different physics put paper.md into "
+                  "gG-pP-per-robot-xHASH");
   cmd->add_option("--robots", flags->robots, "Robots")->delimiter(',')->capture_default_str();
   cmd->add_option("--out", flags->out,
                   "Studies' directory: OUT/gG-pP holds a run directory per run, paper.md, ROBOT.png, ROBOT-box.png")

@@ -239,6 +239,36 @@ refuses "paper --params with physics that does not validate" "--params $work/no_
 check "paper --params that does not validate leaves no study directory" bash -c "[ ! -e '$work/paper-bad' ]"
 refuses "paper --params of a file that is not there" "--params: $work/none.json" \
   paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "$work/none.json" --out "$work/paper-bad"
+# A physics per robot: each robot's runs in the directory of its physics, one table over the robots.
+"$coevo" paper --seeds 1 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out "$work/paper-physics" \
+  --params "worm5=$work/finer.json" --markdown "$work/doc/MIXED.md" \
+  >/dev/null 2>"$work/paper-mixed.err"
+mixed=$(ls -d "$work"/paper-physics/g1-p4-s8-per-robot-x* 2>/dev/null | head -1)
+check "paper --params ROBOT=FILE runs that robot at its physics and reuses the runs already there at it" \
+  bash -c "[ \$(grep -c '^reusing $work/paper-physics/g1-p4-s8-960hz-20it/worm5-' '$work/paper-mixed.err') -eq 3 ] && \
+           [ \$(grep -c '^running $work/paper-physics/g1-p4-s8/linear7-' '$work/paper-mixed.err') -eq 3 ] && \
+           [ -s '$work/paper-physics/g1-p4-s8/linear7.png' ] && [ -s '$work/paper-physics/g1-p4-s8-960hz-20it/worm5-box.png' ]"
+check "paper with robots at different physics writes one table over them, with each robot's physics" \
+  bash -c "[ -n '$mixed' ] && echo '$mixed' | grep -qE -- '-per-robot-x[0-9a-f]{8}\$' && \
+           grep -qF '\`g1-p4-s8-per-robot-x' '$mixed/paper.md' && \
+           grep -qE '^- worm5 \(\`g1-p4-s8-960hz-20it\`\): timestep 0.00104167 s, .* 20 solver iterations' '$mixed/paper.md' && \
+           grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00208333 s, ' '$mixed/paper.md' && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers \| 1 / 1 \| ' '$mixed/paper.md') -eq 2 ] && \
+           grep -qF '](../paper-physics/g1-p4-s8/linear7-box.png)' '$work/doc/MIXED.md' && \
+           grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md'"
+check "paper --no-run counts what the runs not there yet would take, from the runs that are" \
+  bash -c "'$coevo' paper --no-run --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --params 'worm5=$work/finer.json' \
+             --out '$work/paper-physics' >/dev/null 2>&1 && \
+           grep -qE '^12 runs are not there yet; .* They would make 80 evaluations more: about [0-9.]+ (hours|minutes|seconds) at ' \
+             '$mixed/paper.md'"
+refuses "paper --params for a robot not among --robots" "--params quadruped16=$work/finer.json: quadruped16 is not among --robots" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "quadruped16=$work/finer.json" --out "$work/paper-bad"
+refuses "paper --params twice for one robot" "--params worm5=$work/finer.json: a second file for worm5" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "worm5=$work/finer.json" \
+  --params "worm5=$work/finer.json" --out "$work/paper-bad"
+refuses "paper --params ROBOT=FILE that does not validate" "--params $work/no_iterations.json: params.solver_iterations" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "worm5=$work/no_iterations.json" --out "$work/paper-bad"
+check "paper --params refused leaves no study directory" bash -c "[ ! -e '$work/paper-bad' ]"
 "$coevo" compare --algorithms ga --evaluations 8 --population 4 --seeds 1 --steps 8 --params "$work/finer.json" \
   --out "$work/compare-finer" >/dev/null 2>&1
 check "compare --params runs at that physics" \
