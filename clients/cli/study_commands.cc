@@ -384,7 +384,23 @@ struct ArmRuns {
     for (const auto& r : runs) v.push_back(r.summary.best_distance_cm());
     return v;
   }
+  // The same best pairs re-simulated at the check physics (of the runs that recorded it).
+  std::vector<double> CheckFinals() const {
+    std::vector<double> v;
+    for (const auto& r : runs) {
+      if (r.summary.has_best_check_distance_cm()) v.push_back(r.summary.best_check_distance_cm());
+    }
+    return v;
+  }
 };
+
+// What the tests compare: the runs' best distances, and the same pairs at the check physics, so
+// that a verdict that rests on the solver's error shows as one that does not hold there.
+enum Measure : size_t { kBestDistance = 0, kCheckDistance = 1 };
+constexpr size_t kMeasureCount = 2;
+std::vector<double> MeasureOf(const ArmRuns& arm, Measure m) {
+  return m == kBestDistance ? arm.Finals() : arm.CheckFinals();
+}
 
 struct RobotResult {
   std::string robot;
@@ -400,7 +416,11 @@ struct TestResult {
   double median_difference = std::numeric_limits<double>::quiet_NaN();
   double p_holm = std::numeric_limits<double>::quiet_NaN();
   bool tested = false;
+  size_t n_first = 0, n_second = 0;  // the runs tested of each arm
 };
+
+// Per measure and pair of arms, a test per robot.
+using StudyTests = std::array<std::array<std::vector<TestResult>, std::size(kComparisons)>, kMeasureCount>;
 
 std::string Verdict(const TestResult& t) {
   if (!t.tested || std::isnan(t.p_holm)) return "-";
@@ -429,6 +449,31 @@ std::string RelativeTo(const std::string& target, const std::string& from_dir) {
   const fs::path d = fs::weakly_canonical(fs::absolute(from_dir.empty() ? "." : from_dir), ec);
   const fs::path rel = t.lexically_relative(d);
   return rel.empty() ? target : rel.generic_string();
+}
+
+// The tests of one measure: a row per pair of arms and robot.
+std::string TestsTable(const std::vector<RobotResult>& results,
+                       const std::array<std::vector<TestResult>, std::size(kComparisons)>& tests) {
+  std::string s =
+      "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] "
+      "(cm) | verdict |\n|---|---|---:|---:|---:|---|---:|---:|---:|---|\n";
+  for (size_t c = 0; c < std::size(kComparisons); ++c) {
+    const Comparison& cmp = kComparisons[c];
+    for (size_t i = 0; i < results.size(); ++i) {
+      const TestResult& t = tests[c][i];
+      absl::StrAppend(&s, "| ", results[i].robot, " | ", kArms[cmp.first].short_label, " against ",
+                      kArms[cmp.second].short_label, " | ", t.n_first, " / ", t.n_second, " | ");
+      if (!t.tested) {
+        absl::StrAppend(&s, "- | - | - | - | - | - | - |\n");
+        continue;
+      }
+      absl::StrAppend(&s, Format(t.u.u, "%g"), " | ", Format(t.u.p, "%.3g"), " | ", t.u.Method(), " | ",
+                      Format(t.p_holm, "%.3g"), " | ", Format(t.a12, "%.2f"), " | ",
+                      Format(t.median_difference, "%+.2f"), " [", Format(t.ci.low, "%.2f"), ", ",
+                      Format(t.ci.high, "%.2f"), "] | ", Verdict(t), " |\n");
+    }
+  }
+  return s;
 }
 
 // The evaluations the missing runs would make, and the hours they would take at the evaluations
@@ -481,8 +526,7 @@ std::string RemainingWork(const PaperFlags& f, const std::vector<RobotResult>& r
 // The study's section: budgets, physics, the final bests beside their impulses and check
 // distances, the tests, the verdicts and the figures, with links relative to `link_dir`.
 std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& results,
-                         const std::array<std::vector<TestResult>, std::size(kComparisons)>& tests,
-                         const std::string& study_dir, const std::string& link_dir) {
+                         const StudyTests& tests, const std::string& study_dir, const std::string& link_dir) {
   std::string s = absl::StrCat(
       "Budget `", StudyKey(f), "`: ", f.generations, " generations of ", f.population,
       " per population (the paper: 100 of 60), ", f.seeds, " seeds per arm and robot. The arms:\n\n",
@@ -560,41 +604,29 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       "a run of the first arm beats one of the second; 0.5: none), and a 95% percentile bootstrap interval of the ",
       "difference of the medians (", api::kBootstrapResamples, " resamples, generator seed ", kBootstrapSeed,
       "). Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
-      "by A12), or **no difference detected**.\n\n",
-      "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |\n",
-      "|---|---|---:|---:|---:|---|---:|---:|---:|---|\n");
-  for (size_t c = 0; c < std::size(kComparisons); ++c) {
-    const Comparison& cmp = kComparisons[c];
-    for (size_t i = 0; i < results.size(); ++i) {
-      const TestResult& t = tests[c][i];
-      absl::StrAppend(&s, "| ", results[i].robot, " | ", kArms[cmp.first].short_label, " against ",
-                      kArms[cmp.second].short_label, " | ", results[i].arms[cmp.first].runs.size(), " / ",
-                      results[i].arms[cmp.second].runs.size(), " | ");
-      if (!t.tested) {
-        absl::StrAppend(&s, "- | - | - | - | - | - | - |\n");
-        continue;
-      }
-      absl::StrAppend(&s, Format(t.u.u, "%g"), " | ", Format(t.u.p, "%.3g"), " | ", t.u.Method(), " | ",
-                      Format(t.p_holm, "%.3g"), " | ", Format(t.a12, "%.2f"), " | ",
-                      Format(t.median_difference, "%+.2f"), " [", Format(t.ci.low, "%.2f"), ", ",
-                      Format(t.ci.high, "%.2f"), "] | ", Verdict(t), " |\n");
-    }
-  }
+      "by A12), or **no difference detected**.\n\n", TestsTable(results, tests[kBestDistance]),
+      "\n#### Tests at the check physics\n\n",
+      "The same tests on the same best pairs re-simulated at the check physics (Holm's correction on its own, per ",
+      "pair of arms): a difference found above that does not hold here rests on the solver's error rather than on ",
+      "the gaits.\n\n",
+      TestsTable(results, tests[kCheckDistance]));
 
   absl::StrAppend(&s, "\n#### Verdicts\n\n",
                   "| robot | co-evolution against controllers, the paper's protocol | the paper (one run each) | ",
-                  "co-evolution against controllers, equal evaluations |\n|---|---|---|---|\n");
+                  "co-evolution against controllers, equal evaluations | the paper's protocol, at the check physics | ",
+                  "equal evaluations, at the check physics |\n|---|---|---|---|---|---|\n");
   for (size_t i = 0; i < results.size(); ++i) {
     const PaperFigure* paper = PaperFigureOf(results[i].robot);
     std::string paper_cell = "-";
     if (paper) {
-      const std::string v = Verdict(tests[0][i]);
+      const std::string v = Verdict(tests[kBestDistance][0][i]);
       paper_cell = absl::StrCat("better (", Format(paper->coevolution_cm, "%.2f"), " against ",
                                 Format(paper->controllers_cm, "%.2f"), " cm)",
                                 v == "-" ? "" : v == "better" ? ": agrees" : ": differs");
     }
-    absl::StrAppend(&s, "| ", results[i].robot, " | ", VerdictCell(tests[0][i]), " | ", paper_cell, " | ",
-                    VerdictCell(tests[1][i]), " |\n");
+    absl::StrAppend(&s, "| ", results[i].robot, " | ", VerdictCell(tests[kBestDistance][0][i]), " | ", paper_cell,
+                    " | ", VerdictCell(tests[kBestDistance][1][i]), " | ", VerdictCell(tests[kCheckDistance][0][i]),
+                    " | ", VerdictCell(tests[kCheckDistance][1][i]), " |\n");
   }
 
   absl::StrAppend(&s, "\n#### Figures\n\n",
@@ -749,25 +781,30 @@ int RunPaper(const PaperFlags& given) {
     results.push_back(std::move(result));
   }
 
-  // The tests, and Holm's correction per pair of arms over the robots tested.
-  std::array<std::vector<TestResult>, std::size(kComparisons)> tests;
-  for (size_t c = 0; c < std::size(kComparisons); ++c) {
-    std::vector<double> p;
-    for (const auto& r : results) {
-      TestResult t;
-      const std::vector<double> x = r.arms[kComparisons[c].first].Finals(), y = r.arms[kComparisons[c].second].Finals();
-      if (!x.empty() && !y.empty()) {
-        t.tested = true;
-        t.u = api::MannWhitneyU(x, y);
-        t.a12 = api::VarghaDelaneyA12(x, y);
-        t.median_difference = api::Median(x) - api::Median(y);
-        t.ci = api::BootstrapMedianDifference(x, y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
+  // The tests, and Holm's correction per measure and pair of arms over the robots tested.
+  StudyTests tests;
+  for (size_t m = 0; m < kMeasureCount; ++m) {
+    for (size_t c = 0; c < std::size(kComparisons); ++c) {
+      std::vector<double> p;
+      for (const auto& r : results) {
+        TestResult t;
+        const std::vector<double> x = MeasureOf(r.arms[kComparisons[c].first], static_cast<Measure>(m));
+        const std::vector<double> y = MeasureOf(r.arms[kComparisons[c].second], static_cast<Measure>(m));
+        t.n_first = x.size();
+        t.n_second = y.size();
+        if (!x.empty() && !y.empty()) {
+          t.tested = true;
+          t.u = api::MannWhitneyU(x, y);
+          t.a12 = api::VarghaDelaneyA12(x, y);
+          t.median_difference = api::Median(x) - api::Median(y);
+          t.ci = api::BootstrapMedianDifference(x, y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
+        }
+        p.push_back(t.tested ? t.u.p : std::numeric_limits<double>::quiet_NaN());
+        tests[m][c].push_back(t);
       }
-      p.push_back(t.tested ? t.u.p : std::numeric_limits<double>::quiet_NaN());
-      tests[c].push_back(t);
+      const std::vector<double> adjusted = api::HolmAdjust(p);
+      for (size_t i = 0; i < results.size(); ++i) tests[m][c][i].p_holm = adjusted[i];
     }
-    const std::vector<double> adjusted = api::HolmAdjust(p);
-    for (size_t i = 0; i < results.size(); ++i) tests[c][i].p_holm = adjusted[i];
   }
 
   // Figures.

@@ -167,8 +167,12 @@ check "paper tabulates final bests beside their impulses and check distances, pe
            grep -qE '^\| worm5 \| co-evolution \| 1003 \| [0-9.]+ \| [0-9.e+-]+ \| [0-9.-]+ \| [0-9.-]+ \| 8 \|' '$study/paper.md'"
 check "paper tests each pair of arms: U, p, method, p after Holm, A12, the interval and a verdict" \
   bash -c "grep -qF '| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |' '$study/paper.md' && \
-           [ \$(grep -cE '^\| (worm5|linear7) \| [a-z, -]+ against [a-z, -]+ \| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity corrected) \| [0-9.e-]+ \| [0-9.]+ \| [+-][0-9.]+ \[[0-9.-]+, [0-9.-]+\] \| (better|worse|no difference detected) \|\$' '$study/paper.md') -eq 6 ] && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| [a-z, -]+ against [a-z, -]+ \| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity corrected) \| [0-9.e-]+ \| [0-9.]+ \| [+-][0-9.]+ \[[0-9.-]+, [0-9.-]+\] \| (better|worse|no difference detected) \|\$' '$study/paper.md') -eq 12 ] && \
+           grep -q '^#### Tests at the check physics\$' '$study/paper.md' && \
            grep -qE '^\| worm5 \| \*\*(better|worse|no difference detected)\*\* \(p .* after Holm, A12 .*\) \| better \(54.48 against 20.96 cm\): (agrees|differs) \| \*\*' '$study/paper.md'"
+check "paper gives the verdicts on the best distances and on the same pairs at the check physics" \
+  bash -c "grep -qF '| equal evaluations, at the check physics |' '$study/paper.md' && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| \*\*[a-z ]+\*\* \(p .*\) \| better .* \| \*\*[a-z ]+\*\* \(p .*\) \| \*\*[a-z ]+\*\* \(p .*\) \| \*\*[a-z ]+\*\* \(p .*\) \|\$' '$study/paper.md') -eq 2 ]"
 check "paper draws the curves against evaluations and a box plot of the final bests per robot" \
   bash -c "for f in worm5.png worm5-box.png linear7.png linear7-box.png; do \
              [ \"\$(head -c 8 '$study'/\$f | od -An -tx1 | tr -d ' ')\" = 89504e470d0a1a0a ] || exit 1; done"
@@ -253,7 +257,7 @@ check "paper with robots at different physics writes one table over them, with e
            grep -qF '\`g1-p4-s8-per-robot-x' '$mixed/paper.md' && \
            grep -qE '^- worm5 \(\`g1-p4-s8-960hz-20it\`\): timestep 0.00104167 s, .* 20 solver iterations' '$mixed/paper.md' && \
            grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00208333 s, ' '$mixed/paper.md' && \
-           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers \| 1 / 1 \| ' '$mixed/paper.md') -eq 2 ] && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers \| 1 / 1 \| ' '$mixed/paper.md') -eq 4 ] && \
            grep -qF '](../paper-physics/g1-p4-s8/linear7-box.png)' '$work/doc/MIXED.md' && \
            grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md'"
 check "paper --no-run counts what the runs not there yet would take, from the runs that are" \
