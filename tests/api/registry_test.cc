@@ -16,21 +16,12 @@
 
 #include "api/experiment_cost.h"
 #include "api/faulty_store.h"
+#include "api/small_spec.h"
 
 namespace coevo::api {
 namespace {
 
 constexpr auto kSettle = std::chrono::milliseconds(200);  // lets another thread reach its wait
-
-v1::ExperimentSpec SmallSpec() {
-  v1::ExperimentSpec spec;
-  spec.set_robot("worm5");
-  spec.set_generations(3);
-  spec.mutable_configuration_ga()->set_population_size(4);
-  spec.mutable_controller_ga()->set_population_size(4);
-  spec.mutable_physics()->set_control_steps(8);
-  return spec;
-}
 
 v1::PairFitness Fitness(std::uint64_t id, double distance) {
   v1::PairFitness r;

@@ -14,6 +14,7 @@
 #include <grpcpp/generic/generic_stub.h>
 
 #include "api/server.h"
+#include "api/small_spec.h"
 #include "cpp/client.h"
 
 namespace coevo::api {
@@ -22,17 +23,6 @@ inline std::string TempDir() {
   char tmpl[] = "/tmp/coevo-service-XXXXXX";
   EXPECT_NE(::mkdtemp(tmpl), nullptr);
   return tmpl;
-}
-
-inline v1::ExperimentSpec SmallSpec(int generations = 3, int population = 4) {
-  v1::ExperimentSpec spec;
-  spec.set_robot("worm5");
-  spec.set_generations(generations);
-  spec.mutable_configuration_ga()->set_population_size(population);
-  spec.mutable_controller_ga()->set_population_size(population);
-  spec.mutable_physics()->set_control_steps(8);
-  spec.set_seed(3);
-  return spec;
 }
 
 // A unary call of `method` with `bytes` as its request, whatever message it expects, over a plain

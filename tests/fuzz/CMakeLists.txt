@@ -28,7 +28,7 @@ coevo_add_fuzzer(service SOURCES service_fuzzer.cc LIBS coevo_api coevo_sqlite_s
 # The seeds: `coevo_fuzz_corpus tests/fuzz/corpus` writes them; fuzz.corpus_is_generated checks
 # that the committed ones are what it writes.
 add_executable(coevo_fuzz_corpus make_corpus.cc)
-target_include_directories(coevo_fuzz_corpus PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(coevo_fuzz_corpus PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(coevo_fuzz_corpus PRIVATE coevo_api coevo_sqlite_store coevo_experiment coevo_eval coevo_sim coevo_model coevo_io)
 add_test(NAME fuzz.corpus_is_generated
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/corpus_is_generated.sh $<TARGET_FILE:coevo_fuzz_corpus> ${COEVO_FUZZ_CORPUS})

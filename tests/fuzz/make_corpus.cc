@@ -16,6 +16,7 @@
 
 #include "api/local_run.h"
 #include "api/registry.h"
+#include "api/small_spec.h"
 #include "api/sqlite_store.h"
 #include "fuzz_limits.h"
 #include "fuzz_support.h"
@@ -30,6 +31,7 @@ namespace coevo::fuzz {
 namespace {
 
 namespace fs = std::filesystem;
+using api::SmallSpec;
 
 void WriteSeed(const fs::path& dir, const std::string& name, const std::string& bytes) {
   fs::create_directories(dir);
@@ -44,17 +46,6 @@ void WriteMessageSeeds(const fs::path& dir, const std::string& name, const googl
   WriteSeed(dir, name + ".json", prefix + EncodeInput(message, Encoding::kJson));
   WriteSeed(dir, name + ".txt", prefix + EncodeInput(message, Encoding::kText));
   WriteSeed(dir, name + ".bin", prefix + EncodeInput(message, Encoding::kBinary));
-}
-
-v1::ExperimentSpec SmallSpec() {
-  v1::ExperimentSpec spec;
-  spec.set_robot("worm5");
-  spec.set_generations(3);
-  spec.mutable_configuration_ga()->set_population_size(4);
-  spec.mutable_controller_ga()->set_population_size(4);
-  spec.mutable_physics()->set_control_steps(8);
-  spec.set_seed(3);
-  return spec;
 }
 
 std::vector<std::pair<std::string, v1::ExperimentSpec>> Specs() {
