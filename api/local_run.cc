@@ -163,6 +163,17 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
   summary.set_mode(ModeName(result.spec.mode()));
   summary.set_controller_optimizer(opt::ControllerOptimizerLabel(result.spec));
   summary.set_seed(result.spec.seed());
+  // A resumed run's times go on from those its earlier processes recorded (summary.json, written
+  // with the checkpoint at every generation), so that its evaluations per second are the run's.
+  double earlier_wall_s = 0, earlier_evaluator_s = 0;
+  if (options.resume) {
+    v1::RunSummary earlier;
+    if (io::ReadMessageFile(dir + "/summary.json", &earlier).ok() && std::isfinite(earlier.wall_s()) &&
+        std::isfinite(earlier.evaluator_s()) && earlier.wall_s() >= 0 && earlier.evaluator_s() >= 0) {
+      earlier_wall_s = earlier.wall_s();
+      earlier_evaluator_s = earlier.evaluator_s();
+    }
+  }
   const auto start = Clock::now();
   absl::Status write_error;
   auto update = [&](const opt::Coevolution& run) {
@@ -174,8 +185,8 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
     summary.set_generations(generations);
     summary.set_best_distance_cm(run.best_pair() ? run.best_pair()->evaluation.distance_cm() : 0.0);
     summary.set_best_peak_contact_impulse(run.best_pair() ? run.best_pair()->evaluation.peak_contact_impulse() : 0.0);
-    summary.set_wall_s(std::chrono::duration<double>(Clock::now() - start).count());
-    summary.set_evaluator_s(timed.seconds());
+    summary.set_wall_s(earlier_wall_s + std::chrono::duration<double>(Clock::now() - start).count());
+    summary.set_evaluator_s(earlier_evaluator_s + timed.seconds());
     summary.set_evaluations_per_s(summary.wall_s() > 0 ? run.evaluations() / summary.wall_s() : 0);
     if (dir.empty() || !write_error.ok()) return;
     absl::Status s = io::WriteFileAtomically(dir + "/history.csv", HistoryCsv(run.history()));

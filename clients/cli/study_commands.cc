@@ -330,15 +330,22 @@ const v1::SimulationParams& PhysicsOf(const PaperFlags& f, const std::string& ro
   return it == f.robot_physics.end() ? f.physics : it->second;
 }
 
-std::string BudgetOnlyKey(const PaperFlags& f) {
-  return absl::StrCat("g", f.generations, "-p", f.population, f.steps ? absl::StrCat("-s", *f.steps) : "");
+// The control steps of `robot`'s runs when --steps or its --params file sets them.
+std::optional<unsigned> StepsOf(const PaperFlags& f, const std::string& robot) {
+  if (f.steps) return f.steps;
+  const v1::SimulationParams& physics = PhysicsOf(f, robot);
+  if (physics.has_control_steps()) return physics.control_steps();
+  return std::nullopt;
 }
 
-// The directory under --out that holds `robot`'s runs: one per budget and physics, so that studies
-// accumulate side by side and never mix, and a robot's runs are reused by any study of that budget
-// that runs it at the same physics.
+std::string GenerationsKey(const PaperFlags& f) { return absl::StrCat("g", f.generations, "-p", f.population); }
+
+// The directory under --out that holds `robot`'s runs: one per budget and physics (its control
+// steps as "-sS"), so that studies accumulate side by side and never mix, and a robot's runs are
+// reused by any study of that budget that runs it at the same physics.
 std::string BudgetKey(const PaperFlags& f, const std::string& robot) {
-  return absl::StrCat(BudgetOnlyKey(f), PhysicsKey(PhysicsOf(f, robot)));
+  const std::optional<unsigned> steps = StepsOf(f, robot);
+  return absl::StrCat(GenerationsKey(f), steps ? absl::StrCat("-s", *steps) : "", PhysicsKey(PhysicsOf(f, robot)));
 }
 
 bool OnePhysics(const PaperFlags& f) {
@@ -349,13 +356,14 @@ bool OnePhysics(const PaperFlags& f) {
 }
 
 // The study's own key (its paper.md's directory, its --markdown markers): the robots' directory when
-// they all run at one physics; otherwise "gG-pP-per-robot-x" and a hash of the robots' physics keys.
+// they all run at one physics; otherwise "gG-pP[-sS]-per-robot-x" and a hash of the robots' keys.
 std::string StudyKey(const PaperFlags& f) {
   if (OnePhysics(f)) return BudgetKey(f, f.robots.front());
   std::vector<std::string> pairs;
-  for (const auto& robot : f.robots) pairs.push_back(absl::StrCat(robot, "=", PhysicsKey(PhysicsOf(f, robot))));
+  for (const auto& robot : f.robots) pairs.push_back(absl::StrCat(robot, "=", BudgetKey(f, robot)));
   std::sort(pairs.begin(), pairs.end());
-  return absl::StrCat(BudgetOnlyKey(f), "-per-robot-x", Hash8(absl::StrJoin(pairs, ";")));
+  return absl::StrCat(GenerationsKey(f), f.steps ? absl::StrCat("-s", *f.steps) : "", "-per-robot-x",
+                      Hash8(absl::StrJoin(pairs, ";")));
 }
 
 // The spec of one run: the budget in generations and in evaluations (they end together).
@@ -407,6 +415,9 @@ struct RobotResult {
   std::string dir;               // its runs' study directory
   v1::SimulationParams physics;  // resolved, as its runs' specs hold it
   std::array<ArmRuns, kArmCount> arms;
+  bool HasRuns() const {
+    return std::any_of(arms.begin(), arms.end(), [](const ArmRuns& a) { return !a.runs.empty(); });
+  }
 };
 
 struct TestResult {
@@ -511,14 +522,14 @@ std::string RemainingWork(const PaperFlags& f, const std::vector<RobotResult>& r
   if (seconds > 0) {
     const std::string duration = seconds >= 3600 ? absl::StrCat(Format(seconds / 3600, "%.1f"), " hours")
                                  : seconds >= 60  ? absl::StrCat(Format(seconds / 60, "%.0f"), " minutes")
-                                                  : absl::StrCat(Format(seconds, "%.0f"), " seconds");
+                                                  : absl::StrCat(Format(std::max(seconds, 1.0), "%.0f"), " seconds");
     absl::StrAppend(&s, ": about ", duration,
                     " at the evaluations per second that the completed runs of their arm (else of their robot) ",
                     "recorded, on the machine those ran on");
   }
   if (untimed > 0) {
-    absl::StrAppend(&s, seconds > 0 ? "; " : " (", untimed, " of them with no completed run of their robot to time them by",
-                    seconds > 0 ? "" : ")");
+    absl::StrAppend(&s, seconds > 0 ? "; " : " (", untimed, untimed == 1 ? " run" : " runs",
+                    " of them with no timed run of their robot to time them by", seconds > 0 ? "" : ")");
   }
   return absl::StrCat(s, ".");
 }
@@ -635,6 +646,10 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
                   "median, whiskers: smallest and largest). Every run: [`paper.md`](",
                   RelativeTo(study_dir + "/paper.md", link_dir), ").\n\n");
   for (const auto& r : results) {
+    if (!r.HasRuns()) {
+      absl::StrAppend(&s, "| ", r.robot, " |\n|---|\n| no completed run yet |\n\n");
+      continue;
+    }
     absl::StrAppend(&s, "| ", r.robot, " |  |\n|---|---|\n| ![", r.robot, "](",
                     RelativeTo(absl::StrCat(r.dir, "/", r.robot, ".png"), link_dir), ") | ![", r.robot,
                     " final bests](", RelativeTo(absl::StrCat(r.dir, "/", r.robot, "-box.png"), link_dir),
@@ -714,6 +729,9 @@ absl::Status ReadPaperPhysics(PaperFlags* f) {
       continue;
     }
     const std::string robot = entry.substr(0, eq);
+    if (eq + 1 == entry.size()) {
+      return absl::InvalidArgumentError(absl::StrCat("--params ", entry, ": no file after \"", robot, "=\""));
+    }
     if (std::find(f->robots.begin(), f->robots.end(), robot) == f->robots.end()) {
       return absl::InvalidArgumentError(absl::StrCat("--params ", entry, ": ", robot, " is not among --robots (",
                                                      absl::StrJoin(f->robots, ","), ")"));
@@ -729,6 +747,13 @@ absl::Status ReadPaperPhysics(PaperFlags* f) {
 int RunPaper(const PaperFlags& given) {
   PaperFlags flags = given;
   if (flags.robots.empty()) return ReportError(absl::InvalidArgumentError("--robots: name at least one robot"));
+  for (size_t i = 0; i < flags.robots.size(); ++i) {
+    if (flags.robots[i].empty()) return ReportError(absl::InvalidArgumentError("--robots: an empty robot name"));
+    // Twice, a robot would be tested twice, and Holm's correction would count it twice.
+    if (std::find(flags.robots.begin(), flags.robots.begin() + i, flags.robots[i]) != flags.robots.begin() + i) {
+      return ReportError(absl::InvalidArgumentError(absl::StrCat("--robots: ", flags.robots[i], " named twice")));
+    }
+  }
   if (auto s = ReadPaperPhysics(&flags); !s.ok()) return ReportError(s);
   if (flags.seeds < 1 || flags.seeds >= kSeedsPerArm) {
     return ReportError(absl::InvalidArgumentError(absl::StrCat("--seeds: must be in [1, ", kSeedsPerArm - 1, "]")));
@@ -738,14 +763,20 @@ int RunPaper(const PaperFlags& given) {
   // The study's paper.md goes into its robots' directory when they run at one physics, else into a
   // directory of its own beside theirs.
   const std::string study_dir = absl::StrCat(flags.out, "/", StudyKey(flags));
+  // --no-run tabulates what is there: a robot whose directory is missing has all its runs missing,
+  // but at least one robot's directory must be there.
+  bool any_there = false;
   for (const auto& robot : flags.robots) {
     const std::string dir = absl::StrCat(flags.out, "/", BudgetKey(flags, robot));
     if (!flags.no_run) {
       if (auto s = MakeDir(flags.out); !s.ok()) return ReportError(s);
       if (auto s = MakeDir(dir); !s.ok()) return ReportError(s);
-    } else if (!FileExists(dir)) {
-      return ReportError(absl::NotFoundError(absl::StrCat(dir, ": no study of this budget and physics there (", robot, ")")));
     }
+    any_there = any_there || FileExists(dir);
+  }
+  if (!any_there) {
+    return ReportError(absl::NotFoundError(absl::StrCat(flags.out, "/", BudgetKey(flags, flags.robots.front()),
+                                                        ": no study of this budget and physics there")));
   }
   if (auto s = MakeDir(study_dir); !s.ok()) return ReportError(s);
   InterruptGuard interrupts;
@@ -807,8 +838,9 @@ int RunPaper(const PaperFlags& given) {
     }
   }
 
-  // Figures.
+  // Figures, of the robots with runs.
   for (const auto& r : results) {
+    if (!r.HasRuns()) continue;
     std::vector<Series> lines;
     std::vector<BoxGroup> boxes;
     for (size_t a = 0; a < kArmCount; ++a) {
@@ -945,17 +977,19 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_option("--population", flags->population, "Size of each population")->capture_default_str();
   cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
   cmd->add_option("--params", flags->params,
-                  "SimulationParams FILE for every robot, or ROBOT=FILE for one robot's runs (repeat it); unset "
+                  "SimulationParams FILE for every robot, or ROBOT=FILE for one robot's runs (repeat it; an entry "
+                  "with no / or . before its first = is ROBOT=FILE: write ./a=b.json for such a file); unset "
                   "fields take defaults. Other physics than the defaults name the directory of the runs: "
                   "gG-pP-RATEhz-ITERATIONSit[-xHASH]; robots at different physics put paper.md into "
                   "gG-pP-per-robot-xHASH");
   cmd->add_option("--robots", flags->robots, "Robots")->delimiter(',')->capture_default_str();
   cmd->add_option("--out", flags->out,
-                  "Studies' directory: OUT/gG-pP holds a run directory per run, paper.md, ROBOT.png, ROBOT-box.png")
+                  "Studies' directory: OUT/gG-pP[-sS][physics] holds a run directory per run of the robots at that "
+                  "budget and physics, ROBOT.png, ROBOT-box.png and (robots at one physics) paper.md")
       ->capture_default_str();
   cmd->add_option("--markdown", flags->markdown,
-                  "Also write the study's tables and figures into FILE, between its markers for this budget "
-                  "(appended when FILE has none)");
+                  "Also write the study's tables and figures into FILE, between its markers for the study's "
+                  "directory name (appended when FILE has none)");
   cmd->add_flag("--no-run", flags->no_run, "Run nothing: tabulate the completed runs already under --out");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
   cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();

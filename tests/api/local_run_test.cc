@@ -175,6 +175,32 @@ TEST(RunLocally, AnInterruptedRunResumesToTheFilesOfAnUninterruptedOne) {
   EXPECT_EQ(SummaryWithoutTimings(base + "/resumed"), SummaryWithoutTimings(base + "/whole"));
 }
 
+TEST(RunLocally, AResumedRunsTimesGoOnFromThoseItsEarlierProcessRecorded) {
+  const std::string dir = TempDir() + "/run";
+  v1::ExperimentSpec spec = Small();
+  spec.set_generations(3);
+  std::atomic<bool> stop{false};
+  LocalRunOptions interrupted{dir, 1, nullptr, &stop};
+  interrupted.on_row = [&](const opt::GenerationStats& row, const v1::RunSummary&) {
+    if (row.generation == 0 && row.population == v1::POPULATION_CONTROLLERS) stop.store(true);
+  };
+  ASSERT_TRUE(RunLocally(spec, interrupted).ok());
+  // As if the first process had run for 1000 s, 900 of them in the evaluator.
+  v1::RunSummary earlier;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &earlier).ok());
+  earlier.set_wall_s(1000);
+  earlier.set_evaluator_s(900);
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", earlier).ok());
+
+  LocalRunOptions resume{dir, 1, nullptr, nullptr};
+  resume.resume = true;
+  auto resumed = RunLocally(spec, resume);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_GT(resumed->summary.wall_s(), 1000);
+  EXPECT_GT(resumed->summary.evaluator_s(), 900);
+  EXPECT_LT(resumed->summary.evaluations_per_s(), resumed->summary.evaluations() / 1000.0);
+}
+
 TEST(RunLocally, RefusesToResumeWithAnotherSpec) {
   const std::string dir = TempDir() + "/run";
   ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());

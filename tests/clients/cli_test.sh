@@ -196,6 +196,16 @@ check "paper --no-run counts the runs not there yet" \
            grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 of 4 \|' '$work/paper-copy/g1-p4-s8/paper.md' && \
            grep -q '^3 runs are not there yet' '$work/paper-copy/g1-p4-s8/paper.md' && \
            [ ! -e '$work/paper-copy/g1-p4-s8/worm5-controllers-seed4' ] && [ ! -e '$work/paper-copy/g1-p4-s8/worm5-coevolution-seed1004' ]"
+cp -r "$work/paper" "$work/paper-nocheck"
+python3 -c "
+import json; p = '$work/paper-nocheck/g1-p4-s8/worm5-coevolution-seed1002/summary.json'
+d = json.load(open(p)); del d['best_check_distance_cm']; del d['best_kept_fraction']; json.dump(d, open(p, 'w'))"
+check "paper tests the check physics on the check distances: a run without one is left out there only" \
+  bash -c "'$coevo' paper --no-run --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-nocheck' >/dev/null 2>&1 && \
+           sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$work/paper-nocheck/g1-p4-s8/paper.md' | \
+             grep -qE '^\| worm5 \| co-evolution against controllers \| 3 / 3 \|' && \
+           sed -n '/^#### Tests at the check physics\$/,/^#### Verdicts\$/p' '$work/paper-nocheck/g1-p4-s8/paper.md' | \
+             grep -qE '^\| worm5 \| co-evolution against controllers \| 2 / 3 \|'"
 python3 -c "
 import json; p = '$work/paper-copy/g1-p4-s8/worm5-coevolution-seed1002/spec.json'
 d = json.load(open(p)); d['physics']['friction'] = 0.5; json.dump(d, open(p, 'w'))"
@@ -244,12 +254,14 @@ check "paper --params that does not validate leaves no study directory" bash -c 
 refuses "paper --params of a file that is not there" "--params: $work/none.json" \
   paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "$work/none.json" --out "$work/paper-bad"
 # A physics per robot: each robot's runs in the directory of its physics, one table over the robots.
-"$coevo" paper --seeds 1 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out "$work/paper-physics" \
-  --params "worm5=$work/finer.json" --markdown "$work/doc/MIXED.md" \
-  >/dev/null 2>"$work/paper-mixed.err"
+rm -f "$work"/paper-physics/g1-p4-s8-960hz-20it/worm5*.png
+paper_mixed=(paper --seeds 1 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out "$work/paper-physics"
+  --params "worm5=$work/finer.json")
+"$coevo" "${paper_mixed[@]}" --markdown "$work/doc/MIXED.md" >/dev/null 2>"$work/paper-mixed.err"
+mixed_rc=$?
 mixed=$(ls -d "$work"/paper-physics/g1-p4-s8-per-robot-x* 2>/dev/null | head -1)
 check "paper --params ROBOT=FILE runs that robot at its physics and reuses the runs already there at it" \
-  bash -c "[ \$(grep -c '^reusing $work/paper-physics/g1-p4-s8-960hz-20it/worm5-' '$work/paper-mixed.err') -eq 3 ] && \
+  bash -c "[ $mixed_rc -eq 0 ] && [ \$(grep -c '^reusing $work/paper-physics/g1-p4-s8-960hz-20it/worm5-' '$work/paper-mixed.err') -eq 3 ] && \
            [ \$(grep -c '^running $work/paper-physics/g1-p4-s8/linear7-' '$work/paper-mixed.err') -eq 3 ] && \
            [ -s '$work/paper-physics/g1-p4-s8/linear7.png' ] && [ -s '$work/paper-physics/g1-p4-s8-960hz-20it/worm5-box.png' ]"
 check "paper with robots at different physics writes one table over them, with each robot's physics" \
@@ -259,7 +271,18 @@ check "paper with robots at different physics writes one table over them, with e
            grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00208333 s, ' '$mixed/paper.md' && \
            [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers \| 1 / 1 \| ' '$mixed/paper.md') -eq 4 ] && \
            grep -qF '](../paper-physics/g1-p4-s8/linear7-box.png)' '$work/doc/MIXED.md' && \
-           grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md'"
+           grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md' && \
+           [ -z \"\$(ls '$mixed' | grep -v '^paper.md\$')\" ]"
+cp "$mixed/paper.md" "$work/mixed.first.md"
+check "paper --no-run regenerates the table over robots at different physics byte for byte" \
+  bash -c "'$coevo' ${paper_mixed[*]} --no-run >/dev/null 2>&1 && cmp -s '$mixed/paper.md' '$work/mixed.first.md'"
+check "paper --no-run counts every run of a robot whose directory is not there yet as missing" \
+  bash -c "echo '{\"solverIterations\": 21}' >'$work/iterations21.json' && \
+           '$coevo' paper --no-run --seeds 1 --generations 1 --population 4 --steps 8 --robots worm5,quadruped16 \
+             --params 'worm5=$work/finer.json' --params 'quadruped16=$work/iterations21.json' --out '$work/paper-physics' >/dev/null 2>&1 && \
+           grep -hE '^\| quadruped16 \| controllers \| 1 x 4 = 4 \| 0 of 1 \|' '$work'/paper-physics/g1-p4-s8-per-robot-x*/paper.md | grep -q . && \
+           grep -qh '^| no completed run yet |' '$work'/paper-physics/g1-p4-s8-per-robot-x*/paper.md && \
+           [ ! -e '$work/paper-physics/g1-p4-s8-480hz-21it' ]"
 check "paper --no-run counts what the runs not there yet would take, from the runs that are" \
   bash -c "'$coevo' paper --no-run --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --params 'worm5=$work/finer.json' \
              --out '$work/paper-physics' >/dev/null 2>&1 && \
@@ -272,6 +295,14 @@ refuses "paper --params twice for one robot" "--params worm5=$work/finer.json: a
   --params "worm5=$work/finer.json" --out "$work/paper-bad"
 refuses "paper --params ROBOT=FILE that does not validate" "--params $work/no_iterations.json: params.solver_iterations" \
   paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "worm5=$work/no_iterations.json" --out "$work/paper-bad"
+refuses "paper --params ROBOT= with no file" "--params worm5=: no file after" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "worm5=" --out "$work/paper-bad"
+refuses "paper --params with two files for every robot" "a second file for every robot" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5 --params "$work/finer.json" --params "$work/finer.json" --out "$work/paper-bad"
+refuses "paper --robots with a robot named twice" "--robots: worm5 named twice" \
+  paper --seeds 1 --generations 1 --population 4 --robots worm5,linear7,worm5 --out "$work/paper-bad"
+refuses "paper --robots with an empty name" "--robots: an empty robot name" \
+  paper --seeds 1 --generations 1 --population 4 --robots "" --out "$work/paper-bad"
 check "paper --params refused leaves no study directory" bash -c "[ ! -e '$work/paper-bad' ]"
 "$coevo" compare --algorithms ga --evaluations 8 --population 4 --seeds 1 --steps 8 --params "$work/finer.json" \
   --out "$work/compare-finer" >/dev/null 2>&1
