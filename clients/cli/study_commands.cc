@@ -392,6 +392,17 @@ struct ArmRuns {
     for (const auto& r : runs) v.push_back(r.summary.best_distance_cm());
     return v;
   }
+  // What the runs made and took, as their summary.json files record it.
+  double Evaluations() const {
+    double total = 0;
+    for (const auto& r : runs) total += static_cast<double>(r.summary.evaluations());
+    return total;
+  }
+  double WallSeconds() const {
+    double total = 0;
+    for (const auto& r : runs) total += r.summary.wall_s();
+    return total;
+  }
   // The same best pairs re-simulated at the check physics (of the runs that recorded it).
   std::vector<double> CheckFinals() const {
     std::vector<double> v;
@@ -495,19 +506,13 @@ std::string RemainingWork(const PaperFlags& f, const std::vector<RobotResult>& r
   for (const auto& r : results) {
     double robot_evaluations = 0, robot_wall = 0;
     for (const auto& arm : r.arms) {
-      for (const auto& run : arm.runs) {
-        robot_evaluations += static_cast<double>(run.summary.evaluations());
-        robot_wall += run.summary.wall_s();
-      }
+      robot_evaluations += arm.Evaluations();
+      robot_wall += arm.WallSeconds();
     }
     for (size_t a = 0; a < kArmCount; ++a) {
       const ArmRuns& arm = r.arms[a];
       if (arm.missing == 0) continue;
-      double arm_evaluations = 0, arm_wall = 0;
-      for (const auto& run : arm.runs) {
-        arm_evaluations += static_cast<double>(run.summary.evaluations());
-        arm_wall += run.summary.wall_s();
-      }
+      const double arm_evaluations = arm.Evaluations(), arm_wall = arm.WallSeconds();
       const double rate = arm_wall > 0 ? arm_evaluations / arm_wall : robot_wall > 0 ? robot_evaluations / robot_wall : 0;
       const double more = static_cast<double>(arm.missing) * static_cast<double>(ArmEvaluations(f, kArms[a]));
       evaluations += more;
@@ -580,15 +585,13 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
     const PaperFigure* paper = PaperFigureOf(r.robot);
     for (size_t a = 0; a < kArmCount; ++a) {
       const ArmRuns& arm = r.arms[a];
-      std::vector<double> impulse, check, kept;
-      double wall = 0, evaluations = 0;
+      std::vector<double> impulse, kept;
       for (const auto& run : arm.runs) {
         impulse.push_back(run.summary.best_peak_contact_impulse());
-        if (run.summary.has_best_check_distance_cm()) check.push_back(run.summary.best_check_distance_cm());
         if (run.summary.has_best_kept_fraction()) kept.push_back(run.summary.best_kept_fraction());
-        wall += run.summary.wall_s();
-        evaluations += static_cast<double>(run.summary.evaluations());
       }
+      const std::vector<double> check = arm.CheckFinals();
+      const double wall = arm.WallSeconds(), evaluations = arm.Evaluations();
       std::string paper_cm = "-";
       if (paper && a == kControllers) paper_cm = Format(paper->controllers_cm, "%.2f");
       if (paper && a == kCoevolution) paper_cm = Format(paper->coevolution_cm, "%.2f");
