@@ -23,6 +23,7 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(CLI11 CONFIG QUIET)
 include(CoevoBullet)
+include(CoevoMujoco)
 include(CoevoTables)
 
 add_subdirectory(proto)

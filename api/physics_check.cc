@@ -102,8 +102,8 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
   for (size_t r = 0; r < rungs.size(); ++r) {
     for (const Group& g : groups) {
       if (options.cancel != nullptr && options.cancel->load()) return absl::CancelledError("cancelled");
-      v1::SimulationParams params = options.pairs[g.pairs[0]].base_params;
-      params.MergeFrom(rungs[r].params());
+      const v1::SimulationParams params =
+          sim::OverrideParams(options.pairs[g.pairs[0]].base_params, rungs[r].params());
       eval::EvaluatorOptions eval_options;
       eval_options.max_threads = options.threads;
       auto evaluator = eval::MakeEvaluator(options.evaluators, options.pairs[g.pairs[0]].base, params, eval_options);

@@ -19,7 +19,7 @@
 #include "model/controller.h"
 #include "model/random.h"
 #include "sim/params.h"
-#include "sim/world.h"
+#include "sim/bullet_hinge_world.h"
 
 namespace {
 
@@ -84,7 +84,7 @@ double TimeBuild(const model::Robot& robot, int repetitions) {
   for (int r = 0; r < repetitions; ++r) {
     constexpr int kWorlds = 200;
     const auto start = Clock::now();
-    for (int i = 0; i < kWorlds; ++i) sim::SimWorld::Build(robot, *pose, params).reset();
+    for (int i = 0; i < kWorlds; ++i) sim::BulletHingeWorld::Build(robot, *pose, params).reset();
     times.push_back(Seconds(start) / kWorlds);
   }
   return Median(times);

@@ -58,3 +58,23 @@ function(coevo_link_evaluator_backends target file)
   target_link_libraries(${target} PRIVATE ${libraries})
   coevo_x_macro(COEVO_EVALUATOR_BACKEND_ROWS "${rows}" "${headers}" ${file})
 endfunction()
+
+# coevo_engine(LIBRARY HEADER ROW_FUNCTION)
+#   Makes the physics engine `ROW_FUNCTION()` (a `coevo::sim::EngineInfo`, declared in HEADER,
+#   defined in LIBRARY) a row of sim::Engines(), in call order; coevo_sim links LIBRARY.
+function(coevo_engine library header row)
+  set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_LIBRARIES ${library})
+  set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_HEADERS ${header})
+  set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_ROWS ${row})
+endfunction()
+
+# coevo_link_engines(TARGET FILE): TARGET links every engine's library (publicly: a program that
+# links TARGET gets every engine), and FILE is a header that includes theirs and defines
+# COEVO_ENGINE_ROWS(ROW), applying ROW to each engine's row function, in order.
+function(coevo_link_engines target file)
+  get_property(libraries GLOBAL PROPERTY COEVO_ENGINE_LIBRARIES)
+  get_property(headers GLOBAL PROPERTY COEVO_ENGINE_HEADERS)
+  get_property(rows GLOBAL PROPERTY COEVO_ENGINE_ROWS)
+  target_link_libraries(${target} PUBLIC ${libraries})
+  coevo_x_macro(COEVO_ENGINE_ROWS "${rows}" "${headers}" ${file})
+endfunction()

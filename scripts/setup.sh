@@ -9,7 +9,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   clang  # the thread-safety check of api/'s locks (ctest api_thread_safety); the build itself is GCC's
   libclang-rt-14-dev  # clang's sanitizer and libFuzzer runtimes (scripts/sanitize.sh)
-  libbullet-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
+  libbullet-dev libmujoco-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev libopenmpi-dev openmpi-bin
   libssl-dev openssl  # the server's TLS files and tokens (libcrypto); certificates made by the tests

@@ -35,6 +35,7 @@
 #include "cli/run_files.h"
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"
+#include "sim/engines.h"
 #include "sim/params.h"
 
 namespace coevo::cli {
@@ -291,15 +292,23 @@ std::string PhysicsKey(const v1::SimulationParams& given) {
   v1::SimulationParams physics = given;
   physics.clear_control_steps();
   const v1::SimulationParams resolved = sim::ResolveParams(physics);
-  const v1::SimulationParams defaults = sim::ResolveParams({});
-  if (google::protobuf::util::MessageDifferencer::Equals(resolved, defaults)) return "";
+  if (google::protobuf::util::MessageDifferencer::Equals(resolved, sim::ResolveParams({}))) return "";
+  // Another engine than the default's is named by its name in place of the iterations; the rest
+  // is compared with that engine's defaults.
+  v1::SimulationParams engine_only;
+  engine_only.set_engine(resolved.engine());
+  const v1::SimulationParams defaults = sim::ResolveParams(engine_only);
+  const bool default_engine = resolved.engine() == sim::kDefaultEngine;
+  const sim::EngineInfo* engine = sim::FindEngine(resolved.engine());
   std::string key = absl::StrCat("-", Format(1.0 / resolved.timestep_s(), "%.4g"), "hz-",
-                                 resolved.solver_iterations(), "it");
+                                 default_engine ? absl::StrCat(resolved.solver_iterations(), "it")
+                                                : std::string(engine != nullptr ? engine->name : "engine"));
   // Only the fields that differ from their defaults enter the hash, so that a field added to the
   // schema later (taking its default) leaves the keys of committed studies as they are.
   v1::SimulationParams rest = resolved;
   rest.clear_timestep_s();
-  rest.clear_solver_iterations();
+  rest.clear_engine();
+  if (default_engine) rest.clear_solver_iterations();
   const auto* reflection = rest.GetReflection();
   const auto* descriptor = rest.GetDescriptor();
   for (int i = 0; i < descriptor->field_count(); ++i) {

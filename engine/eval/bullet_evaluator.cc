@@ -146,7 +146,9 @@ absl::StatusOr<std::unique_ptr<Evaluator>> MakeEvaluator(const EvaluatorFactory&
   return made;
 }
 
-EvaluatorBackendInfo BulletBackend() { return {"bullet", "this process, --threads", &DefaultEvaluatorFactory}; }
+EvaluatorBackendInfo BulletBackend() {
+  return {"bullet", "this process, --threads, in the engine params.engine names", &DefaultEvaluatorFactory};
+}
 
 EvaluatorFactory DefaultEvaluatorFactory() {
   return [](const model::Robot& base, const v1::SimulationParams& params,

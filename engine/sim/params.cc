@@ -7,12 +7,21 @@
 
 #include "absl/strings/str_cat.h"
 #include "model/random.h"
+#include "sim/engines.h"
 
 namespace coevo::sim {
 namespace {
 
 constexpr double kMaxPhysicsSteps = 5e6;  // one evaluation: about 5 minutes of spider17
 constexpr std::uint32_t kMaxRobustSamples = 64;
+
+std::string EngineNames() {
+  std::string names;
+  for (const EngineInfo& e : Engines()) {
+    absl::StrAppend(&names, names.empty() ? "" : ", ", v1::Engine_Name(e.engine));
+  }
+  return names;
+}
 
 absl::Status Check(bool ok, const char* field, double value, const char* reason) {
   if (ok) return absl::OkStatus();
@@ -24,63 +33,59 @@ absl::Status Check(bool ok, const char* field, double value, const char* reason)
 // The defaults were chosen by the convergence study of docs/PHYSICS.md (`coevo physics-check`).
 v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   v1::SimulationParams p = in;
+  if (!p.has_engine() || p.engine() == v1::ENGINE_UNSPECIFIED) p.set_engine(kDefaultEngine);
   if (!p.has_timestep_s()) p.set_timestep_s(1.0 / 480.0);
   if (!p.has_control_period_s()) p.set_control_period_s(0.1);
   if (!p.has_control_steps()) p.set_control_steps(100);
   if (!p.has_settle_time_s()) p.set_settle_time_s(0.5);
-  if (!p.has_solver_iterations()) p.set_solver_iterations(60);
-  if (!p.has_erp()) p.set_erp(0.8);
   if (!p.has_friction()) p.set_friction(0.8);
-  if (!p.has_restitution()) p.set_restitution(0.0);
   if (!p.has_module_mass_kg()) p.set_module_mass_kg(0.05);
   if (!p.has_gravity_cm_s2()) p.set_gravity_cm_s2(981.0);
   if (!p.has_servo_gain_per_s()) p.set_servo_gain_per_s(20.0);
   if (!p.has_servo_max_speed_deg_s()) p.set_servo_max_speed_deg_s(120.0);
   if (!p.has_servo_max_torque_ncm()) p.set_servo_max_torque_ncm(10.0);
-  if (!p.has_collision_margin_cm()) p.set_collision_margin_cm(0.05);
   if (!p.has_joint_tolerance_cm()) p.set_joint_tolerance_cm(0.5);
   if (!p.has_self_collision()) p.set_self_collision(true);
   if (!p.has_drop_height_cm()) p.set_drop_height_cm(0.0);
-  if (!p.has_linear_damping()) p.set_linear_damping(0.05);
-  if (!p.has_angular_damping()) p.set_angular_damping(0.05);
-  if (!p.has_contact_erp()) p.set_contact_erp(0.2);
-  if (!p.has_split_impulse_depth_cm()) p.set_split_impulse_depth_cm(0.0);
   if (!p.has_max_contact_impulse()) p.set_max_contact_impulse(0.0);
-  if (!p.has_contact_stiffness()) p.set_contact_stiffness(0.0);
-  if (!p.has_contact_damping()) p.set_contact_damping(0.0);
   if (!p.has_robust_samples()) p.set_robust_samples(1);
   if (!p.has_robust_friction_spread()) p.set_robust_friction_spread(0.2);
   if (!p.has_robust_mass_spread()) p.set_robust_mass_spread(0.1);
   if (!p.has_robust_timestep_spread()) p.set_robust_timestep_spread(0.1);
   if (!p.has_robust_seed()) p.set_robust_seed(1);
+  if (const EngineInfo* engine = FindEngine(p.engine()); engine != nullptr) engine->resolve(&p);
   return p;
 }
 
 absl::Status ValidateParams(const v1::SimulationParams& p) {
+  const EngineInfo* engine = FindEngine(p.engine());
+  if (engine == nullptr) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("params.engine: ", p.engine(), " is not an engine of this build (", EngineNames(), ")"));
+  }
+  for (const EngineInfo& other : Engines()) {
+    if (&other == engine) continue;
+    const std::vector<std::string> knobs = other.knobs_set(p);
+    if (!knobs.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat("params.", knobs[0], ": a knob of engine ", other.name,
+                                                     ", not of ", engine->name, " (params.engine)"));
+    }
+  }
   const struct {
     const char* field;
     double value;
   } finite[] = {{"timestep_s", p.timestep_s()},
                 {"control_period_s", p.control_period_s()},
                 {"settle_time_s", p.settle_time_s()},
-                {"erp", p.erp()},
                 {"friction", p.friction()},
-                {"restitution", p.restitution()},
                 {"module_mass_kg", p.module_mass_kg()},
                 {"gravity_cm_s2", p.gravity_cm_s2()},
                 {"servo_gain_per_s", p.servo_gain_per_s()},
                 {"servo_max_speed_deg_s", p.servo_max_speed_deg_s()},
                 {"servo_max_torque_ncm", p.servo_max_torque_ncm()},
-                {"collision_margin_cm", p.collision_margin_cm()},
                 {"joint_tolerance_cm", p.joint_tolerance_cm()},
                 {"drop_height_cm", p.drop_height_cm()},
-                {"linear_damping", p.linear_damping()},
-                {"angular_damping", p.angular_damping()},
-                {"contact_erp", p.contact_erp()},
-                {"split_impulse_depth_cm", p.split_impulse_depth_cm()},
                 {"max_contact_impulse", p.max_contact_impulse()},
-                {"contact_stiffness", p.contact_stiffness()},
-                {"contact_damping", p.contact_damping()},
                 {"robust_friction_spread", p.robust_friction_spread()},
                 {"robust_mass_spread", p.robust_mass_spread()},
                 {"robust_timestep_spread", p.robust_timestep_spread()}};
@@ -93,17 +98,8 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
       Check(p.control_period_s() >= p.timestep_s(), "control_period_s", p.control_period_s(),
             "must be at least one timestep"),
       Check(p.settle_time_s() >= 0, "settle_time_s", p.settle_time_s(), "must not be negative"),
-      Check(p.solver_iterations() >= 1 && p.solver_iterations() <= 1000, "solver_iterations",
-            p.solver_iterations(), "must be in 1..1000"),
-      Check(p.erp() > 0 && p.erp() <= 1, "erp", p.erp(), "must be in (0, 1]"),
-      Check(p.contact_erp() > 0 && p.contact_erp() <= 1, "contact_erp", p.contact_erp(), "must be in (0, 1]"),
       Check(p.max_contact_impulse() >= 0, "max_contact_impulse", p.max_contact_impulse(),
             "must not be negative (0: no limit)"),
-      Check(p.split_impulse_depth_cm() >= 0, "split_impulse_depth_cm", p.split_impulse_depth_cm(),
-            "must not be negative"),
-      Check(p.contact_stiffness() >= 0, "contact_stiffness", p.contact_stiffness(),
-            "must not be negative (0: rigid)"),
-      Check(p.contact_damping() >= 0, "contact_damping", p.contact_damping(), "must not be negative"),
       Check(p.robust_samples() >= 1 && p.robust_samples() <= kMaxRobustSamples, "robust_samples",
             p.robust_samples(), "must be in 1..64"),
       Check(p.robust_friction_spread() >= 0 && p.robust_friction_spread() < 1, "robust_friction_spread",
@@ -113,8 +109,6 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
       Check(p.robust_timestep_spread() >= 0 && p.robust_timestep_spread() < 1, "robust_timestep_spread",
             p.robust_timestep_spread(), "must be in [0, 1)"),
       Check(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
-      Check(p.restitution() >= 0 && p.restitution() <= 1, "restitution", p.restitution(),
-            "must be in [0, 1]"),
       Check(p.module_mass_kg() > 0, "module_mass_kg", p.module_mass_kg(), "must be positive"),
       Check(p.gravity_cm_s2() >= 0, "gravity_cm_s2", p.gravity_cm_s2(), "must not be negative"),
       Check(p.servo_gain_per_s() > 0, "servo_gain_per_s", p.servo_gain_per_s(), "must be positive"),
@@ -122,19 +116,14 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
             "must be positive"),
       Check(p.servo_max_torque_ncm() >= 0, "servo_max_torque_ncm", p.servo_max_torque_ncm(),
             "must not be negative"),
-      Check(p.collision_margin_cm() > 0 && p.collision_margin_cm() <= 0.5, "collision_margin_cm",
-            p.collision_margin_cm(), "must be in (0, 0.5] cm"),
       Check(p.joint_tolerance_cm() > 0, "joint_tolerance_cm", p.joint_tolerance_cm(),
             "must be positive"),
       Check(p.drop_height_cm() >= 0, "drop_height_cm", p.drop_height_cm(), "must not be negative"),
-      Check(p.linear_damping() >= 0 && p.linear_damping() <= 1, "linear_damping",
-            p.linear_damping(), "must be in [0, 1]"),
-      Check(p.angular_damping() >= 0 && p.angular_damping() <= 1, "angular_damping",
-            p.angular_damping(), "must be in [0, 1]"),
   };
   for (const auto& s : checks) {
     if (!s.ok()) return s;
   }
+  if (auto s = engine->validate(p); !s.ok()) return s;
   // The shortest timestep a robust sample may take bounds the work of one evaluation.
   const double shortest = p.timestep_s() * (p.robust_samples() > 1 ? 1 - p.robust_timestep_spread() : 1);
   const double settling = p.settle_time_s();
@@ -160,7 +149,7 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
 v1::SimulationParams CheckParams(const v1::SimulationParams& resolved) {
   v1::SimulationParams p = resolved;
   p.set_timestep_s(resolved.timestep_s() / 2);
-  p.set_solver_iterations(std::min<std::uint32_t>(3 * resolved.solver_iterations(), 1000));
+  if (const EngineInfo* engine = FindEngine(resolved.engine()); engine != nullptr) engine->refine(&p);
   return p;
 }
 
@@ -173,6 +162,23 @@ v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, in
   p.set_module_mass_kg(resolved.module_mass_kg() * scale(resolved.robust_mass_spread()));
   p.set_timestep_s(resolved.timestep_s() * scale(resolved.robust_timestep_spread()));
   return p;
+}
+
+v1::SimulationParams OverrideParams(const v1::SimulationParams& base, const v1::SimulationParams& overrides) {
+  v1::SimulationParams p = base;
+  const v1::Engine from = FindEngine(base.engine()) ? FindEngine(base.engine())->engine : base.engine();
+  const v1::Engine to =
+      overrides.has_engine() && FindEngine(overrides.engine()) ? FindEngine(overrides.engine())->engine : from;
+  if (to != from) {
+    for (const EngineInfo& e : Engines()) e.clear_knobs(&p);
+  }
+  p.MergeFrom(overrides);
+  return p;
+}
+
+std::string EngineLabel(const v1::SimulationParams& resolved) {
+  const EngineInfo* engine = FindEngine(resolved.engine());
+  return engine == nullptr ? "unknown" : absl::StrCat(engine->name, " ", engine->numerics_label(resolved));
 }
 
 int SubstepsPerControlStep(const v1::SimulationParams& p) {

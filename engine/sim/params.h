@@ -2,6 +2,8 @@
 // and in proto/coevo/v1/sim.proto beside its field.
 #pragma once
 
+#include <string>
+
 #include "absl/status/status.h"
 #include "coevo/v1/sim.pb.h"
 
@@ -14,13 +16,21 @@ v1::SimulationParams ResolveParams(const v1::SimulationParams& params);
 // absurd but well-formed values pass: they show up as failed evaluations instead.
 absl::Status ValidateParams(const v1::SimulationParams& resolved);
 
-// The finer physics every result is checked against: half the timestep and three times the
-// solver iterations (at most 1000), everything else the same. A distance that does not survive it
+// The finer physics every result is checked against: half the timestep and, for an iterative
+// solver (Bullet's), three times the solver iterations (at most 1000), everything else the same. A distance that does not survive it
 // is the solver's error, not the robot's.
 v1::SimulationParams CheckParams(const v1::SimulationParams& resolved);
 
 // Sample k of a robust evaluation (see robust_samples in sim.proto): k = 0 is `resolved` itself.
 v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k);
+
+// `base` with the fields set in `overrides` taking their place. An override that names another
+// engine than base's drops base's engine knobs first, so that a rung or a params file may switch
+// engines over a resolved base.
+v1::SimulationParams OverrideParams(const v1::SimulationParams& base, const v1::SimulationParams& overrides);
+
+// The engine and its numerics, for tables: "bullet_hinge 60it", "mujoco newton".
+std::string EngineLabel(const v1::SimulationParams& resolved);
 
 // Physics steps per control step: control_period_s / timestep_s, rounded, at least 1.
 int SubstepsPerControlStep(const v1::SimulationParams& resolved);

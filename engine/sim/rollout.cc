@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "model/geometry.h"
+#include "sim/engines.h"
 #include "sim/params.h"
 #include "sim/world.h"
 
@@ -15,7 +16,7 @@ double Horizontal(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::hypot(a.x() - b.x(), a.y() - b.y());
 }
 
-void AddFrame(const SimWorld& world, int step, double time_s, const Eigen::Vector3d& start,
+void AddFrame(const World& world, int step, double time_s, const Eigen::Vector3d& start,
               v1::Trajectory* trajectory) {
   auto* frame = trajectory->add_frames();
   frame->set_step(step);
@@ -34,7 +35,13 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
   v1::Evaluation eval;
   *eval.mutable_params() = params;
   eval.set_module_count(robot.module_count());
-  auto world = SimWorld::Build(robot, pose, params, build);
+  auto built = BuildWorld(robot, pose, params, build);
+  if (!built.ok()) {
+    eval.set_failed(true);
+    eval.set_failure_reason(absl::StrCat("the world could not be built: ", built.status().message()));
+    return eval;
+  }
+  std::unique_ptr<World> world = *std::move(built);
 
   const int settle_steps = static_cast<int>(std::lround(params.settle_time_s() / params.timestep_s()));
   const int substeps = SubstepsPerControlStep(params);

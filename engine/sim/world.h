@@ -1,13 +1,17 @@
-// A Bullet world built from a configuration and its pose: a rigid body per half-module, a
-// motorized hinge per joint (the internal joint of every module and one per connection), a
-// ground plane, and speed- and torque-limited servos. The only place that includes Bullet.
+// The physics world of one evaluation, whatever engine computes it: built from a configuration
+// and its pose, a body per half-module (module i: bodies 2i and 2i+1, halves A and B), a joint per
+// module (its internal joint) and per connection, a ground plane, and speed- and torque-limited
+// servos. One rollout (sim/rollout.h) drives every engine through this interface; an engine is
+// its own files, its library and one row of the engine table (sim/engines.h).
 #pragma once
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "coevo/v1/sim.pb.h"
 #include "model/robot.h"
@@ -16,46 +20,86 @@ namespace coevo::sim {
 
 // How the world computes, never what: every choice here gives bit-identical results.
 struct BuildOptions {
-  // Skip Bullet's narrowphase for pairs that provably have no contact (see HalfDispatcher in
-  // world.cc); off only to check that this changes nothing.
+  // Bullet: skip the narrowphase for pairs that provably have no contact (HalfDispatcher in
+  // bullet_hinge_world.cc); off only to check that this changes nothing.
   bool narrowphase_shortcuts = true;
 };
 
-class SimWorld {
+// The servo law every engine applies to every joint: a commanded velocity
+// clamp(gain * error, +-max_speed) (rad/s), held under the torque limit by the engine.
+double ServoVelocityRad(double error_rad, const v1::SimulationParams& params);
+
+class World {
  public:
-  // `params` must be resolved and valid; `pose` is ComputePose(robot).
-  static std::unique_ptr<SimWorld> Build(const model::Robot& robot, const model::Pose& pose,
-                                         const v1::SimulationParams& params, const BuildOptions& options = {});
-  ~SimWorld();
-  SimWorld(const SimWorld&) = delete;
-  SimWorld& operator=(const SimWorld&) = delete;
+  explicit World(const model::Robot& robot) : robot_(robot), targets_(robot.joints) {}
+  virtual ~World() = default;
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
 
-  // Sets the target of one connector (degrees, [-120, 120]). A face connector drives the hinge
+  // Sets the target of one connector (degrees, [-120, 120]). A face connector drives the joint
   // of the connection on that face; a free face has no joint and is ignored.
-  void SetTarget(int module, int connector, double angle_deg);
-  double Target(int module, int connector) const;
+  void SetTarget(int module, int connector, double angle_deg) { targets_[module][connector] = angle_deg; }
+  double Target(int module, int connector) const { return targets_[module][connector]; }
 
-  // One physics step: servos update their motors, then Bullet steps once by timestep_s.
-  void Step();
+  // One physics step of timestep_s: the servos update their commands, then the engine steps.
+  virtual void Step() = 0;
 
-  Eigen::Vector3d CentreOfMass() const;
-  // The largest contact impulse seen in any step since the last call.
-  double TakePeakContactImpulse();
-  // Empty while healthy; otherwise why the simulation cannot be trusted.
-  std::string CheckHealth() const;
-  // Appends the pose of every body (module i: bodies 2i, 2i+1) to `frame`.
-  void AppendBodyPoses(v1::TrajectoryFrame* frame) const;
+  virtual Eigen::Vector3d CentreOfMass() const = 0;
+  // The largest contact impulse (kg*cm/s) of any single contact in any step since the last call.
+  virtual double TakePeakContactImpulse() = 0;
+  // Empty while healthy; otherwise why the simulation cannot be trusted (a non-finite state, a
+  // joint pulled apart).
+  virtual std::string CheckHealth() const = 0;
+  // Appends the pose of every half's frame (the module centre; module i: bodies 2i, 2i+1).
+  virtual void AppendBodyPoses(v1::TrajectoryFrame* frame) const = 0;
   // The measured angle of a module's internal joint in degrees.
-  double MeasuredInternalAngleDeg(int module) const;
-  // The measured angle of connection `connection` (robot.connections' order) in degrees, unwrapped:
-  // the sum of its two connectors' angles, within [-240, 240] (the mating orientation left out).
-  double MeasuredConnectionAngleDeg(int connection) const;
-  int body_count() const;
+  virtual double MeasuredInternalAngleDeg(int module) const = 0;
+  // The measured angle of connection `connection` (robot.connections' order) in degrees,
+  // unwrapped: the sum of its two connectors' angles, within [-240, 240] (the mating orientation
+  // left out).
+  virtual double MeasuredConnectionAngleDeg(int connection) const = 0;
+  int body_count() const { return 2 * robot_.module_count(); }
+
+ protected:
+  // The targets the servos drive to (degrees): a module's internal joint, and a connection's
+  // combined angle (both connectors, orientation left out).
+  double InternalTargetDeg(int module) const { return targets_[module][0]; }
+  double ConnectionTargetDeg(int connection) const;
+  const model::Robot& robot() const { return robot_; }
 
  private:
-  struct Impl;
-  explicit SimWorld(std::unique_ptr<Impl> impl);
-  std::unique_ptr<Impl> impl_;
+  model::Robot robot_;
+  std::vector<model::JointAngles> targets_;
 };
+
+// A row of the engine table: everything coevo knows of one engine. Each engine's own files define
+// the function that gives its row (BulletHingeEngine(), MujocoEngine()); its library's
+// `coevo_engine(...)` call (cmake/CoevoTables.cmake) adds it to the table (sim/engines.h).
+struct EngineInfo {
+  v1::Engine engine;
+  const char* name;         // as physics-check tables and directory names show it
+  const char* description;
+  // The names of this engine's own knobs as `params.` fields ("solver_iterations", "mujoco").
+  std::vector<std::string> (*knobs_set)(const v1::SimulationParams& params);
+  void (*clear_knobs)(v1::SimulationParams* params);
+  // Fills this engine's unset knobs with their defaults.
+  void (*resolve)(v1::SimulationParams* params);
+  // Checks this engine's resolved knobs and whether it can run `resolved` (the timestep against
+  // its model's time constants); INVALID_ARGUMENT names the field.
+  absl::Status (*validate)(const v1::SimulationParams& resolved);
+  // The check physics' change to this engine's knobs, the timestep already halved (an iterative
+  // solver takes three times the iterations).
+  void (*refine)(v1::SimulationParams* params);
+  // Its numerics in a few characters, for directory names and tables ("60it", "newton").
+  std::string (*numerics_label)(const v1::SimulationParams& resolved);
+  // `params` resolved and valid, `pose` ComputePose(robot).
+  absl::StatusOr<std::unique_ptr<World>> (*build)(const model::Robot& robot, const model::Pose& pose,
+                                                  const v1::SimulationParams& params,
+                                                  const BuildOptions& options);
+};
+
+// The first non-finite number among a body's state, as a health message naming the body; empty
+// if all are finite. `values` are the body's position, velocities and orientation.
+std::string NonFiniteBody(int body, const std::vector<double>& values);
 
 }  // namespace coevo::sim

@@ -56,3 +56,5 @@ coevo_add_test(cli_run_files_test SOURCES run_files_test.cc ${PROJECT_SOURCE_DIR
 target_include_directories(cli_run_files_test PRIVATE ${PROJECT_SOURCE_DIR}/clients)
 
 coevo_scale_timeouts()
+add_test(NAME cli.every_command_in_every_engine
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/engines_test.sh $<TARGET_FILE:coevo>)

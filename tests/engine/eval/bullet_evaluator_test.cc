@@ -29,10 +29,12 @@ std::vector<v1::EvaluationPair> RandomPairs(const model::Robot& robot, int count
   return pairs;
 }
 
-std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps = 30, int robust_samples = 1) {
+std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps = 30, int robust_samples = 1,
+                                      v1::Engine engine = v1::ENGINE_BULLET_HINGE) {
   auto robot = model::BuiltinRobot(name);
   EXPECT_TRUE(robot.ok());
   v1::SimulationParams params;
+  params.set_engine(engine);
   params.set_control_steps(steps);
   params.set_robust_samples(robust_samples);
   EvaluatorOptions options;
@@ -57,6 +59,37 @@ TEST(BulletEvaluator, GivesIdenticalBitsWithOneAndTwoThreads) {
   ASSERT_TRUE(a.ok()) << a.status();
   ASSERT_TRUE(b.ok()) << b.status();
   EXPECT_EQ(Bits(*a), Bits(*b));
+}
+
+TEST(BulletEvaluator, GivesIdenticalMujocoBitsWithOneAndTwoThreadsAndRunAfterRun) {
+  auto one = Make("spider17", 1, 30, 1, v1::ENGINE_MUJOCO);
+  auto two = Make("spider17", 2, 30, 1, v1::ENGINE_MUJOCO);
+  const auto pairs = RandomPairs(one->base(), 6, 7);
+  auto a = one->Evaluate(pairs);
+  auto b = two->Evaluate(pairs);
+  auto c = two->Evaluate(pairs);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  EXPECT_EQ(Bits(*a), Bits(*b));
+  EXPECT_EQ(Bits(*b), Bits(*c));
+  for (const auto& e : *a) {
+    EXPECT_EQ(e.params().engine(), v1::ENGINE_MUJOCO);  // every result says which engine made it
+    EXPECT_FALSE(e.failed()) << e.failure_reason();
+  }
+}
+
+TEST(BulletEvaluator, TheTwoEnginesGiveDifferentDistancesForTheSamePairs) {
+  auto bullet = Make("worm5", 0, 30);
+  auto mujoco = Make("worm5", 0, 30, 1, v1::ENGINE_MUJOCO);
+  const auto pairs = RandomPairs(bullet->base(), 4, 11);
+  auto a = bullet->Evaluate(pairs);
+  auto b = mujoco->Evaluate(pairs);
+  ASSERT_TRUE(a.ok() && b.ok());
+  int moving = 0;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_NE((*a)[i].distance_cm(), (*b)[i].distance_cm()) << i;
+    moving += (*b)[i].distance_cm() > 0.1;
+  }
+  EXPECT_GT(moving, 0);  // MuJoCo's robots move
 }
 
 TEST(BulletEvaluator, GivesIdenticalBitsRunAfterRun) {

@@ -41,6 +41,56 @@ TEST(SimulationParams, TheCheckPhysicsHalvesTheTimestepAndTriplesTheIterations) 
   EXPECT_EQ(CheckParams(ResolveParams(in)).solver_iterations(), 1000u);  // the validated maximum
 }
 
+TEST(SimulationParams, AnUnnamedEngineIsTheBulletHingeWorldWithOnlyItsKnobsFilled) {
+  const auto p = ResolveParams({});
+  EXPECT_EQ(p.engine(), v1::ENGINE_BULLET_HINGE);
+  EXPECT_TRUE(p.has_solver_iterations());
+  EXPECT_FALSE(p.has_mujoco());
+}
+
+TEST(SimulationParams, MujocoResolvesItsOwnKnobsAndNoneOfBullets) {
+  v1::SimulationParams in;
+  in.set_engine(v1::ENGINE_MUJOCO);
+  const auto p = ResolveParams(in);
+  EXPECT_TRUE(ValidateParams(p).ok()) << ValidateParams(p);
+  EXPECT_FALSE(p.has_solver_iterations());
+  EXPECT_FALSE(p.has_erp());
+  EXPECT_FALSE(p.has_collision_margin_cm());
+  EXPECT_EQ(p.mujoco().solver(), v1::MUJOCO_SOLVER_NEWTON);
+  EXPECT_DOUBLE_EQ(p.mujoco().contact_time_constant_s(), 0.01);
+  EXPECT_EQ(EngineLabel(p), "mujoco newton");
+}
+
+TEST(SimulationParams, MujocosCheckPhysicsHalvesTheTimestepAndKeepsNewtonsTolerance) {
+  v1::SimulationParams in;
+  in.set_engine(v1::ENGINE_MUJOCO);
+  const auto p = ResolveParams(in);
+  const auto c = CheckParams(p);
+  EXPECT_DOUBLE_EQ(c.timestep_s(), p.timestep_s() / 2);
+  EXPECT_EQ(c.mujoco().iterations(), p.mujoco().iterations());
+  EXPECT_DOUBLE_EQ(c.mujoco().contact_time_constant_s(), p.mujoco().contact_time_constant_s());
+  // An iterative MuJoCo solver takes three times the iterations, as Bullet's does.
+  in.mutable_mujoco()->set_solver(v1::MUJOCO_SOLVER_PGS);
+  in.mutable_mujoco()->set_iterations(10);
+  EXPECT_EQ(CheckParams(ResolveParams(in)).mujoco().iterations(), 30u);
+}
+
+TEST(SimulationParams, AnOverrideNamingAnotherEngineDropsTheBasesEngineKnobs) {
+  const auto base = ResolveParams({});  // Bullet, its knobs filled
+  v1::SimulationParams rung;
+  rung.set_engine(v1::ENGINE_MUJOCO);
+  rung.set_timestep_s(1.0 / 960);
+  const auto p = ResolveParams(OverrideParams(base, rung));
+  EXPECT_TRUE(ValidateParams(p).ok()) << ValidateParams(p);
+  EXPECT_EQ(p.engine(), v1::ENGINE_MUJOCO);
+  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 960);
+  EXPECT_DOUBLE_EQ(p.friction(), base.friction());
+  // The same engine keeps them.
+  v1::SimulationParams finer;
+  finer.set_timestep_s(1.0 / 960);
+  EXPECT_EQ(OverrideParams(base, finer).solver_iterations(), base.solver_iterations());
+}
+
 TEST(SimulationParams, RobustSamplesPerturbWithinTheirSpreadsTheSameWayEveryTime) {
   v1::SimulationParams in;
   in.set_robust_samples(5);
@@ -112,6 +162,42 @@ INSTANTIATE_TEST_SUITE_P(
         // The physics-step bound names the field that asks for the steps, not always control_steps.
         BadCase{"settle_time_s: 1e+308 s of settling", [](v1::SimulationParams& p) { p.set_settle_time_s(1e308); }},
         BadCase{"settle_time_s", [](v1::SimulationParams& p) { p.set_settle_time_s(20000); }},
+        // A knob given to another engine than the one named.
+        BadCase{"mujoco: a knob of engine mujoco, not of bullet_hinge",
+                [](v1::SimulationParams& p) { p.mutable_mujoco()->set_armature_kg_cm2(0.1); }},
+        BadCase{"solver_iterations: a knob of engine bullet_hinge, not of mujoco",
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_MUJOCO);
+                  p.set_solver_iterations(20);
+                }},
+        BadCase{"collision_margin_cm: a knob of engine bullet_hinge",
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_MUJOCO);
+                  p.set_collision_margin_cm(0.1);
+                }},
+        BadCase{"engine: 7 is not an engine",
+                [](v1::SimulationParams& p) { p.set_engine(static_cast<v1::Engine>(7)); }},
+        // MuJoCo's own knobs.
+        BadCase{"mujoco.contact_time_constant_s: 0.002 must be at least two timesteps",
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_MUJOCO);
+                  p.mutable_mujoco()->set_contact_time_constant_s(0.002);
+                }},
+        BadCase{"mujoco.servo_velocity_gain_kg_cm2_s",
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_MUJOCO);
+                  p.mutable_mujoco()->set_servo_velocity_gain_kg_cm2_s(0);
+                }},
+        BadCase{"mujoco.armature_kg_cm2",
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_MUJOCO);
+                  p.mutable_mujoco()->set_armature_kg_cm2(std::numeric_limits<double>::quiet_NaN());
+                }},
+        BadCase{"mujoco.iterations",
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_MUJOCO);
+                  p.mutable_mujoco()->set_iterations(0);
+                }},
         BadCase{"control_steps: 100 control steps of 1e+300 s (params.control_period_s)",
                 [](v1::SimulationParams& p) { p.set_control_period_s(1e300); }}));
 

@@ -1,5 +1,5 @@
-// The Bullet world agrees with the model: servos drive joints to their targets, and the bodies
-// end up where the model's kinematics puts the halves.
+// Every engine's world agrees with the model: servos drive joints to their targets, and the bodies
+// end up where the model's kinematics puts the halves. Each test runs once per engine of the table.
 #include "sim/world.h"
 
 #include <algorithm>
@@ -9,6 +9,7 @@
 
 #include "model/builtin_robots.h"
 #include "model/robot.h"
+#include "sim/engines.h"
 #include "sim/params.h"
 
 namespace coevo::sim {
@@ -17,10 +18,32 @@ namespace {
 constexpr double kAngleToleranceDeg = 2.0;
 constexpr double kPositionToleranceCm = 0.1;
 
-v1::SimulationParams Weightless() {
-  v1::SimulationParams p;
-  p.set_gravity_cm_s2(0);  // no ground contact forces: only the servos act
-  return ResolveParams(p);
+class EveryEngine : public ::testing::TestWithParam<v1::Engine> {
+ protected:
+  v1::SimulationParams Resolved(v1::SimulationParams p) const {
+    p.set_engine(GetParam());
+    return ResolveParams(p);
+  }
+  v1::SimulationParams Weightless() const {
+    v1::SimulationParams p;
+    p.set_gravity_cm_s2(0);  // no ground contact forces: only the servos act
+    return Resolved(p);
+  }
+  std::unique_ptr<World> Build(const model::Robot& robot, const model::Pose& pose,
+                               const v1::SimulationParams& params) const {
+    EXPECT_TRUE(ValidateParams(params).ok()) << ValidateParams(params);
+    auto world = BuildWorld(robot, pose, params);
+    EXPECT_TRUE(world.ok()) << world.status();
+    return world.ok() ? *std::move(world) : nullptr;
+  }
+};
+
+std::string EngineName(const ::testing::TestParamInfo<v1::Engine>& info) { return FindEngine(info.param)->name; }
+
+std::vector<v1::Engine> AllEngines() {
+  std::vector<v1::Engine> engines;
+  for (const EngineInfo& e : Engines()) engines.push_back(e.engine);
+  return engines;
 }
 
 // The pose of body `j` relative to body `i`, from the world's reported half frames.
@@ -42,22 +65,22 @@ void ExpectSameRelativePose(const Eigen::Isometry3d& sim, const Eigen::Isometry3
   EXPECT_LT(model::RadToDeg(angle), kAngleToleranceDeg);
 }
 
-TEST(SimWorld, BuildsABodyPerHalfModule) {
+TEST_P(EveryEngine, BuildsABodyPerHalfModule) {
   auto robot = model::BuiltinRobot("spider17");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
   ASSERT_TRUE(pose.ok()) << pose.status();
-  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  auto world = Build(*robot, *pose, Weightless());
   EXPECT_EQ(world->body_count(), 34);
   EXPECT_EQ(world->CheckHealth(), "");
 }
 
-TEST(SimWorld, ServoDrivesTheInternalJointToItsTargetInTheModelsDirection) {
+TEST_P(EveryEngine, ServoDrivesTheInternalJointToItsTargetInTheModelsDirection) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
   ASSERT_TRUE(pose.ok());
-  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  auto world = Build(*robot, *pose, Weightless());
   world->SetTarget(2, 0, 60.0);
   for (int i = 0; i < 480; ++i) world->Step();
   EXPECT_NEAR(world->MeasuredInternalAngleDeg(2), 60.0, kAngleToleranceDeg);
@@ -72,12 +95,12 @@ TEST(SimWorld, ServoDrivesTheInternalJointToItsTargetInTheModelsDirection) {
                          expected->half(2, model::Half::kA).inverse() * expected->half(2, model::Half::kB));
 }
 
-TEST(SimWorld, FaceConnectorTurnsTheNeighbourAsTheModelSays) {
+TEST_P(EveryEngine, FaceConnectorTurnsTheNeighbourAsTheModelSays) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
   ASSERT_TRUE(pose.ok());
-  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  auto world = Build(*robot, *pose, Weightless());
   world->SetTarget(1, 1, 45.0);  // face +X of module 1 carries module 2
   for (int i = 0; i < 480; ++i) world->Step();
 
@@ -93,14 +116,14 @@ TEST(SimWorld, FaceConnectorTurnsTheNeighbourAsTheModelSays) {
   EXPECT_EQ(world->CheckHealth(), "");
 }
 
-TEST(SimWorld, ServoSpeedIsLimited) {
+TEST_P(EveryEngine, ServoSpeedIsLimited) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
   ASSERT_TRUE(pose.ok());
   auto params = Weightless();
   params.set_servo_max_speed_deg_s(60);
-  auto world = SimWorld::Build(*robot, *pose, params);
+  auto world = Build(*robot, *pose, params);
   world->SetTarget(0, 0, 100.0);
   const int one_second = static_cast<int>(std::lround(1.0 / params.timestep_s()));
   for (int i = 0; i < one_second; ++i) world->Step();  // one second at 60 deg/s
@@ -112,19 +135,19 @@ TEST(SimWorld, ServoSpeedIsLimited) {
 // The connection on robot.connections[0]: its connectors' targets, and the world after `steps`.
 struct ConnectionDrive {
   const model::Connection& c;
-  SimWorld& world;
+  World& world;
   void Set(double a_deg, double b_deg) {
     world.SetTarget(c.module_a, c.face_a, a_deg);
     world.SetTarget(c.module_b, c.face_b, b_deg);
   }
 };
 
-TEST(SimWorld, AConnectionTurnsTheLongWayToASumBeyond180Degrees) {
+TEST_P(EveryEngine, AConnectionTurnsTheLongWayToASumBeyond180Degrees) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
   ASSERT_TRUE(pose.ok());
-  auto world = SimWorld::Build(*robot, *pose, Weightless());
+  auto world = Build(*robot, *pose, Weightless());
   ConnectionDrive drive{robot->connections[0], *world};
   drive.Set(120, 80);  // 200 degrees: not the same as -160
   for (int i = 0; i < 1200; ++i) world->Step();
@@ -135,7 +158,7 @@ TEST(SimWorld, AConnectionTurnsTheLongWayToASumBeyond180Degrees) {
 // The policy that turned worm5's first connection like a wheel (1544 degrees in 10 s) when the
 // connection angle wrapped: 0/0 -> 120/0 -> 120/120 -> 0/0, over and over, with gravity, ground
 // contact and servos far stronger than the default, so that only the limits can hold it.
-TEST(SimWorld, NoPolicyTurnsAConnectionBeyondTheSumOfItsConnectorsLimits) {
+TEST_P(EveryEngine, NoPolicyTurnsAConnectionBeyondTheSumOfItsConnectorsLimits) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
@@ -143,8 +166,8 @@ TEST(SimWorld, NoPolicyTurnsAConnectionBeyondTheSumOfItsConnectorsLimits) {
   v1::SimulationParams params;
   params.set_servo_max_torque_ncm(100);
   params.set_servo_max_speed_deg_s(600);
-  params = ResolveParams(params);
-  auto world = SimWorld::Build(*robot, *pose, params);
+  params = Resolved(params);
+  auto world = Build(*robot, *pose, params);
   for (int connection = 0; connection < static_cast<int>(robot->connections.size()); ++connection) {
     ConnectionDrive drive{robot->connections[connection], *world};
     const double cycle[][2] = {{0, 0}, {120, 0}, {120, 120}, {0, 0}, {-120, 0}, {-120, -120}};
@@ -168,9 +191,9 @@ TEST(SimWorld, NoPolicyTurnsAConnectionBeyondTheSumOfItsConnectorsLimits) {
   EXPECT_EQ(world->CheckHealth(), "");
 }
 
-// A servo too weak for its load cannot be pushed through the hard stop either: the connection's
-// limit is Bullet's, not only the servo's target.
-TEST(SimWorld, AConnectionHeldAtItsLimitStaysThereUnderAnExternalLoad) {
+// A servo asked past the hard stop cannot push through it: the connection's limit is the
+// engine's, not only the servo's target.
+TEST_P(EveryEngine, AConnectionHeldAtItsLimitStaysThereUnderAnExternalLoad) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   auto pose = model::ComputePose(*robot);
@@ -179,13 +202,20 @@ TEST(SimWorld, AConnectionHeldAtItsLimitStaysThereUnderAnExternalLoad) {
   params.set_servo_max_torque_ncm(1000);
   params.set_servo_max_speed_deg_s(2000);
   params.set_servo_gain_per_s(200);
-  auto world = SimWorld::Build(*robot, *pose, params);
+  // MuJoCo's explicit forces diverge at 1/480 s under a servo of 100 times the default torque at
+  // 16 times its speed (the Bullet world's velocity constraint does not); at 1/1920 s it holds.
+  if (GetParam() == v1::ENGINE_MUJOCO) params.set_timestep_s(1.0 / 1920);
+  auto world = Build(*robot, *pose, params);
   ConnectionDrive drive{robot->connections[0], *world};
+  const int steps = static_cast<int>(std::lround(2.0 / params.timestep_s()));
   // Both connectors at +120 and a servo that is asked to overshoot: the stop at 240 holds.
   drive.Set(120, 120);
-  for (int i = 0; i < 960; ++i) world->Step();
+  for (int i = 0; i < steps; ++i) world->Step();
   EXPECT_NEAR(world->MeasuredConnectionAngleDeg(0), 240.0, kAngleToleranceDeg);
+  EXPECT_EQ(world->CheckHealth(), "");
 }
+
+INSTANTIATE_TEST_SUITE_P(Engines, EveryEngine, ::testing::ValuesIn(AllEngines()), EngineName);
 
 }  // namespace
 }  // namespace coevo::sim

@@ -1,0 +1,28 @@
+// The engine table: one row per physics engine, in the order of their `coevo_engine(...)` calls
+// (engine/sim/CMakeLists.txt). The engine of an evaluation is data (SimulationParams.engine).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "coevo/v1/sim.pb.h"
+#include "model/robot.h"
+#include "sim/world.h"
+
+namespace coevo::sim {
+
+inline constexpr v1::Engine kDefaultEngine = v1::ENGINE_BULLET_HINGE;
+
+const std::vector<EngineInfo>& Engines();
+// The row of `engine` (ENGINE_UNSPECIFIED: the default's), or null for a value no row has.
+const EngineInfo* FindEngine(v1::Engine engine);
+// The row whose name is `name`, or null.
+const EngineInfo* FindEngineByName(const std::string& name);
+
+// Builds the world of the engine `params` names; `params` resolved and valid.
+absl::StatusOr<std::unique_ptr<World>> BuildWorld(const model::Robot& robot, const model::Pose& pose,
+                                                  const v1::SimulationParams& params,
+                                                  const BuildOptions& options = {});
+
+}  // namespace coevo::sim

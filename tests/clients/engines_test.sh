@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Usage: engines_test.sh PATH_TO_COEVO. Every command that simulates works in every engine of the
+# table: each check below runs in MuJoCo (the Bullet hinge world, the default, is what the other
+# shell tests run), and the results say which engine made them.
+set -u
+coevo=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+
+check() {  # check NAME COMMAND...: the command must succeed
+  local name=$1; shift
+  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
+}
+
+echo '{"engine": "ENGINE_MUJOCO"}' >"$work/mujoco.json"
+echo '{"physics": {"engine": "ENGINE_MUJOCO"}}' >"$work/spec.json"
+
+"$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 --params "$work/mujoco.json" >"$work/a.jsonl"
+"$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 2 --params "$work/mujoco.json" >"$work/b.jsonl"
+check "evaluate in MuJoCo gives the same bytes on 1 and 2 threads" cmp -s "$work/a.jsonl" "$work/b.jsonl"
+check "evaluate in MuJoCo says so in every result, with MuJoCo's knobs and none of Bullet's" \
+  python3 -c "
+import json
+for line in open('$work/a.jsonl'):
+    d = json.loads(line)
+    p = d['params']
+    assert p['engine'] == 'ENGINE_MUJOCO' and p['mujoco']['solver'] == 'MUJOCO_SOLVER_NEWTON', p
+    assert 'solver_iterations' not in p and 'erp' not in p, p
+    assert not d['failed'], d['failure_reason']
+"
+"$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 >"$work/bullet.jsonl"
+check "the same pairs in the Bullet hinge world give other distances" bash -c "! cmp -s '$work/a.jsonl' '$work/bullet.jsonl'"
+echo '{"engine": "ENGINE_MUJOCO", "solver_iterations": 20}' >"$work/mixed.json"
+check "a Bullet knob given to MuJoCo is refused naming the field" \
+  bash -c "'$coevo' evaluate --robot worm5 --params '$work/mixed.json' 2>&1 >/dev/null | grep -q 'params.solver_iterations: a knob of engine bullet_hinge, not of mujoco'"
+check "evaluate --trajectory records MuJoCo's bodies" \
+  bash -c "'$coevo' evaluate --robot worm5 --steps 6 --params '$work/mujoco.json' --trajectory '$work/t.jsonl' >/dev/null && python3 -c \"
+import json
+t = json.loads(open('$work/t.jsonl').readline())
+assert len(t['frames']) == 7 and len(t['frames'][2]['bodies']) == 10
+assert t['params']['engine'] == 'ENGINE_MUJOCO'
+\""
+
+run=(run --spec "$work/spec.json" --robot worm5 --generations 3 --population 4 --steps 20 --seed 2 --quiet)
+"$coevo" "${run[@]}" --threads 1 --out "$work/r1" >/dev/null 2>&1
+"$coevo" "${run[@]}" --threads 2 --out "$work/r2" >/dev/null 2>&1
+check "run in MuJoCo writes the same history and best pair on 1 and 2 threads" \
+  bash -c "cmp -s '$work/r1/history.csv' '$work/r2/history.csv' && cmp -s '$work/r1/best.json' '$work/r2/best.json'"
+check "run in MuJoCo names its engine in spec.json and checks its best pair in MuJoCo at half the timestep" \
+  python3 -c "
+import json
+s = json.load(open('$work/r1/spec.json'))
+assert s['physics']['engine'] == 'ENGINE_MUJOCO', s['physics']
+b = json.load(open('$work/r1/best.json'))
+c = b['check']['params']
+assert c['engine'] == 'ENGINE_MUJOCO' and abs(c['timestep_s'] - s['physics']['timestep_s'] / 2) < 1e-15, c
+"
+check "replay and report re-simulate a MuJoCo run" \
+  bash -c "'$coevo' replay --run '$work/r1' --out '$work/r1.html' >/dev/null && '$coevo' report '$work/r1' >/dev/null && [ -s '$work/r1.html' ] && [ -s '$work/r1/report.html' ]"
+
+cat >"$work/ladder.json" <<'JS'
+{"rungs": [{"name": "mujoco 240 Hz", "params": {"engine": "ENGINE_MUJOCO", "timestep_s": 0.004166666666666667}},
+           {"name": "bullet 240 Hz", "params": {"timestep_s": 0.004166666666666667, "solver_iterations": 10}}],
+ "reference": {"name": "mujoco 960 Hz", "params": {"engine": "ENGINE_MUJOCO", "timestep_s": 0.001041666666666667}}}
+JS
+check "physics-check rungs may name an engine, over a Bullet base" \
+  bash -c "'$coevo' physics-check --robot worm5 --random-pairs 3 --ladder '$work/ladder.json' --threads 2 --out '$work/pc' >/dev/null 2>&1 && grep -q 'mujoco 240 Hz' '$work/pc/rungs.csv' && grep -q 'bullet 240 Hz' '$work/pc/rungs.csv'"
+
+check "compare runs the GA and an NLopt baseline in MuJoCo" \
+  bash -c "'$coevo' compare --robot worm5 --evaluations 16 --population 4 --seeds 1 --steps 10 --algorithms ga,LN_COBYLA --params '$work/mujoco.json' --out '$work/cmp' --threads 2 >/dev/null 2>&1 && grep -rq ENGINE_MUJOCO '$work/cmp'"
+
+if [ $failures -gt 0 ]; then echo "$failures check(s) failed"; exit 1; fi
+echo "all checks passed"
