@@ -116,6 +116,11 @@ int RunEvaluate(const EvaluateFlags& flags) {
     if (auto s = io::WriteFileAtomically(flags.trajectory_file, trajectories); !s.ok()) return Report(s);
   }
   if (flags.format == "table") {
+    // Which engine and timestep made the distances is part of them.
+    if (!results->empty()) {
+      const auto& p = results->front().params();
+      std::printf("physics: %s, %.4g Hz\n", sim::EngineLabel(p).c_str(), 1.0 / p.timestep_s());
+    }
     std::printf("%4s %12s %8s %8s  %s\n", "pair", "distance_cm", "applied", "skipped", "status");
     for (size_t i = 0; i < results->size(); ++i) {
       const auto& e = (*results)[i];

@@ -17,6 +17,7 @@
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"
 #include "optimizers/nlopt_optimizer.h"
+#include "sim/params.h"
 
 namespace coevo::cli {
 namespace {
@@ -131,8 +132,11 @@ int RunRun(const RunFlags& flags) {
                                                        : std::string(),
                             s.best_peak_contact_impulse())
           : std::string();
-  std::printf("%s %s on %s: %s after %u generations, %llu evaluations; best %.3f cm%s; %.1f s (%.1f eval/s)%s%s\n",
-              s.mode().c_str(), s.controller_optimizer().c_str(), s.robot().c_str(), s.stop_reason().c_str(),
+  // Which engine and timestep made the distance is part of it.
+  const auto& physics = result->spec.physics();
+  const std::string engine = absl::StrFormat("%s at %.4g Hz", sim::EngineLabel(physics), 1.0 / physics.timestep_s());
+  std::printf("%s %s on %s in %s: %s after %u generations, %llu evaluations; best %.3f cm%s; %.1f s (%.1f eval/s)%s%s\n",
+              s.mode().c_str(), s.controller_optimizer().c_str(), s.robot().c_str(), engine.c_str(), s.stop_reason().c_str(),
               s.generations(), static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), check.c_str(),
               s.wall_s(), s.evaluations_per_s(), options.out_dir.empty() ? "" : "; results in ", options.out_dir.c_str());
   return g_interrupted.load() ? kExitInterrupted : kExitOk;

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The MuJoCo rows of the engines' convergence study (docs/PHYSICS.md, "The engines side by side"),
+# target (b): 64 random pairs per robot on the MuJoCo ladder (240, 480 and 960 Hz, and the 3840 Hz
+# reference with the start lifted by 1 um, the chaos check) against its 3840 Hz reference, and the
+# legged robots at 1920 Hz. Target (a): run-coevolutions.sh. Cost measured side by side:
+# cost-side-by-side.sh. Cross-engine agreement: agreement.py. Run from the repository root after
+# scripts/setup.sh; about 40 minutes on 2 cores.
+set -euo pipefail
+coevo=build/clients/cli/coevo
+here=docs/results/physics/engines
+for robot in worm5 linear7 quadruped16 spider17; do
+  [ -f "$here/rungs-$robot/rungs.csv" ] || \
+    "$coevo" physics-check --robot "$robot" --random-pairs 64 --ladder "$here/ladder-mujoco.json" --out "$here/rungs-$robot"
+done
+for robot in quadruped16 spider17; do
+  [ -f "$here/rungs-$robot-1920/rungs.csv" ] || \
+    "$coevo" physics-check --robot "$robot" --random-pairs 64 --ladder "$here/ladder-mujoco-1920.json" \
+      --out "$here/rungs-$robot-1920"
+done
