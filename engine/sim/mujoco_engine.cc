@@ -31,7 +31,7 @@ void Resolve(v1::SimulationParams* p) {
   if (!m.has_impedance_max()) m.set_impedance_max(0.95);
   if (!m.has_impedance_width_cm()) m.set_impedance_width_cm(0.001);
   if (!m.has_armature_kg_cm2()) m.set_armature_kg_cm2(0.05);
-  if (!m.has_servo_velocity_gain_kg_cm2_s()) m.set_servo_velocity_gain_kg_cm2_s(2000);
+  if (!m.has_servo_velocity_gain_kg_cm2_s()) m.set_servo_velocity_gain_kg_cm2_s(500);
   if (!m.has_solver() || m.solver() == v1::MUJOCO_SOLVER_UNSPECIFIED) m.set_solver(v1::MUJOCO_SOLVER_NEWTON);
   if (!m.has_iterations()) m.set_iterations(100);
   if (!m.has_tolerance()) m.set_tolerance(1e-8);

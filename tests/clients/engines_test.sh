@@ -5,7 +5,8 @@
 set -u
 coevo=$1
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+pids=()
+trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
 check() {  # check NAME COMMAND...: the command must succeed
@@ -69,6 +70,26 @@ check "physics-check rungs may name an engine, over a Bullet base" \
 
 check "compare runs the GA and an NLopt baseline in MuJoCo" \
   bash -c "'$coevo' compare --robot worm5 --evaluations 16 --population 4 --seeds 1 --steps 10 --algorithms ga,LN_COBYLA --params '$work/mujoco.json' --out '$work/cmp' --threads 2 >/dev/null 2>&1 && grep -rq ENGINE_MUJOCO '$work/cmp'"
+
+# The service: an experiment in MuJoCo, driven by the server and by a worker, the same history.
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+server=127.0.0.1:$port
+"$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 2>>"$work/serve.err" &
+pids+=($!)
+for _ in $(seq 100); do grep -q listening "$work/serve.err" && break; sleep 0.1; done
+cat >"$work/experiment.json" <<'SPEC'
+{"robot": "worm5", "generations": 2, "seed": 3, "configurationGa": {"populationSize": 4},
+ "controllerGa": {"populationSize": 4}, "physics": {"controlSteps": 15, "engine": "ENGINE_MUJOCO"}}
+SPEC
+driven=$("$coevo" submit "$work/experiment.json" --server "$server" --watch 2>/dev/null | tail -1)
+"$coevo" status "$driven" --history --server "$server" >"$work/driven.json" 2>/dev/null
+check "serve runs an experiment in MuJoCo, its stored spec naming the engine" \
+  bash -c "grep -q '\"COMPLETED\"' '$work/driven.json' && grep -q ENGINE_MUJOCO '$work/driven.json'"
+id=$("$coevo" submit "$work/experiment.json" --no-run --server "$server" 2>/dev/null)
+timeout 120 "$coevo" worker --server "$server" --experiment "$id" --threads 1 --batch 2 --max-backoff-s 0.2 2>"$work/worker.err"
+"$coevo" status "$id" --history --server "$server" >"$work/worker.json" 2>/dev/null
+check "a worker evaluates a MuJoCo experiment to the history the server-driven run has" \
+  cmp -s <(grep -v '"id"' "$work/worker.json") <(grep -v '"id"' "$work/driven.json")
 
 if [ $failures -gt 0 ]; then echo "$failures check(s) failed"; exit 1; fi
 echo "all checks passed"

@@ -320,6 +320,27 @@ def test_evaluate_without_experiment(client, tmp_path):
     assert e.value.field == "physics.control_steps"
 
 
+def test_evaluate_in_mujoco_names_the_engine_and_matches_coevo_evaluate(client, tmp_path):
+    weights = [round(math.cos(i + 1.0), 6) for i in range(32)]
+    pair = {"motions": {}, "controller": {"hidden_size": 5, "weights": weights}}
+    physics = {"control_steps": 15, "engine": "ENGINE_MUJOCO"}
+    [ev] = client.evaluate([pair], robot="worm5", physics=physics)
+    assert not ev.failed and ev.params.engine == coevo_client.pb.ENGINE_MUJOCO
+    assert ev.params.mujoco.solver == coevo_client.pb.MUJOCO_SOLVER_NEWTON
+    (tmp_path / "motions.json").write_text(json.dumps(pair["motions"]))
+    (tmp_path / "controller.json").write_text(json.dumps(pair["controller"]))
+    (tmp_path / "physics.json").write_text(json.dumps({"engine": "ENGINE_MUJOCO"}))
+    out = subprocess.run([str(COEVO_BIN), "evaluate", "--robot", "worm5", "--motions", str(tmp_path / "motions.json"),
+                          "--controller", str(tmp_path / "controller.json"),
+                          "--params", str(tmp_path / "physics.json"), "--steps", "15", "--threads", "1"],
+                         check=True, timeout=60, capture_output=True, text=True).stdout
+    assert json.loads(out.splitlines()[0])["distance_cm"] == ev.distance_cm
+    # A Bullet knob with MuJoCo named is refused, naming the field.
+    with pytest.raises(coevo_client.InvalidArgument) as e:
+        client.evaluate([pair], robot="worm5", physics={"engine": "ENGINE_MUJOCO", "solver_iterations": 10})
+    assert "params.solver_iterations: a knob of engine bullet_hinge" in str(e.value)
+
+
 def test_lease_expires(make_experiment):
     exp = make_experiment(CONTROLLERS_SPEC)
     (a,) = exp.ask("controllers", 1, client_key="A")
