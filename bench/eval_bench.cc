@@ -2,7 +2,8 @@
 // cores, parallel efficiency, microseconds per rigid body per physics step, and the share of
 // world build and teardown. Prints a markdown table (docs/PERFORMANCE.md).
 //
-// Usage: coevo_bench_eval [--pairs-per-thread N] [--repetitions R] [--threads T] [ROBOT...]
+// Usage: coevo_bench_eval [--pairs-per-thread N] [--repetitions R] [--threads T] [--engine NAME] [ROBOT...]
+// (--engine: bullet_hinge or mujoco at its defaults; without it, the default engine)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -19,7 +20,7 @@
 #include "model/controller.h"
 #include "model/random.h"
 #include "sim/params.h"
-#include "sim/bullet_hinge_world.h"
+#include "sim/engines.h"
 
 namespace {
 
@@ -44,10 +45,11 @@ std::vector<v1::EvaluationPair> Pairs(const model::Robot& robot, int count) {
   return pairs;
 }
 
-std::unique_ptr<eval::BulletEvaluator> MakeEvaluator(const model::Robot& robot, int threads) {
+std::unique_ptr<eval::BulletEvaluator> MakeEvaluator(const model::Robot& robot, const v1::SimulationParams& params,
+                                                     int threads) {
   eval::EvaluatorOptions options;
   options.max_threads = threads;
-  auto evaluator = eval::BulletEvaluator::Create(robot, {}, options);
+  auto evaluator = eval::BulletEvaluator::Create(robot, params, options);
   if (!evaluator.ok()) {
     std::fprintf(stderr, "%s\n", std::string(evaluator.status().message()).c_str());
     std::exit(1);
@@ -65,9 +67,9 @@ double TimeOnce(eval::BulletEvaluator& evaluator, const std::vector<v1::Evaluati
 
 // Median wall times of evaluating `pairs` with 1 thread and with `threads` threads. The two
 // alternate, repetition by repetition, so that a slow spell of a shared machine weighs on both.
-std::pair<double, double> TimeBatches(const model::Robot& robot, const std::vector<v1::EvaluationPair>& pairs,
-                                      int threads, int repetitions) {
-  auto serial = MakeEvaluator(robot, 1), parallel = MakeEvaluator(robot, threads);
+std::pair<double, double> TimeBatches(const model::Robot& robot, const v1::SimulationParams& params,
+                                      const std::vector<v1::EvaluationPair>& pairs, int threads, int repetitions) {
+  auto serial = MakeEvaluator(robot, params, 1), parallel = MakeEvaluator(robot, params, threads);
   std::vector<double> serial_s, parallel_s;
   for (int r = 0; r < repetitions; ++r) {
     serial_s.push_back(TimeOnce(*serial, pairs));
@@ -77,14 +79,13 @@ std::pair<double, double> TimeBatches(const model::Robot& robot, const std::vect
 }
 
 // Median time of building and destroying one world, over many.
-double TimeBuild(const model::Robot& robot, int repetitions) {
-  const auto params = sim::ResolveParams({});
+double TimeBuild(const model::Robot& robot, const v1::SimulationParams& params, int repetitions) {
   auto pose = model::ComputePose(robot);
   std::vector<double> times;
   for (int r = 0; r < repetitions; ++r) {
     constexpr int kWorlds = 200;
     const auto start = Clock::now();
-    for (int i = 0; i < kWorlds; ++i) sim::BulletHingeWorld::Build(robot, *pose, params).reset();
+    for (int i = 0; i < kWorlds; ++i) sim::BuildWorld(robot, *pose, params)->reset();
     times.push_back(Seconds(start) / kWorlds);
   }
   return Median(times);
@@ -97,21 +98,32 @@ int main(int argc, char** argv) {
   int repetitions = 3;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::string> robots;
+  std::string engine;  // --engine NAME (sim::Engines()): that engine at its defaults; else the default engine
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--pairs-per-thread") && i + 1 < argc) pairs_per_thread = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--repetitions") && i + 1 < argc) repetitions = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--engine") && i + 1 < argc) engine = argv[++i];
     else robots.push_back(argv[i]);
   }
   if (robots.empty()) robots = {"worm5", "linear7", "quadruped16", "spider17"};
-  const auto params = sim::ResolveParams({});
+  v1::SimulationParams given;
+  if (!engine.empty()) {
+    const sim::EngineInfo* row = sim::FindEngineByName(engine);
+    if (row == nullptr) {
+      std::fprintf(stderr, "--engine %s: not an engine of this build\n", engine.c_str());
+      return 2;
+    }
+    given.set_engine(row->engine);
+  }
+  const auto params = sim::ResolveParams(given);
   const double steps = (params.settle_time_s() + params.control_steps() * params.control_period_s()) /
                        params.timestep_s();
-  std::printf("Default physics (timestep %.5f s, %u control steps of %.2f s, settle %.2f s, %u solver "
-              "iterations, self-collision %s); %d pairs per thread, median of %d.\n\n",
-              params.timestep_s(), params.control_steps(), params.control_period_s(), params.settle_time_s(),
-              params.solver_iterations(), params.self_collision() ? "on" : "off", pairs_per_thread,
-              repetitions);
+  std::printf("Default physics (%s, timestep %.5f s, %u control steps of %.2f s, settle %.2f s, "
+              "self-collision %s); %d pairs per thread, median of %d.\n\n",
+              sim::EngineLabel(params).c_str(), params.timestep_s(), params.control_steps(),
+              params.control_period_s(), params.settle_time_s(), params.self_collision() ? "on" : "off",
+              pairs_per_thread, repetitions);
   std::printf("| robot | bodies | evals/s, 1 thread | evals/s, %d threads | parallel efficiency | "
               "us per body per step | build + teardown |\n",
               threads);
@@ -123,9 +135,9 @@ int main(int argc, char** argv) {
       return 2;
     }
     const auto pairs = Pairs(*robot, pairs_per_thread * threads);
-    const auto [serial, parallel] = TimeBatches(*robot, pairs, threads, repetitions);
+    const auto [serial, parallel] = TimeBatches(*robot, params, pairs, threads, repetitions);
     const double per_eval = serial / pairs.size();
-    const double build = TimeBuild(*robot, repetitions);
+    const double build = TimeBuild(*robot, params, repetitions);
     const int bodies = 2 * robot->module_count();
     const double rate1 = pairs.size() / serial, rate_n = pairs.size() / parallel;
     std::printf("| %s | %d | %.2f | %.2f | %.2f | %.2f | %.3f ms (%.2f%%) |\n", name.c_str(), bodies, rate1,

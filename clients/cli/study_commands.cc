@@ -182,13 +182,17 @@ Series MedianSeries(const std::string& label, const std::vector<std::vector<doub
 }
 
 std::string PhysicsLine(const v1::SimulationParams& p) {
+  const std::string numerics =
+      p.engine() == v1::ENGINE_BULLET_HINGE
+          ? absl::StrCat(p.solver_iterations(), " solver iterations, joint ERP ", p.erp(),
+                         ", penetration split below ", p.split_impulse_depth_cm(), " cm")
+          : absl::StrCat("servo velocity gain ", p.mujoco().servo_velocity_gain_kg_cm2_s(),
+                         " kg*cm^2/s, contact time constant ", p.mujoco().contact_time_constant_s(), " s");
   return absl::StrCat("timestep ", p.timestep_s(), " s, ", p.control_steps(), " control steps of ",
-                      p.control_period_s(), " s, settle ", p.settle_time_s(), " s, ", p.solver_iterations(),
-                      " solver iterations, joint ERP ", p.erp(), ", penetration split below ",
-                      p.split_impulse_depth_cm(), " cm, friction ", p.friction(), ", module mass ",
-                      p.module_mass_kg(), " kg, servo ", p.servo_max_torque_ncm(), " N*cm / ",
-                      p.servo_max_speed_deg_s(), " deg/s / gain ", p.servo_gain_per_s(),
-                      " 1/s, self-collision ", p.self_collision() ? "on" : "off");
+                      p.control_period_s(), " s, settle ", p.settle_time_s(), " s, ", numerics, ", friction ",
+                      p.friction(), ", module mass ", p.module_mass_kg(), " kg, servo ", p.servo_max_torque_ncm(),
+                      " N*cm / ", p.servo_max_speed_deg_s(), " deg/s / gain ", p.servo_gain_per_s(),
+                      " 1/s, self-collision ", p.self_collision() ? "on" : "off", ", engine ", sim::EngineLabel(p));
 }
 
 struct PaperFlags {
@@ -293,22 +297,23 @@ std::string PhysicsKey(const v1::SimulationParams& given) {
   physics.clear_control_steps();
   const v1::SimulationParams resolved = sim::ResolveParams(physics);
   if (google::protobuf::util::MessageDifferencer::Equals(resolved, sim::ResolveParams({}))) return "";
-  // Another engine than the default's is named by its name in place of the iterations; the rest
-  // is compared with that engine's defaults.
+  // The Bullet hinge world is keyed by its iterations, as every study made before there were
+  // engines ("-1920hz-60it"); another engine by its name ("-960hz-mujoco"). The rest is compared
+  // with that engine's defaults.
   v1::SimulationParams engine_only;
   engine_only.set_engine(resolved.engine());
   const v1::SimulationParams defaults = sim::ResolveParams(engine_only);
-  const bool default_engine = resolved.engine() == sim::kDefaultEngine;
+  const bool bullet = resolved.engine() == v1::ENGINE_BULLET_HINGE;
   const sim::EngineInfo* engine = sim::FindEngine(resolved.engine());
   std::string key = absl::StrCat("-", Format(1.0 / resolved.timestep_s(), "%.4g"), "hz-",
-                                 default_engine ? absl::StrCat(resolved.solver_iterations(), "it")
-                                                : std::string(engine != nullptr ? engine->name : "engine"));
+                                 bullet ? absl::StrCat(resolved.solver_iterations(), "it")
+                                        : std::string(engine != nullptr ? engine->name : "engine"));
   // Only the fields that differ from their defaults enter the hash, so that a field added to the
   // schema later (taking its default) leaves the keys of committed studies as they are.
   v1::SimulationParams rest = resolved;
   rest.clear_timestep_s();
   rest.clear_engine();
-  if (default_engine) rest.clear_solver_iterations();
+  if (bullet) rest.clear_solver_iterations();
   const auto* reflection = rest.GetReflection();
   const auto* descriptor = rest.GetDescriptor();
   for (int i = 0; i < descriptor->field_count(); ++i) {
@@ -469,6 +474,7 @@ std::string VerdictCell(const TestResult& t) {
 
 std::string CheckPhysicsLine(const v1::SimulationParams& p) {
   const v1::SimulationParams c = sim::CheckParams(p);
+  if (c.engine() != v1::ENGINE_BULLET_HINGE) return absl::StrCat("timestep ", c.timestep_s(), " s, ", sim::EngineLabel(c));
   return absl::StrCat("timestep ", c.timestep_s(), " s, ", c.solver_iterations(), " solver iterations");
 }
 

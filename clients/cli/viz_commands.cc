@@ -26,6 +26,7 @@
 #include "cli/replay_page.h"
 #include "cli/viz_assets.h"
 #include "io/message_file.h"
+#include "sim/params.h"
 
 namespace coevo::cli {
 namespace {
@@ -447,11 +448,11 @@ int RunReport(const ReportFlags& flags) {
   if (run->best.has_check()) {
     const auto& c = run->best.check().params();
     h += Row("at the check physics",
-             absl::StrFormat("%.3f cm%s (timestep %.4g s, %d solver iterations)", run->best.check().distance_cm(),
+             absl::StrFormat("%.3f cm%s (timestep %.4g s, %s)", run->best.check().distance_cm(),
                              run->best.has_kept_fraction()
                                  ? absl::StrFormat(", %.0f%% kept", 100 * run->best.kept_fraction())
                                  : std::string(),
-                             c.timestep_s(), c.solver_iterations()));
+                             c.timestep_s(), sim::EngineLabel(c)));
   }
   h += Row("actions applied", absl::StrCat(eval.actions_applied()));
   h += Row("actions skipped", absl::StrCat(eval.actions_skipped()));

@@ -52,6 +52,7 @@ void ClearKnobs(v1::SimulationParams* p) {
 
 // The defaults were chosen by the convergence study of docs/PHYSICS.md (`coevo physics-check`).
 void Resolve(v1::SimulationParams* p) {
+  if (!p->has_timestep_s()) p->set_timestep_s(1.0 / 480.0);
   if (!p->has_solver_iterations()) p->set_solver_iterations(60);
   if (!p->has_erp()) p->set_erp(0.8);
   if (!p->has_restitution()) p->set_restitution(0.0);

@@ -12,7 +12,9 @@
 
 namespace coevo::sim {
 
-inline constexpr v1::Engine kDefaultEngine = v1::ENGINE_BULLET_HINGE;
+// The engine of a params message that names none and sets no engine's knobs (docs/PHYSICS.md:
+// the convergence study chose it).
+inline constexpr v1::Engine kDefaultEngine = v1::ENGINE_MUJOCO;
 
 const std::vector<EngineInfo>& Engines();
 // The row of `engine` (ENGINE_UNSPECIFIED: the default's), or null for a value no row has.

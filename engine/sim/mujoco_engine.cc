@@ -23,7 +23,9 @@ std::vector<std::string> KnobsSet(const v1::SimulationParams& p) {
 
 void ClearKnobs(v1::SimulationParams* p) { p->clear_mujoco(); }
 
+// 960 Hz: the cheapest timestep where every robot passes both targets of docs/PHYSICS.md.
 void Resolve(v1::SimulationParams* p) {
+  if (!p->has_timestep_s()) p->set_timestep_s(1.0 / 960.0);
   v1::MujocoParams& m = *p->mutable_mujoco();
   if (!m.has_contact_time_constant_s()) m.set_contact_time_constant_s(0.01);
   if (!m.has_contact_damping_ratio()) m.set_contact_damping_ratio(1.0);

@@ -23,6 +23,15 @@ std::string EngineNames() {
   return names;
 }
 
+// The engine of a params message that names none: the one whose knobs it sets (every spec stored
+// before the engine field set the Bullet hinge world's), else the default.
+v1::Engine ImpliedEngine(const v1::SimulationParams& p) {
+  for (const EngineInfo& e : Engines()) {
+    if (!e.knobs_set(p).empty()) return e.engine;
+  }
+  return kDefaultEngine;
+}
+
 absl::Status Check(bool ok, const char* field, double value, const char* reason) {
   if (ok) return absl::OkStatus();
   return absl::InvalidArgumentError(absl::StrCat("params.", field, ": ", value, " ", reason));
@@ -33,8 +42,7 @@ absl::Status Check(bool ok, const char* field, double value, const char* reason)
 // The defaults were chosen by the convergence study of docs/PHYSICS.md (`coevo physics-check`).
 v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   v1::SimulationParams p = in;
-  if (!p.has_engine() || p.engine() == v1::ENGINE_UNSPECIFIED) p.set_engine(kDefaultEngine);
-  if (!p.has_timestep_s()) p.set_timestep_s(1.0 / 480.0);
+  if (!p.has_engine() || p.engine() == v1::ENGINE_UNSPECIFIED) p.set_engine(ImpliedEngine(p));
   if (!p.has_control_period_s()) p.set_control_period_s(0.1);
   if (!p.has_control_steps()) p.set_control_steps(100);
   if (!p.has_settle_time_s()) p.set_settle_time_s(0.5);
@@ -166,13 +174,24 @@ v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, in
 
 v1::SimulationParams OverrideParams(const v1::SimulationParams& base, const v1::SimulationParams& overrides) {
   v1::SimulationParams p = base;
-  const v1::Engine from = FindEngine(base.engine()) ? FindEngine(base.engine())->engine : base.engine();
-  const v1::Engine to =
-      overrides.has_engine() && FindEngine(overrides.engine()) ? FindEngine(overrides.engine())->engine : from;
+  const v1::Engine from = base.has_engine() && base.engine() != v1::ENGINE_UNSPECIFIED ? base.engine()
+                                                                                       : ImpliedEngine(base);
+  // An override names its engine, or implies it by its knobs; one that does neither keeps base's.
+  v1::Engine to = from;
+  if (overrides.has_engine() && overrides.engine() != v1::ENGINE_UNSPECIFIED) {
+    to = overrides.engine();
+  } else {
+    for (const EngineInfo& e : Engines()) {
+      if (!e.knobs_set(overrides).empty()) to = e.engine;
+    }
+  }
   if (to != from) {
     for (const EngineInfo& e : Engines()) e.clear_knobs(&p);
+    // The timestep is each engine's own default too.
+    if (!overrides.has_timestep_s()) p.clear_timestep_s();
   }
   p.MergeFrom(overrides);
+  p.set_engine(to);
   return p;
 }
 

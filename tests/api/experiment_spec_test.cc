@@ -189,8 +189,9 @@ INSTANTIATE_TEST_SUITE_P(
         Refusal{"no budget at all", [](v1::ExperimentSpec& s) { s.set_generations(0); },
                 absl::StatusCode::kInvalidArgument, "spec.generations: 0 with no evaluation budget"},
         Refusal{"check physics over the step limit", [](v1::ExperimentSpec& s) {
+                  // Within the step limit at the default timestep (1/960 s), twice it at the check's.
                   s.mutable_physics()->set_robust_samples(16);
-                  s.mutable_physics()->set_control_steps(3000);
+                  s.mutable_physics()->set_control_steps(2000);
                 }, absl::StatusCode::kInvalidArgument,
                 "spec.physics: at the check physics (half the timestep, 3x the iterations): params.control_steps"},
         Refusal{"unknown mode", [](v1::ExperimentSpec& s) { s.set_mode(static_cast<v1::ExperimentMode>(99)); },

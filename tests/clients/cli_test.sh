@@ -268,7 +268,7 @@ check "paper with robots at different physics writes one table over them, with e
   bash -c "[ -n '$mixed' ] && echo '$mixed' | grep -qE -- '-per-robot-x[0-9a-f]{8}\$' && \
            grep -qF '\`g1-p4-s8-per-robot-x' '$mixed/paper.md' && \
            grep -qE '^- worm5 \(\`g1-p4-s8-960hz-20it\`\): timestep 0.00104167 s, .* 20 solver iterations' '$mixed/paper.md' && \
-           grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00208333 s, ' '$mixed/paper.md' && \
+           grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00104167 s, .*engine mujoco newton' '$mixed/paper.md' && \
            [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers \| 1 / 1 \| ' '$mixed/paper.md') -eq 4 ] && \
            grep -qF '](../paper-physics/g1-p4-s8/linear7-box.png)' '$work/doc/MIXED.md' && \
            grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md' && \

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Usage: engines_test.sh PATH_TO_COEVO. Every command that simulates works in every engine of the
-# table: each check below runs in MuJoCo (the Bullet hinge world, the default, is what the other
-# shell tests run), and the results say which engine made them.
+# table: each check below names MuJoCo (the default, which the other shell tests run unnamed) or
+# the Bullet hinge world explicitly, and the results say which engine made them.
 set -u
 coevo=$1
 work=$(mktemp -d)
@@ -30,8 +30,20 @@ for line in open('$work/a.jsonl'):
     assert 'solver_iterations' not in p and 'erp' not in p, p
     assert not d['failed'], d['failure_reason']
 "
-"$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 >"$work/bullet.jsonl"
-check "the same pairs in the Bullet hinge world give other distances" bash -c "! cmp -s '$work/a.jsonl' '$work/bullet.jsonl'"
+echo '{"engine": "ENGINE_BULLET_HINGE"}' >"$work/bullet.json"
+"$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 --params "$work/bullet.json" >"$work/bullet.jsonl"
+check "the same pairs in the Bullet hinge world give other distances, and say so" \
+  bash -c "! cmp -s '$work/a.jsonl' '$work/bullet.jsonl' && grep -q ENGINE_BULLET_HINGE '$work/bullet.jsonl'"
+"$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 >"$work/default.jsonl"
+check "an unnamed engine is MuJoCo at 960 Hz" \
+  python3 -c "
+import json
+p = json.loads(open('$work/default.jsonl').readline())['params']
+assert p['engine'] == 'ENGINE_MUJOCO' and abs(p['timestep_s'] - 1 / 960) < 1e-15, p
+"
+echo '{"solver_iterations": 20}' >"$work/legacy.json"
+check "a params file that sets a Bullet knob and names no engine is the Bullet hinge world's" \
+  bash -c "'$coevo' evaluate --robot worm5 --count 1 --steps 5 --params '$work/legacy.json' | grep -q '\"engine\":\"ENGINE_BULLET_HINGE\"'"
 echo '{"engine": "ENGINE_MUJOCO", "solver_iterations": 20}' >"$work/mixed.json"
 check "a Bullet knob given to MuJoCo is refused naming the field" \
   bash -c "'$coevo' evaluate --robot worm5 --params '$work/mixed.json' 2>&1 >/dev/null | grep -q 'params.solver_iterations: a knob of engine bullet_hinge, not of mujoco'"

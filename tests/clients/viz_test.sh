@@ -35,7 +35,8 @@ for tool in node chromium; do
 done
 [ -d "$viz/node_modules/playwright-core" ] || { echo "FAIL $viz/node_modules is missing: run npm ci there (scripts/setup.sh does)"; exit 1; }
 
-"$coevo" evaluate --robot worm5 --count 2 --seed 4 --steps 30 --threads 1 --trajectory "$work/t.jsonl" >/dev/null
+# Pair 1 of seed 5 moves 1.4 cm in 30 steps (the default physics), so that its replay shows motion.
+"$coevo" evaluate --robot worm5 --count 2 --seed 5 --steps 30 --threads 1 --trajectory "$work/t.jsonl" >/dev/null
 "$coevo" run --robot worm5 --generations 2 --population 4 --steps 30 --threads 1 --quiet --out "$work/run" >/dev/null
 
 check "replay writes a page from a trajectory file" \

@@ -13,23 +13,36 @@ using ::testing::HasSubstr;
 
 TEST(SimulationParams, DefaultsAreTheDocumentedOnesAndValid) {
   const auto p = ResolveParams({});
-  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 480.0);
-  EXPECT_EQ(p.solver_iterations(), 60u);
+  EXPECT_EQ(p.engine(), v1::ENGINE_MUJOCO);  // chosen by the engines' study (docs/PHYSICS.md)
+  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 960.0);
+  EXPECT_DOUBLE_EQ(p.mujoco().servo_velocity_gain_kg_cm2_s(), 500.0);
   EXPECT_DOUBLE_EQ(p.servo_max_speed_deg_s(), 120.0);  // a Molecube's speed, not a hobby servo's
-  EXPECT_DOUBLE_EQ(p.split_impulse_depth_cm(), 0.0);
   EXPECT_DOUBLE_EQ(p.max_contact_impulse(), 0.0);
   EXPECT_DOUBLE_EQ(p.control_period_s(), 0.1);
   EXPECT_EQ(p.control_steps(), 100u);
-  EXPECT_DOUBLE_EQ(p.erp(), 0.8);
-  EXPECT_DOUBLE_EQ(p.collision_margin_cm(), 0.05);
   EXPECT_TRUE(p.self_collision());
-  EXPECT_EQ(SubstepsPerControlStep(p), 48);
+  EXPECT_EQ(SubstepsPerControlStep(p), 96);
   const auto status = ValidateParams(p);
   EXPECT_TRUE(status.ok()) << status;
 }
 
-TEST(SimulationParams, TheCheckPhysicsHalvesTheTimestepAndTriplesTheIterations) {
+TEST(SimulationParams, TheBulletHingeWorldsDefaultsAreTheDocumentedOnes) {
   v1::SimulationParams in;
+  in.set_engine(v1::ENGINE_BULLET_HINGE);
+  const auto p = ResolveParams(in);
+  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 480.0);
+  EXPECT_EQ(p.solver_iterations(), 60u);
+  EXPECT_DOUBLE_EQ(p.split_impulse_depth_cm(), 0.0);
+  EXPECT_DOUBLE_EQ(p.erp(), 0.8);
+  EXPECT_DOUBLE_EQ(p.collision_margin_cm(), 0.05);
+  EXPECT_EQ(SubstepsPerControlStep(p), 48);
+  EXPECT_FALSE(p.has_mujoco());
+  EXPECT_TRUE(ValidateParams(p).ok());
+}
+
+TEST(SimulationParams, TheCheckPhysicsHalvesTheTimestepAndTriplesBulletsIterations) {
+  v1::SimulationParams in;
+  in.set_engine(v1::ENGINE_BULLET_HINGE);
   in.set_friction(0.4);
   const auto p = ResolveParams(in);
   const auto check = CheckParams(p);
@@ -41,11 +54,19 @@ TEST(SimulationParams, TheCheckPhysicsHalvesTheTimestepAndTriplesTheIterations) 
   EXPECT_EQ(CheckParams(ResolveParams(in)).solver_iterations(), 1000u);  // the validated maximum
 }
 
-TEST(SimulationParams, AnUnnamedEngineIsTheBulletHingeWorldWithOnlyItsKnobsFilled) {
-  const auto p = ResolveParams({});
+TEST(SimulationParams, AnUnnamedEngineIsTheOneWhoseKnobsAreSetElseMujoco) {
+  const auto plain = ResolveParams({});
+  EXPECT_EQ(plain.engine(), v1::ENGINE_MUJOCO);
+  EXPECT_FALSE(plain.has_solver_iterations());
+  // Every spec stored before the engine field set Bullet's knobs: it stays the Bullet hinge world's.
+  v1::SimulationParams legacy;
+  legacy.set_solver_iterations(60);
+  legacy.set_timestep_s(1.0 / 480);
+  const auto p = ResolveParams(legacy);
   EXPECT_EQ(p.engine(), v1::ENGINE_BULLET_HINGE);
-  EXPECT_TRUE(p.has_solver_iterations());
+  EXPECT_TRUE(p.has_erp());
   EXPECT_FALSE(p.has_mujoco());
+  EXPECT_TRUE(ValidateParams(p).ok());
 }
 
 TEST(SimulationParams, MujocoResolvesItsOwnKnobsAndNoneOfBullets) {
@@ -76,7 +97,9 @@ TEST(SimulationParams, MujocosCheckPhysicsHalvesTheTimestepAndKeepsNewtonsTolera
 }
 
 TEST(SimulationParams, AnOverrideNamingAnotherEngineDropsTheBasesEngineKnobs) {
-  const auto base = ResolveParams({});  // Bullet, its knobs filled
+  v1::SimulationParams bullet;
+  bullet.set_engine(v1::ENGINE_BULLET_HINGE);
+  const auto base = ResolveParams(bullet);  // Bullet, its knobs filled
   v1::SimulationParams rung;
   rung.set_engine(v1::ENGINE_MUJOCO);
   rung.set_timestep_s(1.0 / 960);
@@ -89,6 +112,13 @@ TEST(SimulationParams, AnOverrideNamingAnotherEngineDropsTheBasesEngineKnobs) {
   v1::SimulationParams finer;
   finer.set_timestep_s(1.0 / 960);
   EXPECT_EQ(OverrideParams(base, finer).solver_iterations(), base.solver_iterations());
+  // An override that sets a Bullet knob over a MuJoCo base is a Bullet rung, at Bullet's timestep.
+  v1::SimulationParams iterations;
+  iterations.set_solver_iterations(30);
+  const auto q = ResolveParams(OverrideParams(ResolveParams({}), iterations));
+  EXPECT_EQ(q.engine(), v1::ENGINE_BULLET_HINGE);
+  EXPECT_DOUBLE_EQ(q.timestep_s(), 1.0 / 480);
+  EXPECT_TRUE(ValidateParams(q).ok()) << ValidateParams(q);
 }
 
 TEST(SimulationParams, RobustSamplesPerturbWithinTheirSpreadsTheSameWayEveryTime) {
@@ -164,7 +194,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"settle_time_s", [](v1::SimulationParams& p) { p.set_settle_time_s(20000); }},
         // A knob given to another engine than the one named.
         BadCase{"mujoco: a knob of engine mujoco, not of bullet_hinge",
-                [](v1::SimulationParams& p) { p.mutable_mujoco()->set_armature_kg_cm2(0.1); }},
+                [](v1::SimulationParams& p) {
+                  p.set_engine(v1::ENGINE_BULLET_HINGE);
+                  p.mutable_mujoco()->set_armature_kg_cm2(0.1);
+                }},
         BadCase{"solver_iterations: a knob of engine bullet_hinge, not of mujoco",
                 [](v1::SimulationParams& p) {
                   p.set_engine(v1::ENGINE_MUJOCO);

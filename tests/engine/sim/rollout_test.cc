@@ -176,7 +176,9 @@ class NarrowphaseShortcuts : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(NarrowphaseShortcuts, ChangeNoBitOfTheTrajectory) {
   auto s = Load(GetParam());
-  const auto params = ResolveParams({});
+  v1::SimulationParams bullet;
+  bullet.set_engine(v1::ENGINE_BULLET_HINGE);  // the shortcuts are the Bullet hinge world's
+  const auto params = ResolveParams(bullet);
   FlailPolicy a, b;
   v1::Trajectory with, without;
   BuildOptions full;

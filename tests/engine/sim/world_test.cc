@@ -29,6 +29,11 @@ class EveryEngine : public ::testing::TestWithParam<v1::Engine> {
     p.set_gravity_cm_s2(0);  // no ground contact forces: only the servos act
     return Resolved(p);
   }
+  // The physics steps of `seconds` at the engine's default timestep (or that of `params`).
+  int Steps(double seconds) const { return Steps(seconds, Weightless()); }
+  static int Steps(double seconds, const v1::SimulationParams& params) {
+    return static_cast<int>(std::lround(seconds / params.timestep_s()));
+  }
   std::unique_ptr<World> Build(const model::Robot& robot, const model::Pose& pose,
                                const v1::SimulationParams& params) const {
     EXPECT_TRUE(ValidateParams(params).ok()) << ValidateParams(params);
@@ -82,7 +87,7 @@ TEST_P(EveryEngine, ServoDrivesTheInternalJointToItsTargetInTheModelsDirection) 
   ASSERT_TRUE(pose.ok());
   auto world = Build(*robot, *pose, Weightless());
   world->SetTarget(2, 0, 60.0);
-  for (int i = 0; i < 480; ++i) world->Step();
+  for (int i = 0; i < Steps(1.0); ++i) world->Step();
   EXPECT_NEAR(world->MeasuredInternalAngleDeg(2), 60.0, kAngleToleranceDeg);
 
   model::Robot moved = *robot;
@@ -102,7 +107,7 @@ TEST_P(EveryEngine, FaceConnectorTurnsTheNeighbourAsTheModelSays) {
   ASSERT_TRUE(pose.ok());
   auto world = Build(*robot, *pose, Weightless());
   world->SetTarget(1, 1, 45.0);  // face +X of module 1 carries module 2
-  for (int i = 0; i < 480; ++i) world->Step();
+  for (int i = 0; i < Steps(1.0); ++i) world->Step();
 
   model::Robot moved = *robot;
   moved.joints[1][1] = 45.0;
@@ -150,7 +155,7 @@ TEST_P(EveryEngine, AConnectionTurnsTheLongWayToASumBeyond180Degrees) {
   auto world = Build(*robot, *pose, Weightless());
   ConnectionDrive drive{robot->connections[0], *world};
   drive.Set(120, 80);  // 200 degrees: not the same as -160
-  for (int i = 0; i < 1200; ++i) world->Step();
+  for (int i = 0; i < Steps(2.5); ++i) world->Step();
   EXPECT_NEAR(world->MeasuredConnectionAngleDeg(0), 200.0, kAngleToleranceDeg);
   EXPECT_EQ(world->CheckHealth(), "");
 }
@@ -175,7 +180,7 @@ TEST_P(EveryEngine, NoPolicyTurnsAConnectionBeyondTheSumOfItsConnectorsLimits) {
     for (int round = 0; round < 4; ++round) {
       for (const auto& targets : cycle) {
         drive.Set(targets[0], targets[1]);
-        for (int i = 0; i < 120; ++i) {
+        for (int i = 0; i < Steps(0.25, params); ++i) {
           world->Step();
           const double angle = world->MeasuredConnectionAngleDeg(connection);
           lowest = std::min(lowest, angle);
