@@ -12,7 +12,7 @@ set(COEVO_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/coevo)
 set(COEVO_EXPORTED
   coevo_proto:proto coevo_service_proto:service_proto coevo_io:io coevo_bullet:bullet coevo_mujoco:mujoco
   coevo_model:model coevo_world:world coevo_bullet_hinge_world:bullet_hinge_world
-  coevo_mujoco_world:mujoco_world coevo_sim:sim coevo_evaluator:evaluator coevo_eval:eval coevo_mpi_eval:mpi_eval
+  coevo_mujoco_world:mujoco_world coevo_bullet_multibody_world:bullet_multibody_world coevo_sim:sim coevo_evaluator:evaluator coevo_eval:eval coevo_mpi_eval:mpi_eval
   coevo_optimizers:optimizers coevo_experiment:experiment coevo_store:store
   coevo_sqlite_store:sqlite_store coevo_api:api coevo_client:client coevo_worker:worker)
 set(_coevo_targets)

@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "model/geometry.h"
+#include "sim/bullet_neighbour_filter.h"
 #include "sim/world.h"
 
 namespace coevo::sim {
@@ -27,32 +28,6 @@ btTransform ToBt(const Eigen::Isometry3d& t) {
   return btTransform(btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())),
                      ToBt(t.translation()));
 }
-
-// Bodies carry their module id as user index (the ground carries -1). Halves of one module and
-// halves of neighbouring modules never collide with each other; everything else does, unless
-// self-collision is off, in which case only the ground does.
-class NeighbourFilter : public btOverlapFilterCallback {
- public:
-  NeighbourFilter(const model::Robot& robot, bool self_collision)
-      : n_(robot.module_count()), self_collision_(self_collision), blocked_(n_ * n_, 0) {
-    for (int m = 0; m < n_; ++m) blocked_[m * n_ + m] = 1;
-    for (const auto& c : robot.connections) {
-      blocked_[c.module_a * n_ + c.module_b] = 1;
-      blocked_[c.module_b * n_ + c.module_a] = 1;
-    }
-  }
-  bool needBroadphaseCollision(btBroadphaseProxy* p0, btBroadphaseProxy* p1) const override {
-    const int a = static_cast<btCollisionObject*>(p0->m_clientObject)->getUserIndex();
-    const int b = static_cast<btCollisionObject*>(p1->m_clientObject)->getUserIndex();
-    if (a < 0 || b < 0) return true;
-    return self_collision_ && !blocked_[a * n_ + b];
-  }
-
- private:
-  int n_;
-  bool self_collision_;
-  std::vector<char> blocked_;
-};
 
 // Bullet's narrowphase runs GJK for every pair whose axis-aligned boxes overlap, and the boxes of
 // rotated halves overlap far more often than the halves come near each other: in spider17 about

@@ -72,7 +72,7 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
         absl::StrCat("params.engine: ", p.engine(), " is not an engine of this build (", EngineNames(), ")"));
   }
   for (const EngineInfo& other : Engines()) {
-    if (&other == engine) continue;
+    if (&other == engine || other.engine == engine->knobs_of) continue;
     const std::vector<std::string> knobs = other.knobs_set(p);
     if (!knobs.empty()) {
       return absl::InvalidArgumentError(absl::StrCat("params.", knobs[0], ": a knob of engine ", other.name,

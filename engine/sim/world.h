@@ -96,6 +96,9 @@ struct EngineInfo {
   absl::StatusOr<std::unique_ptr<World>> (*build)(const model::Robot& robot, const model::Pose& pose,
                                                   const v1::SimulationParams& params,
                                                   const BuildOptions& options);
+  // An engine that takes another's knobs (the btMultiBody world takes the Bullet hinge world's)
+  // names it here: those knobs are then not refused for it.
+  v1::Engine knobs_of = v1::ENGINE_UNSPECIFIED;
 };
 
 // The first non-finite number among a body's state, as a health message naming the body; empty

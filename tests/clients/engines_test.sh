@@ -55,6 +55,12 @@ assert len(t['frames']) == 7 and len(t['frames'][2]['bodies']) == 10
 assert t['params']['engine'] == 'ENGINE_MUJOCO'
 \""
 
+echo '{"engine": "ENGINE_BULLET_MULTIBODY"}' >"$work/multibody.json"
+"$coevo" evaluate --robot quadruped16 --count 3 --seed 4 --steps 15 --threads 1 --params "$work/multibody.json" >"$work/m1.jsonl"
+"$coevo" evaluate --robot quadruped16 --count 3 --seed 4 --steps 15 --threads 2 --params "$work/multibody.json" >"$work/m2.jsonl"
+check "evaluate in the btMultiBody world gives the same bytes on 1 and 2 threads, and says so" \
+  bash -c "cmp -s '$work/m1.jsonl' '$work/m2.jsonl' && grep -q ENGINE_BULLET_MULTIBODY '$work/m1.jsonl' && ! grep -q '\"failed\":true' '$work/m1.jsonl'"
+
 run=(run --spec "$work/spec.json" --robot worm5 --generations 3 --population 4 --steps 20 --seed 2 --quiet)
 "$coevo" "${run[@]}" --threads 1 --out "$work/r1" >/dev/null 2>&1
 "$coevo" "${run[@]}" --threads 2 --out "$work/r2" >/dev/null 2>&1
@@ -74,11 +80,12 @@ check "replay and report re-simulate a MuJoCo run" \
 
 cat >"$work/ladder.json" <<'JS'
 {"rungs": [{"name": "mujoco 240 Hz", "params": {"engine": "ENGINE_MUJOCO", "timestep_s": 0.004166666666666667}},
-           {"name": "bullet 240 Hz", "params": {"timestep_s": 0.004166666666666667, "solver_iterations": 10}}],
+           {"name": "bullet 240 Hz", "params": {"timestep_s": 0.004166666666666667, "solver_iterations": 10}},
+           {"name": "multibody 240 Hz", "params": {"engine": "ENGINE_BULLET_MULTIBODY", "timestep_s": 0.004166666666666667}}],
  "reference": {"name": "mujoco 960 Hz", "params": {"engine": "ENGINE_MUJOCO", "timestep_s": 0.001041666666666667}}}
 JS
 check "physics-check rungs may name an engine, over a Bullet base" \
-  bash -c "'$coevo' physics-check --robot worm5 --random-pairs 3 --ladder '$work/ladder.json' --threads 2 --out '$work/pc' >/dev/null 2>&1 && grep -q 'mujoco 240 Hz' '$work/pc/rungs.csv' && grep -q 'bullet 240 Hz' '$work/pc/rungs.csv'"
+  bash -c "'$coevo' physics-check --robot worm5 --random-pairs 3 --ladder '$work/ladder.json' --threads 2 --out '$work/pc' >/dev/null 2>&1 && grep -q 'mujoco 240 Hz' '$work/pc/rungs.csv' && grep -q 'bullet 240 Hz' '$work/pc/rungs.csv' && grep -q 'multibody 240 Hz' '$work/pc/rungs.csv'"
 
 check "compare runs the GA and an NLopt baseline in MuJoCo" \
   bash -c "'$coevo' compare --robot worm5 --evaluations 16 --population 4 --seeds 1 --steps 10 --algorithms ga,LN_COBYLA --params '$work/mujoco.json' --out '$work/cmp' --threads 2 >/dev/null 2>&1 && grep -rq ENGINE_MUJOCO '$work/cmp'"

@@ -76,5 +76,13 @@ TEST(EngineEquivalence, AJointLiftingItsNeighboursOnTheGroundRespondsAlikeInBull
   EXPECT_NEAR(mujoco.angle_deg.back(), 45, 2.0);
 }
 
+TEST(EngineEquivalence, AJointsStepResponseIsTheSameInBothBulletWorlds) {
+  ExpectSameCurve(StepResponse(v1::ENGINE_BULLET_HINGE, 0, 2, 60, 1.5),
+                  StepResponse(v1::ENGINE_BULLET_MULTIBODY, 0, 2, 60, 1.5));
+  const Response hinge = StepResponse(v1::ENGINE_BULLET_HINGE, 981, 0, 45, 1.5);
+  const Response multibody = StepResponse(v1::ENGINE_BULLET_MULTIBODY, 981, 0, 45, 1.5);
+  EXPECT_NEAR(hinge.angle_deg.back(), multibody.angle_deg.back(), kCurveToleranceDeg);
+}
+
 }  // namespace
 }  // namespace coevo::sim

@@ -82,6 +82,20 @@ TEST(SimulationParams, MujocoResolvesItsOwnKnobsAndNoneOfBullets) {
   EXPECT_EQ(EngineLabel(p), "mujoco newton");
 }
 
+TEST(SimulationParams, TheMultibodyWorldTakesTheBulletHingeWorldsKnobs) {
+  v1::SimulationParams in;
+  in.set_engine(v1::ENGINE_BULLET_MULTIBODY);
+  in.set_solver_iterations(40);
+  const auto p = ResolveParams(in);
+  EXPECT_TRUE(ValidateParams(p).ok()) << ValidateParams(p);
+  EXPECT_EQ(p.solver_iterations(), 40u);
+  EXPECT_DOUBLE_EQ(p.timestep_s(), 1.0 / 480);
+  EXPECT_EQ(CheckParams(p).solver_iterations(), 120u);
+  EXPECT_EQ(EngineLabel(p), "bullet_multibody 40it");
+  in.mutable_mujoco()->set_armature_kg_cm2(0.1);
+  EXPECT_EQ(ValidateParams(ResolveParams(in)).code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(SimulationParams, MujocosCheckPhysicsHalvesTheTimestepAndKeepsNewtonsTolerance) {
   v1::SimulationParams in;
   in.set_engine(v1::ENGINE_MUJOCO);

@@ -1,0 +1,323 @@
+#include "sim/bullet_multibody_world.h"
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <BulletDynamics/Featherstone/btMultiBodyPoint2Point.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "model/geometry.h"
+#include "sim/bullet_neighbour_filter.h"
+#include "sim/joint_tree.h"
+#include "sim/world.h"
+
+namespace coevo::sim {
+namespace {
+
+using model::Half;
+
+constexpr double kNcmToKgCm2PerS2 = 100.0;  // 1 N*cm = 100 kg*cm^2/s^2
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kLoopPointSpacingCm = 1.0;  // the two points that hold a loop, on its axis
+
+btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Eigen::Vector3d FromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+btQuaternion ToBt(const Eigen::Quaterniond& q) {
+  return btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w()));
+}
+btTransform ToBt(const Eigen::Isometry3d& t) {
+  return btTransform(ToBt(Eigen::Quaterniond(t.linear())), ToBt(t.translation()));
+}
+Eigen::Matrix3d FromBt(const btMatrix3x3& m) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) r(i, k) = m[i][k];
+  }
+  return r;
+}
+
+double WrapRad(double a) {
+  a = std::fmod(a + kPi, 2 * kPi);
+  if (a < 0) a += 2 * kPi;
+  return a - kPi;
+}
+
+}  // namespace
+
+// Members in creation order: destruction runs in reverse, as Bullet requires.
+struct BulletMultibodyWorld::Impl {
+  v1::SimulationParams params;
+  Layout layout;
+  std::unique_ptr<btDefaultCollisionConfiguration> configuration;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btBroadphaseInterface> broadphase;
+  std::unique_ptr<NeighbourFilter> filter;
+  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> world;
+  std::unique_ptr<btCollisionShape> ground_shape;
+  std::unique_ptr<btRigidBody> ground;
+  std::unique_ptr<btConvexHullShape> half_shape[2];
+  std::unique_ptr<btMultiBody> body;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;  // per half
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
+  std::vector<int> link;                      // per half: its link, -1 for the base
+  std::vector<btMultiBodyJointMotor*> motor;  // per joint: null for a loop
+  std::vector<Eigen::Vector3d> centroid;      // per half: the centroid in the half's frame
+  struct Loop {
+    Eigen::Vector3d axis_a;
+    Eigen::Matrix3d relative0;
+    Eigen::Vector3d points_a[2], points_b[2];  // in each half's centroid frame
+  };
+  std::vector<Loop> loops;  // per joint (used for loops only)
+  double max_impulse = 0;
+  double peak_contact_impulse = 0;
+
+  ~Impl() {
+    if (!world) return;
+    for (auto& c : constraints) world->removeMultiBodyConstraint(c.get());
+    if (body) world->removeMultiBody(body.get());
+    for (auto& c : colliders) world->removeCollisionObject(c.get());
+    if (ground) world->removeRigidBody(ground.get());
+  }
+
+  btTransform CentroidFrame(int half) const { return colliders[half]->getWorldTransform(); }
+
+  double AngleRad(int joint) const {
+    const JointSpec& j = layout.joints[joint];
+    if (j.tree) return model::DegToRad(j.initial_deg) + double(body->getJointPos(link[j.child]));
+    // A loop: its twist since build about its axis (unactuated, so no unwrapping is needed).
+    const Loop& l = loops[joint];
+    const Eigen::Matrix3d ra = FromBt(CentroidFrame(j.half_a).getBasis());
+    const Eigen::Matrix3d rb = FromBt(CentroidFrame(j.half_b).getBasis());
+    const Eigen::Quaterniond q(ra.transpose() * rb * l.relative0.transpose());
+    return model::DegToRad(j.initial_deg) + WrapRad(2 * std::atan2(q.vec().dot(l.axis_a), q.w()));
+  }
+};
+
+BulletMultibodyWorld::BulletMultibodyWorld(const model::Robot& robot, std::unique_ptr<Impl> impl)
+    : World(robot), impl_(std::move(impl)) {}
+BulletMultibodyWorld::~BulletMultibodyWorld() = default;
+
+std::unique_ptr<BulletMultibodyWorld> BulletMultibodyWorld::Build(const model::Robot& robot, const model::Pose& pose,
+                                                                  const v1::SimulationParams& params) {
+  auto w = std::make_unique<Impl>();
+  w->params = params;
+  const double margin = params.collision_margin_cm();
+  w->layout = MakeLayout(robot, pose, margin + params.drop_height_cm());
+  const Layout& l = w->layout;
+  const int halves = 2 * robot.module_count();
+
+  w->configuration = std::make_unique<btDefaultCollisionConfiguration>();
+  w->dispatcher = std::make_unique<btCollisionDispatcher>(w->configuration.get());
+  w->broadphase = std::make_unique<btDbvtBroadphase>();
+  w->filter = std::make_unique<NeighbourFilter>(robot, params.self_collision());
+  w->broadphase->getOverlappingPairCache()->setOverlapFilterCallback(w->filter.get());
+  w->solver = std::make_unique<btMultiBodyConstraintSolver>();
+  w->world = std::make_unique<btMultiBodyDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
+                                                        w->configuration.get());
+  w->world->setGravity(btVector3(0, 0, btScalar(-params.gravity_cm_s2())));
+  auto& info = w->world->getSolverInfo();
+  info.m_numIterations = static_cast<int>(params.solver_iterations());
+  info.m_erp = btScalar(params.contact_erp());
+  info.m_erp2 = 0.8f;
+  info.m_splitImpulse = 1;
+  info.m_splitImpulsePenetrationThreshold = btScalar(-params.split_impulse_depth_cm());
+
+  w->ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0);
+  w->ground = std::make_unique<btRigidBody>(0, nullptr, w->ground_shape.get());
+  w->ground->setUserIndex(-1);
+  w->ground->setFriction(btScalar(params.friction()));
+  w->ground->setRestitution(btScalar(params.restitution()));
+  w->world->addRigidBody(w->ground.get());
+
+  // The halves' hulls, shrunk by the margin Bullet adds back, in frames at their centroids.
+  const double shrink = 1.0 - margin / model::kHalfExtentCm;
+  for (Half h : {Half::kA, Half::kB}) {
+    auto shape = std::make_unique<btConvexHullShape>();
+    for (const auto& v : model::HalfVertices(h)) shape->addPoint(ToBt(Eigen::Vector3d(v * shrink - model::HalfCentroid(h))), false);
+    shape->recalcLocalAabb();
+    shape->setMargin(btScalar(margin));
+    w->half_shape[static_cast<int>(h)] = std::move(shape);
+  }
+  const double half_mass = params.module_mass_kg() / 2;
+  btVector3 inertia[2];
+  for (int h = 0; h < 2; ++h) w->half_shape[h]->calculateLocalInertia(btScalar(half_mass), inertia[h]);
+
+  // The centroid frame of every half, and the links in breadth-first order (a parent's link
+  // index below its children's, as btMultiBody requires).
+  std::vector<Eigen::Isometry3d> com(halves);
+  for (int h = 0; h < halves; ++h) {
+    w->centroid.push_back(model::HalfCentroid(h % 2 == 0 ? Half::kA : Half::kB));
+    com[h] = l.frames[h] * Eigen::Translation3d(w->centroid[h]);
+  }
+  std::vector<int> order;
+  for (std::deque<int> queue = {0}; !queue.empty(); queue.pop_front()) {
+    order.push_back(queue.front());
+    for (int c : l.children[queue.front()]) queue.push_back(c);
+  }
+  w->link.assign(halves, -1);
+  for (int i = 1; i < static_cast<int>(order.size()); ++i) w->link[order[i]] = i - 1;
+
+  w->body = std::make_unique<btMultiBody>(halves - 1, btScalar(half_mass), inertia[0], false, false);
+  w->body->setBaseWorldTransform(ToBt(com[0]));
+  for (int i = 1; i < static_cast<int>(order.size()); ++i) {
+    const int c = order[i], p = l.parent[c];
+    const JointSpec& j = l.joints[l.joint_of[c]];
+    const Eigen::Matrix3d rc = com[c].linear(), rp = com[p].linear();
+    const Eigen::Vector3d axis = rc.transpose() * (c == j.half_b ? j.axis : Eigen::Vector3d(-j.axis));
+    w->body->setupRevolute(w->link[c], btScalar(half_mass), inertia[c % 2], w->link[p],
+                           ToBt(Eigen::Quaterniond(rc.transpose() * rp)), ToBt(axis),
+                           ToBt(Eigen::Vector3d(rp.transpose() * (j.anchor - com[p].translation()))),
+                           ToBt(Eigen::Vector3d(rc.transpose() * (com[c].translation() - j.anchor))), true);
+  }
+  w->body->finalizeMultiDof();
+  w->body->setLinearDamping(btScalar(params.linear_damping()));
+  w->body->setAngularDamping(btScalar(params.angular_damping()));
+  w->body->setHasSelfCollision(params.self_collision());
+  w->world->addMultiBody(w->body.get());
+
+  for (int h = 0; h < halves; ++h) {
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(w->body.get(), w->link[h]);
+    collider->setCollisionShape(w->half_shape[h % 2].get());
+    collider->setWorldTransform(ToBt(com[h]));
+    collider->setFriction(btScalar(params.friction()));
+    collider->setRestitution(btScalar(params.restitution()));
+    collider->setUserIndex(h / 2);
+    collider->setUserIndex2(h);
+    if (params.contact_stiffness() > 0) {
+      collider->setContactStiffnessAndDamping(btScalar(params.contact_stiffness()), btScalar(params.contact_damping()));
+    }
+    w->world->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
+    if (w->link[h] < 0) {
+      w->body->setBaseCollider(collider.get());
+    } else {
+      w->body->getLink(w->link[h]).m_collider = collider.get();
+    }
+    w->colliders.push_back(std::move(collider));
+  }
+
+  w->max_impulse = params.servo_max_torque_ncm() * kNcmToKgCm2PerS2 * params.timestep_s();
+  w->motor.assign(l.joints.size(), nullptr);
+  w->loops.resize(l.joints.size());
+  for (int i = 0; i < static_cast<int>(l.joints.size()); ++i) {
+    const JointSpec& j = l.joints[i];
+    if (j.tree) {
+      const int link = w->link[j.child];
+      auto motor = std::make_unique<btMultiBodyJointMotor>(w->body.get(), link, 0, btScalar(0),
+                                                           btScalar(w->max_impulse));
+      w->motor[i] = motor.get();
+      w->world->addMultiBodyConstraint(motor.get());
+      w->constraints.push_back(std::move(motor));
+      auto limit = std::make_unique<btMultiBodyJointLimitConstraint>(
+          w->body.get(), link, btScalar(model::DegToRad(j.low_deg - j.initial_deg)),
+          btScalar(model::DegToRad(j.high_deg - j.initial_deg)));
+      w->world->addMultiBodyConstraint(limit.get());
+      w->constraints.push_back(std::move(limit));
+      continue;
+    }
+    Impl::Loop& loop = w->loops[i];
+    loop.axis_a = com[j.half_a].linear().transpose() * j.axis;
+    loop.relative0 = com[j.half_a].linear().transpose() * com[j.half_b].linear();
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector3d point = j.anchor + (k * kLoopPointSpacingCm) * j.axis;
+      loop.points_a[k] = com[j.half_a].inverse() * point;
+      loop.points_b[k] = com[j.half_b].inverse() * point;
+      auto p2p = std::make_unique<btMultiBodyPoint2Point>(w->body.get(), w->link[j.half_a], w->body.get(),
+                                                          w->link[j.half_b], ToBt(loop.points_a[k]),
+                                                          ToBt(loop.points_b[k]));
+      w->world->addMultiBodyConstraint(p2p.get());
+      w->constraints.push_back(std::move(p2p));
+    }
+  }
+  return std::unique_ptr<BulletMultibodyWorld>(new BulletMultibodyWorld(robot, std::move(w)));
+}
+
+void BulletMultibodyWorld::Step() {
+  Impl& w = *impl_;
+  for (int i = 0; i < static_cast<int>(w.layout.joints.size()); ++i) {
+    if (w.motor[i] == nullptr) continue;  // a loop: held, not driven
+    const JointSpec& j = w.layout.joints[i];
+    const double target = model::DegToRad(j.internal ? InternalTargetDeg(j.index) : ConnectionTargetDeg(j.index));
+    w.motor[i]->setVelocityTarget(btScalar(ServoVelocityRad(target - w.AngleRad(i), w.params)));
+  }
+  const btScalar dt = btScalar(w.params.timestep_s());
+  w.world->stepSimulation(dt, 0, dt);
+  btDispatcher* dispatcher = w.world->getDispatcher();
+  for (int i = 0, count = dispatcher->getNumManifolds(); i < count; ++i) {
+    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(i);
+    for (int p = 0; p < manifold->getNumContacts(); ++p) {
+      w.peak_contact_impulse =
+          std::max(w.peak_contact_impulse, double(manifold->getContactPoint(p).getAppliedImpulse()));
+    }
+  }
+}
+
+Eigen::Vector3d BulletMultibodyWorld::CentreOfMass() const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& c : impl_->colliders) sum += FromBt(c->getWorldTransform().getOrigin());
+  return sum / static_cast<double>(impl_->colliders.size());
+}
+
+double BulletMultibodyWorld::TakePeakContactImpulse() {
+  const double peak = impl_->peak_contact_impulse;
+  impl_->peak_contact_impulse = 0;
+  return peak;
+}
+
+std::string BulletMultibodyWorld::CheckHealth() const {
+  const Impl& w = *impl_;
+  for (int h = 0; h < static_cast<int>(w.colliders.size()); ++h) {
+    const btTransform t = w.CentroidFrame(h);
+    const btQuaternion q = t.getRotation();
+    const btVector3 o = t.getOrigin();
+    const double velocity = w.link[h] < 0 ? double(w.body->getBaseVel().length()) : double(w.body->getJointVel(w.link[h]));
+    const std::string reason = NonFiniteBody(h, {o.x(), o.y(), o.z(), q.x(), q.y(), q.z(), q.w(), velocity});
+    if (!reason.empty()) return reason;
+  }
+  for (int i = 0; i < static_cast<int>(w.layout.joints.size()); ++i) {
+    const JointSpec& j = w.layout.joints[i];
+    if (j.tree) continue;
+    for (int k = 0; k < 2; ++k) {
+      const btVector3 pa = w.CentroidFrame(j.half_a) * ToBt(w.loops[i].points_a[k]);
+      const btVector3 pb = w.CentroidFrame(j.half_b) * ToBt(w.loops[i].points_b[k]);
+      const double gap = (pa - pb).length();
+      if (!(gap <= w.params.joint_tolerance_cm())) {
+        const model::Connection& c = robot().connections[j.index];
+        return absl::StrCat("joint between modules ", c.module_a, " and ", c.module_b, " pulled apart by ", gap,
+                            " cm");
+      }
+    }
+  }
+  return "";
+}
+
+void BulletMultibodyWorld::AppendBodyPoses(v1::TrajectoryFrame* frame) const {
+  for (int h = 0; h < static_cast<int>(impl_->colliders.size()); ++h) {
+    // The half's frame (the module centre), not the centroid frame.
+    const btTransform t = impl_->CentroidFrame(h);
+    const btVector3 origin = t * ToBt(Eigen::Vector3d(-impl_->centroid[h]));
+    const btQuaternion q = t.getRotation();
+    auto* pose = frame->add_bodies();
+    for (double x : {origin.x(), origin.y(), origin.z()}) pose->add_position_cm(x);
+    for (double x : {q.x(), q.y(), q.z(), q.w()}) pose->add_rotation(x);
+  }
+}
+
+double BulletMultibodyWorld::MeasuredInternalAngleDeg(int module) const {
+  return model::RadToDeg(impl_->AngleRad(module));
+}
+
+double BulletMultibodyWorld::MeasuredConnectionAngleDeg(int connection) const {
+  return model::RadToDeg(impl_->AngleRad(robot().module_count() + connection));
+}
+
+}  // namespace coevo::sim
