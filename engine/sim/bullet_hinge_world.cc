@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "model/geometry.h"
+#include "sim/bullet_common.h"
 #include "sim/bullet_neighbour_filter.h"
 #include "sim/world.h"
 
@@ -20,14 +21,8 @@ using model::Half;
 
 constexpr double kNcmToKgCm2PerS2 = 100.0;  // 1 N*cm = 100 kg*cm^2/s^2
 
-btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-Eigen::Vector3d FromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
-
-btTransform ToBt(const Eigen::Isometry3d& t) {
-  const Eigen::Quaterniond q(t.linear());
-  return btTransform(btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())),
-                     ToBt(t.translation()));
-}
+using bullet::FromBt;
+using bullet::ToBt;
 
 // Bullet's narrowphase runs GJK for every pair whose axis-aligned boxes overlap, and the boxes of
 // rotated halves overlap far more often than the halves come near each other: in spider17 about
@@ -243,8 +238,7 @@ struct BulletHingeWorld::Impl {
   std::unique_ptr<NeighbourFilter> filter;
   std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
   std::unique_ptr<btDiscreteDynamicsWorld> world;
-  std::unique_ptr<btCollisionShape> ground_shape;
-  std::unique_ptr<btRigidBody> ground;
+  bullet::Ground ground;
   std::unique_ptr<btConvexHullShape> half_shape[2];
   std::vector<std::unique_ptr<btRigidBody>> bodies;
   std::vector<std::unique_ptr<btHingeConstraint>> hinges;
@@ -256,7 +250,7 @@ struct BulletHingeWorld::Impl {
     if (!world) return;
     for (auto& h : hinges) world->removeConstraint(h.get());
     for (auto& b : bodies) world->removeRigidBody(b.get());
-    if (ground) world->removeRigidBody(ground.get());
+    if (ground.body) world->removeRigidBody(ground.body.get());
   }
 
   // The connection's unwrapped angle now: the last one plus the measured change since.
@@ -284,22 +278,8 @@ std::unique_ptr<BulletHingeWorld> BulletHingeWorld::Build(const model::Robot& ro
   auto w = std::make_unique<Impl>();
   w->params = params;
   w->configuration = std::make_unique<btDefaultCollisionConfiguration>();
-  // Each half is its convex polyhedron, shrunk by the collision margin that Bullet adds back
-  // around it, in a body frame at the half's centroid.
   const double margin = params.collision_margin_cm();
-  const double shrink = 1.0 - margin / model::kHalfExtentCm;
-  double radius = 0;  // of the shrunk polyhedron about its centroid (the halves are mirror images)
-  for (Half h : {Half::kA, Half::kB}) {
-    auto shape = std::make_unique<btConvexHullShape>();
-    for (const auto& v : model::HalfVertices(h)) {
-      const Eigen::Vector3d p = v * shrink - model::HalfCentroid(h);
-      shape->addPoint(ToBt(p), false);
-      radius = std::max(radius, p.norm());
-    }
-    shape->recalcLocalAabb();
-    shape->setMargin(btScalar(margin));
-    w->half_shape[static_cast<int>(h)] = std::move(shape);
-  }
+  const double radius = bullet::MakeHalfHulls(margin, w->half_shape);
   // The contact breaking threshold that Bullet derives for the shape.
   const double threshold = w->half_shape[0]->getContactBreakingThreshold(gContactBreakingThreshold);
   w->dispatcher =
@@ -311,23 +291,8 @@ std::unique_ptr<BulletHingeWorld> BulletHingeWorld::Build(const model::Robot& ro
   w->solver = std::make_unique<btSequentialImpulseConstraintSolver>();
   w->world = std::make_unique<CoevoDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
                                                   w->configuration.get());
-  w->world->setGravity(btVector3(0, 0, btScalar(-params.gravity_cm_s2())));
-  auto& info = w->world->getSolverInfo();
-  info.m_numIterations = static_cast<int>(params.solver_iterations());
-  // Joints carry their own ERP (below); the solver-wide ERPs are the contacts'. Bullet corrects a
-  // penetration shallower than the split depth by adding velocity at m_erp (which can push a
-  // robot along), and a deeper one by a position-only pass at m_erp2, which adds no velocity.
-  info.m_erp = btScalar(params.contact_erp());
-  info.m_erp2 = 0.8f;
-  info.m_splitImpulse = 1;
-  info.m_splitImpulsePenetrationThreshold = btScalar(-params.split_impulse_depth_cm());
-
-  w->ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0);
-  w->ground = std::make_unique<btRigidBody>(0, nullptr, w->ground_shape.get());
-  w->ground->setUserIndex(-1);
-  w->ground->setFriction(btScalar(params.friction()));
-  w->ground->setRestitution(btScalar(params.restitution()));
-  w->world->addRigidBody(w->ground.get());
+  bullet::ConfigureWorld(*w->world, params);
+  bullet::AddGround(*w->world, params, &w->ground);
 
   const double half_mass = params.module_mass_kg() / 2;
   btVector3 inertia[2];
@@ -425,14 +390,7 @@ void BulletHingeWorld::Step() {
   // maxSubSteps = 0: exactly one step of dt, no interpolation, no accumulated remainder.
   w.world->stepSimulation(dt, 0, dt);
   w.dispatcher->NextStep();
-  btDispatcher* dispatcher = w.world->getDispatcher();
-  for (int i = 0, count = dispatcher->getNumManifolds(); i < count; ++i) {
-    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(i);
-    for (int p = 0; p < manifold->getNumContacts(); ++p) {
-      w.peak_contact_impulse =
-          std::max(w.peak_contact_impulse, double(manifold->getContactPoint(p).getAppliedImpulse()));
-    }
-  }
+  w.peak_contact_impulse = bullet::PeakContactImpulse(*w.world->getDispatcher(), w.peak_contact_impulse);
 }
 
 Eigen::Vector3d BulletHingeWorld::CentreOfMass() const {
@@ -476,14 +434,8 @@ std::string BulletHingeWorld::CheckHealth() const {
 
 void BulletHingeWorld::AppendBodyPoses(v1::TrajectoryFrame* frame) const {
   for (size_t i = 0; i < impl_->bodies.size(); ++i) {
-    // Report the half's frame (the module centre), not the body's centroid frame.
-    const btTransform t = impl_->bodies[i]->getCenterOfMassTransform();
-    const Half h = i % 2 == 0 ? Half::kA : Half::kB;
-    const btVector3 origin = t * ToBt(-model::HalfCentroid(h));
-    const btQuaternion q = t.getRotation();
-    auto* pose = frame->add_bodies();
-    for (double x : {origin.x(), origin.y(), origin.z()}) pose->add_position_cm(x);
-    for (double x : {q.x(), q.y(), q.z(), q.w()}) pose->add_rotation(x);
+    // The half's frame (the module centre), not the body's centroid frame.
+    bullet::AppendHalfPose(impl_->bodies[i]->getCenterOfMassTransform(), i % 2 == 0 ? Half::kA : Half::kB, frame);
   }
 }
 

@@ -16,6 +16,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "model/geometry.h"
+#include "sim/bullet_common.h"
 #include "sim/bullet_neighbour_filter.h"
 #include "sim/joint_tree.h"
 #include "sim/world.h"
@@ -29,13 +30,10 @@ constexpr double kNcmToKgCm2PerS2 = 100.0;  // 1 N*cm = 100 kg*cm^2/s^2
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kLoopPointSpacingCm = 1.0;  // the two points that hold a loop, on its axis
 
-btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-Eigen::Vector3d FromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+using bullet::FromBt;
+using bullet::ToBt;
 btQuaternion ToBt(const Eigen::Quaterniond& q) {
   return btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w()));
-}
-btTransform ToBt(const Eigen::Isometry3d& t) {
-  return btTransform(ToBt(Eigen::Quaterniond(t.linear())), ToBt(t.translation()));
 }
 Eigen::Matrix3d FromBt(const btMatrix3x3& m) {
   Eigen::Matrix3d r;
@@ -63,8 +61,7 @@ struct BulletMultibodyWorld::Impl {
   std::unique_ptr<NeighbourFilter> filter;
   std::unique_ptr<btMultiBodyConstraintSolver> solver;
   std::unique_ptr<btMultiBodyDynamicsWorld> world;
-  std::unique_ptr<btCollisionShape> ground_shape;
-  std::unique_ptr<btRigidBody> ground;
+  bullet::Ground ground;
   std::unique_ptr<btConvexHullShape> half_shape[2];
   std::unique_ptr<btMultiBody> body;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;  // per half
@@ -86,7 +83,7 @@ struct BulletMultibodyWorld::Impl {
     for (auto& c : constraints) world->removeMultiBodyConstraint(c.get());
     if (body) world->removeMultiBody(body.get());
     for (auto& c : colliders) world->removeCollisionObject(c.get());
-    if (ground) world->removeRigidBody(ground.get());
+    if (ground.body) world->removeRigidBody(ground.body.get());
   }
 
   btTransform CentroidFrame(int half) const { return colliders[half]->getWorldTransform(); }
@@ -124,30 +121,9 @@ std::unique_ptr<BulletMultibodyWorld> BulletMultibodyWorld::Build(const model::R
   w->solver = std::make_unique<btMultiBodyConstraintSolver>();
   w->world = std::make_unique<btMultiBodyDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
                                                         w->configuration.get());
-  w->world->setGravity(btVector3(0, 0, btScalar(-params.gravity_cm_s2())));
-  auto& info = w->world->getSolverInfo();
-  info.m_numIterations = static_cast<int>(params.solver_iterations());
-  info.m_erp = btScalar(params.contact_erp());
-  info.m_erp2 = 0.8f;
-  info.m_splitImpulse = 1;
-  info.m_splitImpulsePenetrationThreshold = btScalar(-params.split_impulse_depth_cm());
-
-  w->ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0);
-  w->ground = std::make_unique<btRigidBody>(0, nullptr, w->ground_shape.get());
-  w->ground->setUserIndex(-1);
-  w->ground->setFriction(btScalar(params.friction()));
-  w->ground->setRestitution(btScalar(params.restitution()));
-  w->world->addRigidBody(w->ground.get());
-
-  // The halves' hulls, shrunk by the margin Bullet adds back, in frames at their centroids.
-  const double shrink = 1.0 - margin / model::kHalfExtentCm;
-  for (Half h : {Half::kA, Half::kB}) {
-    auto shape = std::make_unique<btConvexHullShape>();
-    for (const auto& v : model::HalfVertices(h)) shape->addPoint(ToBt(Eigen::Vector3d(v * shrink - model::HalfCentroid(h))), false);
-    shape->recalcLocalAabb();
-    shape->setMargin(btScalar(margin));
-    w->half_shape[static_cast<int>(h)] = std::move(shape);
-  }
+  bullet::ConfigureWorld(*w->world, params);
+  bullet::AddGround(*w->world, params, &w->ground);
+  bullet::MakeHalfHulls(margin, w->half_shape);
   const double half_mass = params.module_mass_kg() / 2;
   btVector3 inertia[2];
   for (int h = 0; h < 2; ++h) w->half_shape[h]->calculateLocalInertia(btScalar(half_mass), inertia[h]);
@@ -251,14 +227,7 @@ void BulletMultibodyWorld::Step() {
   }
   const btScalar dt = btScalar(w.params.timestep_s());
   w.world->stepSimulation(dt, 0, dt);
-  btDispatcher* dispatcher = w.world->getDispatcher();
-  for (int i = 0, count = dispatcher->getNumManifolds(); i < count; ++i) {
-    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(i);
-    for (int p = 0; p < manifold->getNumContacts(); ++p) {
-      w.peak_contact_impulse =
-          std::max(w.peak_contact_impulse, double(manifold->getContactPoint(p).getAppliedImpulse()));
-    }
-  }
+  w.peak_contact_impulse = bullet::PeakContactImpulse(*w.world->getDispatcher(), w.peak_contact_impulse);
 }
 
 Eigen::Vector3d BulletMultibodyWorld::CentreOfMass() const {
@@ -303,12 +272,7 @@ std::string BulletMultibodyWorld::CheckHealth() const {
 void BulletMultibodyWorld::AppendBodyPoses(v1::TrajectoryFrame* frame) const {
   for (int h = 0; h < static_cast<int>(impl_->colliders.size()); ++h) {
     // The half's frame (the module centre), not the centroid frame.
-    const btTransform t = impl_->CentroidFrame(h);
-    const btVector3 origin = t * ToBt(Eigen::Vector3d(-impl_->centroid[h]));
-    const btQuaternion q = t.getRotation();
-    auto* pose = frame->add_bodies();
-    for (double x : {origin.x(), origin.y(), origin.z()}) pose->add_position_cm(x);
-    for (double x : {q.x(), q.y(), q.z(), q.w()}) pose->add_rotation(x);
+    bullet::AppendHalfPose(impl_->CentroidFrame(h), h % 2 == 0 ? Half::kA : Half::kB, frame);
   }
 }
 
