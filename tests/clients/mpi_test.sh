@@ -35,6 +35,12 @@ check "a worm5 co-evolution on 2 worker ranks is byte-identical to one process" 
   run_both worm5 --robot worm5 --generations 2 --population 6 --seed 3
 check "an NLopt run on quadruped16 on 2 worker ranks is byte-identical to one process" \
   run_both nlopt --robot quadruped16 --mode controllers --algorithm LN_COBYLA --generations 2 --population 4 --seed 5 --steps 40
+# The ranks evaluate in whatever engine the spec names: the same bytes in each.
+for engine in ENGINE_BULLET_HINGE ENGINE_BULLET_MULTIBODY; do
+  echo "{\"physics\": {\"engine\": \"$engine\"}}" >"$work/$engine.json"
+  check "a worm5 co-evolution in $engine on 2 worker ranks is byte-identical to one process" \
+    run_both "$engine" --spec "$work/$engine.json" --robot worm5 --generations 2 --population 4 --seed 3 --steps 30
+done
 
 # A worker rank killed mid-run ends the job, naming the rank; --resume under mpirun then ends with
 # the files of an uninterrupted run.
