@@ -27,8 +27,6 @@ namespace {
 using model::Half;
 
 constexpr double kNcmToKgCm2PerS2 = 100.0;  // 1 N*cm = 100 kg*cm^2/s^2
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kLoopPointSpacingCm = 1.0;  // the two points that hold a loop, on its axis
 
 using bullet::FromBt;
 using bullet::ToBt;
@@ -41,12 +39,6 @@ Eigen::Matrix3d FromBt(const btMatrix3x3& m) {
     for (int k = 0; k < 3; ++k) r(i, k) = m[i][k];
   }
   return r;
-}
-
-double WrapRad(double a) {
-  a = std::fmod(a + kPi, 2 * kPi);
-  if (a < 0) a += 2 * kPi;
-  return a - kPi;
 }
 
 }  // namespace
@@ -69,12 +61,7 @@ struct BulletMultibodyWorld::Impl {
   std::vector<int> link;                      // per half: its link, -1 for the base
   std::vector<btMultiBodyJointMotor*> motor;  // per joint: null for a loop
   std::vector<Eigen::Vector3d> centroid;      // per half: the centroid in the half's frame
-  struct Loop {
-    Eigen::Vector3d axis_a;
-    Eigen::Matrix3d relative0;
-    Eigen::Vector3d points_a[2], points_b[2];  // in each half's centroid frame
-  };
-  std::vector<Loop> loops;  // per joint (used for loops only)
+  std::vector<LoopHold> loops;  // per joint (loops only), in the halves' centroid frames
   double max_impulse = 0;
   double peak_contact_impulse = 0;
 
@@ -92,11 +79,8 @@ struct BulletMultibodyWorld::Impl {
     const JointSpec& j = layout.joints[joint];
     if (j.tree) return model::DegToRad(j.initial_deg) + double(body->getJointPos(link[j.child]));
     // A loop: its twist since build about its axis (unactuated, so no unwrapping is needed).
-    const Loop& l = loops[joint];
-    const Eigen::Matrix3d ra = FromBt(CentroidFrame(j.half_a).getBasis());
-    const Eigen::Matrix3d rb = FromBt(CentroidFrame(j.half_b).getBasis());
-    const Eigen::Quaterniond q(ra.transpose() * rb * l.relative0.transpose());
-    return model::DegToRad(j.initial_deg) + WrapRad(2 * std::atan2(q.vec().dot(l.axis_a), q.w()));
+    return model::DegToRad(j.initial_deg) + LoopTwistRad(loops[joint], FromBt(CentroidFrame(j.half_a).getBasis()),
+                                                         FromBt(CentroidFrame(j.half_b).getBasis()));
   }
 };
 
@@ -200,13 +184,8 @@ std::unique_ptr<BulletMultibodyWorld> BulletMultibodyWorld::Build(const model::R
       w->constraints.push_back(std::move(limit));
       continue;
     }
-    Impl::Loop& loop = w->loops[i];
-    loop.axis_a = com[j.half_a].linear().transpose() * j.axis;
-    loop.relative0 = com[j.half_a].linear().transpose() * com[j.half_b].linear();
+    const LoopHold& loop = w->loops[i] = MakeLoopHold(j, com[j.half_a], com[j.half_b]);
     for (int k = 0; k < 2; ++k) {
-      const Eigen::Vector3d point = j.anchor + (k * kLoopPointSpacingCm) * j.axis;
-      loop.points_a[k] = com[j.half_a].inverse() * point;
-      loop.points_b[k] = com[j.half_b].inverse() * point;
       auto p2p = std::make_unique<btMultiBodyPoint2Point>(w->body.get(), w->link[j.half_a], w->body.get(),
                                                           w->link[j.half_b], ToBt(loop.points_a[k]),
                                                           ToBt(loop.points_b[k]));

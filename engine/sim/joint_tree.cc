@@ -1,5 +1,6 @@
 #include "sim/joint_tree.h"
 
+#include <cmath>
 #include <deque>
 
 #include "model/geometry.h"
@@ -73,6 +74,30 @@ Layout MakeLayout(const model::Robot& robot, const model::Pose& pose, double lif
     }
   }
   return l;
+}
+
+LoopHold MakeLoopHold(const JointSpec& joint, const Eigen::Isometry3d& frame_a, const Eigen::Isometry3d& frame_b) {
+  LoopHold hold;
+  hold.axis_a = frame_a.linear().transpose() * joint.axis;
+  hold.relative0 = frame_a.linear().transpose() * frame_b.linear();
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector3d point = joint.anchor + (k * kLoopPointSpacingCm) * joint.axis;
+    hold.points_a[k] = frame_a.inverse() * point;
+    hold.points_b[k] = frame_b.inverse() * point;
+  }
+  return hold;
+}
+
+double LoopTwistRad(const LoopHold& hold, const Eigen::Matrix3d& rotation_a, const Eigen::Matrix3d& rotation_b) {
+  const Eigen::Quaterniond q(rotation_a.transpose() * rotation_b * hold.relative0.transpose());
+  return WrapRad(2 * std::atan2(q.vec().dot(hold.axis_a), q.w()));
+}
+
+double WrapRad(double rad) {
+  constexpr double kPi = 3.14159265358979323846;
+  rad = std::fmod(rad + kPi, 2 * kPi);
+  if (rad < 0) rad += 2 * kPi;
+  return rad - kPi;
 }
 
 }  // namespace coevo::sim

@@ -39,4 +39,20 @@ struct Layout {
 // The joints and tree of `robot` in `pose`, lifted by `lift_cm`.
 Layout MakeLayout(const model::Robot& robot, const model::Pose& pose, double lift_cm);
 
+// A joint that closes a loop, as both reduced-coordinate engines hold and measure it: two points
+// of its axis, kLoopPointSpacingCm apart, held together, and its angle as half B's twist against
+// half A about the axis since build. `frame_a`, `frame_b`: frames fixed to the two halves (their
+// bodies' frames), at build.
+inline constexpr double kLoopPointSpacingCm = 1.0;
+struct LoopHold {
+  Eigen::Vector3d axis_a;                    // the axis in frame A
+  Eigen::Matrix3d relative0;                 // frame B's rotation in frame A at build
+  Eigen::Vector3d points_a[2], points_b[2];  // the held points in each frame
+};
+LoopHold MakeLoopHold(const JointSpec& joint, const Eigen::Isometry3d& frame_a, const Eigen::Isometry3d& frame_b);
+// The twist since build, within [-pi, pi), given the two frames' rotations now.
+double LoopTwistRad(const LoopHold& hold, const Eigen::Matrix3d& rotation_a, const Eigen::Matrix3d& rotation_b);
+// An angle brought into [-pi, pi).
+double WrapRad(double rad);
+
 }  // namespace coevo::sim

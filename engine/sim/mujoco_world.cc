@@ -22,12 +22,9 @@ namespace {
 using model::Half;
 
 constexpr double kNcmToKgCm2PerS2 = 100.0;  // 1 N*cm = 100 kg*cm^2/s^2
-constexpr double kPi = 3.14159265358979323846;
 // A joint's stops are nearly hard (impedance 0.9999: a servo pushing into a stop with 100 times the
 // default torque goes through it by about 1 degree), unlike contacts, whose softness is the model's.
 constexpr char kStopImpedance[] = "0.9999 0.9999 0.001";
-// The two points that hold a loop-closing joint lie on its axis, this far apart.
-constexpr double kLoopPointSpacingCm = 1.0;
 
 // MuJoCo reports a fatal error through mju_user_error (by default it exits the process) and a
 // warning through mju_user_warning (by default printed to stdout and MUJOCO_LOG.TXT). coevo turns
@@ -150,8 +147,8 @@ std::string MakeXml(const model::Robot& robot, const Layout& l, const v1::Simula
   for (const JointSpec& j : l.joints) {
     if (j.tree) continue;
     // A loop-closing joint: two points of its axis held together (a hinge outside the tree).
-    for (double s : {0.0, kLoopPointSpacingCm}) {
-      const Eigen::Vector3d anchor = l.frames[j.half_a].inverse() * (j.anchor + s * j.axis);
+    const LoopHold hold = MakeLoopHold(j, l.frames[j.half_a], l.frames[j.half_b]);
+    for (const Eigen::Vector3d& anchor : hold.points_a) {
       absl::StrAppend(&xml, "<connect body1=\"", BodyName(j.half_a), "\" body2=\"", BodyName(j.half_b),
                       "\" anchor=\"", Vec(anchor), "\" solref=\"", solref, "\" solimp=\"", solimp, "\"/>");
     }
@@ -208,12 +205,6 @@ Eigen::Vector3d BodyAngularVelocity(const mjData* d, int body) {
   return Eigen::Vector3d(d->cvel[6 * body], d->cvel[6 * body + 1], d->cvel[6 * body + 2]);
 }
 
-double WrapRad(double a) {
-  a = std::fmod(a + kPi, 2 * kPi);
-  if (a < 0) a += 2 * kPi;
-  return a - kPi;
-}
-
 }  // namespace
 
 struct MujocoWorld::Impl {
@@ -226,10 +217,8 @@ struct MujocoWorld::Impl {
   // Per joint: tree joints' qpos and dof addresses and actuator; loop joints' state.
   struct Compiled {
     int qpos = -1, dof = -1, actuator = -1;
-    Eigen::Vector3d axis_a;        // loop: the axis in half A's frame
-    Eigen::Matrix3d relative0;     // loop: half B's rotation in half A's frame at build
-    Eigen::Vector3d points_a[2], points_b[2];  // loop: the held points in each half's frame
-    double angle_rad = 0;          // loop: measured angle, unwrapped, at the last step
+    LoopHold hold;         // loop: how it is held and measured
+    double angle_rad = 0;  // loop: measured angle, unwrapped, at the last step
   };
   std::vector<Compiled> joints;
   double peak_contact_impulse = 0;
@@ -245,13 +234,10 @@ struct MujocoWorld::Impl {
     return model::DegToRad(j.initial_deg) + data->qpos[joints[i].qpos];
   }
 
-  // A loop joint's twist since build, about its axis, within (-pi, pi].
+  // A loop joint's twist since build, about its axis.
   double LoopTwistRad(int i) const {
     const JointSpec& j = layout.joints[i];
-    const Eigen::Matrix3d ra = BodyRotation(data, body[j.half_a]);
-    const Eigen::Matrix3d rb = BodyRotation(data, body[j.half_b]);
-    const Eigen::Quaterniond q(ra.transpose() * rb * joints[i].relative0.transpose());
-    return WrapRad(2 * std::atan2(q.vec().dot(joints[i].axis_a), q.w()));
+    return sim::LoopTwistRad(joints[i].hold, BodyRotation(data, body[j.half_a]), BodyRotation(data, body[j.half_b]));
   }
 
   double AngleRad(int i) const {
@@ -298,15 +284,7 @@ absl::StatusOr<std::unique_ptr<MujocoWorld>> MujocoWorld::Build(const model::Rob
       c.actuator = mj_name2id(w->model, mjOBJ_ACTUATOR, absl::StrCat("s", i).c_str());
       continue;
     }
-    const Eigen::Isometry3d& fa = l.frames[j.half_a];
-    const Eigen::Isometry3d& fb = l.frames[j.half_b];
-    c.axis_a = fa.linear().transpose() * j.axis;
-    c.relative0 = fa.linear().transpose() * fb.linear();
-    for (int k = 0; k < 2; ++k) {
-      const Eigen::Vector3d point = j.anchor + (k * kLoopPointSpacingCm) * j.axis;
-      c.points_a[k] = fa.inverse() * point;
-      c.points_b[k] = fb.inverse() * point;
-    }
+    c.hold = MakeLoopHold(j, l.frames[j.half_a], l.frames[j.half_b]);
     c.angle_rad = model::DegToRad(j.initial_deg);
   }
   return std::unique_ptr<MujocoWorld>(new MujocoWorld(robot, std::move(w)));
@@ -341,7 +319,7 @@ void MujocoWorld::Step() {
       continue;
     }
     // A loop joint: the same servo as an explicit torque on its two halves.
-    const Eigen::Vector3d axis = BodyRotation(d, w.body[j.half_a]) * c.axis_a;
+    const Eigen::Vector3d axis = BodyRotation(d, w.body[j.half_a]) * c.hold.axis_a;
     const double relative =
         (BodyAngularVelocity(d, w.body[j.half_b]) - BodyAngularVelocity(d, w.body[j.half_a])).dot(axis);
     const double torque = std::clamp(w.params.mujoco().loop_servo_gain_kg_cm2_s() * (velocity - relative),
@@ -405,8 +383,8 @@ std::string MujocoWorld::CheckHealth() const {
     const JointSpec& j = w.layout.joints[i];
     if (j.tree) continue;
     for (int k = 0; k < 2; ++k) {
-      const Eigen::Vector3d pa = BodyPosition(d, w.body[j.half_a]) + BodyRotation(d, w.body[j.half_a]) * w.joints[i].points_a[k];
-      const Eigen::Vector3d pb = BodyPosition(d, w.body[j.half_b]) + BodyRotation(d, w.body[j.half_b]) * w.joints[i].points_b[k];
+      const Eigen::Vector3d pa = BodyPosition(d, w.body[j.half_a]) + BodyRotation(d, w.body[j.half_a]) * w.joints[i].hold.points_a[k];
+      const Eigen::Vector3d pb = BodyPosition(d, w.body[j.half_b]) + BodyRotation(d, w.body[j.half_b]) * w.joints[i].hold.points_b[k];
       const double gap = (pa - pb).norm();
       if (!(gap <= w.params.joint_tolerance_cm())) {
         const model::Connection& c = robot().connections[j.index];
