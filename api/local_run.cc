@@ -218,6 +218,8 @@ absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const L
     if (!check.ok()) return check.status();
     summary.set_best_check_distance_cm(check->check().distance_cm());
     if (check->has_kept_fraction()) summary.set_best_kept_fraction(check->kept_fraction());
+    summary.set_best_second_half_distance_cm(check->evaluation().second_half_distance_cm());
+    summary.set_best_check_second_half_distance_cm(check->check().second_half_distance_cm());
     if (!dir.empty() && write_error.ok()) {
       write_error = io::WriteMessageFile(dir + "/best.json", *check);
       if (write_error.ok()) write_error = io::WriteMessageFile(dir + "/summary.json", summary);

@@ -46,12 +46,14 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
   if (params.robust_samples() > 1) {
     // Robust fitness: the mean distance over the samples; a failure under any sample fails the
     // pair (a gait that breaks under a 10% change of the physics is not a sound one).
-    double sum = eval.distance_cm();
+    double sum = eval.distance_cm(), net = eval.net_distance_cm(), second_half = eval.second_half_distance_cm();
     eval.add_sample_distances_cm(eval.distance_cm());
     for (int k = 1; k < static_cast<int>(params.robust_samples()); ++k) {
       const v1::Evaluation sample = sim::Rollout(reconfigured->robot, reconfigured->pose, policy,
                                                  sim::RobustSampleParams(params, k), nullptr, {}, stop);
       sum += sample.distance_cm();
+      net += sample.net_distance_cm();
+      second_half += sample.second_half_distance_cm();
       eval.add_sample_distances_cm(sample.distance_cm());
       eval.set_peak_contact_impulse(std::max(eval.peak_contact_impulse(), sample.peak_contact_impulse()));
       eval.set_simulated_s(eval.simulated_s() + sample.simulated_s());
@@ -60,13 +62,18 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
         eval.set_failure_reason(absl::StrCat("robust sample ", k, ": ", sample.failure_reason()));
       }
     }
-    eval.set_distance_cm(eval.failed() ? 0.0 : sum / params.robust_samples());
+    const double n = params.robust_samples();
+    eval.set_distance_cm(eval.failed() ? 0.0 : sum / n);
+    eval.set_net_distance_cm(eval.failed() ? 0.0 : net / n);
+    eval.set_second_half_distance_cm(eval.failed() ? 0.0 : second_half / n);
   }
   if (!eval.failed() && std::abs(eval.distance_cm()) > kMaxDistanceCm) {
     eval.set_failure_reason(absl::StrCat("distance_beyond_bound: ", eval.distance_cm(), " cm is beyond ",
                                          kMaxDistanceCm, " cm"));
     eval.set_failed(true);
     eval.set_distance_cm(0);
+    eval.set_net_distance_cm(0);
+    eval.set_second_half_distance_cm(0);
   }
   eval.set_actions_applied(reconfigured->applied);
   eval.set_actions_skipped(reconfigured->skipped);

@@ -61,6 +61,7 @@ v1::SimulationParams ResolveParams(const v1::SimulationParams& in) {
   if (!p.has_robust_mass_spread()) p.set_robust_mass_spread(0.1);
   if (!p.has_robust_timestep_spread()) p.set_robust_timestep_spread(0.1);
   if (!p.has_robust_seed()) p.set_robust_seed(1);
+  if (!p.has_distance_from_step()) p.set_distance_from_step(0);
   if (const EngineInfo* engine = FindEngine(p.engine()); engine != nullptr) engine->resolve(&p);
   return p;
 }
@@ -116,6 +117,8 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
             p.robust_mass_spread(), "must be in [0, 1)"),
       Check(p.robust_timestep_spread() >= 0 && p.robust_timestep_spread() < 1, "robust_timestep_spread",
             p.robust_timestep_spread(), "must be in [0, 1)"),
+      Check(p.distance_from_step() < p.control_steps(), "distance_from_step", p.distance_from_step(),
+            "must be less than control_steps (0: from the settled start)"),
       Check(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
       Check(p.module_mass_kg() > 0, "module_mass_kg", p.module_mass_kg(), "must be positive"),
       Check(p.gravity_cm_s2() >= 0, "gravity_cm_s2", p.gravity_cm_s2(), "must not be negative"),

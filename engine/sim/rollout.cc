@@ -57,6 +57,8 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
     eval.set_failed(true);
     eval.set_failure_reason(reason);
     eval.set_distance_cm(0);
+    eval.set_net_distance_cm(0);
+    eval.set_second_half_distance_cm(0);
   };
   auto simulated = [&] { return steps_done * params.timestep_s(); };
   auto stopped = [&] {
@@ -83,6 +85,10 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
     *trajectory->mutable_params() = params;
     AddFrame(*world, 0, simulated(), start, trajectory);
   }
+  // Where the fitness and the second half's distance are measured from.
+  const int fitness_from = static_cast<int>(params.distance_from_step());
+  const int half = static_cast<int>(params.control_steps()) / 2;
+  Eigen::Vector3d fitness_start = start, half_start = start;
   double peak = 0;
   for (int step = 1; step <= static_cast<int>(params.control_steps()); ++step) {
     for (int m = 0; m < n; ++m) {
@@ -109,8 +115,13 @@ v1::Evaluation Rollout(const model::Robot& robot, const model::Pose& pose, Contr
       return eval;
     }
     if (trajectory != nullptr) AddFrame(*world, step, simulated(), start, trajectory);
+    if (step == fitness_from) fitness_start = world->CentreOfMass();
+    if (step == half) half_start = world->CentreOfMass();
   }
-  eval.set_distance_cm(Horizontal(world->CentreOfMass(), start));
+  const Eigen::Vector3d end = world->CentreOfMass();
+  eval.set_distance_cm(Horizontal(end, fitness_start));
+  eval.set_net_distance_cm(Horizontal(end, start));
+  eval.set_second_half_distance_cm(Horizontal(end, half_start));
   eval.set_peak_contact_impulse(peak);
   eval.set_simulated_s(simulated());
   return eval;

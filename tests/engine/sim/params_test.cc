@@ -199,6 +199,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"contact_damping",
                 [](v1::SimulationParams& p) { p.set_contact_damping(std::numeric_limits<double>::quiet_NaN()); }},
         BadCase{"robust_samples", [](v1::SimulationParams& p) { p.set_robust_samples(0); }},
+        BadCase{"distance_from_step", [](v1::SimulationParams& p) { p.set_distance_from_step(100); }},
         BadCase{"robust_samples", [](v1::SimulationParams& p) { p.set_robust_samples(65); }},
         BadCase{"robust_friction_spread", [](v1::SimulationParams& p) { p.set_robust_friction_spread(1.0); }},
         BadCase{"robust_timestep_spread", [](v1::SimulationParams& p) { p.set_robust_timestep_spread(-0.1); }},

@@ -42,6 +42,15 @@ class FlailPolicy : public ControlPolicy {
   }
 };
 
+// Every module folds its internal joint to the limit once and holds it there: the robot falls or
+// rolls over once, then stays.
+class FoldPolicy : public ControlPolicy {
+ public:
+  model::ControllerDecision Decide(const ModuleInput& in) override {
+    return {model::kInternalConnector, 120.0};
+  }
+};
+
 struct Setup {
   model::Robot robot;
   model::Pose pose;
@@ -94,6 +103,33 @@ TEST(Rollout, TravellingWaveMovesTheWormByAClearMargin) {
   EXPECT_GT(moving.distance_cm(), 3.0);
   EXPECT_GT(moving.distance_cm(), 20 * still.distance_cm());
   EXPECT_GT(moving.peak_contact_impulse(), 0.0);
+}
+
+TEST(Rollout, TheFitnessFromAControlStepLeavesOutTheStartUpAndNotTheMotion) {
+  auto s = Load("worm5");
+  WavePolicy wave;
+  v1::SimulationParams from_half;
+  from_half.set_distance_from_step(50);
+  const auto paper = Rollout(s.robot, s.pose, wave, ResolveParams({}));
+  const auto locomotion = Rollout(s.robot, s.pose, wave, ResolveParams(from_half));
+  ASSERT_FALSE(paper.failed()) << paper.failure_reason();
+  ASSERT_FALSE(locomotion.failed()) << locomotion.failure_reason();
+  EXPECT_EQ(paper.distance_cm(), paper.net_distance_cm());
+  EXPECT_EQ(locomotion.distance_cm(), locomotion.second_half_distance_cm());
+  // The same motion, measured differently.
+  EXPECT_EQ(paper.net_distance_cm(), locomotion.net_distance_cm());
+  EXPECT_EQ(paper.second_half_distance_cm(), locomotion.second_half_distance_cm());
+  EXPECT_GT(locomotion.distance_cm(), 1.0);
+  EXPECT_LT(locomotion.distance_cm(), paper.distance_cm());
+}
+
+TEST(Rollout, AFoldForwardEarnsItsDistanceInTheStartUpAndNothingOverTheSecondHalf) {
+  auto s = Load("worm5");
+  FoldPolicy fold;
+  const auto e = Rollout(s.robot, s.pose, fold, ResolveParams({}));
+  ASSERT_FALSE(e.failed()) << e.failure_reason();
+  EXPECT_GT(e.net_distance_cm(), 1.0);
+  EXPECT_LT(e.second_half_distance_cm(), 0.05 * e.net_distance_cm());
 }
 
 TEST(Rollout, APairOverTheToleratedContactImpulseFailsSayingWhy) {
