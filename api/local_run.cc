@@ -65,19 +65,26 @@ v1::RunBest BestRecord(const opt::BestPair& pair) {
 
 }  // namespace
 
+absl::StatusOr<v1::Evaluation> EvaluateOnePair(const model::Robot& base, const v1::SimulationParams& physics,
+                                               const v1::EvaluationPair& pair, const eval::EvaluatorFactory& evaluators) {
+  eval::EvaluatorOptions one_thread;  // a single pair
+  one_thread.max_threads = 1;
+  auto evaluator = eval::MakeEvaluator(evaluators, base, physics, one_thread);
+  if (!evaluator.ok()) return evaluator.status();
+  auto result = (*evaluator)->Evaluate({pair});
+  if (!result.ok()) return result.status();
+  if (result->size() != 1 || !std::isfinite(result->front().distance_cm())) {
+    return absl::InternalError("the evaluator returned no finite distance for the pair");
+  }
+  return result->front();
+}
+
 absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::SimulationParams& physics,
                                           const opt::BestPair& pair, const eval::EvaluatorFactory& evaluators) {
   v1::RunBest best = BestRecord(pair);
-  eval::EvaluatorOptions one_thread;  // a single pair
-  one_thread.max_threads = 1;
-  auto evaluator = eval::MakeEvaluator(evaluators, base, sim::CheckParams(physics), one_thread);
-  if (!evaluator.ok()) return evaluator.status();
-  auto check = (*evaluator)->Evaluate({pair.pair});
+  auto check = EvaluateOnePair(base, sim::CheckParams(physics), pair.pair, evaluators);
   if (!check.ok()) return check.status();
-  if (check->size() != 1 || !std::isfinite(check->front().distance_cm())) {
-    return absl::InternalError("the check evaluator returned no finite distance for the best pair");
-  }
-  *best.mutable_check() = check->front();
+  *best.mutable_check() = *std::move(check);
   if (pair.evaluation.distance_cm() > 0) {
     best.set_kept_fraction(best.check().distance_cm() / pair.evaluation.distance_cm());
   }

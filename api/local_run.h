@@ -56,6 +56,12 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
                                           const opt::BestPair& pair,
                                           const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
+// One pair on `base` at `physics` (resolved and valid), on one thread: e.g. a run's best pair in a
+// second engine (sim::SecondEngineParams). INTERNAL when the evaluator returns no finite distance.
+absl::StatusOr<v1::Evaluation> EvaluateOnePair(const model::Robot& base, const v1::SimulationParams& physics,
+                                               const v1::EvaluationPair& pair,
+                                               const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
+
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history);
 inline constexpr char kHistoryCsvHeader[] =
     "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far";

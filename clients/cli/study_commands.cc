@@ -1,6 +1,8 @@
 // `coevo paper`: the paper's claim, tested: per robot, the controllers alone and the co-evolution
 // at the paper's protocol and the controllers alone at the co-evolution's evaluations, seeds per
-// arm, rank tests between the arms (Holm over the robots), the paper's Figs. 6c-9c and box plots.
+// arm, rank tests between the arms (also at matched evaluation counts, and the A/A row), Holm over
+// every comparison and robot, the same tests at the check physics, over the second half of the
+// run and in a second engine, the paper's Figs. 6c-9c and box plots.
 // `coevo compare`: the GA against NLopt algorithms on the controllers at equal evaluation budgets.
 // Both keep one run directory per run and skip runs of the same spec that have already completed,
 // so a long study can be stopped, continued and spread over machines.
@@ -29,7 +31,9 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "api/statistics.h"
+#include "api/experiment_spec.h"
 #include "api/local_run.h"
+#include "eval/evaluator.h"
 #include "cli/commands.h"
 #include "cli/plotting.h"
 #include "cli/run_files.h"
@@ -239,16 +243,26 @@ constexpr Arm kArms[] = {
 constexpr size_t kArmCount = std::size(kArms);
 enum ArmIndex : size_t { kControllers = 0, kCoevolution = 1, kControllersEqual = 2 };
 
-// The pairs of arms compared: first against second.
+// The pairs of arms compared: first against second, the first read at the evaluations of
+// `first_read_at`'s budget (its best so far then; the first arm itself: at its end), so that arms
+// of different budgets also compare at equal evaluations. Reading part way is possible for the
+// best distance only: a run keeps no other best pair than its last.
 struct Comparison {
-  ArmIndex first, second;
+  ArmIndex first, second, first_read_at;
   const char* label;
 };
+enum ComparisonIndex : size_t { kPrimary = 0, kProtocol = 1, kCoevolutionEarly = 2, kAA = 3, kLonger = 4 };
 constexpr Comparison kComparisons[] = {
-    {kCoevolution, kControllers, "co-evolution against controllers, the paper's protocol"},
-    {kCoevolution, kControllersEqual, "co-evolution against controllers, equal evaluations"},
-    {kControllersEqual, kControllers, "controllers: twice the generations against the paper's protocol"},
+    {kCoevolution, kControllersEqual, kCoevolution,
+     "co-evolution against controllers at equal evaluations (the primary endpoint)"},
+    {kCoevolution, kControllers, kCoevolution, "co-evolution against controllers, the paper's protocol (equal generations)"},
+    {kCoevolution, kControllers, kControllers,
+     "co-evolution at the protocol's controllers' evaluations (half its budget) against them"},
+    {kControllersEqual, kControllers, kControllers,
+     "A/A: controllers at equal evaluations, read at the protocol's budget, against the protocol's controllers"},
+    {kControllersEqual, kControllers, kControllersEqual, "controllers: twice the generations against the paper's protocol"},
 };
+constexpr size_t kComparisonCount = std::size(kComparisons);
 constexpr double kAlpha = 0.05;
 
 // The arms' seeds are disjoint (controllers 1..N, co-evolution 1001.., controllers at equal
@@ -397,9 +411,25 @@ v1::ExperimentSpec ArmSpec(const PaperFlags& f, const std::string& robot, const 
   return spec;
 }
 
+// What a run's best pair did beyond its fitness: the measures the study tests besides it.
+struct RunMeasures {
+  std::optional<double> net_cm;          // from the settled start (best.json)
+  std::optional<double> second_half_cm;  // over the second half of the run
+  std::optional<double> second_engine_cm;  // in sim::SecondEngineParams (second_engine.json)
+};
+
+// A best pair locomotes when the second half of its run covers at least this share of its net
+// distance: a steady gait covers half, a single fold or fall forward at the start none.
+constexpr double kLocomotionShare = 0.25;
+std::optional<bool> Locomotes(const RunMeasures& m) {
+  if (!m.net_cm || !m.second_half_cm) return std::nullopt;
+  return *m.net_cm > 0 && *m.second_half_cm >= kLocomotionShare * *m.net_cm;
+}
+
 // What the study keeps of one arm of one robot: its completed runs.
 struct ArmRuns {
   std::vector<RunCurve> runs;
+  std::vector<RunMeasures> measures;  // one per run
   int missing = 0;
   std::vector<double> Finals() const {
     std::vector<double> v;
@@ -425,14 +455,65 @@ struct ArmRuns {
     }
     return v;
   }
+  template <typename Field>
+  std::vector<double> Of(Field field) const {
+    std::vector<double> v;
+    for (const auto& m : measures) {
+      if (const std::optional<double> x = m.*field; x) v.push_back(*x);
+    }
+    return v;
+  }
+  // The best distance so far of every run after `evaluations` evaluations (its last generation
+  // that ended within them); runs with no such generation are left out.
+  std::vector<double> BestSoFarAt(std::uint64_t evaluations) const {
+    std::vector<double> v;
+    for (const auto& r : runs) {
+      std::optional<double> best;
+      for (size_t g = 0; g < r.evaluations.size() && g < r.best_so_far.size(); ++g) {
+        if (static_cast<std::uint64_t>(r.evaluations[g]) <= evaluations) best = r.best_so_far[g];
+      }
+      if (best) v.push_back(*best);
+    }
+    return v;
+  }
+  // "k of n" runs whose best pair locomotes, of the runs that recorded both distances.
+  std::string LocomotingShare() const {
+    int yes = 0, known = 0;
+    for (const auto& m : measures) {
+      if (const std::optional<bool> l = Locomotes(m); l) {
+        ++known;
+        yes += *l ? 1 : 0;
+      }
+    }
+    return known == 0 ? "-" : absl::StrCat(yes, " of ", known);
+  }
 };
 
-// What the tests compare: the runs' best distances, and the same pairs at the check physics, so
-// that a verdict that rests on the solver's error shows as one that does not hold there.
-enum Measure : size_t { kBestDistance = 0, kCheckDistance = 1 };
-constexpr size_t kMeasureCount = 2;
-std::vector<double> MeasureOf(const ArmRuns& arm, Measure m) {
-  return m == kBestDistance ? arm.Finals() : arm.CheckFinals();
+// What the tests compare: the runs' best distances, the same pairs at the check physics (a verdict
+// that rests on the solver's error does not hold there), over the second half of the run (what a
+// fold at the start does not earn) and in a second engine (a verdict about the robots, not about
+// one model of their physics).
+enum Measure : size_t { kBestDistance = 0, kCheckDistance = 1, kSecondHalf = 2, kSecondEngine = 3 };
+constexpr size_t kMeasureCount = 4;
+constexpr const char* kMeasureLabels[] = {"the best distance", "at the check physics", "over the second half",
+                                          "in the second engine"};
+
+// The values `arm` (`read_at`'s budget when it is not the arm itself) gives the tests under measure
+// `m`; nullopt when that is not testable: a best pair part way through a run under any measure
+// but the best distance.
+std::optional<std::vector<double>> MeasureOf(const PaperFlags& f, const ArmRuns& arm, ArmIndex arm_index,
+                                             ArmIndex read_at, Measure m) {
+  if (read_at != arm_index) {
+    if (m != kBestDistance) return std::nullopt;
+    return arm.BestSoFarAt(ArmEvaluations(f, kArms[read_at]));
+  }
+  switch (m) {
+    case kBestDistance: return arm.Finals();
+    case kCheckDistance: return arm.CheckFinals();
+    case kSecondHalf: return arm.Of(&RunMeasures::second_half_cm);
+    case kSecondEngine: return arm.Of(&RunMeasures::second_engine_cm);
+  }
+  return std::nullopt;
 }
 
 struct RobotResult {
@@ -452,11 +533,12 @@ struct TestResult {
   double median_difference = std::numeric_limits<double>::quiet_NaN();
   double p_holm = std::numeric_limits<double>::quiet_NaN();
   bool tested = false;
+  bool testable = true;  // false: the measure has no value part way through a run
   size_t n_first = 0, n_second = 0;  // the runs tested of each arm
 };
 
-// Per measure and pair of arms, a test per robot.
-using StudyTests = std::array<std::array<std::vector<TestResult>, std::size(kComparisons)>, kMeasureCount>;
+// Per measure and comparison, a test per robot.
+using StudyTests = std::array<std::array<std::vector<TestResult>, kComparisonCount>, kMeasureCount>;
 
 std::string Verdict(const TestResult& t) {
   if (!t.tested || std::isnan(t.p_holm)) return "-";
@@ -488,18 +570,20 @@ std::string RelativeTo(const std::string& target, const std::string& from_dir) {
   return rel.empty() ? target : rel.generic_string();
 }
 
-// The tests of one measure: a row per pair of arms and robot.
-std::string TestsTable(const std::vector<RobotResult>& results,
-                       const std::array<std::vector<TestResult>, std::size(kComparisons)>& tests) {
+// The tests of one measure: a row per comparison and robot.
+std::string TestsTable(const std::vector<RobotResult>& results, const std::array<std::vector<TestResult>, kComparisonCount>& tests) {
   std::string s =
       "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] "
       "(cm) | verdict |\n|---|---|---:|---:|---:|---|---:|---:|---:|---|\n";
-  for (size_t c = 0; c < std::size(kComparisons); ++c) {
-    const Comparison& cmp = kComparisons[c];
+  for (size_t c = 0; c < kComparisonCount; ++c) {
     for (size_t i = 0; i < results.size(); ++i) {
       const TestResult& t = tests[c][i];
-      absl::StrAppend(&s, "| ", results[i].robot, " | ", kArms[cmp.first].short_label, " against ",
-                      kArms[cmp.second].short_label, " | ", t.n_first, " / ", t.n_second, " | ");
+      absl::StrAppend(&s, "| ", results[i].robot, " | ", kComparisons[c].label, " | ");
+      if (!t.testable) {
+        absl::StrAppend(&s, "- | no best pair kept part way | - | - | - | - | - | - |\n");
+        continue;
+      }
+      absl::StrAppend(&s, t.n_first, " / ", t.n_second, " | ");
       if (!t.tested) {
         absl::StrAppend(&s, "- | - | - | - | - | - | - |\n");
         continue;
@@ -509,6 +593,28 @@ std::string TestsTable(const std::vector<RobotResult>& results,
                       Format(t.median_difference, "%+.2f"), " [", Format(t.ci.low, "%.2f"), ", ",
                       Format(t.ci.high, "%.2f"), "] | ", Verdict(t), " |\n");
     }
+  }
+  return s;
+}
+
+// Per robot, how the two engines rank the same best pairs (every arm's): Spearman's rho of the
+// distances at the run's physics against the second engine's, and the median ratio.
+std::string EngineAgreementTable(const std::vector<RobotResult>& results) {
+  std::string s = "| robot | best pairs | Spearman rho | median distance in the second engine / at the run's physics |\n"
+                  "|---|---:|---:|---:|\n";
+  for (const auto& r : results) {
+    std::vector<double> here, there, ratio;
+    for (const auto& arm : r.arms) {
+      for (size_t k = 0; k < arm.runs.size(); ++k) {
+        if (!arm.measures[k].second_engine_cm) continue;
+        here.push_back(arm.runs[k].summary.best_distance_cm());
+        there.push_back(*arm.measures[k].second_engine_cm);
+        if (here.back() > 0) ratio.push_back(there.back() / here.back());
+      }
+    }
+    absl::StrAppend(&s, "| ", r.robot, " | ", here.size(), " | ",
+                    here.size() >= 3 ? Format(api::SpearmanRho(here, there), "%.2f") : "-", " | ",
+                    ratio.empty() ? "-" : Format(Quantile(ratio, 0.5), "%.2f"), " |\n");
   }
   return s;
 }
@@ -554,8 +660,9 @@ std::string RemainingWork(const PaperFlags& f, const std::vector<RobotResult>& r
   return absl::StrCat(s, ".");
 }
 
-// The study's section: budgets, physics, the final bests beside their impulses and check
-// distances, the tests, the verdicts and the figures, with links relative to `link_dir`.
+// The study's section: budgets, physics, the final bests beside their impulses, check, second-half
+// and second-engine distances, the tests, the verdicts and the figures, with links relative to
+// `link_dir`.
 std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& results,
                          const StudyTests& tests, const std::string& study_dir, const std::string& link_dir) {
   std::string s = absl::StrCat(
@@ -573,15 +680,22 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       "equal evaluations repeat the protocol's run for its first generations). ");
   if (OnePhysics(f)) {
     const v1::SimulationParams& physics = results.front().physics;
-    absl::StrAppend(&s, "Physics: ", PhysicsLine(physics), ". Check physics: ", CheckPhysicsLine(physics), ".\n\n");
+    absl::StrAppend(&s, "Physics: ", PhysicsLine(physics), ". Check physics: ", CheckPhysicsLine(physics),
+                    ". Second engine: ", PhysicsLine(sim::SecondEngineParams(physics)), ".\n\n");
   } else {
     absl::StrAppend(&s, "Physics, robot by robot (each robot's runs are in the directory of its budget and physics):\n\n");
     for (const auto& r : results) {
       absl::StrAppend(&s, "- ", r.robot, " (`", BudgetKey(f, r.robot), "`): ", PhysicsLine(r.physics),
-                      "; check physics: ", CheckPhysicsLine(r.physics), ".\n");
+                      "; check physics: ", CheckPhysicsLine(r.physics), "; second engine: ",
+                      PhysicsLine(sim::SecondEngineParams(r.physics)), ".\n");
     }
     absl::StrAppend(&s, "\n");
   }
+  absl::StrAppend(
+      &s, "**The primary endpoint**, declared before the runs: the final best distance (the paper's fitness) of ",
+      "co-evolution against controllers at equal evaluations, at the runs' physics. Every other row is secondary. ",
+      "Holm's correction runs over every comparison and robot of a table (", kComparisonCount,
+      " comparisons, among them the A/A row: two samples of the same search, which must show no difference).\n\n");
 
   int missing = 0;
   for (const auto& r : results) {
@@ -591,11 +705,14 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       &s, "#### Final best distances\n\n",
       "The best distance of each run, median [interquartile range] over its seeds; beside it, of the same best ",
       "pairs, the peak contact impulse (the largest single contact impulse of a physics step, kg*cm/s), the ",
-      "distance at the check physics and the share of the distance kept there. Wall time: all the runs of the ",
-      "row together, as their summary.json files record it.\n\n",
+      "distance at the check physics and the share kept there, the distance over the second half of the run, the ",
+      "runs whose best pair locomotes (its second half covers at least ", Format(100 * kLocomotionShare, "%.0f"),
+      "% of its net distance: a steady gait covers half, a single fold at the start none), and the distance in the ",
+      "second engine. Wall time: all the runs of the row together, as their summary.json files record it.\n\n",
       "| robot | arm | budget | runs | best distance (cm) | the paper (cm) | peak contact impulse | ",
-      "at the check physics (cm) | kept | wall time (s) | evaluations/s |\n",
-      "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "at the check physics (cm) | kept | second half (cm) | locomotes | in the second engine (cm) | ",
+      "wall time (s) | evaluations/s |\n",
+      "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
     const PaperFigure* paper = PaperFigureOf(r.robot);
     for (size_t a = 0; a < kArmCount; ++a) {
@@ -615,6 +732,8 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
                       arm.missing ? absl::StrCat(" of ", arm.runs.size() + arm.missing) : "", " | ",
                       MedianIqr(arm.Finals()), " | ", paper_cm, " | ", MedianIqr(impulse, "%.3g"), " | ",
                       MedianIqr(check), " | ", kept.empty() ? "-" : Format(Quantile(kept, 0.5), "%.2f"), " | ",
+                      MedianIqr(arm.Of(&RunMeasures::second_half_cm)), " | ", arm.LocomotingShare(), " | ",
+                      MedianIqr(arm.Of(&RunMeasures::second_engine_cm)), " | ",
                       arm.runs.empty() ? "-" : Format(wall, "%.0f"), " | ",
                       wall > 0 ? Format(evaluations / wall, "%.1f") : "-", " |\n");
     }
@@ -626,36 +745,60 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
 
   absl::StrAppend(
       &s, "\n#### Tests\n\n",
-      "Per robot and pair of arms (first against second): the two-sided Mann-Whitney U test of the final best ",
+      "Per robot and comparison (first against second): the two-sided Mann-Whitney U test of the final best ",
       "distances (U of the first arm; exact null distribution without ties and up to ", api::kMannWhitneyExactMax,
       " runs an arm, the normal approximation with tie and continuity corrections otherwise), its p-value ",
-      "adjusted by Holm's method over the robots tested (per pair of arms), the Vargha-Delaney A12 (the chance that ",
-      "a run of the first arm beats one of the second; 0.5: none), and a 95% percentile bootstrap interval of the ",
-      "difference of the medians (", api::kBootstrapResamples, " resamples, generator seed ", kBootstrapSeed,
-      "). Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
+      "adjusted by Holm's method over every comparison and robot of the table, the Vargha-Delaney A12 (the chance ",
+      "that a run of the first arm beats one of the second; 0.5: none), and a 95% percentile bootstrap interval of ",
+      "the difference of the medians (", api::kBootstrapResamples, " resamples, generator seed ", kBootstrapSeed,
+      "). A first arm read at another arm's budget is its runs' best distance so far at that many evaluations. ",
+      "Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
       "by A12), or **no difference detected**.\n\n", TestsTable(results, tests[kBestDistance]),
       "\n#### Tests at the check physics\n\n",
-      "The same tests on the same best pairs re-simulated at the check physics (Holm's correction on its own, per ",
-      "pair of arms): a difference found above that does not hold here rests on the solver's error rather than on ",
-      "the gaits.\n\n",
-      TestsTable(results, tests[kCheckDistance]));
+      "The same tests on the same best pairs re-simulated at the check physics (Holm's correction over this table): ",
+      "a difference found above that does not hold here rests on the solver's error rather than on the gaits. ",
+      "Rows that read a run part way have no best pair to re-simulate.\n\n",
+      TestsTable(results, tests[kCheckDistance]),
+      "\n#### Tests over the second half of the run\n\n",
+      "The same best pairs measured over the second half of their run only (at the runs' physics): locomotion, ",
+      "which a single fold or fall forward at the start does not earn.\n\n",
+      TestsTable(results, tests[kSecondHalf]),
+      "\n#### Tests in the second engine\n\n",
+      "The same best pairs re-simulated in the second engine (another model of the same robots' physics, at its ",
+      "own converging setting, named under the budget above). A verdict that holds in both ",
+      "engines is about the robots; one that holds in one is about that model.\n\n",
+      TestsTable(results, tests[kSecondEngine]),
+      "\nHow the two engines rank the best pairs:\n\n", EngineAgreementTable(results));
 
-  absl::StrAppend(&s, "\n#### Verdicts\n\n",
-                  "| robot | co-evolution against controllers, the paper's protocol | the paper (one run each) | ",
-                  "co-evolution against controllers, equal evaluations | the paper's protocol, at the check physics | ",
-                  "equal evaluations, at the check physics |\n|---|---|---|---|---|---|\n");
+  absl::StrAppend(&s, "\n#### Verdicts\n\n", "| robot | comparison");
+  for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, " | ", kMeasureLabels[m]);
+  absl::StrAppend(&s, " |\n|---|---|---|---|---|---|\n");
+  for (size_t i = 0; i < results.size(); ++i) {
+    for (const size_t c : {kPrimary, kProtocol, kAA}) {
+      absl::StrAppend(&s, "| ", results[i].robot, " | ", kComparisons[c].label);
+      for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, " | ", VerdictCell(tests[m][c][i]));
+      absl::StrAppend(&s, " |\n");
+    }
+  }
+  absl::StrAppend(&s, "\nThe paper's one run per robot against the protocol's verdict here:\n\n",
+                  "| robot | the paper: co-evolution against controllers | here, the paper's protocol | the primary ",
+                  "endpoint: in one engine or in two |\n|---|---|---|---|\n");
   for (size_t i = 0; i < results.size(); ++i) {
     const PaperFigure* paper = PaperFigureOf(results[i].robot);
+    const std::string v = Verdict(tests[kBestDistance][kProtocol][i]);
     std::string paper_cell = "-";
     if (paper) {
-      const std::string v = Verdict(tests[kBestDistance][0][i]);
       paper_cell = absl::StrCat("better (", Format(paper->coevolution_cm, "%.2f"), " against ",
-                                Format(paper->controllers_cm, "%.2f"), " cm)",
-                                v == "-" ? "" : v == "better" ? ": agrees" : ": differs");
+                                Format(paper->controllers_cm, "%.2f"), " cm)");
     }
-    absl::StrAppend(&s, "| ", results[i].robot, " | ", VerdictCell(tests[kBestDistance][0][i]), " | ", paper_cell,
-                    " | ", VerdictCell(tests[kBestDistance][1][i]), " | ", VerdictCell(tests[kCheckDistance][0][i]),
-                    " | ", VerdictCell(tests[kCheckDistance][1][i]), " |\n");
+    const std::string here = Verdict(tests[kBestDistance][kPrimary][i]);
+    const std::string there = Verdict(tests[kSecondEngine][kPrimary][i]);
+    std::string engines = "-";
+    if (here != "-" && there != "-") {
+      engines = here == there ? absl::StrCat(here, " in both engines") : absl::StrCat(here, " here, ", there, " in the second engine");
+    }
+    absl::StrAppend(&s, "| ", results[i].robot, " | ", paper_cell, " | ", v,
+                    paper && v != "-" ? (v == "better" ? ": agrees" : ": differs") : "", " | ", engines, " |\n");
   }
 
   absl::StrAppend(&s, "\n#### Figures\n\n",
@@ -676,20 +819,24 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
   return s;
 }
 
-// Every run's best beside its impulse and its check distance.
+// Every run's best beside its impulse, its check, second-half and second-engine distances.
 std::string RunsTable(const std::vector<RobotResult>& results) {
   std::string s =
       "| robot | arm | seed | best distance (cm) | peak contact impulse | at the check physics (cm) | kept | "
-      "evaluations | wall time (s) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+      "second half (cm) | in the second engine (cm) | evaluations | wall time (s) |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  auto cm = [](const std::optional<double>& x) { return x ? Format(*x, "%.2f") : std::string("-"); };
   for (const auto& r : results) {
     for (size_t a = 0; a < kArmCount; ++a) {
-      for (const auto& run : r.arms[a].runs) {
-        const v1::RunSummary& m = run.summary;
+      for (size_t k = 0; k < r.arms[a].runs.size(); ++k) {
+        const v1::RunSummary& m = r.arms[a].runs[k].summary;
+        const RunMeasures& more = r.arms[a].measures[k];
         absl::StrAppend(&s, "| ", r.robot, " | ", kArms[a].short_label, " | ", m.seed(), " | ",
                         Format(m.best_distance_cm(), "%.2f"), " | ", Format(m.best_peak_contact_impulse(), "%.3g"),
                         " | ", m.has_best_check_distance_cm() ? Format(m.best_check_distance_cm(), "%.2f") : "-",
                         " | ", m.has_best_kept_fraction() ? Format(m.best_kept_fraction(), "%.2f") : "-", " | ",
-                        m.evaluations(), " | ", Format(m.wall_s(), "%.1f"), " |\n");
+                        cm(more.second_half_cm), " | ", cm(more.second_engine_cm), " | ", m.evaluations(), " | ",
+                        Format(m.wall_s(), "%.1f"), " |\n");
       }
     }
   }
@@ -762,6 +909,48 @@ absl::Status ReadPaperPhysics(PaperFlags* f) {
   return absl::OkStatus();
 }
 
+// The measures of the run in `dir` beyond its fitness: the best pair's net and second-half distances
+// (best.json), and its distance in the second engine: from second_engine.json when that holds the
+// evaluation at sim::SecondEngineParams(physics), else simulated now (unless `simulate` is false)
+// and written there. A run written before a measure existed has none of it.
+absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model::Robot& base,
+                                            const v1::SimulationParams& physics, bool simulate) {
+  RunMeasures m;
+  v1::RunBest best;
+  if (!FileExists(dir + "/best.json")) return m;  // a run that never had a best pair
+  if (auto s = io::ReadMessageFile(dir + "/best.json", &best); !s.ok()) return s;
+  // The best pair's evaluation at `params`, from `file` in the run directory when that holds it,
+  // else simulated and written there; nullopt when not there and `simulate` is false.
+  auto evaluation_at = [&](const v1::SimulationParams& params,
+                           const std::string& file) -> absl::StatusOr<std::optional<v1::Evaluation>> {
+    const std::string path = absl::StrCat(dir, "/", file);
+    v1::Evaluation stored;
+    if (io::ReadMessageFile(path, &stored).ok() &&
+        google::protobuf::util::MessageDifferencer::Equals(stored.params(), params)) {
+      return std::optional<v1::Evaluation>(stored);
+    }
+    if (!simulate) return std::optional<v1::Evaluation>();
+    auto evaluation = api::EvaluateOnePair(base, params, best.pair(), eval::DefaultEvaluatorFactory());
+    if (!evaluation.ok()) return evaluation.status();
+    if (auto s = io::WriteMessageFile(path, *evaluation); !s.ok()) return s;
+    return std::optional<v1::Evaluation>(*evaluation);
+  };
+  v1::Evaluation at_run = best.evaluation();
+  if (!at_run.has_second_half_distance_cm()) {
+    // A run written before evaluations measured the second half: its best pair again, at its own
+    // physics (the same bits, so the same distance, now with both measures).
+    auto again = evaluation_at(physics, "best_remeasured.json");
+    if (!again.ok()) return again.status();
+    if (*again && (*again)->distance_cm() == at_run.distance_cm()) at_run = **again;
+  }
+  if (at_run.has_net_distance_cm()) m.net_cm = at_run.net_distance_cm();
+  if (at_run.has_second_half_distance_cm()) m.second_half_cm = at_run.second_half_distance_cm();
+  auto second = evaluation_at(sim::SecondEngineParams(physics), "second_engine.json");
+  if (!second.ok()) return second.status();
+  if (*second) m.second_engine_cm = (*second)->distance_cm();
+  return m;
+}
+
 int RunPaper(const PaperFlags& given) {
   PaperFlags flags = given;
   if (flags.robots.empty()) return ReportError(absl::InvalidArgumentError("--robots: name at least one robot"));
@@ -805,6 +994,8 @@ int RunPaper(const PaperFlags& given) {
     result.dir = absl::StrCat(flags.out, "/", BudgetKey(flags, robot));
     // The physics the runs run with (every run of a robot has the same; SameSpec sees to it).
     result.physics = api::ResolveSpec(ArmSpec(flags, robot, kArms[0], 1)).physics();
+    auto prepared = api::PrepareExperiment(ArmSpec(flags, robot, kArms[0], 1));
+    if (!prepared.ok()) return ReportError(prepared.status());
     // Seed by seed, the three arms of each seed in turn: a study stopped part way has as many runs
     // in every arm, so that the arms can be compared before the study is complete.
     for (int seed = 1; seed <= flags.seeds; ++seed) {
@@ -824,35 +1015,44 @@ int RunPaper(const PaperFlags& given) {
           curve = RunOrReuse(spec, dir, flags.threads, flags.evaluator);
           if (!curve.ok()) return StudyStopped(curve.status());
         }
+        auto measures = ReadRunMeasures(dir, prepared->robot, result.physics, !flags.no_run);
+        if (!measures.ok()) return ReportError(measures.status());
         result.arms[a].runs.push_back(*std::move(curve));
+        result.arms[a].measures.push_back(*measures);
       }
     }
     results.push_back(std::move(result));
   }
 
-  // The tests, and Holm's correction per measure and pair of arms over the robots tested.
+  // The tests, and Holm's correction per measure over every comparison and robot tested.
   StudyTests tests;
   for (size_t m = 0; m < kMeasureCount; ++m) {
-    for (size_t c = 0; c < std::size(kComparisons); ++c) {
-      std::vector<double> p;
+    std::vector<double> p;
+    for (size_t c = 0; c < kComparisonCount; ++c) {
+      const Comparison& cmp = kComparisons[c];
       for (const auto& r : results) {
         TestResult t;
-        const std::vector<double> x = MeasureOf(r.arms[kComparisons[c].first], static_cast<Measure>(m));
-        const std::vector<double> y = MeasureOf(r.arms[kComparisons[c].second], static_cast<Measure>(m));
-        t.n_first = x.size();
-        t.n_second = y.size();
-        if (!x.empty() && !y.empty()) {
+        const auto x = MeasureOf(flags, r.arms[cmp.first], cmp.first, cmp.first_read_at, static_cast<Measure>(m));
+        const auto y = MeasureOf(flags, r.arms[cmp.second], cmp.second, cmp.second, static_cast<Measure>(m));
+        t.testable = x && y;
+        if (t.testable) {
+          t.n_first = x->size();
+          t.n_second = y->size();
+        }
+        if (x && y && !x->empty() && !y->empty()) {
           t.tested = true;
-          t.u = api::MannWhitneyU(x, y);
-          t.a12 = api::VarghaDelaneyA12(x, y);
-          t.median_difference = api::Median(x) - api::Median(y);
-          t.ci = api::BootstrapMedianDifference(x, y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
+          t.u = api::MannWhitneyU(*x, *y);
+          t.a12 = api::VarghaDelaneyA12(*x, *y);
+          t.median_difference = api::Median(*x) - api::Median(*y);
+          t.ci = api::BootstrapMedianDifference(*x, *y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
         }
         p.push_back(t.tested ? t.u.p : std::numeric_limits<double>::quiet_NaN());
         tests[m][c].push_back(t);
       }
-      const std::vector<double> adjusted = api::HolmAdjust(p);
-      for (size_t i = 0; i < results.size(); ++i) tests[m][c][i].p_holm = adjusted[i];
+    }
+    const std::vector<double> adjusted = api::HolmAdjust(p);
+    for (size_t c = 0; c < kComparisonCount; ++c) {
+      for (size_t i = 0; i < results.size(); ++i) tests[m][c][i].p_holm = adjusted[c * results.size() + i];
     }
   }
 

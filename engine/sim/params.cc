@@ -164,6 +164,20 @@ v1::SimulationParams CheckParams(const v1::SimulationParams& resolved) {
   return p;
 }
 
+v1::SimulationParams SecondEngineParams(const v1::SimulationParams& resolved) {
+  v1::SimulationParams overrides;
+  if (resolved.engine() == v1::ENGINE_MUJOCO) {
+    // The Bullet hinge world's setting that ranks random gaits closest to its reference
+    // (docs/PHYSICS.md: 1920 Hz with 150 iterations).
+    overrides.set_engine(v1::ENGINE_BULLET_HINGE);
+    overrides.set_timestep_s(1.0 / 1920);
+    overrides.set_solver_iterations(150);
+  } else {
+    overrides.set_engine(v1::ENGINE_MUJOCO);  // at its own default timestep
+  }
+  return ResolveParams(OverrideParams(resolved, overrides));
+}
+
 v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k) {
   if (k == 0) return resolved;
   v1::SimulationParams p = resolved;

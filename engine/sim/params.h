@@ -21,6 +21,12 @@ absl::Status ValidateParams(const v1::SimulationParams& resolved);
 // is the solver's error, not the robot's.
 v1::SimulationParams CheckParams(const v1::SimulationParams& resolved);
 
+// The same physics in a second engine, at that engine's converging setting, for a verdict that
+// must hold in two models of the physics: a MuJoCo result in the Bullet hinge world at 1/1920 s
+// and 150 iterations; a Bullet result (either world) in MuJoCo at its default timestep. The
+// robot, the servos, friction, masses, control and fitness are the same.
+v1::SimulationParams SecondEngineParams(const v1::SimulationParams& resolved);
+
 // Sample k of a robust evaluation (see robust_samples in sim.proto): k = 0 is `resolved` itself.
 v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k);
 

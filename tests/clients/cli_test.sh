@@ -164,15 +164,39 @@ check "paper tabulates final bests beside their impulses and check distances, pe
   bash -c "grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 \| [0-9.]+ \[[0-9., ]+\] \| 20.96 \| [0-9.e+-]+ \[' '$study/paper.md' && \
            grep -qE '^\| linear7 \| controllers, equal evaluations \| 2 x 4 = 8 \| 3 \| ' '$study/paper.md' && \
            grep -qE '^\| worm5 \| co-evolution \| 1 x 4 = 8 \| 3 \| [0-9.]+ \[[0-9., ]+\] \| 54.48 \|' '$study/paper.md' && \
-           grep -qE '^\| worm5 \| co-evolution \| 1003 \| [0-9.]+ \| [0-9.e+-]+ \| [0-9.-]+ \| [0-9.-]+ \| 8 \|' '$study/paper.md'"
-check "paper tests each pair of arms: U, p, method, p after Holm, A12, the interval and a verdict" \
+           grep -qE '^\| worm5 \| co-evolution \| 1003 \| [0-9.]+ \| [0-9.e+-]+ \| [0-9.-]+ \| [0-9.-]+ \| [0-9.]+ \| [0-9.]+ \| 8 \|' '$study/paper.md'"
+check "paper re-simulates every best pair once in the second engine, at its converging setting, and keeps it" \
+  bash -c "[ \$(ls '$study'/*-seed*/second_engine.json | wc -l) -eq 18 ] && \
+           grep -q '\"engine\": \"ENGINE_BULLET_HINGE\"' '$study/linear7-controllers-equal-seed2003/second_engine.json' && \
+           grep -q '\"solver_iterations\": 150' '$study/linear7-controllers-equal-seed2003/second_engine.json' && \
+           grep -qE '^\| worm5 \| [0-9]+ \| -?[0-9.]+ \| [0-9.]+ \|\$' '$study/paper.md'"
+check "paper measures every best pair over the second half of its run and counts the runs whose best pair locomotes" \
+  bash -c "grep -q '\"second_half_distance_cm\"' '$study/worm5-controllers-seed2/best.json' && \
+           grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 \| .* \| [0-3] of 3 \| [0-9.]+ \[[0-9., ]+\] \| [0-9]+ \| [0-9.]+ \|\$' '$study/paper.md'"
+test_row='\| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity corrected) \| [0-9.e-]+ \| [0-9.]+ \| [+-][0-9.]+ \[[0-9.-]+, [0-9.-]+\] \| (better|worse|no difference detected) \|$'
+# Five comparisons a robot; the co-evolution read at the protocol's 4 evaluations has no generation
+# that ended within them (its first made 8), so that row tests nothing here.
+check "paper tests five comparisons per robot, the A/A row among them: U, p, method, p after Holm, A12, the interval and a verdict" \
   bash -c "grep -qF '| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |' '$study/paper.md' && \
-           [ \$(grep -cE '^\| (worm5|linear7) \| [a-z, -]+ against [a-z, -]+ \| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity corrected) \| [0-9.e-]+ \| [0-9.]+ \| [+-][0-9.]+ \[[0-9.-]+, [0-9.-]+\] \| (better|worse|no difference detected) \|\$' '$study/paper.md') -eq 12 ] && \
-           grep -q '^#### Tests at the check physics\$' '$study/paper.md' && \
-           grep -qE '^\| worm5 \| \*\*(better|worse|no difference detected)\*\* \(p .* after Holm, A12 .*\) \| better \(54.48 against 20.96 cm\): (agrees|differs) \| \*\*' '$study/paper.md'"
-check "paper gives the verdicts on the best distances and on the same pairs at the check physics" \
-  bash -c "grep -qF '| equal evaluations, at the check physics |' '$study/paper.md' && \
-           [ \$(grep -cE '^\| (worm5|linear7) \| \*\*[a-z ]+\*\* \(p .*\) \| better .* \| \*\*[a-z ]+\*\* \(p .*\) \| \*\*[a-z ]+\*\* \(p .*\) \| \*\*[a-z ]+\*\* \(p .*\) \|\$' '$study/paper.md') -eq 2 ]"
+           [ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$study/paper.md' | grep -cE '^\| (worm5|linear7) \| [^|]+ $test_row') -eq 8 ] && \
+           grep -qE '^\| worm5 \| co-evolution at the protocol.s controllers. evaluations \(half its budget\) against them \| 0 / 3 \| - \|' '$study/paper.md' && \
+           grep -qE '^\| linear7 \| A/A: controllers at equal evaluations, read at the protocol.s budget, against the protocol.s controllers $test_row' '$study/paper.md' && \
+           grep -q '^\*\*The primary endpoint\*\*' '$study/paper.md'"
+# Every table of tests after the first: six testable rows (three comparisons, two robots) and four
+# that read a run part way, where no best pair is kept.
+secondary_tests_ok() {
+  local t section
+  for t in 'Tests at the check physics' 'Tests over the second half of the run' 'Tests in the second engine'; do
+    section=$(awk -v title="#### $t" '$0 == title {on = 1; next} /^####/ {on = 0} on' "$study/paper.md")
+    [ "$(grep -cE "^\| (worm5|linear7) \| [^|]+ $test_row" <<<"$section")" -eq 6 ] || return 1
+    [ "$(grep -c 'no best pair kept part way' <<<"$section")" -eq 4 ] || return 1
+  done
+}
+check "paper repeats the tests at the check physics, over the second half and in the second engine, where a best pair is kept" \
+  secondary_tests_ok
+check "paper gives the verdicts of the primary endpoint, the protocol and the A/A row under every measure, and the paper's beside" \
+  bash -c "[ \$(grep -cE '^\| (worm5|linear7) \| [^|]+ \| \*\*[a-z ]+\*\* \(p .*\) \| ' '$study/paper.md') -eq 6 ] && \
+           grep -qE '^\| worm5 \| better \(54.48 against 20.96 cm\) \| (better|worse|no difference detected): (agrees|differs) \| [a-z ,]+ \|\$' '$study/paper.md'"
 check "paper draws the curves against evaluations and a box plot of the final bests per robot" \
   bash -c "for f in worm5.png worm5-box.png linear7.png linear7-box.png; do \
              [ \"\$(head -c 8 '$study'/\$f | od -An -tx1 | tr -d ' ')\" = 89504e470d0a1a0a ] || exit 1; done"
@@ -203,9 +227,9 @@ d = json.load(open(p)); del d['best_check_distance_cm']; del d['best_kept_fracti
 check "paper tests the check physics on the check distances: a run without one is left out there only" \
   bash -c "'$coevo' paper --no-run --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-nocheck' >/dev/null 2>&1 && \
            sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$work/paper-nocheck/g1-p4-s8/paper.md' | \
-             grep -qE '^\| worm5 \| co-evolution against controllers \| 3 / 3 \|' && \
-           sed -n '/^#### Tests at the check physics\$/,/^#### Verdicts\$/p' '$work/paper-nocheck/g1-p4-s8/paper.md' | \
-             grep -qE '^\| worm5 \| co-evolution against controllers \| 2 / 3 \|'"
+             grep -qE '^\| worm5 \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 3 / 3 \|' && \
+           sed -n '/^#### Tests at the check physics\$/,/^#### Tests over/p' '$work/paper-nocheck/g1-p4-s8/paper.md' | \
+             grep -qE '^\| worm5 \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 2 / 3 \|'"
 python3 -c "
 import json; p = '$work/paper-copy/g1-p4-s8/worm5-coevolution-seed1002/spec.json'
 d = json.load(open(p)); d['physics']['friction'] = 0.5; json.dump(d, open(p, 'w'))"
@@ -269,7 +293,7 @@ check "paper with robots at different physics writes one table over them, with e
            grep -qF '\`g1-p4-s8-per-robot-x' '$mixed/paper.md' && \
            grep -qE '^- worm5 \(\`g1-p4-s8-960hz-20it\`\): timestep 0.00104167 s, .* 20 solver iterations' '$mixed/paper.md' && \
            grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00104167 s, .*engine mujoco newton' '$mixed/paper.md' && \
-           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers \| 1 / 1 \| ' '$mixed/paper.md') -eq 4 ] && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 1 / 1 \| ' '$mixed/paper.md') -eq 8 ] && \
            grep -qF '](../paper-physics/g1-p4-s8/linear7-box.png)' '$work/doc/MIXED.md' && \
            grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md' && \
            [ -z \"\$(ls '$mixed' | grep -v '^paper.md\$')\" ]"

@@ -110,6 +110,31 @@ TEST(SimulationParams, MujocosCheckPhysicsHalvesTheTimestepAndKeepsNewtonsTolera
   EXPECT_EQ(CheckParams(ResolveParams(in)).mujoco().iterations(), 30u);
 }
 
+TEST(SimulationParams, TheSecondEngineOfAResultIsTheOtherFamilyAtItsConvergingSettingWithTheSameRobotPhysics) {
+  v1::SimulationParams in;
+  in.set_friction(0.6);
+  in.set_distance_from_step(50);
+  const auto mujoco = ResolveParams(in);
+  const auto bullet = SecondEngineParams(mujoco);
+  EXPECT_TRUE(ValidateParams(bullet).ok()) << ValidateParams(bullet);
+  EXPECT_EQ(bullet.engine(), v1::ENGINE_BULLET_HINGE);
+  EXPECT_DOUBLE_EQ(bullet.timestep_s(), 1.0 / 1920);
+  EXPECT_EQ(bullet.solver_iterations(), 150u);
+  EXPECT_FALSE(bullet.has_mujoco());
+  EXPECT_DOUBLE_EQ(bullet.friction(), 0.6);
+  EXPECT_EQ(bullet.distance_from_step(), 50u);
+  for (const v1::Engine engine : {v1::ENGINE_BULLET_HINGE, v1::ENGINE_BULLET_MULTIBODY}) {
+    v1::SimulationParams b = in;
+    b.set_engine(engine);
+    const auto back = SecondEngineParams(ResolveParams(b));
+    EXPECT_TRUE(ValidateParams(back).ok()) << ValidateParams(back);
+    EXPECT_EQ(back.engine(), v1::ENGINE_MUJOCO);
+    EXPECT_DOUBLE_EQ(back.timestep_s(), mujoco.timestep_s());
+    EXPECT_FALSE(back.has_solver_iterations());
+    EXPECT_DOUBLE_EQ(back.friction(), 0.6);
+  }
+}
+
 TEST(SimulationParams, AnOverrideNamingAnotherEngineDropsTheBasesEngineKnobs) {
   v1::SimulationParams bullet;
   bullet.set_engine(v1::ENGINE_BULLET_HINGE);
