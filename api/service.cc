@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
@@ -57,9 +58,15 @@ constexpr std::size_t kClientReceiveBytes = 4 << 20;
 // their order whatever is deleted.
 constexpr absl::string_view kPageTokenPrefix = "after:";
 
+// Only the form this server writes: the prefix and decimal digits without a sign, space or
+// leading zero (absl::SimpleAtoi alone would take "+1", " 1" and "1\n").
 std::optional<std::int64_t> PageTokenCreated(absl::string_view token) {
   std::int64_t n = 0;
-  if (!absl::ConsumePrefix(&token, kPageTokenPrefix) || !absl::SimpleAtoi(token, &n) || n < 0) return std::nullopt;
+  if (!absl::ConsumePrefix(&token, kPageTokenPrefix) || token.empty() || (token.size() > 1 && token[0] == '0') ||
+      !std::all_of(token.begin(), token.end(), [](char c) { return absl::ascii_isdigit(static_cast<unsigned char>(c)); }) ||
+      !absl::SimpleAtoi(token, &n)) {
+    return std::nullopt;
+  }
   return n;
 }
 

@@ -7,9 +7,12 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "absl/strings/escaping.h"
 
 #include "api/service_test_support.h"
 
@@ -216,8 +219,19 @@ TEST(ServiceLimits, ListExperimentsPagesSoThatNoReplyExceedsTheMessageLimit) {
   ASSERT_TRUE(page.ok()) << page.status();
   ASSERT_GE(page->experiments_size(), 1);
   EXPECT_EQ(page->experiments(0).id(), created[7]);
-  request.set_page_token("not a token");
-  EXPECT_EQ(c.ListExperimentsPage(request).status().code(), absl::StatusCode::kInvalidArgument);
+  // Only the form the server writes is a token: no sign, space, newline, leading zero or overflow.
+  const std::string written = request.page_token();  // the first page's
+  ASSERT_EQ(written.rfind("after:", 0), 0u) << written;
+  const std::string number = written.substr(6);
+  for (const std::string& bad : std::vector<std::string>{"not a token", "after:", "after:+" + number, "after: " + number,
+                                 "after:" + number + "\n", "after:0" + number, "after:-1",
+                                 "after:99999999999999999999", "after:1x", "AFTER:" + number}) {
+    request.set_page_token(bad);
+    const auto refused = c.ListExperimentsPage(request);
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument) << "token " << absl::CEscape(bad);
+  }
+  request.set_page_token(written);
+  EXPECT_TRUE(c.ListExperimentsPage(request).ok());
 }
 
 // --- Calls whose caller went away -------------------------------------------------------------
