@@ -38,6 +38,9 @@
 #include "cli/plotting.h"
 #include "cli/run_files.h"
 #include "io/message_file.h"
+#include "model/motion.h"
+#include "model/random.h"
+#include "model/robot.h"
 #include "optimizers/controller_optimizers.h"
 #include "sim/engines.h"
 #include "sim/params.h"
@@ -212,6 +215,7 @@ struct PaperFlags {
   std::string out = "paper";
   std::string markdown;  // also write the study's section into this file
   bool no_run = false;   // only tabulate the completed runs already there
+  bool ablations = false;  // also the arms that separate the search space from the method
   int threads = 0;
   std::string evaluator = "bullet";
 };
@@ -235,13 +239,27 @@ struct Arm {
   v1::ExperimentMode mode;
   unsigned generation_factor;
 };
+// The ablations (--ablations) give the controllers alone the co-evolution's evaluations from
+// another starting pose: the one the co-evolution run of the same seed index found (its best
+// pair's motion sequence applied to the base), or one a random motion sequence makes. Co-evolution
+// that beats the first is more than a searched starting pose; a random pose that beats the base
+// says any pose change helps.
 constexpr Arm kArms[] = {
     {"controllers", "controllers", v1::MODE_CONTROLLERS, 1},
     {"coevolution", "co-evolution", v1::MODE_COEVOLUTION, 1},
     {"controllers-equal", "controllers, equal evaluations", v1::MODE_CONTROLLERS, 2},
+    {"controllers-coevolved-pose", "controllers from the co-evolved pose, equal evaluations", v1::MODE_CONTROLLERS, 2},
+    {"controllers-random-pose", "controllers from a random pose, equal evaluations", v1::MODE_CONTROLLERS, 2},
 };
 constexpr size_t kArmCount = std::size(kArms);
-enum ArmIndex : size_t { kControllers = 0, kCoevolution = 1, kControllersEqual = 2 };
+enum ArmIndex : size_t {
+  kControllers = 0,
+  kCoevolution = 1,
+  kControllersEqual = 2,
+  kCoevolvedPose = 3,
+  kRandomPose = 4
+};
+constexpr size_t kPaperArmCount = 3;  // the arms before the ablations
 
 // The pairs of arms compared: first against second, the first read at the evaluations of
 // `first_read_at`'s budget (its best so far then; the first arm itself: at its end), so that arms
@@ -251,7 +269,7 @@ struct Comparison {
   ArmIndex first, second, first_read_at;
   const char* label;
 };
-enum ComparisonIndex : size_t { kPrimary = 0, kProtocol = 1, kCoevolutionEarly = 2, kAA = 3, kLonger = 4 };
+enum ComparisonIndex : size_t { kPrimary = 0, kProtocol = 1, kCoevolutionEarly = 2, kAA = 3, kLonger = 4, kFirstAblation = 5 };
 constexpr Comparison kComparisons[] = {
     {kCoevolution, kControllersEqual, kCoevolution,
      "co-evolution against controllers at equal evaluations (the primary endpoint)"},
@@ -261,8 +279,16 @@ constexpr Comparison kComparisons[] = {
     {kControllersEqual, kControllers, kControllers,
      "A/A: controllers at equal evaluations, read at the protocol's budget, against the protocol's controllers"},
     {kControllersEqual, kControllers, kControllersEqual, "controllers: twice the generations against the paper's protocol"},
+    {kCoevolution, kCoevolvedPose, kCoevolution, "ablation: co-evolution against controllers from its own best pose"},
+    {kCoevolution, kRandomPose, kCoevolution, "ablation: co-evolution against controllers from a random pose"},
+    {kCoevolvedPose, kControllersEqual, kCoevolvedPose,
+     "ablation: controllers from the co-evolved pose against controllers from the base"},
+    {kRandomPose, kControllersEqual, kRandomPose, "ablation: controllers from a random pose against controllers from the base"},
 };
 constexpr size_t kComparisonCount = std::size(kComparisons);
+
+size_t ArmCount(const PaperFlags& f) { return f.ablations ? kArmCount : kPaperArmCount; }
+size_t ComparisonCount(const PaperFlags& f) { return f.ablations ? kComparisonCount : kFirstAblation; }
 constexpr double kAlpha = 0.05;
 
 // The arms' seeds are disjoint (controllers 1..N, co-evolution 1001.., controllers at equal
@@ -571,11 +597,12 @@ std::string RelativeTo(const std::string& target, const std::string& from_dir) {
 }
 
 // The tests of one measure: a row per comparison and robot.
-std::string TestsTable(const std::vector<RobotResult>& results, const std::array<std::vector<TestResult>, kComparisonCount>& tests) {
+std::string TestsTable(const PaperFlags& f, const std::vector<RobotResult>& results,
+                       const std::array<std::vector<TestResult>, kComparisonCount>& tests) {
   std::string s =
       "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] "
       "(cm) | verdict |\n|---|---|---:|---:|---:|---|---:|---:|---:|---|\n";
-  for (size_t c = 0; c < kComparisonCount; ++c) {
+  for (size_t c = 0; c < ComparisonCount(f); ++c) {
     for (size_t i = 0; i < results.size(); ++i) {
       const TestResult& t = tests[c][i];
       absl::StrAppend(&s, "| ", results[i].robot, " | ", kComparisons[c].label, " | ");
@@ -673,9 +700,18 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       "- **co-evolution**: the configuration and the controllers, the paper's second test: ",
       ArmBudget(f, kArms[kCoevolution]), " (both populations are evaluated every generation);\n",
       "- **controllers, equal evaluations**: the controllers alone at the co-evolution's number of evaluations: ",
-      ArmBudget(f, kArms[kControllersEqual]), ".\n\n",
+      ArmBudget(f, kArms[kControllersEqual]), f.ablations ? ";\n" : ".\n\n",
+      f.ablations ? absl::StrCat("- **controllers from the co-evolved pose** (ablation): the controllers alone from the ",
+                                 "pose that the co-evolution run of the same seed index found (its best pair's motion ",
+                                 "sequence applied to the base): ", ArmBudget(f, kArms[kCoevolvedPose]), ";\n",
+                                 "- **controllers from a random pose** (ablation): the controllers alone from the pose ",
+                                 "a random motion sequence (drawn from the run's seed) makes: ",
+                                 ArmBudget(f, kArms[kRandomPose]), ".\n\n")
+                  : std::string(),
       "Seeds ", ArmSeed(kControllers, 1), "..", ArmSeed(kControllers, f.seeds), ", ", ArmSeed(kCoevolution, 1), "..",
       ArmSeed(kCoevolution, f.seeds), " and ", ArmSeed(kControllersEqual, 1), "..", ArmSeed(kControllersEqual, f.seeds),
+      f.ablations ? absl::StrCat(" (the ablations: ", ArmSeed(kCoevolvedPose, 1), ".. and ", ArmSeed(kRandomPose, 1), "..)")
+                  : std::string(),
       " respectively: disjoint, so that the arms are independent samples (a shared seed would make the controllers at ",
       "equal evaluations repeat the protocol's run for its first generations). ");
   if (OnePhysics(f)) {
@@ -694,7 +730,7 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
   absl::StrAppend(
       &s, "**The primary endpoint**, declared before the runs: the final best distance (the paper's fitness) of ",
       "co-evolution against controllers at equal evaluations, at the runs' physics. Every other row is secondary. ",
-      "Holm's correction runs over every comparison and robot of a table (", kComparisonCount,
+      "Holm's correction runs over every comparison and robot of a table (", ComparisonCount(f),
       " comparisons, among them the A/A row: two samples of the same search, which must show no difference).\n\n");
 
   int missing = 0;
@@ -715,7 +751,7 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
     const PaperFigure* paper = PaperFigureOf(r.robot);
-    for (size_t a = 0; a < kArmCount; ++a) {
+    for (size_t a = 0; a < ArmCount(f); ++a) {
       const ArmRuns& arm = r.arms[a];
       std::vector<double> impulse, kept;
       for (const auto& run : arm.runs) {
@@ -753,28 +789,30 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       "the difference of the medians (", api::kBootstrapResamples, " resamples, generator seed ", kBootstrapSeed,
       "). A first arm read at another arm's budget is its runs' best distance so far at that many evaluations. ",
       "Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
-      "by A12), or **no difference detected**.\n\n", TestsTable(results, tests[kBestDistance]),
+      "by A12), or **no difference detected**.\n\n", TestsTable(f, results, tests[kBestDistance]),
       "\n#### Tests at the check physics\n\n",
       "The same tests on the same best pairs re-simulated at the check physics (Holm's correction over this table): ",
       "a difference found above that does not hold here rests on the solver's error rather than on the gaits. ",
       "Rows that read a run part way have no best pair to re-simulate.\n\n",
-      TestsTable(results, tests[kCheckDistance]),
+      TestsTable(f, results, tests[kCheckDistance]),
       "\n#### Tests over the second half of the run\n\n",
       "The same best pairs measured over the second half of their run only (at the runs' physics): locomotion, ",
       "which a single fold or fall forward at the start does not earn.\n\n",
-      TestsTable(results, tests[kSecondHalf]),
+      TestsTable(f, results, tests[kSecondHalf]),
       "\n#### Tests in the second engine\n\n",
       "The same best pairs re-simulated in the second engine (another model of the same robots' physics, at its ",
       "own converging setting, named under the budget above). A verdict that holds in both ",
       "engines is about the robots; one that holds in one is about that model.\n\n",
-      TestsTable(results, tests[kSecondEngine]),
+      TestsTable(f, results, tests[kSecondEngine]),
       "\nHow the two engines rank the best pairs:\n\n", EngineAgreementTable(results));
 
   absl::StrAppend(&s, "\n#### Verdicts\n\n", "| robot | comparison");
   for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, " | ", kMeasureLabels[m]);
   absl::StrAppend(&s, " |\n|---|---|---|---|---|---|\n");
+  std::vector<size_t> verdict_rows = {kPrimary, kProtocol, kAA};
+  for (size_t c = kFirstAblation; c < ComparisonCount(f); ++c) verdict_rows.push_back(c);
   for (size_t i = 0; i < results.size(); ++i) {
-    for (const size_t c : {kPrimary, kProtocol, kAA}) {
+    for (const size_t c : verdict_rows) {
       absl::StrAppend(&s, "| ", results[i].robot, " | ", kComparisons[c].label);
       for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, " | ", VerdictCell(tests[m][c][i]));
       absl::StrAppend(&s, " |\n");
@@ -909,6 +947,33 @@ absl::Status ReadPaperPhysics(PaperFlags* f) {
   return absl::OkStatus();
 }
 
+// The starting pose an ablation arm's controllers evolve from, as a configuration: `base` after the
+// best pair's motion sequence of the co-evolution run in `coevolution_dir` (NOT_FOUND while that
+// run has no best pair), or after a random motion sequence drawn from `seed`.
+absl::StatusOr<v1::Configuration> PoseAfter(const model::Robot& base, const v1::MotionSequence& motions,
+                                            const std::string& name) {
+  auto posed = model::ApplyMotionSequence(base, motions);
+  if (!posed.ok()) return posed.status();
+  v1::Configuration configuration = model::RobotToProto(posed->robot);
+  configuration.set_name(name);
+  return configuration;
+}
+absl::StatusOr<v1::Configuration> CoevolvedPose(const model::Robot& base, const std::string& coevolution_dir) {
+  v1::RunBest best;
+  if (!Completed(coevolution_dir) || !FileExists(coevolution_dir + "/best.json")) {
+    return absl::NotFoundError(absl::StrCat(coevolution_dir, ": no completed co-evolution run to take the pose of"));
+  }
+  if (auto s = io::ReadMessageFile(coevolution_dir + "/best.json", &best); !s.ok()) return s;
+  return PoseAfter(base, best.pair().motions(),
+                   absl::StrCat(base.name, " posed by ", std::filesystem::path(coevolution_dir).filename().string()));
+}
+constexpr std::uint64_t kRandomPoseStream = 0x706f7365;  // "pose"
+absl::StatusOr<v1::Configuration> RandomPose(const model::Robot& base, std::uint64_t seed) {
+  model::Rng rng(model::DeriveSeed({seed, kRandomPoseStream}));
+  return PoseAfter(base, model::RandomMotionSequence(rng, base.module_count()),
+                   absl::StrCat(base.name, " posed at random (seed ", seed, ")"));
+}
+
 // The measures of the run in `dir` beyond its fitness: the best pair's net and second-half distances
 // (best.json), and its distance in the second engine: from second_engine.json when that holds the
 // evaluation at sim::SecondEngineParams(physics), else simulated now (unless `simulate` is false)
@@ -999,8 +1064,21 @@ int RunPaper(const PaperFlags& given) {
     // Seed by seed, the three arms of each seed in turn: a study stopped part way has as many runs
     // in every arm, so that the arms can be compared before the study is complete.
     for (int seed = 1; seed <= flags.seeds; ++seed) {
-      for (size_t a = 0; a < kArmCount; ++a) {
-        const v1::ExperimentSpec spec = ArmSpec(flags, robot, kArms[a], ArmSeed(a, seed));
+      for (size_t a = 0; a < ArmCount(flags); ++a) {
+        v1::ExperimentSpec spec = ArmSpec(flags, robot, kArms[a], ArmSeed(a, seed));
+        if (a == kCoevolvedPose || a == kRandomPose) {
+          const std::string coevolution_dir =
+              absl::StrCat(result.dir, "/", ArmSpec(flags, robot, kArms[kCoevolution], ArmSeed(kCoevolution, seed)).name());
+          auto pose = a == kCoevolvedPose ? CoevolvedPose(prepared->robot, coevolution_dir)
+                                          : RandomPose(prepared->robot, spec.seed());
+          if (!pose.ok() && absl::IsNotFound(pose.status()) && flags.no_run) {
+            ++result.arms[a].missing;  // the co-evolution run it starts from is not there yet
+            continue;
+          }
+          if (!pose.ok()) return ReportError(pose.status());
+          spec.clear_robot();
+          *spec.mutable_configuration() = *std::move(pose);
+        }
         const std::string dir = absl::StrCat(result.dir, "/", spec.name());
         absl::StatusOr<RunCurve> curve = absl::NotFoundError("not run");
         if (flags.no_run) {
@@ -1015,7 +1093,10 @@ int RunPaper(const PaperFlags& given) {
           curve = RunOrReuse(spec, dir, flags.threads, flags.evaluator);
           if (!curve.ok()) return StudyStopped(curve.status());
         }
-        auto measures = ReadRunMeasures(dir, prepared->robot, result.physics, !flags.no_run);
+        // An ablation run's base is its posed configuration.
+        auto run_base = api::PrepareExperiment(spec);
+        if (!run_base.ok()) return ReportError(run_base.status());
+        auto measures = ReadRunMeasures(dir, run_base->robot, result.physics, !flags.no_run);
         if (!measures.ok()) return ReportError(measures.status());
         result.arms[a].runs.push_back(*std::move(curve));
         result.arms[a].measures.push_back(*measures);
@@ -1061,7 +1142,7 @@ int RunPaper(const PaperFlags& given) {
     if (!r.HasRuns()) continue;
     std::vector<Series> lines;
     std::vector<BoxGroup> boxes;
-    for (size_t a = 0; a < kArmCount; ++a) {
+    for (size_t a = 0; a < ArmCount(flags); ++a) {
       const ArmRuns& arm = r.arms[a];
       std::vector<std::vector<double>> curves;
       std::vector<double> x;
@@ -1209,6 +1290,9 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
                   "Also write the study's tables and figures into FILE, between its markers for the study's "
                   "directory name (appended when FILE has none)");
   cmd->add_flag("--no-run", flags->no_run, "Run nothing: tabulate the completed runs already under --out");
+  cmd->add_flag("--ablations", flags->ablations,
+                "Also the ablation arms: the controllers alone at equal evaluations from the co-evolved pose of the "
+                "same seed index, and from a random pose");
   cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
   cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });

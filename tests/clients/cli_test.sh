@@ -236,6 +236,39 @@ d = json.load(open(p)); d['physics']['friction'] = 0.5; json.dump(d, open(p, 'w'
 check "paper refuses a completed run of another spec under its name" \
   bash -c "! '$coevo' paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-copy' >/dev/null 2>'$work/other.err' && \
            grep -q 'worm5-coevolution-seed1002 holds a completed run of another spec (modified: physics.friction' '$work/other.err'"
+"$coevo" paper --seeds 2 --generations 1 --population 4 --steps 8 --robots worm5 --ablations --out "$work/paper-ablations" \
+  >/dev/null 2>&1
+ablations="$work/paper-ablations/g1-p4-s8"
+python3 -c "
+import json
+best = json.load(open('$ablations/worm5-coevolution-seed1002/best.json'))
+json.dump(best['pair']['motions'], open('$work/coevolved-motions.json', 'w'))
+json.dump(best['pair']['controller'], open('$work/coevolved-controller.json', 'w'))
+json.dump(json.load(open('$ablations/worm5-controllers-coevolved-pose-seed3002/spec.json'))['configuration'],
+          open('$work/coevolved-pose.json', 'w'))"
+echo '{"actions": []}' >"$work/no-motions.json"
+# The distances and the peak impulse of `coevo evaluate ARGS...` (its action outcomes differ: the posed
+# robot applies no actions).
+evaluated() {
+  "$coevo" evaluate "$@" | python3 -c "
+import json, sys
+e = json.load(sys.stdin)
+print(repr([e[k] for k in ('distance_cm', 'net_distance_cm', 'second_half_distance_cm', 'peak_contact_impulse')]))"
+}
+posed_is_coevolved() {
+  local coevolved posed
+  coevolved=$(evaluated --robot worm5 --motions "$work/coevolved-motions.json" --controller "$work/coevolved-controller.json" --steps 8)
+  posed=$(evaluated --robot-file "$work/coevolved-pose.json" --motions "$work/no-motions.json" --controller "$work/coevolved-controller.json" --steps 8)
+  [ -n "$coevolved" ] && [ "$coevolved" = "$posed" ] &&
+    grep -q '"name": "worm5 posed by worm5-coevolution-seed1002"' "$ablations/worm5-controllers-coevolved-pose-seed3002/spec.json" &&
+    grep -q '"name": "worm5 posed at random (seed 4002)"' "$ablations/worm5-controllers-random-pose-seed4002/spec.json"
+}
+check "paper --ablations starts controllers from the co-evolved pose of the same seed index: the same robot, bit for bit" \
+  posed_is_coevolved
+check "paper --ablations tests co-evolution against the posed controllers, and the poses against the base" \
+  bash -c "[ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$ablations/paper.md' | grep -cE '^\| worm5 \| ablation: [^|]+ \| 2 / 2 \| ') -eq 4 ] && \
+           grep -qE '^\| worm5 \| controllers from a random pose, equal evaluations \| 2 x 4 = 8 \| 2 \| ' '$ablations/paper.md' && \
+           ! grep -q 'ablation' '$study/paper.md'"
 paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")
 "$coevo" "${paper_flags[@]}" >/dev/null 2>&1 &
 pid=$!
