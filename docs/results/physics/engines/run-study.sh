@@ -3,7 +3,8 @@
 # target (b): 64 random pairs per robot on the MuJoCo ladder (240, 480 and 960 Hz, and the 3840 Hz
 # reference with the start lifted by 1 um, the chaos check) against its 3840 Hz reference, and the
 # legged robots at 1920 Hz. Target (a): run-coevolutions.sh. Cost measured side by side:
-# cost-side-by-side.sh. Cross-engine agreement: agreement.py. Run from the repository root after
+# cost-side-by-side.sh. Cross-engine agreement: agreement.py. The reference itself, checked: the
+# first 16 of the same random pairs at 3840 Hz against 7680 Hz (rungs-ROBOT-7680). Run from the repository root after
 # scripts/setup.sh; about 40 minutes on 2 cores.
 set -euo pipefail
 coevo=build/clients/cli/coevo
@@ -16,4 +17,9 @@ for robot in quadruped16 spider17; do
   [ -f "$here/rungs-$robot-1920/rungs.csv" ] || \
     "$coevo" physics-check --robot "$robot" --random-pairs 64 --ladder "$here/ladder-mujoco-1920.json" \
       --out "$here/rungs-$robot-1920"
+done
+for robot in worm5 linear7 quadruped16 spider17; do
+  [ -f "$here/rungs-$robot-7680/rungs.csv" ] || \
+    "$coevo" physics-check --robot "$robot" --random-pairs 16 --ladder "$here/ladder-mujoco-7680.json" \
+      --threads 1 --out "$here/rungs-$robot-7680"
 done
