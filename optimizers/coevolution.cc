@@ -43,6 +43,7 @@ ConfigurationGaOptions ConfigurationGaOptionsOf(const CoevolutionOptions& option
   o.seed = options.seed;
   o.budget = CoordinatedBudget();
   o.population = v1::POPULATION_CONFIGURATION;
+  o.draw_anew = options.configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_RANDOM;
   return o;
 }
 ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options) {
@@ -55,7 +56,8 @@ ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options) 
 
 absl::Status ValidateConfigurationOptimizer(const CoevolutionOptions& options) {
   switch (options.configuration_optimizer) {
-    case v1::CONFIGURATION_OPTIMIZER_GA: return ConfigurationGaOptionsOf(options).Validate();
+    case v1::CONFIGURATION_OPTIMIZER_GA:
+    case v1::CONFIGURATION_OPTIMIZER_RANDOM: return ConfigurationGaOptionsOf(options).Validate();
     case v1::CONFIGURATION_OPTIMIZER_EXTERNAL: return ExternalConfigurationOptions(options).Validate();
     default:
       return absl::InvalidArgumentError(
@@ -99,10 +101,11 @@ absl::Status CoevolutionOptions::Validate() const {
   if (absl::Status status = budget.Validate(); !status.ok()) return status;
   if (mode == CoevolutionMode::kCoevolution) {
     if (absl::Status status = ValidateConfigurationOptimizer(*this); !status.ok()) return status;
-  } else if (configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL) {
-    return absl::InvalidArgumentError(
-        "configuration_optimizer: CONFIGURATION_OPTIMIZER_EXTERNAL needs MODE_COEVOLUTION (a controllers-mode "
-        "experiment has no configuration population)");
+  } else if (configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL ||
+             configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_RANDOM) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "configuration_optimizer: ", v1::ConfigurationOptimizer_Name(configuration_optimizer),
+        " needs MODE_COEVOLUTION (a controllers-mode experiment has no configuration population)"));
   }
   auto controllers = FindControllerOptimizer(controller_optimizer);
   if (!controllers.ok()) return controllers.status();

@@ -191,7 +191,8 @@ absl::StatusOr<std::unique_ptr<ConfigurationGa>> ConfigurationGa::Create(
 }
 
 ConfigurationGa::ConfigurationGa(const ConfigurationGaOptions& options)
-    : GenerationalOptimizer(Settings{"configuration_ga", "", options.population, *options.seed,
+    : GenerationalOptimizer(Settings{options.draw_anew ? "configuration_random" : "configuration_ga", "",
+                                     options.population, *options.seed,
                                      options.population_size, options.budget, false}),
       options_(options),
       elite_count_(EliteCount(options.population_size, options.elite_fraction)) {}
@@ -204,6 +205,14 @@ model::Rng ConfigurationGa::IndividualRng(int generation, int index) const {
 
 std::vector<v1::Genome> ConfigurationGa::Breed(const std::vector<Slot>& completed,
                                                int next_generation) {
+  if (options_.draw_anew) {
+    std::vector<v1::Genome> drawn(options_.population_size);
+    for (int i = 0; i < options_.population_size; ++i) {
+      model::Rng rng = IndividualRng(next_generation, i);
+      *drawn[i].mutable_motions() = model::RandomMotionSequence(rng, options_.module_count, options_.initial);
+    }
+    return drawn;
+  }
   const int n = static_cast<int>(completed.size());
   std::vector<double> fitness(n);
   std::vector<bool> failed(n);

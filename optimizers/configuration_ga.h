@@ -46,6 +46,9 @@ struct ConfigurationGaOptions {
   Budget budget;
   std::optional<std::uint64_t> seed;  // required: Validate() refuses nullopt
   v1::Population population = v1::POPULATION_CONFIGURATION;  // part of every seed tuple
+  // Every generation drawn anew as generation 0 is, whatever the one before scored: random
+  // configurations (CONFIGURATION_OPTIMIZER_RANDOM). Its state's kind is "configuration_random".
+  bool draw_anew = false;
   absl::Status Validate() const;
 };
 

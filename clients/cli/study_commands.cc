@@ -238,18 +238,24 @@ struct Arm {
   const char* short_label;
   v1::ExperimentMode mode;
   unsigned generation_factor;
+  v1::ConfigurationOptimizer configuration_optimizer = v1::CONFIGURATION_OPTIMIZER_UNSPECIFIED;
 };
 // The ablations (--ablations) give the controllers alone the co-evolution's evaluations from
 // another starting pose: the one the co-evolution run of the same seed index found (its best
 // pair's motion sequence applied to the base), or one a random motion sequence makes. Co-evolution
 // that beats the first is more than a searched starting pose; a random pose that beats the base
-// says any pose change helps.
+// says any pose change helps. The third ablation co-evolves the controllers against configurations
+// that learn nothing (CONFIGURATION_OPTIMIZER_RANDOM: motion sequences drawn anew every
+// generation): co-evolution that beats it gains from evolving the configuration, not from
+// varying it.
 constexpr Arm kArms[] = {
     {"controllers", "controllers", v1::MODE_CONTROLLERS, 1},
     {"coevolution", "co-evolution", v1::MODE_COEVOLUTION, 1},
     {"controllers-equal", "controllers, equal evaluations", v1::MODE_CONTROLLERS, 2},
     {"controllers-coevolved-pose", "controllers from the co-evolved pose, equal evaluations", v1::MODE_CONTROLLERS, 2},
     {"controllers-random-pose", "controllers from a random pose, equal evaluations", v1::MODE_CONTROLLERS, 2},
+    {"coevolution-random-configurations", "co-evolution against random configurations", v1::MODE_COEVOLUTION, 1,
+     v1::CONFIGURATION_OPTIMIZER_RANDOM},
 };
 constexpr size_t kArmCount = std::size(kArms);
 enum ArmIndex : size_t {
@@ -257,7 +263,8 @@ enum ArmIndex : size_t {
   kCoevolution = 1,
   kControllersEqual = 2,
   kCoevolvedPose = 3,
-  kRandomPose = 4
+  kRandomPose = 4,
+  kRandomConfigurations = 5
 };
 constexpr size_t kPaperArmCount = 3;  // the arms before the ablations
 
@@ -284,6 +291,7 @@ constexpr Comparison kComparisons[] = {
     {kCoevolvedPose, kControllersEqual, kCoevolvedPose,
      "ablation: controllers from the co-evolved pose against controllers from the base"},
     {kRandomPose, kControllersEqual, kRandomPose, "ablation: controllers from a random pose against controllers from the base"},
+    {kCoevolution, kRandomConfigurations, kCoevolution, "ablation: co-evolution against co-evolution with random configurations"},
 };
 constexpr size_t kComparisonCount = std::size(kComparisons);
 
@@ -432,6 +440,9 @@ v1::ExperimentSpec ArmSpec(const PaperFlags& f, const std::string& robot, const 
   spec.mutable_configuration_ga()->set_population_size(f.population);
   spec.mutable_controller_ga()->set_population_size(f.population);
   spec.set_seed(seed);
+  if (arm.configuration_optimizer != v1::CONFIGURATION_OPTIMIZER_UNSPECIFIED) {
+    spec.set_configuration_optimizer(arm.configuration_optimizer);
+  }
   *spec.mutable_physics() = PhysicsOf(f, robot);
   if (f.steps) spec.mutable_physics()->set_control_steps(*f.steps);
   return spec;
@@ -706,11 +717,15 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
                                  "sequence applied to the base): ", ArmBudget(f, kArms[kCoevolvedPose]), ";\n",
                                  "- **controllers from a random pose** (ablation): the controllers alone from the pose ",
                                  "a random motion sequence (drawn from the run's seed) makes: ",
-                                 ArmBudget(f, kArms[kRandomPose]), ".\n\n")
+                                 ArmBudget(f, kArms[kRandomPose]), ";\n",
+                                 "- **co-evolution against random configurations** (ablation): the configurations ",
+                                 "drawn anew every generation (they learn nothing), the controllers co-evolved against ",
+                                 "them: ", ArmBudget(f, kArms[kRandomConfigurations]), ".\n\n")
                   : std::string(),
       "Seeds ", ArmSeed(kControllers, 1), "..", ArmSeed(kControllers, f.seeds), ", ", ArmSeed(kCoevolution, 1), "..",
       ArmSeed(kCoevolution, f.seeds), " and ", ArmSeed(kControllersEqual, 1), "..", ArmSeed(kControllersEqual, f.seeds),
-      f.ablations ? absl::StrCat(" (the ablations: ", ArmSeed(kCoevolvedPose, 1), ".. and ", ArmSeed(kRandomPose, 1), "..)")
+      f.ablations ? absl::StrCat(" (the ablations: ", ArmSeed(kCoevolvedPose, 1), "..,  ", ArmSeed(kRandomPose, 1), ".. and ",
+                                 ArmSeed(kRandomConfigurations, 1), "..)")
                   : std::string(),
       " respectively: disjoint, so that the arms are independent samples (a shared seed would make the controllers at ",
       "equal evaluations repeat the protocol's run for its first generations). ");

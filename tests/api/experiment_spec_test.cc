@@ -180,6 +180,10 @@ INSTANTIATE_TEST_SUITE_P(
                   s.set_mode(v1::MODE_CONTROLLERS);
                   s.set_configuration_optimizer(v1::CONFIGURATION_OPTIMIZER_EXTERNAL);
                 }, absl::StatusCode::kInvalidArgument, "spec.configuration_optimizer: CONFIGURATION_OPTIMIZER_EXTERNAL needs MODE_COEVOLUTION"},
+        Refusal{"random configurations in controllers mode", [](v1::ExperimentSpec& s) {
+                  s.set_mode(v1::MODE_CONTROLLERS);
+                  s.set_configuration_optimizer(v1::CONFIGURATION_OPTIMIZER_RANDOM);
+                }, absl::StatusCode::kInvalidArgument, "spec.configuration_optimizer: CONFIGURATION_OPTIMIZER_RANDOM needs MODE_COEVOLUTION"},
         Refusal{"generations over the limit", [](v1::ExperimentSpec& s) { s.set_generations(1000000); },
                 absl::StatusCode::kResourceExhausted, "spec.generations"},
         Refusal{"control steps over the limit", [](v1::ExperimentSpec& s) {

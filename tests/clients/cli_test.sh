@@ -266,7 +266,7 @@ posed_is_coevolved() {
 check "paper --ablations starts controllers from the co-evolved pose of the same seed index: the same robot, bit for bit" \
   posed_is_coevolved
 check "paper --ablations tests co-evolution against the posed controllers, and the poses against the base" \
-  bash -c "[ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$ablations/paper.md' | grep -cE '^\| worm5 \| ablation: [^|]+ \| 2 / 2 \| ') -eq 4 ] && \
+  bash -c "[ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$ablations/paper.md' | grep -cE '^\| worm5 \| ablation: [^|]+ \| 2 / 2 \| ') -eq 5 ] && \
            grep -qE '^\| worm5 \| controllers from a random pose, equal evaluations \| 2 x 4 = 8 \| 2 \| ' '$ablations/paper.md' && \
            ! grep -q 'ablation' '$study/paper.md'"
 paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")

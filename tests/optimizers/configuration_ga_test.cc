@@ -95,6 +95,33 @@ TEST(ConfigurationGa, KeepsTheTwentyFourBestUnchangedInRankOrder) {
   }
 }
 
+TEST(ConfigurationGa, DrawnAnewItStartsAsTheGaAndThenDrawsAFreshValidGenerationWhateverTheLastScored) {
+  ConfigurationGaOptions options = PaperOptions();
+  options.draw_anew = true;
+  auto ga = *ConfigurationGa::Create(PaperOptions());
+  auto one = *ConfigurationGa::Create(options);
+  auto other = *ConfigurationGa::Create(options);
+  const std::vector<Candidate> evolved = ga->Ask(60);
+  const std::vector<Candidate> first = one->Ask(60);
+  other->Ask(60);
+  ASSERT_EQ(first.size(), 60u);
+  for (int i = 0; i < 60; ++i) {
+    EXPECT_EQ(first[i].genome.SerializeAsString(), evolved[i].genome.SerializeAsString()) << i;
+  }
+  const auto next_one = testing::TellAndAsk(*one, first, [](const Candidate& c) { return 1.0 * c.index; });
+  const auto next_other = testing::TellAndAsk(*other, first, [](const Candidate& c) { return -1.0 * c.index; });
+  ASSERT_EQ(next_one.size(), 60u);
+  int unchanged = 0;
+  for (int i = 0; i < 60; ++i) {
+    EXPECT_EQ(next_one[i].generation, 1);
+    EXPECT_EQ(next_one[i].genome.SerializeAsString(), next_other[i].genome.SerializeAsString()) << i;
+    unchanged += next_one[i].genome.SerializeAsString() == first[i].genome.SerializeAsString() ? 1 : 0;
+    EXPECT_TRUE(model::ValidateMotionSequence(next_one[i].genome.motions(), kModules).ok()) << i;
+  }
+  EXPECT_LT(unchanged, 6);  // no elite: a short sequence may be drawn twice, by chance
+  EXPECT_EQ(one->SaveState().kind(), "configuration_random");
+}
+
 TEST(ConfigurationGa, EveryGenomeItBreedsIsAValidMotionSequence) {
   ConfigurationGaOptions options = PaperOptions();
   options.budget.max_generations = 15;

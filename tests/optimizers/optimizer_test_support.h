@@ -28,6 +28,15 @@ inline constexpr double kRateTolerance = 0.02;     // observed vs expected rate,
 inline constexpr double kMeanTolerance = 0.05;     // sample mean vs centre, in units of sigma
 inline constexpr double kStddevTolerance = 0.05;   // sample sigma vs sigma, relative
 
+// Tells `asked` with `fitness` of each (none failed) and asks for the next generation.
+inline std::vector<Candidate> TellAndAsk(Optimizer& optimizer, const std::vector<Candidate>& asked,
+                                         double (*fitness)(const Candidate&)) {
+  std::vector<Result> results;
+  for (const Candidate& c : asked) results.push_back({c.id, fitness(c), false});
+  EXPECT_TRUE(optimizer.Tell(results).ok());
+  return optimizer.Ask(1000);
+}
+
 // The optimum of the fake's controller landscape: every weight at kTargetWeight.
 inline constexpr double kTargetWeight = 0.7;
 

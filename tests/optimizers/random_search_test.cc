@@ -23,6 +23,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using testing::Bowl;
+using testing::TellAndAsk;
 
 RandomSearchOptions Options(int population = 20, int generations = 10, std::uint64_t seed = 3) {
   RandomSearchOptions options;
@@ -33,14 +34,6 @@ RandomSearchOptions Options(int population = 20, int generations = 10, std::uint
 }
 
 // Tells a generation with `fitness` per candidate and returns the next one.
-std::vector<Candidate> TellAndAsk(Optimizer& optimizer, const std::vector<Candidate>& asked,
-                                  double (*fitness)(const Candidate&)) {
-  std::vector<Result> results;
-  for (const Candidate& c : asked) results.push_back({c.id, fitness(c), false});
-  EXPECT_TRUE(optimizer.Tell(results).ok());
-  return optimizer.Ask(1000);
-}
-
 TEST(RandomSearch, DefaultsAreTheControllerGasPopulationAndBox) {
   const RandomSearchOptions r;
   const ControllerGaOptions ga;
