@@ -225,6 +225,7 @@ struct PaperFigure {
   double controllers_cm;
   double coevolution_cm;
 };
+constexpr unsigned kPaperGenerations = 100, kPaperPopulation = 60;  // its Tables I and II
 constexpr PaperFigure kPaper[] = {{"worm5", 20.96, 54.48},
                                   {"linear7", 37.45, 65.48},
                                   {"quadruped16", 42.56, 69.64},
@@ -698,6 +699,17 @@ std::string RemainingWork(const PaperFlags& f, const std::vector<RobotResult>& r
   return absl::StrCat(s, ".");
 }
 
+// The engines of the robots' runs, "mujoco newton at 960 Hz" (each once, in the robots' order).
+std::string EngineLabelsOf(const std::vector<RobotResult>& results) {
+  std::vector<std::string> labels;
+  for (const auto& r : results) {
+    const std::string label =
+        absl::StrCat(sim::EngineLabel(r.physics), " at ", Format(1.0 / r.physics.timestep_s(), "%.4g"), " Hz");
+    if (std::find(labels.begin(), labels.end(), label) == labels.end()) labels.push_back(label);
+  }
+  return absl::StrJoin(labels, "; ");
+}
+
 // The study's section: budgets, physics, the final bests beside their impulses, check, second-half
 // and second-engine distances, the tests, the verdicts and the figures, with links relative to
 // `link_dir`.
@@ -833,16 +845,19 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
       absl::StrAppend(&s, " |\n");
     }
   }
-  absl::StrAppend(&s, "\nThe paper's one run per robot against the protocol's verdict here:\n\n",
-                  "| robot | the paper: co-evolution against controllers | here, the paper's protocol | the primary ",
-                  "endpoint: in one engine or in two |\n|---|---|---|---|\n");
+  absl::StrAppend(
+      &s, "\nThe paper's one run per robot (PhysX, ", kPaperGenerations, " generations of ", kPaperPopulation,
+      " per population) beside this study's medians [interquartile range] over its seeds (", EngineLabelsOf(results),
+      ", ", f.generations, " generations of ", f.population, "), and the verdicts:\n\n",
+      "| robot | the paper: controllers / co-evolution (cm) | here: controllers (cm) | here: co-evolution (cm) | ",
+      "here, the paper's protocol | the primary endpoint: in one engine or in two |\n|---|---|---|---|---|---|\n");
   for (size_t i = 0; i < results.size(); ++i) {
     const PaperFigure* paper = PaperFigureOf(results[i].robot);
     const std::string v = Verdict(tests[kBestDistance][kProtocol][i]);
     std::string paper_cell = "-";
     if (paper) {
-      paper_cell = absl::StrCat("better (", Format(paper->coevolution_cm, "%.2f"), " against ",
-                                Format(paper->controllers_cm, "%.2f"), " cm)");
+      paper_cell = absl::StrCat(Format(paper->controllers_cm, "%.2f"), " / ", Format(paper->coevolution_cm, "%.2f"),
+                                ": co-evolution better");
     }
     const std::string here = Verdict(tests[kBestDistance][kPrimary][i]);
     const std::string there = Verdict(tests[kSecondEngine][kPrimary][i]);
@@ -850,7 +865,8 @@ std::string PaperSection(const PaperFlags& f, const std::vector<RobotResult>& re
     if (here != "-" && there != "-") {
       engines = here == there ? absl::StrCat(here, " in both engines") : absl::StrCat(here, " here, ", there, " in the second engine");
     }
-    absl::StrAppend(&s, "| ", results[i].robot, " | ", paper_cell, " | ", v,
+    absl::StrAppend(&s, "| ", results[i].robot, " | ", paper_cell, " | ", MedianIqr(results[i].arms[kControllers].Finals()),
+                    " | ", MedianIqr(results[i].arms[kCoevolution].Finals()), " | ", v,
                     paper && v != "-" ? (v == "better" ? ": agrees" : ": differs") : "", " | ", engines, " |\n");
   }
 

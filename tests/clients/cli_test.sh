@@ -196,7 +196,7 @@ check "paper repeats the tests at the check physics, over the second half and in
   secondary_tests_ok
 check "paper gives the verdicts of the primary endpoint, the protocol and the A/A row under every measure, and the paper's beside" \
   bash -c "[ \$(grep -cE '^\| (worm5|linear7) \| [^|]+ \| \*\*[a-z ]+\*\* \(p .*\) \| ' '$study/paper.md') -eq 6 ] && \
-           grep -qE '^\| worm5 \| better \(54.48 against 20.96 cm\) \| (better|worse|no difference detected): (agrees|differs) \| [a-z ,]+ \|\$' '$study/paper.md'"
+           grep -qE '^\| worm5 \| 20.96 / 54.48: co-evolution better \| [0-9.]+ \[[0-9., ]+\] \| [0-9.]+ \[[0-9., ]+\] \| (better|worse|no difference detected): (agrees|differs) \| [a-z ,]+ \|\$' '$study/paper.md'"
 check "paper draws the curves against evaluations and a box plot of the final bests per robot" \
   bash -c "for f in worm5.png worm5-box.png linear7.png linear7-box.png; do \
              [ \"\$(head -c 8 '$study'/\$f | od -An -tx1 | tr -d ' ')\" = 89504e470d0a1a0a ] || exit 1; done"
