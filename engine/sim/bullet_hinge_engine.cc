@@ -11,11 +11,6 @@
 namespace coevo::sim {
 namespace {
 
-absl::Status Check(bool ok, const char* field, double value, const char* reason) {
-  if (ok) return absl::OkStatus();
-  return absl::InvalidArgumentError(absl::StrCat("params.", field, ": ", value, " ", reason));
-}
-
 std::vector<std::string> KnobsSet(const v1::SimulationParams& p) {
   std::vector<std::string> set;
   const struct {
@@ -79,24 +74,24 @@ absl::Status Validate(const v1::SimulationParams& p) {
                 {"contact_stiffness", p.contact_stiffness()},
                 {"contact_damping", p.contact_damping()}};
   for (const auto& f : finite) {
-    if (auto s = Check(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
+    if (auto s = CheckParam(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
   }
   const absl::Status checks[] = {
-      Check(p.solver_iterations() >= 1 && p.solver_iterations() <= 1000, "solver_iterations",
+      CheckParam(p.solver_iterations() >= 1 && p.solver_iterations() <= 1000, "solver_iterations",
             p.solver_iterations(), "must be in 1..1000"),
-      Check(p.erp() > 0 && p.erp() <= 1, "erp", p.erp(), "must be in (0, 1]"),
-      Check(p.contact_erp() > 0 && p.contact_erp() <= 1, "contact_erp", p.contact_erp(), "must be in (0, 1]"),
-      Check(p.split_impulse_depth_cm() >= 0, "split_impulse_depth_cm", p.split_impulse_depth_cm(),
+      CheckParam(p.erp() > 0 && p.erp() <= 1, "erp", p.erp(), "must be in (0, 1]"),
+      CheckParam(p.contact_erp() > 0 && p.contact_erp() <= 1, "contact_erp", p.contact_erp(), "must be in (0, 1]"),
+      CheckParam(p.split_impulse_depth_cm() >= 0, "split_impulse_depth_cm", p.split_impulse_depth_cm(),
             "must not be negative"),
-      Check(p.contact_stiffness() >= 0, "contact_stiffness", p.contact_stiffness(),
+      CheckParam(p.contact_stiffness() >= 0, "contact_stiffness", p.contact_stiffness(),
             "must not be negative (0: rigid)"),
-      Check(p.contact_damping() >= 0, "contact_damping", p.contact_damping(), "must not be negative"),
-      Check(p.restitution() >= 0 && p.restitution() <= 1, "restitution", p.restitution(), "must be in [0, 1]"),
-      Check(p.collision_margin_cm() > 0 && p.collision_margin_cm() <= 0.5, "collision_margin_cm",
+      CheckParam(p.contact_damping() >= 0, "contact_damping", p.contact_damping(), "must not be negative"),
+      CheckParam(p.restitution() >= 0 && p.restitution() <= 1, "restitution", p.restitution(), "must be in [0, 1]"),
+      CheckParam(p.collision_margin_cm() > 0 && p.collision_margin_cm() <= 0.5, "collision_margin_cm",
             p.collision_margin_cm(), "must be in (0, 0.5] cm"),
-      Check(p.linear_damping() >= 0 && p.linear_damping() <= 1, "linear_damping", p.linear_damping(),
+      CheckParam(p.linear_damping() >= 0 && p.linear_damping() <= 1, "linear_damping", p.linear_damping(),
             "must be in [0, 1]"),
-      Check(p.angular_damping() >= 0 && p.angular_damping() <= 1, "angular_damping", p.angular_damping(),
+      CheckParam(p.angular_damping() >= 0 && p.angular_damping() <= 1, "angular_damping", p.angular_damping(),
             "must be in [0, 1]"),
   };
   for (const auto& s : checks) {

@@ -11,9 +11,9 @@
 namespace coevo::sim {
 namespace {
 
+// A check of one of MuJoCo's knobs, named under params.mujoco.
 absl::Status Check(bool ok, const char* field, double value, const char* reason) {
-  if (ok) return absl::OkStatus();
-  return absl::InvalidArgumentError(absl::StrCat("params.mujoco.", field, ": ", value, " ", reason));
+  return CheckParam(ok, absl::StrCat("mujoco.", field), value, reason);
 }
 
 std::vector<std::string> KnobsSet(const v1::SimulationParams& p) {

@@ -297,7 +297,9 @@ void MujocoWorld::Step() {
   mjData* d = w.data;
   const Layout& l = w.layout;
   const double torque_limit = w.params.servo_max_torque_ncm() * kNcmToKgCm2PerS2;
-  std::fill(d->xfrc_applied, d->xfrc_applied + 6 * m->nbody, 0.0);
+  // Only a loop joint's servo applies external torques (below); a tree has none to clear.
+  const bool loops = std::any_of(l.joints.begin(), l.joints.end(), [](const JointSpec& j) { return !j.tree; });
+  if (loops) std::fill(d->xfrc_applied, d->xfrc_applied + 6 * m->nbody, 0.0);
   for (int i = 0; i < static_cast<int>(l.joints.size()); ++i) {
     const JointSpec& j = l.joints[i];
     Impl::Compiled& c = w.joints[i];

@@ -32,11 +32,6 @@ v1::Engine ImpliedEngine(const v1::SimulationParams& p) {
   return kDefaultEngine;
 }
 
-absl::Status Check(bool ok, const char* field, double value, const char* reason) {
-  if (ok) return absl::OkStatus();
-  return absl::InvalidArgumentError(absl::StrCat("params.", field, ": ", value, " ", reason));
-}
-
 }  // namespace
 
 // The defaults were chosen by the convergence study of docs/PHYSICS.md (`coevo physics-check`).
@@ -99,37 +94,37 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
                 {"robust_mass_spread", p.robust_mass_spread()},
                 {"robust_timestep_spread", p.robust_timestep_spread()}};
   for (const auto& f : finite) {
-    if (auto s = Check(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
+    if (auto s = CheckParam(std::isfinite(f.value), f.field, f.value, "is not a finite number"); !s.ok()) return s;
   }
   const absl::Status checks[] = {
-      Check(p.timestep_s() > 0, "timestep_s", p.timestep_s(), "must be positive"),
-      Check(p.timestep_s() <= 0.1, "timestep_s", p.timestep_s(), "must be at most 0.1 s"),
-      Check(p.control_period_s() >= p.timestep_s(), "control_period_s", p.control_period_s(),
+      CheckParam(p.timestep_s() > 0, "timestep_s", p.timestep_s(), "must be positive"),
+      CheckParam(p.timestep_s() <= 0.1, "timestep_s", p.timestep_s(), "must be at most 0.1 s"),
+      CheckParam(p.control_period_s() >= p.timestep_s(), "control_period_s", p.control_period_s(),
             "must be at least one timestep"),
-      Check(p.settle_time_s() >= 0, "settle_time_s", p.settle_time_s(), "must not be negative"),
-      Check(p.max_contact_impulse() >= 0, "max_contact_impulse", p.max_contact_impulse(),
+      CheckParam(p.settle_time_s() >= 0, "settle_time_s", p.settle_time_s(), "must not be negative"),
+      CheckParam(p.max_contact_impulse() >= 0, "max_contact_impulse", p.max_contact_impulse(),
             "must not be negative (0: no limit)"),
-      Check(p.robust_samples() >= 1 && p.robust_samples() <= kMaxRobustSamples, "robust_samples",
+      CheckParam(p.robust_samples() >= 1 && p.robust_samples() <= kMaxRobustSamples, "robust_samples",
             p.robust_samples(), "must be in 1..64"),
-      Check(p.robust_friction_spread() >= 0 && p.robust_friction_spread() < 1, "robust_friction_spread",
+      CheckParam(p.robust_friction_spread() >= 0 && p.robust_friction_spread() < 1, "robust_friction_spread",
             p.robust_friction_spread(), "must be in [0, 1)"),
-      Check(p.robust_mass_spread() >= 0 && p.robust_mass_spread() < 1, "robust_mass_spread",
+      CheckParam(p.robust_mass_spread() >= 0 && p.robust_mass_spread() < 1, "robust_mass_spread",
             p.robust_mass_spread(), "must be in [0, 1)"),
-      Check(p.robust_timestep_spread() >= 0 && p.robust_timestep_spread() < 1, "robust_timestep_spread",
+      CheckParam(p.robust_timestep_spread() >= 0 && p.robust_timestep_spread() < 1, "robust_timestep_spread",
             p.robust_timestep_spread(), "must be in [0, 1)"),
-      Check(p.distance_from_step() < p.control_steps(), "distance_from_step", p.distance_from_step(),
+      CheckParam(p.distance_from_step() < p.control_steps(), "distance_from_step", p.distance_from_step(),
             "must be less than control_steps (0: from the settled start)"),
-      Check(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
-      Check(p.module_mass_kg() > 0, "module_mass_kg", p.module_mass_kg(), "must be positive"),
-      Check(p.gravity_cm_s2() >= 0, "gravity_cm_s2", p.gravity_cm_s2(), "must not be negative"),
-      Check(p.servo_gain_per_s() > 0, "servo_gain_per_s", p.servo_gain_per_s(), "must be positive"),
-      Check(p.servo_max_speed_deg_s() > 0, "servo_max_speed_deg_s", p.servo_max_speed_deg_s(),
+      CheckParam(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
+      CheckParam(p.module_mass_kg() > 0, "module_mass_kg", p.module_mass_kg(), "must be positive"),
+      CheckParam(p.gravity_cm_s2() >= 0, "gravity_cm_s2", p.gravity_cm_s2(), "must not be negative"),
+      CheckParam(p.servo_gain_per_s() > 0, "servo_gain_per_s", p.servo_gain_per_s(), "must be positive"),
+      CheckParam(p.servo_max_speed_deg_s() > 0, "servo_max_speed_deg_s", p.servo_max_speed_deg_s(),
             "must be positive"),
-      Check(p.servo_max_torque_ncm() >= 0, "servo_max_torque_ncm", p.servo_max_torque_ncm(),
+      CheckParam(p.servo_max_torque_ncm() >= 0, "servo_max_torque_ncm", p.servo_max_torque_ncm(),
             "must not be negative"),
-      Check(p.joint_tolerance_cm() > 0, "joint_tolerance_cm", p.joint_tolerance_cm(),
+      CheckParam(p.joint_tolerance_cm() > 0, "joint_tolerance_cm", p.joint_tolerance_cm(),
             "must be positive"),
-      Check(p.drop_height_cm() >= 0, "drop_height_cm", p.drop_height_cm(), "must not be negative"),
+      CheckParam(p.drop_height_cm() >= 0, "drop_height_cm", p.drop_height_cm(), "must not be negative"),
   };
   for (const auto& s : checks) {
     if (!s.ok()) return s;

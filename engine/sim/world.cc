@@ -18,6 +18,11 @@ double World::ConnectionTargetDeg(int connection) const {
   return targets_[c.module_a][c.face_a] + targets_[c.module_b][c.face_b];
 }
 
+absl::Status CheckParam(bool ok, absl::string_view field, double value, absl::string_view reason) {
+  if (ok) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("params.", field, ": ", value, " ", reason));
+}
+
 std::string NonFiniteBody(int body, const std::vector<double>& values) {
   for (double x : values) {
     if (!std::isfinite(x)) return absl::StrCat("non-finite state of body ", body, " (module ", body / 2, ")");

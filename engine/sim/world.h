@@ -13,6 +13,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "coevo/v1/sim.pb.h"
 #include "model/robot.h"
 
@@ -100,6 +101,10 @@ struct EngineInfo {
   // names it here: those knobs are then not refused for it.
   v1::Engine knobs_of = v1::ENGINE_UNSPECIFIED;
 };
+
+// OK when `ok`; else INVALID_ARGUMENT "params.FIELD: VALUE REASON", for the checks of the params
+// and of each engine's knobs (`field` may be a path: "mujoco.iterations").
+absl::Status CheckParam(bool ok, absl::string_view field, double value, absl::string_view reason);
 
 // The first non-finite number among a body's state, as a health message naming the body; empty
 // if all are finite. `values` are the body's position, velocities and orientation.
