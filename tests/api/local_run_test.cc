@@ -13,6 +13,7 @@
 #include "eval/bullet_evaluator.h"
 #include "io/message_file.h"
 #include "model/builtin_robots.h"
+#include "sim/engines.h"
 
 namespace coevo::api {
 namespace {
@@ -147,10 +148,14 @@ std::string SummaryWithoutTimings(const std::string& dir) {
   return summary.SerializeAsString();
 }
 
-TEST(RunLocally, AnInterruptedRunResumesToTheFilesOfAnUninterruptedOne) {
+// Resuming rests on every engine's bits being the same after a restart from the checkpoint.
+class RunLocallyInEveryEngine : public ::testing::TestWithParam<v1::Engine> {};
+
+TEST_P(RunLocallyInEveryEngine, AnInterruptedRunResumesToTheFilesOfAnUninterruptedOne) {
   const std::string base = TempDir();
   v1::ExperimentSpec spec = Small();
   spec.set_generations(4);
+  spec.mutable_physics()->set_engine(GetParam());
   ASSERT_TRUE(RunLocally(spec, {base + "/whole", 1, nullptr, nullptr}).ok());
 
   // Interrupted after generation 1's rows, as a Ctrl-C would (the last checkpoint is generation 1's).
@@ -174,6 +179,12 @@ TEST(RunLocally, AnInterruptedRunResumesToTheFilesOfAnUninterruptedOne) {
   }
   EXPECT_EQ(SummaryWithoutTimings(base + "/resumed"), SummaryWithoutTimings(base + "/whole"));
 }
+
+INSTANTIATE_TEST_SUITE_P(Engines, RunLocallyInEveryEngine,
+                         ::testing::Values(v1::ENGINE_MUJOCO, v1::ENGINE_BULLET_HINGE, v1::ENGINE_BULLET_MULTIBODY),
+                         [](const ::testing::TestParamInfo<v1::Engine>& info) {
+                           return std::string(sim::FindEngine(info.param)->name);
+                         });
 
 TEST(RunLocally, AResumedRunsTimesGoOnFromThoseItsEarlierProcessRecorded) {
   const std::string dir = TempDir() + "/run";
