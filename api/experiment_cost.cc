@@ -7,6 +7,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "model/controller.h"
+#include "optimizers/controller_optimizers.h"
 
 namespace coevo::api {
 namespace {
@@ -46,15 +47,17 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
   ExperimentCost cost;
   const bool coevolution = s.mode() != v1::MODE_CONTROLLERS;
   const bool nlopt = s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_NLOPT;
-  const bool external_controllers = s.controller_optimizer() == v1::CONTROLLER_OPTIMIZER_EXTERNAL;
   const bool external_configurations =
       coevolution && s.configuration_optimizer() == v1::CONFIGURATION_OPTIMIZER_EXTERNAL;
   const std::uint64_t configurations = !coevolution              ? 0
                                        : external_configurations ? s.external_configurations().population_size()
                                                                  : s.configuration_ga().population_size();
-  const std::uint64_t controllers = nlopt                  ? s.nlopt().generation_size()
-                                    : external_controllers ? s.external_controllers().population_size()
-                                                           : s.controller_ga().population_size();
+  // The controller population as its optimizer's row counts it (every row: the GA, NLopt, random
+  // search, an external population, one added later), under the field the row names.
+  const auto row = opt::FindControllerOptimizer(s.controller_optimizer());
+  const bool by_row = row.ok() && (*row)->population != nullptr;
+  const std::uint64_t controllers = by_row ? (*row)->population(s) : s.controller_ga().population_size();
+  const std::string controllers_field = by_row ? (*row)->population_field : "controller_ga.population_size";
   const std::uint64_t per_individual =
       coevolution && s.collaborators() == v1::COLLABORATORS_BEST_AND_RANDOM ? 2 : 1;
   cost.pairs_per_generation = (configurations + controllers) * per_individual;
@@ -108,10 +111,8 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
     fields.push_back(absl::StrCat("nlopt.nlopt_population ", s.nlopt().nlopt_population(),
                                   s.nlopt().nlopt_population() == 0 ? " (NLopt's own: 10 or 20 per weight)" : ""));
     fields.push_back(absl::StrCat("nlopt.algorithm ", s.nlopt().algorithm()));
-  } else if (external_controllers) {
-    fields.push_back(absl::StrCat("external_controllers.population_size ", controllers));
   } else {
-    fields.push_back(absl::StrCat("controller_ga.population_size ", s.controller_ga().population_size()));
+    fields.push_back(absl::StrCat(controllers_field, " ", controllers));
   }
   fields.push_back(absl::StrCat("hidden_size ", s.hidden_size()));
   if (per_individual > 1) fields.push_back("collaborators COLLABORATORS_BEST_AND_RANDOM");

@@ -1,4 +1,5 @@
 coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coevo_experiment coevo_io)
+coevo_add_test(api_experiment_cost_test SOURCES experiment_cost_test.cc LIBS coevo_experiment)
 coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
 coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client LABELS service)
 coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo_api coevo_client LABELS service)
