@@ -63,7 +63,41 @@ Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
       run_(std::move(replayed.run)),
       pool_(std::move(replayed.pool)),
       told_(std::move(replayed.told)),
-      seq_(replayed.seq) {}
+      seq_(replayed.seq) {
+  absl::MutexLock lock(&mu);  // no one else sees it yet; the annotations ask for it
+  SettleToldLocked();
+}
+
+// A settled slot whose pair was never told (-infinity: a told distance is finite or NaN).
+constexpr double kNeverTold = -std::numeric_limits<double>::infinity();
+
+std::optional<Experiment::Told> Experiment::FindToldLocked(std::uint64_t id) const {
+  if (const auto it = told_.find(id); it != told_.end()) return it->second;
+  if (id == 0 || id >= told_floor_ || id > settled_.size()) return std::nullopt;
+  const double distance = settled_[id - 1];
+  if (distance == kNeverTold) return std::nullopt;
+  const bool failed = std::isnan(distance);
+  return Told{failed ? 0.0 : distance, failed, settled_ticket_};
+}
+
+void Experiment::SettleToldLocked() {
+  const std::uint64_t floor = run_->first_id();
+  if (floor <= told_floor_) return;
+  // Every id in [told_floor_, floor) should be in told_ (a told distance is finite, NaN marks a
+  // failed one); one that is not stays kNeverTold, as unknown as before.
+  settled_.resize(floor - 1, kNeverTold);
+  for (auto it = told_.begin(); it != told_.end();) {
+    if (it->first >= floor) {
+      ++it;
+      continue;
+    }
+    settled_[it->first - 1] = it->second.failed ? std::numeric_limits<double>::quiet_NaN() : it->second.distance_cm;
+    settled_ticket_ = std::max(settled_ticket_, it->second.ticket);
+    it = told_.erase(it);
+  }
+  told_floor_ = floor;
+  told_.rehash(0);  // the buckets of one generation, not of every tell so far
+}
 
 absl::StatusOr<std::shared_ptr<Experiment>> Experiment::Load(StoredExperiment stored,
                                                              const ExperimentContext* context) {
@@ -220,6 +254,10 @@ bool Experiment::ReloadLocked() {
     run_ = std::move(fresh->run);
     pool_ = std::move(fresh->pool);
     told_ = std::move(fresh->told);
+    settled_.clear();
+    told_floor_ = 1;
+    settled_ticket_ = 0;  // what the store holds is durable
+    SettleToldLocked();
     seq_ = fresh->seq;
     proposal_ticket_ = 0;  // what the store holds is durable
     stale_ = false;
@@ -384,15 +422,14 @@ absl::StatusOr<Experiment::Applied> Experiment::TellLocked(const std::vector<v1:
           absl::StrCat("results[", i, "].distance_cm: ", r.distance_cm(), " is not finite (mark it failed)"));
     }
     const double value = r.failed() ? 0.0 : r.distance_cm();
-    auto told = told_.find(r.id());
-    if (told != told_.end()) {
-      if (told->second.failed != r.failed() || (!r.failed() && told->second.distance_cm != value)) {
+    if (const std::optional<Told> told = FindToldLocked(r.id()); told) {
+      if (told->failed != r.failed() || (!r.failed() && told->distance_cm != value)) {
         return absl::FailedPreconditionError(absl::StrCat(
             "results[", i, "]: pair ", r.id(), " was already told ",
-            told->second.failed ? std::string("failed") : absl::StrCat(told->second.distance_cm), ", not ",
+            told->failed ? std::string("failed") : absl::StrCat(told->distance_cm), ", not ",
             r.failed() ? std::string("failed") : absl::StrCat(value)));
       }
-      wait_for = std::max(wait_for, told->second.ticket);
+      wait_for = std::max(wait_for, told->ticket);
       ++duplicates;
       continue;
     }
@@ -463,6 +500,7 @@ absl::StatusOr<std::uint64_t> Experiment::ApplyLocked(std::vector<opt::PairResul
     }
     ticket = EnqueueLocked(std::move(records), std::move(checkpoint));
     for (const auto& r : fresh) told_[r.id] = {r.evaluation.distance_cm(), r.evaluation.failed(), ticket};
+    SettleToldLocked();
     PullLocked();
   }
   return ticket;
@@ -647,7 +685,7 @@ void Experiment::Drive() {
       std::vector<opt::PairResult> fresh;
       for (auto& result : *results) {
         // A client may have told some of these meanwhile.
-        if (!pool_.Contains(result.id) || told_.count(result.id)) continue;
+        if (!pool_.Contains(result.id) || FindToldLocked(result.id)) continue;
         result.evaluation.clear_params();  // the experiment's physics, stored once in its spec
         fresh.push_back(std::move(result));
       }

@@ -121,6 +121,10 @@ class Experiment final : public Journal {
     bool failed;
     std::uint64_t ticket;  // the commit that records it
   };
+  // The tell applied for pair `id`, if any.
+  std::optional<Told> FindToldLocked(std::uint64_t id) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
+  // Moves the tells of the generations that ended from told_ into settled_.
+  void SettleToldLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
   using ToldMap = std::unordered_map<std::uint64_t, Told>;
   // What an experiment rebuilds from its record (Load, and ReloadLocked after a failed commit).
   struct Replayed {
@@ -183,7 +187,14 @@ class Experiment final : public Journal {
   std::unique_ptr<opt::Coevolution> run_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<eval::Evaluator> evaluator_ ABSL_GUARDED_BY(mu);  // created on first use
   LeasePool pool_ ABSL_GUARDED_BY(mu);  // asked from the co-evolution, not yet told
-  ToldMap told_ ABSL_GUARDED_BY(mu);    // every applied tell, for idempotency
+  // Every applied tell, for idempotency: this generation's in `told_`; those of generations that
+  // ended (every id below told_floor_, all told) settled into `settled_`, the distance of pair id
+  // at [id - 1] (NaN: told failed), 8 bytes a tell instead of a hash node's ~70, and answered
+  // after the newest ticket among them (settled_ticket_), which is at least their own.
+  ToldMap told_ ABSL_GUARDED_BY(mu);
+  std::vector<double> settled_ ABSL_GUARDED_BY(mu);
+  std::uint64_t told_floor_ ABSL_GUARDED_BY(mu) = 1;
+  std::uint64_t settled_ticket_ ABSL_GUARDED_BY(mu) = 0;
   std::int64_t seq_ ABSL_GUARDED_BY(mu) = 0;  // the last applied tell
   std::vector<Waiter> waiters_ ABSL_GUARDED_BY(mu);
   std::uint64_t anonymous_ ABSL_GUARDED_BY(mu) = 0;  // keys handed to callers that gave none

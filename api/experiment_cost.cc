@@ -26,8 +26,9 @@ constexpr std::uint64_t kMemberCopies = 8;
 constexpr std::uint64_t kPairOverhead = 512;      // messages, candidate, lease, a told pair's evaluation
 constexpr std::uint64_t kActionBytes = 56;        // one action of a motion sequence (a message)
 constexpr std::uint64_t kWeightBytes = 8;         // one controller weight
-// Kept per tell for the whole run (the idempotency table, the history): 200000 tells took 17 MiB.
-constexpr std::uint64_t kPerEvaluation = 96;
+// Kept per tell for the whole run (the tells of ended generations, 8 bytes each in a vector that
+// may be twice as long, and the history): 700000 tells took 23 MiB, 34 bytes a tell.
+constexpr std::uint64_t kPerEvaluation = 40;
 constexpr std::uint64_t kPerNloptEvaluation = 32;  // NLopt's replay log: a value and a fingerprint
 // NLopt's own population. CRS (the default, GN_CRS2_LM) keeps 10 (n + 1) points of n + 1 values
 // by default (hidden size 256: 190 MiB measured, 190 estimated); every other algorithm is counted

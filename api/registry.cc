@@ -1,5 +1,7 @@
 #include "api/registry.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <future>
 #include <limits>
@@ -204,6 +206,10 @@ absl::Status Registry::Delete(const std::string& id) {
     experiments_.erase(id);
   }
   e->JoinDriver();
+  e.reset();
+  // Give the freed memory back to the system (glibc keeps freed heap pages for reuse otherwise):
+  // a long-lived server's resident memory then follows the experiments it holds.
+  ::malloc_trim(0);
   return absl::OkStatus();
 }
 

@@ -1,6 +1,7 @@
 // What one experiment costs a server: for each spec, in a fresh child process, the resident
 // memory a registry holds after Create and after the first generation boundary (every pair of
-// generation 0 asked and told a fitness), the time of that closing Tell, and the estimate
+// generation 0 asked and told a fitness), the time of that closing Tell, what is left once the
+// experiment is deleted, and the estimate
 // api::EstimateExperimentCost gives; the figures behind the constants of api/experiment_cost.cc
 // and the --max-experiment-mb default (docs/SERVICE.md, "Limits").
 //
@@ -74,8 +75,11 @@ v1::ExperimentSpec SpecOf(const std::string& text) {
       spec.mutable_configuration_ga()->set_max_length(v);
     } else if (p.first == "tournament") {
       spec.mutable_configuration_ga()->set_tournament_size(v);
-    } else if (p.first == "gens" || p.first == "evals") {
-      // how long to drive it: read by main
+    } else if (p.first == "gens") {
+      // how long to drive it (read by main): the spec runs at least that long
+      spec.set_generations(std::max<std::uint32_t>(100, v + 1));
+    } else if (p.first == "evals") {
+      // read by main
     } else {
       std::fprintf(stderr, "unknown key %s\n", p.first.c_str());
       std::exit(2);
@@ -135,12 +139,18 @@ int Measure(const std::string& text, int generations, std::uint64_t evaluations)
     told += results.size();
   }
   const auto [after, peak] = Resident();
+  // And once it is deleted: what the server gives back.
+  if (auto d = registry->Delete(e->id()); !d.ok()) {
+    std::printf("%-44s delete: %s\n", text.c_str(), std::string(d.message()).c_str());
+    return 1;
+  }
+  const double deleted = Resident().first;
   const double mib = 1024.0 * 1024.0;
   std::printf("%-44s pairs %6llu  create %6.1f MiB %5.2f s  after %7llu tells %6.1f MiB (peak %6.1f)  "
-              "slowest tell %5.2f s  estimate %6.1f MiB\n",
+              "slowest tell %5.2f s  estimate %6.1f MiB  deleted %6.1f MiB\n",
               text.c_str(), static_cast<unsigned long long>(cost.pairs_per_generation), (created - before) / mib,
               create_s, static_cast<unsigned long long>(told), (after - before) / mib, (peak - before) / mib,
-              slowest_tell_s, cost.bytes / mib);
+              slowest_tell_s, cost.bytes / mib, (deleted - before) / mib);
   std::fflush(stdout);
   return 0;
 }

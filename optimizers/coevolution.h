@@ -198,6 +198,9 @@ class Coevolution {
   const std::string& stop_message() const { return ledger_.stop_message(); }
   bool running() const { return ledger_.running(); }
   int generation() const { return ledger_.generation(); }
+  // The id of this generation's first pair: ids start at 1 and grow by each generation's size, and
+  // a generation ends only once every one of its pairs is told, so every id below it was told.
+  std::uint64_t first_id() const { return ledger_.first_id(); }
   std::int64_t evaluations() const { return ledger_.evaluations(); }
   // Rows per generation: configuration then controllers (controllers only in that mode).
   const std::vector<GenerationStats>& history() const { return ledger_.history(); }

@@ -266,6 +266,60 @@ TEST(Registry, ATellForAPairNeverHandedOutIsRefusedEvenWithTheIdsOfTheSameSpec) 
   EXPECT_TRUE(registry->Tell(a.id(), {Fitness(asked.tasks(1).id(), 1)}).ok());
 }
 
+// Tells of generations that ended are kept compactly (8 bytes each), not in the hash of the open
+// generation: a duplicate is still acknowledged, another value still refused, before and after a
+// restart, and an id never handed out is still unknown.
+TEST(Registry, ATellOfAGenerationThatEndedIsStillIdempotentAndItsValueStillChecked) {
+  FaultyStore store;
+  std::string id;
+  std::vector<v1::PairFitness> generation0;
+  auto tell_generation = [](Registry& registry, const std::string& e, std::vector<v1::PairFitness>* told) {
+    const auto asked = *registry.Ask(e, v1::POPULATION_UNSPECIFIED, 100, "k");
+    std::vector<v1::PairFitness> results;
+    for (const auto& t : asked.tasks()) {
+      results.push_back(Fitness(t.id(), 0.5 * static_cast<double>(t.id() % 7)));
+      if (t.id() % 5 == 0) {  // some told failed
+        results.back().set_failed(true);
+        results.back().set_distance_cm(0);
+      }
+    }
+    ASSERT_TRUE(registry.Tell(e, results).ok());
+    if (told != nullptr) *told = results;
+  };
+  auto check_old = [&](Registry& registry) {
+    const auto again = registry.Tell(id, generation0);
+    ASSERT_TRUE(again.ok()) << again.status();
+    EXPECT_EQ(again->accepted(), 0u);
+    EXPECT_EQ(again->duplicates(), generation0.size());
+    v1::PairFitness changed = generation0.front();
+    changed.set_distance_cm(changed.distance_cm() + 1);
+    changed.set_failed(false);
+    const auto refused = registry.Tell(id, {changed});
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition) << refused.status();
+    EXPECT_NE(refused.status().message().find("was already told"), std::string::npos) << refused.status();
+    v1::PairFitness failed_one;
+    for (const auto& r : generation0) {
+      if (r.failed()) failed_one = r;
+    }
+    ASSERT_NE(failed_one.id(), 0u);
+    failed_one.set_failed(false);
+    failed_one.set_distance_cm(1);
+    EXPECT_EQ(registry.Tell(id, {failed_one}).status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_EQ(registry.Tell(id, {Fitness(100000, 1)}).status().code(), absl::StatusCode::kNotFound);
+  };
+  {
+    auto registry = *Registry::Open(&store, {});
+    id = registry->Create(SmallSpec(5, 4))->id();
+    tell_generation(*registry, id, &generation0);
+    tell_generation(*registry, id, nullptr);
+    tell_generation(*registry, id, nullptr);
+    ASSERT_EQ(registry->Get(id, false)->generation(), 3u);
+    check_old(*registry);
+  }
+  auto registry = *Registry::Open(&store, {});
+  check_old(*registry);
+}
+
 TEST(Registry, AfterARestartAPairAskedBeforeItIsToldWithoutAskingAgain) {
   FaultyStore store;
   std::string running, created;
