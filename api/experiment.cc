@@ -181,6 +181,16 @@ v1::Experiment Experiment::SnapshotLocked(bool include_history) const {
   x.set_state(stored_.state);
   x.set_status_message(stored_.status_message);
   x.set_owner(stored_.owner);
+  x.set_created_unix_s(stored_.created_unix_s);
+  for (const auto& [client, pairs] : pool_.Holders()) {
+    v1::LeaseHolder* holder = x.add_leases();
+    if (client == kServerClient) {
+      holder->set_server(true);
+    } else {
+      holder->set_client_key(client);
+    }
+    holder->set_pairs(static_cast<std::uint32_t>(pairs));
+  }
   x.set_generation(run_->generation());
   x.set_evaluations(run_->evaluations());
   x.set_best_distance_cm(run_->best_pair() ? run_->best_pair()->evaluation.distance_cm() : 0.0);

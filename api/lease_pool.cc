@@ -1,5 +1,7 @@
 #include "api/lease_pool.h"
 
+#include <algorithm>
+
 namespace coevo::api {
 
 void LeasePool::Add(opt::PairCandidate candidate, bool handed_out) {
@@ -94,6 +96,15 @@ std::vector<opt::PairCandidate> LeasePool::Lease(const std::string& client, int 
     Take(id, entry, client, now + lease);
     out.push_back(entry.candidate);
   }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::size_t>> LeasePool::Holders() const {
+  std::vector<std::pair<std::string, std::size_t>> out;
+  for (const auto& [client, ids] : held_) {
+    if (!ids.empty()) out.emplace_back(client, ids.size());
+  }
+  std::sort(out.begin(), out.end());
   return out;
 }
 

@@ -38,6 +38,9 @@ class LeasePool {
   void Remove(std::uint64_t id);
   void Clear();
   std::size_t size() const { return entries_.size(); }
+  // The clients holding pairs and how many each, by client key (a lease that ran out counts until
+  // ReclaimExpired frees it). O(clients).
+  std::vector<std::pair<std::string, std::size_t>> Holders() const;
   // Frees the pairs whose lease ended by `now`; true if any pair is free.
   bool ReclaimExpired(Clock::time_point now);
   // Up to `count` pairs for `client` (non-empty), in id order: first those it already holds (their

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
 #include "api/experiment_cost.h"
 
 namespace coevo::api {
@@ -147,6 +148,7 @@ absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec, 
   StoredExperiment stored;
   stored.spec = prepared->spec;
   stored.owner = owner;
+  stored.created_unix_s = absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch());  // metadata, never a result
   stored.state = v1::CREATED;
   if (auto s = store_->Create(&stored); !s.ok()) {
     release();

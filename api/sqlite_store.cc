@@ -20,12 +20,14 @@ class Statement {
   void Text(int i, const std::string& s) { sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
   void Blob(int i, const std::string& s) { sqlite3_bind_blob(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
   void Int(int i, std::int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
+  void Double(int i, double v) { sqlite3_bind_double(stmt_, i, v); }
   int Step() { return sqlite3_step(stmt_); }
   std::string ColumnBytes(int i) {
     const void* p = sqlite3_column_blob(stmt_, i);
     return p ? std::string(static_cast<const char*>(p), sqlite3_column_bytes(stmt_, i)) : std::string();
   }
   std::int64_t ColumnInt(int i) { return sqlite3_column_int64(stmt_, i); }
+  double ColumnDouble(int i) { return sqlite3_column_double(stmt_, i); }
 
  private:
   sqlite3_stmt* stmt_ = nullptr;
@@ -55,7 +57,8 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
       "CREATE TABLE IF NOT EXISTS experiments ("
       "  created INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT UNIQUE NOT NULL, spec BLOB NOT NULL, state INTEGER NOT NULL,"
       "  status_message TEXT NOT NULL, server_driven INTEGER NOT NULL,"
-      "  checkpoint BLOB, checkpoint_seq INTEGER, owner TEXT NOT NULL DEFAULT '')",
+      "  checkpoint BLOB, checkpoint_seq INTEGER, owner TEXT NOT NULL DEFAULT '',"
+      "  created_unix_s REAL NOT NULL DEFAULT 0)",
       "CREATE TABLE IF NOT EXISTS tells ("
       "  experiment_id TEXT NOT NULL REFERENCES experiments(id) ON DELETE CASCADE,"
       "  seq INTEGER NOT NULL, pair_id INTEGER NOT NULL, evaluation BLOB NOT NULL,"
@@ -68,21 +71,26 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
         return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
       }
     }
-    if (auto s = store->AddOwnerColumn(); !s.ok()) {
-      return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
+    // A database of an earlier version: its experiments are owned by nobody (""), and their
+    // creation time is unknown (0).
+    for (auto [column, definition] : {std::pair<const char*, const char*>{"owner", "TEXT NOT NULL DEFAULT ''"},
+                                      {"created_unix_s", "REAL NOT NULL DEFAULT 0"}}) {
+      if (auto s = store->AddColumnIfMissing(column, definition); !s.ok()) {
+        return absl::UnavailableError(absl::StrCat("--db ", path, ": ", s.message()));
+      }
     }
   }
   return store;
 }
 
-absl::Status SqliteStore::AddOwnerColumn() {
-  // A database of a version before owners: its experiments are owned by nobody ("").
-  Statement columns(db_, "SELECT 1 FROM pragma_table_info('experiments') WHERE name = 'owner'");
+absl::Status SqliteStore::AddColumnIfMissing(const std::string& column, const std::string& definition) {
+  Statement columns(db_, "SELECT 1 FROM pragma_table_info('experiments') WHERE name = ?");
   if (!columns.ok()) return Error(db_, "read the schema");
+  columns.Text(1, column);
   const int rc = columns.Step();
   if (rc == SQLITE_ROW) return absl::OkStatus();
   if (rc != SQLITE_DONE) return Error(db_, "read the schema");
-  return Exec("ALTER TABLE experiments ADD COLUMN owner TEXT NOT NULL DEFAULT ''");
+  return Exec(absl::StrCat("ALTER TABLE experiments ADD COLUMN ", column, " ", definition).c_str());
 }
 
 SqliteStore::~SqliteStore() {
@@ -126,8 +134,8 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
     if (!id.ok()) return id.status();
     if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
     Statement st(db_,
-                 "INSERT INTO experiments (id, spec, state, status_message, server_driven, owner) "
-                 "VALUES (?, ?, ?, ?, ?, ?)");
+                 "INSERT INTO experiments (id, spec, state, status_message, server_driven, owner, created_unix_s) "
+                 "VALUES (?, ?, ?, ?, ?, ?, ?)");
     if (!st.ok()) return Fail("prepare");
     st.Text(1, *id);
     st.Blob(2, e->spec.SerializeAsString());
@@ -135,6 +143,7 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
     st.Text(4, e->status_message);
     st.Int(5, e->server_driven);
     st.Text(6, e->owner);
+    st.Double(7, e->created_unix_s);
     const int rc = st.Step();
     if (rc == SQLITE_CONSTRAINT && attempt < 3) {
       (void)Exec("ROLLBACK");
@@ -157,8 +166,8 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
 absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
   absl::MutexLock lock(&mutex_);
   Statement st(db_,
-               "SELECT id, created, spec, state, status_message, server_driven, checkpoint, checkpoint_seq, owner "
-               "FROM experiments ORDER BY created");
+               "SELECT id, created, spec, state, status_message, server_driven, checkpoint, checkpoint_seq, owner, "
+               "created_unix_s FROM experiments ORDER BY created");
   if (!st.ok()) return Error(db_, "prepare");
   std::vector<StoredExperiment> out;
   int rc;
@@ -171,6 +180,7 @@ absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
     e.status_message = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 4));
     e.server_driven = st.ColumnInt(5) != 0;
     e.owner = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 8));
+    e.created_unix_s = st.ColumnDouble(9);
     if (sqlite3_column_type(st.get(), 6) != SQLITE_NULL) {
       Checkpoint c;
       if (!c.state.ParseFromString(st.ColumnBytes(6))) {

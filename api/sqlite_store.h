@@ -55,7 +55,9 @@ class SqliteStore : public ExperimentStore {
   explicit SqliteStore(sqlite3* db) : db_(db) {}
   absl::Status Exec(const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // Adds the owner column to a database made before experiments had owners.
-  absl::Status AddOwnerColumn() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  // Adds a column that a database of an earlier version lacks.
+  absl::Status AddColumnIfMissing(const std::string& column, const std::string& definition)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // The connection's error in `what`, once the open transaction is rolled back.
   absl::Status Fail(const std::string& what) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // A statement prepared once and kept for the life of the connection (reset before each use).

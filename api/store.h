@@ -4,7 +4,7 @@
 // store passes the conformance suite of tests/api/store_conformance.h, one test per clause below.
 //
 // Records. A stored experiment is a StoredExperiment: its id and creation number, given by
-// Create; its spec and owner, fixed by Create; its state, status message and server_driven flag,
+// Create; its spec, owner and creation time, fixed by Create; its state, status message and server_driven flag,
 // as last committed; and at most one checkpoint, the latest committed. Its tells are StoredTells, each
 // with a seq (the registry numbers them 1, 2, ... in the order it acknowledged them) and the id of
 // the pair it evaluated; within an experiment no two tells share a seq, nor a pair id. The store
@@ -77,6 +77,7 @@ struct StoredExperiment {
   std::int64_t created = 0;  // creation order
   v1::ExperimentSpec spec;   // resolved
   std::string owner;         // the name of the token that created it; empty: nobody's
+  double created_unix_s = 0; // when it was created (the registry's clock); 0: stored before this field
   v1::ExperimentState state = v1::CREATED;
   std::string status_message;
   bool server_driven = false;  // a Run drives it: resumed by the server after a restart

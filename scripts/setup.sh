@@ -12,6 +12,7 @@ packages=(
   libbullet-dev libmujoco-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libsqlite3-dev libopenmpi-dev openmpi-bin
+  libcpp-httplib-dev  # coevo dashboard's web server
   libssl-dev openssl  # the server's TLS files and tokens (libcrypto); certificates made by the tests
   python3 gnuplot-nox
   python3-grpcio python3-protobuf python3-numpy python3-pytest python3-optuna

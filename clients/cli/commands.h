@@ -50,8 +50,12 @@ void RegisterPhysicsCheck(CLI::App& app, int* exit_code);
 // serve, submit, status, watch, best, cancel, delete
 void RegisterService(CLI::App& app, int* exit_code);
 // A client command's --tls, --tls-ca, --tls-cert, --tls-key and --token-file (or
-// $COEVO_TOKEN_FILE), read with client::ReadConnection (service_commands.cc).
-void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files);
+// $COEVO_TOKEN_FILE), read with client::ReadConnection (service_commands.cc). With
+// `client_cert_flags`, the client's certificate and key are --client-cert and --client-key (a
+// command that serves with --tls-cert and --tls-key of its own).
+void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags = false);
 void RegisterWorker(CLI::App& app, int* exit_code);
+// coevo dashboard (dashboard_command.cc)
+void RegisterDashboard(CLI::App& app, int* exit_code);
 
 }  // namespace coevo::cli

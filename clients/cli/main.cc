@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   coevo::cli::RegisterPhysicsCheck(app, &exit_code);
   coevo::cli::RegisterService(app, &exit_code);
   coevo::cli::RegisterWorker(app, &exit_code);
+  coevo::cli::RegisterDashboard(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -243,11 +243,15 @@ CLI::App* ClientCommand(CLI::App& app, const char* name, const char* help, std::
 
 }  // namespace
 
-void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files) {
+void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags) {
+  if (client_cert_flags) {
+    files->cert_flag = "--client-cert";
+    files->key_flag = "--client-key";
+  }
   cmd->add_flag("--tls", files->tls, "Connect over TLS, trusting the system's certificate authorities");
   cmd->add_option("--tls-ca", files->tls_ca, "Connect over TLS, trusting this CA certificate (PEM)");
-  cmd->add_option("--tls-cert", files->tls_cert, "This client's certificate (PEM), for a server that asks for one");
-  cmd->add_option("--tls-key", files->tls_key, "Its private key (PEM)");
+  cmd->add_option(files->cert_flag, files->tls_cert, "This client's certificate (PEM), for a server that asks for one");
+  cmd->add_option(files->key_flag, files->tls_key, "Its private key (PEM)");
   cmd->add_option("--token-file", files->token_file, "A file holding this client's token, sent with every call")
       ->envname("COEVO_TOKEN_FILE");
 }

@@ -60,8 +60,8 @@ absl::Status FromGrpc(const grpc::Status& status) {
 absl::StatusOr<Connection> ReadConnection(const ConnectionFiles& files) {
   Connection c;
   if (files.tls_cert.empty() != files.tls_key.empty()) {
-    return absl::InvalidArgumentError(files.tls_cert.empty() ? "--tls-cert: needed with --tls-key"
-                                                             : "--tls-key: needed with --tls-cert");
+    return absl::InvalidArgumentError(files.tls_cert.empty() ? absl::StrCat(files.cert_flag, ": needed with ", files.key_flag)
+                                                             : absl::StrCat(files.key_flag, ": needed with ", files.cert_flag));
   }
   c.tls = files.tls || !files.tls_ca.empty() || !files.tls_cert.empty();
   if (!files.tls_ca.empty()) {
@@ -70,9 +70,9 @@ absl::StatusOr<Connection> ReadConnection(const ConnectionFiles& files) {
     c.root_certificates = *std::move(ca);
   }
   if (!files.tls_cert.empty()) {
-    auto cert = ReadPem("--tls-cert", files.tls_cert, "-----BEGIN CERTIFICATE-----", "certificate");
+    auto cert = ReadPem(files.cert_flag, files.tls_cert, "-----BEGIN CERTIFICATE-----", "certificate");
     if (!cert.ok()) return cert.status();
-    auto key = ReadPem("--tls-key", files.tls_key, "PRIVATE KEY-----", "private key");
+    auto key = ReadPem(files.key_flag, files.tls_key, "PRIVATE KEY-----", "private key");
     if (!key.ok()) return key.status();
     c.certificate_chain = *std::move(cert);
     c.private_key = *std::move(key);
@@ -157,16 +157,32 @@ template <typename Request>
 absl::Status Client::Stream(StreamMethod<Request> method, const Request& request,
                             const std::function<bool(const v1::Progress&)>& on_progress) {
   auto context = Context(/*streaming=*/true);
+  {
+    std::lock_guard<std::mutex> lock(streams_mu_);
+    if (streams_cancelled_) return absl::CancelledError("the client's streams were cancelled");
+    streams_.insert(context.get());
+  }
   auto reader = (stub_.get()->*method)(context.get(), request);
   v1::Progress progress;
-  while (reader->Read(&progress)) {
+  absl::Status status = absl::OkStatus();
+  bool stopped = false;
+  while (!stopped && reader->Read(&progress)) {
     if (!on_progress(progress)) {
       context->TryCancel();
       (void)reader->Finish();
-      return absl::OkStatus();
+      stopped = true;
     }
   }
-  return Explained(reader->Finish());
+  if (!stopped) status = Explained(reader->Finish());
+  std::lock_guard<std::mutex> lock(streams_mu_);
+  streams_.erase(context.get());
+  return status;
+}
+
+void Client::CancelStreams() {
+  std::lock_guard<std::mutex> lock(streams_mu_);
+  streams_cancelled_ = true;
+  for (grpc::ClientContext* context : streams_) context->TryCancel();
 }
 
 absl::StatusOr<v1::Experiment> Client::CreateExperiment(const v1::ExperimentSpec& spec) {

@@ -6,6 +6,8 @@
 
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,10 @@ struct ConnectionFiles {
   std::string tls_cert;
   std::string tls_key;
   std::string token_file;
+  // How the program's flags name the client certificate and key, for messages (`coevo dashboard`
+  // serves with --tls-cert and --tls-key of its own, and names the client's --client-cert).
+  std::string cert_flag = "--tls-cert";
+  std::string key_flag = "--tls-key";
 };
 absl::StatusOr<Connection> ReadConnection(const ConnectionFiles& files);
 
@@ -78,6 +84,9 @@ class Client {
   // returns false (the run goes on on the server).
   absl::Status Run(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress);
   absl::Status Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress);
+  // Ends every Run and Watch stream of this client, now and from now on (each returns
+  // CANCELLED): how a program that watches from its own threads stops them.
+  void CancelStreams();
 
  private:
   // A unary RPC is named by its member of the async stub, &Async::Tell (the overload that takes
@@ -102,6 +111,10 @@ class Client {
   template <typename Request>
   absl::Status Stream(StreamMethod<Request> method, const Request& request,
                       const std::function<bool(const v1::Progress&)>& on_progress);
+
+  std::mutex streams_mu_;
+  std::set<grpc::ClientContext*> streams_;  // guarded by streams_mu_
+  bool streams_cancelled_ = false;          // guarded by streams_mu_
 
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::CoevoService::Stub> stub_;

@@ -43,6 +43,21 @@ TEST(LeasePool, GivesAHolderItsOwnPairsFirst) {
   EXPECT_EQ(Ids(pool.Lease("a", 2, now, kLease, kAny)), (std::vector<std::uint64_t>{1, 2}));
 }
 
+TEST(LeasePool, NamesEachHolderWithThePairsItHoldsUntilTheyAreToldOrReclaimed) {
+  using Holders = std::vector<std::pair<std::string, std::size_t>>;
+  LeasePool pool;
+  for (std::uint64_t id = 1; id <= 5; ++id) pool.Add(Pair(id));
+  EXPECT_EQ(pool.Holders(), Holders{});
+  const auto now = Clock::now();
+  pool.Lease("worker-b", 2, now, kLease, kAny);
+  pool.Lease("worker-a", 1, now, kLease, kAny);
+  EXPECT_EQ(pool.Holders(), (Holders{{"worker-a", 1}, {"worker-b", 2}}));
+  pool.Remove(2);  // told
+  EXPECT_EQ(pool.Holders(), (Holders{{"worker-a", 1}, {"worker-b", 1}}));
+  pool.ReclaimExpired(now + kLease + std::chrono::milliseconds(1));
+  EXPECT_EQ(pool.Holders(), Holders{});
+}
+
 TEST(LeasePool, AnExpiredLeaseFreesThePairUnchanged) {
   LeasePool pool;
   pool.Add(Pair(7));

@@ -120,6 +120,7 @@ void ExpectExperiment(const StoredExperiment& want, const StoredExperiment& got)
   EXPECT_EQ(got.created, want.created);
   EXPECT_TRUE(SameMessage(want.spec, got.spec));
   EXPECT_EQ(got.owner, want.owner);
+  EXPECT_EQ(got.created_unix_s, want.created_unix_s);  // bit for bit
   EXPECT_EQ(got.state, want.state);
   EXPECT_EQ(got.status_message, want.status_message);
   EXPECT_EQ(got.server_driven, want.server_driven);
@@ -256,6 +257,7 @@ TEST_P(StoreConformance, IdsAreNeverReusedAfterDelete) {
 
 TEST_P(StoreConformance, CreateStoresTheRecordButNoCheckpoint) {
   auto e = NewExperiment("x", v1::RUNNING, "given at creation", true, "alice");
+  e.created_unix_s = 1798070400.123456789;  // a creation time with every digit of a double
   e.checkpoint = MakeCheckpoint(5);
   e = Created(store(), e);
   StoredExperiment want = e;

@@ -1,3 +1,4 @@
+add_subdirectory(dashboard)
 # The coevo CLI as a user runs it: outputs, determinism across processes, and bad input.
 add_test(NAME cli.coevo_command_line
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:coevo>)
@@ -58,3 +59,8 @@ target_include_directories(cli_run_files_test PRIVATE ${PROJECT_SOURCE_DIR}/clie
 coevo_scale_timeouts()
 add_test(NAME cli.every_command_in_every_engine
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/engines_test.sh $<TARGET_FILE:coevo>)
+
+# coevo dashboard in headless Chromium against a real server and run directories.
+add_test(NAME cli.dashboard_in_browser
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_test.sh $<TARGET_FILE:coevo> ${PROJECT_SOURCE_DIR}/clients/viz)
+set_tests_properties(cli.dashboard_in_browser PROPERTIES TIMEOUT 400)

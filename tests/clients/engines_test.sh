@@ -108,7 +108,7 @@ id=$("$coevo" submit "$work/experiment.json" --no-run --server "$server" 2>/dev/
 timeout 120 "$coevo" worker --server "$server" --experiment "$id" --threads 1 --batch 2 --max-backoff-s 0.2 2>"$work/worker.err"
 "$coevo" status "$id" --history --server "$server" >"$work/worker.json" 2>/dev/null
 check "a worker evaluates a MuJoCo experiment to the history the server-driven run has" \
-  cmp -s <(grep -v '"id"' "$work/worker.json") <(grep -v '"id"' "$work/driven.json")
+  cmp -s <(grep -v '"id"\|"created_unix_s"' "$work/worker.json") <(grep -v '"id"\|"created_unix_s"' "$work/driven.json")
 
 if [ $failures -gt 0 ]; then echo "$failures check(s) failed"; exit 1; fi
 echo "all checks passed"

@@ -96,7 +96,8 @@ serve_both() {
   serve_and_run one bullet &&
     serve_and_run mpi mpi "${mpirun[@]}" &&
     grep -q '"COMPLETED"' "$work/mpi.history" &&
-    cmp -s <(grep -v '^ *"id": "exp-' "$work/one.history") <(grep -v '^ *"id": "exp-' "$work/mpi.history")
+    cmp -s <(grep -v '^ *"id": "exp-\|^ *"created_unix_s"' "$work/one.history") \
+           <(grep -v '^ *"id": "exp-\|^ *"created_unix_s"' "$work/mpi.history")
 }
 check "coevo serve under mpirun runs a server-driven experiment on the worker ranks, same history" serve_both
 

@@ -146,7 +146,7 @@ check "alice's worker completes alice's experiment" \
 "$coevo" status "$id" --history "${alice[@]}" >"$work/alice.json"
 "$coevo" status "$his" --history "${bob[@]}" >"$work/bob.json"
 check "both have the history of the same spec, whoever owns them and whatever their ids" \
-  cmp -s <(grep -v '"id"\|"owner"' "$work/alice.json") <(grep -v '"id"\|"owner"' "$work/bob.json")
+  cmp -s <(grep -v '"id"\|"owner"\|"created_unix_s"' "$work/alice.json") <(grep -v '"id"\|"owner"\|"created_unix_s"' "$work/bob.json")
 check "alice may delete hers" bash -c "'$coevo' delete '$id' ${alice[*]} | grep -q 'deleted $id'"
 fails "after which it is gone" 2 "experiment_id: no experiment" "$coevo" status "$id" "${alice[@]}"
 

@@ -57,7 +57,7 @@ check "the experiment completed" grep -q '"COMPLETED"' "$work/workers.json"
 driven=$("$coevo" submit "$work/spec.json" --server "$server" --watch | tail -1)
 "$coevo" status "$driven" --history --server "$server" >"$work/driven.json"
 check "its history is that of a server-driven run of the same spec" \
-  cmp -s <(grep -v '"id"' "$work/workers.json") <(grep -v '"id"' "$work/driven.json")
+  cmp -s <(grep -v '"id"\|"created_unix_s"' "$work/workers.json") <(grep -v '"id"\|"created_unix_s"' "$work/driven.json")
 
 "$coevo" worker --server "$server" --experiment exp-nope --threads 1 2>"$work/err"; rc=$?
 check "a worker for an experiment the server does not have is refused (exit 2), naming it" \

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Usage: dashboard_test.sh PATH_TO_COEVO VIZ_DIR [SHOTS_DIR]. coevo dashboard against a real
+# coevo serve (a running experiment, two completed ones of one set-up) and real run directories
+# (one finished, one that coevo run is still writing, a study directory), then its pages in
+# headless Chromium (dashboard_browser_test.mjs). With SHOTS_DIR, the pages' screenshots are
+# saved there (docs/VIEWING.md's: `bash tests/clients/dashboard_test.sh build/clients/cli/coevo
+# clients/viz docs/images`).
+set -u
+coevo=$1
+viz=$2
+shots=${3:-}
+work=$(mktemp -d)
+pids=()
+trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
+failures=0
+check() {  # check NAME COMMAND...: the command must succeed
+  local name=$1; shift
+  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
+}
+free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+for tool in node chromium python3; do
+  command -v "$tool" >/dev/null || { echo "FAIL $tool is missing (scripts/setup.sh installs it)"; exit 1; }
+done
+[ -d "$viz/node_modules/playwright-core" ] || { echo "FAIL $viz/node_modules is missing: run npm ci there"; exit 1; }
+
+spec() {  # spec GENERATIONS SEED NAME
+  cat <<SPEC
+{"name": "$3", "robot": "worm5", "generations": $1, "seed": $2, "configurationGa": {"populationSize": 6},
+ "controllerGa": {"populationSize": 6}, "physics": {"controlSteps": 20}}
+SPEC
+}
+spec 4000 11 long-worm >"$work/long.json"
+spec 6 21 small-worm-seed21 >"$work/small.json"
+spec 6 22 small-worm-seed22 >"$work/other.json"
+
+server=127.0.0.1:$(free_port)
+"$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 2>"$work/serve.err" &
+serve_pid=$!
+pids+=("$serve_pid")
+for _ in $(seq 100); do grep -q listening "$work/serve.err" && break; sleep 0.1; done
+done_id=$("$coevo" submit "$work/small.json" --server "$server" --watch | tail -1)
+other_id=$("$coevo" submit "$work/other.json" --server "$server" --watch | tail -1)
+running_id=$("$coevo" submit "$work/long.json" --server "$server")
+check "the experiments were created" test -n "$done_id" -a -n "$other_id" -a -n "$running_id"
+
+mkdir -p "$work/runs/study"
+"$coevo" run --spec "$work/small.json" --out "$work/runs/study/finished" --threads 1 >/dev/null 2>&1
+check "a finished run directory" test -f "$work/runs/study/finished/summary.json"
+"$coevo" plot "$work/runs/study/finished" --out "$work/runs/study/finished.png" >/dev/null 2>&1
+printf '# A study\n\n| arm | best |\n|---|---|\n| finished | see the run |\n' >"$work/runs/study/paper.md"
+"$coevo" run --spec "$work/long.json" --out "$work/runs/live" --threads 1 >/dev/null 2>&1 &
+pids+=("$!")
+for _ in $(seq 100); do [ -f "$work/runs/live/history.csv" ] && break; sleep 0.1; done
+
+"$coevo" dashboard --server "$server" --runs "$work/runs" --listen 127.0.0.1:0 2>"$work/dashboard.err" &
+pids+=("$!")
+for _ in $(seq 100); do grep -q "coevo dashboard: http" "$work/dashboard.err" && break; sleep 0.1; done
+url=$(sed -n 's|.*coevo dashboard: \(http://[^/]*\)/.*|\1|p' "$work/dashboard.err")
+check "the dashboard starts on loopback and says where" test -n "$url"
+check "it says it is read-only" grep -q "read-only" "$work/dashboard.err"
+
+check "a dashboard off loopback without TLS is refused, naming --listen" \
+  bash -c "'$coevo' dashboard --runs '$work/runs' --listen 0.0.0.0:0 2>&1 | grep -q -- '--listen 0.0.0.0:0: plain HTTP is served on a loopback address only'"
+check "a dashboard with nothing to show is refused" \
+  bash -c "'$coevo' dashboard 2>&1 | grep -q -- '--server or --runs'"
+check "a --runs that is not a directory is refused, naming it" \
+  bash -c "'$coevo' dashboard --runs '$work/nope' --listen 127.0.0.1:0 2>&1 | grep -q -- '--runs $work/nope: not a directory'"
+
+[ -n "$shots" ] && mkdir -p "$shots"
+node "$(dirname "$0")/dashboard_browser_test.mjs" "$viz" "$url" "$running_id" "$done_id" "$other_id" "run:live" \
+  "$serve_pid" ${shots:+"$shots"} || failures=$((failures + 1))
+
+[ "$failures" -eq 0 ] && echo "dashboard: all checks passed" || echo "dashboard: $failures failed"
+exit $((failures > 0))
