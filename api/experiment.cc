@@ -226,6 +226,10 @@ std::vector<std::function<void()>> Experiment::OnCommitted(const absl::Status& s
     }
   }
   changed_.SignalAll();
+  if (!status.ok() || run_->history().size() != history_signalled_ || Terminal(stored_.state)) {
+    history_signalled_ = run_->history().size();
+    progressed_.SignalAll();
+  }
   // Answer the tells whose fate is known, once the lock is released.
   std::vector<std::function<void()>> answers;
   std::vector<Waiter> still;
@@ -309,6 +313,7 @@ absl::StatusOr<v1::Experiment> Experiment::Cancel() {
   run_->Cancel();
   pool_.Clear();
   changed_.SignalAll();
+  progressed_.SignalAll();
   if (auto s = CommitStateLocked(); !s.ok()) return s;
   return SnapshotLocked(false);
 }
@@ -321,6 +326,7 @@ absl::Status Experiment::Delete() {
   run_->Cancel();
   pool_.Clear();
   changed_.SignalAll();
+  progressed_.SignalAll();
   return absl::OkStatus();
 }
 
@@ -579,6 +585,7 @@ absl::StatusOr<v1::ProposeResponse> Experiment::Propose(const v1::ProposeRequest
     ticket = proposal_ticket_ = EnqueueLocked({}, Checkpoint{seq_, run_->SaveState()});
     PullLocked();  // the pairs of the individuals proposed
     changed_.SignalAll();  // a driver waiting for genomes goes on
+    progressed_.SignalAll();  // and a watcher sees the awaited proposals change
   }
   if (ticket > 0) {
     if (auto s = context_->commit_log->Await(*this, ticket); !s.ok()) return s;
@@ -651,6 +658,7 @@ void Experiment::FailLocked(const std::string& message) {
   run_->Cancel();
   pool_.Clear();
   changed_.SignalAll();
+  progressed_.SignalAll();
   (void)CommitStateLocked();
 }
 
@@ -710,6 +718,7 @@ void Experiment::Drive() {
   absl::MutexLock lock(&mu);
   driving_ = false;
   changed_.SignalAll();
+  progressed_.SignalAll();
 }
 
 absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& send,
@@ -726,7 +735,7 @@ absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& s
     {
       absl::MutexLock lock(&mu);
       if (sent == run_->history().size() && !Terminal(stored_.state) && !deleted_ && !shutting_down()) {
-        changed_.WaitWithTimeout(&mu, absl::Milliseconds(200));
+        progressed_.WaitWithTimeout(&mu, absl::Milliseconds(200));
       }
       // Read the history only now: a reload during the wait may have replaced (and shortened) it.
       const auto& history = run_->history();

@@ -107,7 +107,10 @@ class Experiment final : public Journal {
   void JoinDriver();
   absl::Status Watch(const std::function<bool(const v1::Progress&)>& send, const std::function<bool()>& stop);
   // Wakes the driver and the watchers, so that they see the server stopping.
-  void Wake() { changed_.SignalAll(); }
+  void Wake() {
+    changed_.SignalAll();
+    progressed_.SignalAll();
+  }
 
  protected:
   // After each commit: reloads after a failure, wakes watchers, and returns the answers to the
@@ -182,7 +185,11 @@ class Experiment final : public Journal {
   const PreparedExperiment prepared_;  // its spec (resolved), robot and options: never change
   const std::string owner_;
   const ExperimentCost cost_;          // estimated from the spec, for the server's budgets
-  absl::CondVar changed_;  // a tell, a state change: watchers and the driver wake up
+  absl::CondVar changed_;  // a tell, a state change: the driver wakes up
+  // A generation row, a state change, a reload: watchers wake up. Not at every tell: a watcher
+  // woken by each of thousands of tells a second would contend for `mu` with them.
+  absl::CondVar progressed_;
+  std::size_t history_signalled_ ABSL_GUARDED_BY(mu) = 0;  // rows watchers were woken for
   StoredExperiment stored_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<opt::Coevolution> run_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<eval::Evaluator> evaluator_ ABSL_GUARDED_BY(mu);  // created on first use

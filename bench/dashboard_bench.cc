@@ -236,7 +236,7 @@ int main(int argc, char** argv) {
   serve.listen = "127.0.0.1:0";
   serve.db = TempDb();
   serve.server.max_experiments = list_experiments + 10;
-  serve.max_stored_experiments = list_experiments + 10;
+  serve.max_stored_experiments = list_experiments + 10;  // each phase deletes its experiment
   auto server = api::Server::Start(serve);
   if (!server.ok()) Die("server", server.status());
   const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
@@ -269,7 +269,9 @@ int main(int argc, char** argv) {
   for (int r = 1; r <= rounds; ++r) {
     GenerationClock gens;
     GenerationClock unused;
-    const double a = AskTell(target, fresh(), clients, seconds, think_ms, &unused) / static_cast<double>(seconds);
+    const std::string first = fresh();
+    const double a = AskTell(target, first, clients, seconds, think_ms, &unused) / static_cast<double>(seconds);
+    if (auto s = admin.DeleteExperiment(first); !s.ok()) Die("DeleteExperiment", s);
     double b;
     {
       const std::string id = fresh();
@@ -279,6 +281,7 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
       const auto l = open.latencies_s();
       latencies.insert(latencies.end(), l.begin(), l.end());
+      if (auto s = admin.DeleteExperiment(id); !s.ok()) Die("DeleteExperiment", s);
     }
     without.push_back(a);
     with.push_back(b);

@@ -24,6 +24,12 @@ constexpr char kPagePolicy[] =
 constexpr char kReplayPolicy[] =
     "default-src 'none'; img-src data: blob:; style-src 'unsafe-inline'; script-src 'unsafe-inline' blob:; "
     "worker-src blob:; frame-ancestors 'self'";
+// JSON answers go uncompressed: cpp-httplib compresses "application/json" with Brotli at its
+// highest quality when a browser accepts it, which takes seconds for a long history (1.8 MB for
+// 10,000 generations) and saves nothing on loopback. With a charset it leaves them alone.
+constexpr char kJson[] = "application/json; charset=utf-8";
+// The same for the scripts (90 KB, cached an hour by the browser).
+constexpr char kScript[] = "application/javascript; charset=utf-8";
 // A request that changes something carries this header: a page of another site cannot send it
 // without a CORS preflight, which this server never answers.
 constexpr char kControlHeader[] = "X-Coevo-Dashboard";
@@ -74,12 +80,12 @@ std::string ErrorJson(const absl::Status& s) {
 
 void SendError(httplib::Response& res, const absl::Status& s) {
   res.status = HttpStatus(s);
-  res.set_content(ErrorJson(s), "application/json");
+  res.set_content(ErrorJson(s), kJson);
 }
 
 void SendJson(httplib::Response& res, const google::protobuf::Message& message) {
   res.set_header("Cache-Control", "no-store");
-  res.set_content(io::ToJson(message), "application/json");
+  res.set_content(io::ToJson(message), kJson);
 }
 
 // The pages: one shell each, which dashboard.js fills from the API.
@@ -197,10 +203,10 @@ void Dashboard::Routes() {
       res.set_content(text(), type);
     });
   };
-  asset("/assets/uPlot.js", &assets::UPlotJs, "text/javascript");
+  asset("/assets/uPlot.js", &assets::UPlotJs, kScript);
   asset("/assets/uPlot.css", &assets::UPlotCss, "text/css");
-  asset("/assets/marked.js", &assets::MarkedJs, "text/javascript");
-  asset("/assets/dashboard.js", &assets::DashboardJs, "text/javascript");
+  asset("/assets/marked.js", &assets::MarkedJs, kScript);
+  asset("/assets/dashboard.js", &assets::DashboardJs, kScript);
   asset("/assets/dashboard.css", &assets::DashboardCss, "text/css");
 
   // The experiments of every source, filtered, sorted and paged.
@@ -343,7 +349,7 @@ void Dashboard::Routes() {
     auto best = source->Best(req.get_param_value("id"));
     if (!best.ok()) return SendError(res, best.status());
     res.set_header("Content-Disposition", "attachment; filename=\"best.json\"");
-    res.set_content(io::ToJson(best->best, /*pretty=*/true), "application/json");
+    res.set_content(io::ToJson(best->best, /*pretty=*/true), kJson);
   });
   http_->Get("/download/spec.json", [with_source](const Request& req, Response& res) {
     Source* source = with_source(req, res);
@@ -351,7 +357,7 @@ void Dashboard::Routes() {
     auto detail = source->Detail(req.get_param_value("id"));
     if (!detail.ok()) return SendError(res, detail.status());
     res.set_header("Content-Disposition", "attachment; filename=\"spec.json\"");
-    res.set_content(io::ToJson(detail->spec(), /*pretty=*/true), "application/json");
+    res.set_content(io::ToJson(detail->spec(), /*pretty=*/true), kJson);
   });
 
   // The best pair in 3D: the replay viewer's page over the pair re-simulated (once per best pair).
@@ -394,7 +400,7 @@ void Dashboard::Routes() {
       const std::string id = req.get_param_value("id");
       absl::Status s = cancel ? source->Cancel(id) : source->Delete(id);
       if (!s.ok()) return SendError(res, s);
-      res.set_content("{}", "application/json");
+      res.set_content("{}", kJson);
     };
   };
   http_->Post("/api/cancel", control(true));

@@ -162,7 +162,8 @@ void ServiceSource::Follow(const std::string& id) {
   if (w == nullptr) w = std::make_shared<Watched>();
   if (w->streaming || stopped_ || w->done) return;
   if (!w->error.ok() && w->error.code() == absl::StatusCode::kNotFound) return;
-  w->rows.clear();  // the stream sends every row again, in the same order
+  w->rows.clear();  // read again, in the same order
+  w->seeded = false;
   w->error = absl::OkStatus();
   w->streaming = true;
   watchers_.emplace_back([this, id] { WatchLoop(id); });
@@ -174,10 +175,37 @@ void ServiceSource::WatchLoop(std::string id) {
     absl::MutexLock lock(&mu_);
     w = watched_[id];
   }
+  // The history so far in one reply, then the stream, whose first rows repeat it (the same rows in
+  // the same order): they are skipped. An experiment that has ended is never watched.
+  std::size_t skip = 0;
+  auto seeded = client_->GetExperiment(id, /*include_history=*/true);
+  {
+    absl::MutexLock lock(&mu_);
+    if (seeded.ok()) {
+      w->rows.assign(seeded->history().begin(), seeded->history().end());
+      skip = w->rows.size();
+      w->row = Enrich(RowFromExperiment(*seeded));
+      w->has_row = true;
+      w->done = Ended(w->row.state());
+    } else if (seeded.status().code() != absl::StatusCode::kResourceExhausted) {  // too large: the stream brings it
+      w->error = Explain(seeded.status());
+    }
+    w->seeded = true;
+    if (w->done || !w->error.ok()) {
+      w->streaming = false;
+      return;
+    }
+  }
   absl::Status status = client_->Watch(id, [&](const v1::Progress& progress) {
     const double now = Now();
     absl::MutexLock lock(&mu_);
-    if (progress.has_row()) w->rows.push_back(progress.row());
+    if (progress.has_row()) {
+      if (skip > 0) {
+        --skip;
+      } else {
+        w->rows.push_back(progress.row());
+      }
+    }
     if (progress.has_experiment()) {
       rates_[id].Add(now, static_cast<double>(progress.experiment().evaluations()));
       w->row = Enrich(RowFromExperiment(progress.experiment()));
@@ -219,6 +247,9 @@ absl::StatusOr<HistoryPage> ServiceSource::History(const std::string& id, int af
     absl::MutexLock lock(&mu_);
     Follow(id);
     w = watched_[id];
+    // A page's first request waits for the history so far, whatever its `wait`.
+    auto seeded = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopped_ || w->seeded; };
+    mu_.AwaitWithTimeout(absl::Condition(&seeded), absl::Seconds(30));
     auto ready = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
       return stopped_ || w->done || !w->error.ok() || static_cast<int>(w->rows.size()) > after;
     };

@@ -55,6 +55,7 @@ class ServiceSource : public Source {
     ExperimentRow row;  // from the stream's latest experiment, made once for every page
     bool has_row = false;
     bool done = false;
+    bool seeded = false;     // the history so far is in (one GetExperiment), the stream follows it
     bool streaming = false;  // a watcher thread is on it
     absl::Status error;      // the stream's end, when it ended badly
   };

@@ -158,7 +158,9 @@
   // ---- Charts ----------------------------------------------------------------------------------
   // Per-generation curves of both populations: best, mean with a band of one standard deviation,
   // and the best so far.
-  function fitnessChart(container, series) {
+  // `previous`: the chart drawn before, given new data in place when it shows the same populations
+  // (a live page redraws at every generation; re-creating the chart would rebuild its DOM).
+  function fitnessChart(container, series, previous) {
     const gens = [...new Set(series.flatMap(s => s.generation))].sort((a, b) => a - b);
     const index = new Map(gens.map((g, i) => [g, i]));
     const data = [gens];
@@ -182,11 +184,16 @@
                  { label: s.population + ' best so far', stroke: color, width: 2.5 });
       bands.push({ series: [base, base + 1], fill: alpha(color, 0.12) });
     });
+    if (previous && previous.series.length === lines.length) {
+      previous.setData(data);
+      return previous;
+    }
     const opts = {
       width: chartWidth(container), height: 320, series: lines, bands,
       scales: { x: { time: false } },
       axes: [{ label: 'generation' }, { label: 'distance (cm)' }],
     };
+    if (previous) previous.destroy();
     container.replaceChildren();
     return new uPlot(opts, data, container);
   }
@@ -209,7 +216,7 @@
     for (const s of page.series || []) {
       let t = into.find(x => x.population === s.population);
       if (!t) { into.push(s); continue; }
-      for (const k of ['generation', 'evaluations', 'best', 'mean', 'stddev', 'best_so_far', 'failed']) t[k].push(...s[k]);
+      for (const k of ['generation', 'evaluations', 'best', 'mean', 'stddev', 'best_so_far', 'failed']) for (const v of s[k]) t[k].push(v);
     }
   }
   const countPoints = series => series.reduce((n, s) => n + s.generation.length, 0);
@@ -316,7 +323,7 @@
     function draw() {
       state.points = countPoints(series);
       if (!series.length) { chart.replaceChildren(el('p', { class: 'note' }, 'No generation has ended yet.')); return; }
-      plot = fitnessChart(chart, series);
+      plot = fitnessChart(chart, series, plot);
     }
     let cursor = 0;
     try {
