@@ -1,4 +1,4 @@
-// Group commit (DESIGN.md, "Service"): an experiment's changes wait in its Journal, each with a
+// Group commit (docs/SERVICE.md, "Durability"): an experiment's changes wait in its Journal, each with a
 // ticket; one committer thread commits everything a journal holds in one store transaction, while
 // the callers wait for their ticket (or are answered later). Journals are served in turn, one
 // batch per turn, so that a busy experiment cannot hold the others' commits up. A failed commit

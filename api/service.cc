@@ -129,7 +129,7 @@ grpc::Status CoevoService::CreateExperiment(grpc::ServerContext* context, const 
     if (!caller.ok()) return ToGrpc(caller.status());
     // Counted and created under one lock, so that concurrent Creates cannot pass the limit together;
     // counting asks no experiment (one busy with a large generation would hold every Create up).
-    std::lock_guard<std::mutex> lock(create_mu_);
+    absl::MutexLock lock(&create_mu_);
     const std::size_t stored = registry_->size();
     if (stored >= static_cast<std::size_t>(limits_.max_stored_experiments)) {
       return ToGrpc(absl::ResourceExhaustedError(absl::StrCat(

@@ -13,12 +13,12 @@
 
 #include <cstddef>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
+#include "absl/synchronization/mutex.h"
 #include "api/auth.h"
 #include "api/registry.h"
 #include "coevo/v1/service.grpc.pb.h"
@@ -90,7 +90,7 @@ class CoevoService final : public CoevoServiceBase {
   Registry* registry_;
   ServiceLimits limits_;
   std::shared_ptr<const TokenTable> tokens_;  // null: no authentication
-  std::mutex create_mu_;  // a Create counts the stored experiments and adds one, alone
+  absl::Mutex create_mu_;  // a Create counts the stored experiments and adds one, alone
 };
 
 }  // namespace coevo::api

@@ -1,4 +1,4 @@
-// Durable storage of experiments behind one interface (DESIGN.md, "Service"): the spec, the state,
+// Durable storage of experiments behind one interface (docs/SERVICE.md, "Durability"): the spec, the state,
 // the co-evolution's checkpoint at generation boundaries and every acknowledged tell since. The
 // registry (registry.h) is its user; SqliteStore (sqlite_store.h) is the embedded default. Every
 // store passes the conformance suite of tests/api/store_conformance.h, one test per clause below.

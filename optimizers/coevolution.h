@@ -168,7 +168,7 @@ struct RunOptions {
 // api/): one Evaluate call for the batch, result i for candidate i. An evaluator error or
 // exception, or a wrong number of results, is an error and nothing is told; a non-finite distance
 // becomes 0 and its evaluation failed, with reason "non_finite_distance" unless it had failed
-// already (DESIGN.md: a failed evaluation never yields a NaN or a reward), and so does one beyond
+// already (a failed evaluation never yields a NaN or a reward: docs/OPTIMIZERS.md), and so does one beyond
 // eval::kMaxDistanceCm ("distance_beyond_bound"), whatever the back end.
 absl::StatusOr<std::vector<PairResult>> EvaluateCandidates(eval::Evaluator& evaluator,
                                                            absl::Span<const PairCandidate> batch);

@@ -1,4 +1,4 @@
-// NLopt baselines for the controller weights, made ask/tell (DESIGN.md, "Optimizers").
+// NLopt baselines for the controller weights, made ask/tell (docs/OPTIMIZERS.md, "NLopt baselines").
 //
 // NLopt drives its own loop through a callback. Each instance runs nlopt_optimize on a thread of
 // its own; the objective hands x out through a channel (mutex + condition variable) and blocks

@@ -1,5 +1,4 @@
-// The ask/tell interface of one population's optimizer (DESIGN.md, "Optimizers";
-// docs/OPTIMIZERS.md).
+// The ask/tell interface of one population's optimizer (docs/OPTIMIZERS.md, "Ask/tell").
 //
 // Protocol. Ask(max) hands out up to `max` candidates, each with an id unique in the run. Tell
 // takes results back by id, in any order and in batches of any size. A generation is bred only

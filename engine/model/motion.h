@@ -1,5 +1,5 @@
 // Motion sequences: ROTATE, CONNECT and DISCONNECT actions applied in order to a base
-// configuration (DESIGN.md, "Motion sequence"). An action that would break a rule is skipped and
+// configuration (docs/ROBOT.md, "Motion sequences"). An action that would break a rule is skipped and
 // reported with the rule's name; it is never silently changed.
 #pragma once
 

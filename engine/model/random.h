@@ -1,5 +1,5 @@
 // Seeded randomness with portable results: every draw comes from a generator seeded from an
-// explicit tuple (DESIGN.md, "Determinism"); no global generator, no clock. Uniform variates
+// explicit tuple (docs/ARCHITECTURE.md, "Determinism, in one line per layer"); no global generator, no clock. Uniform variates
 // are built from the raw 64-bit output, so that results do not depend on the standard
 // library's distribution implementations.
 #pragma once

@@ -95,7 +95,7 @@ inline void CheckError(const absl::Status& status, const std::string& where) {
 }
 
 // Every double and float in `message`, nested messages and repeated fields included, is finite:
-// nothing the code computes or stores is ever NaN or infinite (DESIGN.md). `path` names the field
+// nothing the code computes or stores is ever NaN or infinite (docs/TESTING.md). `path` names the field
 // for the report.
 inline void CheckFinite(const google::protobuf::Message& message, const std::string& path) {
   using google::protobuf::FieldDescriptor;

@@ -6,7 +6,7 @@
 //
 // Checks: no crash, leak or undefined behaviour; an error has a documented code and a message;
 // every action is applied or skipped with a rule, the result is a valid robot, and applying the
-// sequence again gives the same result (DESIGN.md, "Motion sequence"); a controller that passes
+// sequence again gives the same result (docs/ROBOT.md, "Motion sequences"); a controller that passes
 // decides a connector 0..6 and a finite target within [-120, 120] degrees.
 #include <cmath>
 #include <cstddef>
