@@ -88,10 +88,15 @@ void FillFromSpec(const v1::ExperimentSpec& spec, ExperimentRow* row) {
 }
 
 ExperimentRow RowFromExperiment(const v1::Experiment& e) {
-  ExperimentRow row;
+  ExperimentRow spec_row;
+  FillFromSpec(e.spec(), &spec_row);
+  return RowFromExperiment(e, spec_row);
+}
+
+ExperimentRow RowFromExperiment(const v1::Experiment& e, const ExperimentRow& spec_row) {
+  ExperimentRow row = spec_row;
   row.set_id(e.id());
   row.set_source("service");
-  FillFromSpec(e.spec(), &row);
   row.set_owner(e.owner());
   if (e.created_unix_s() > 0) row.set_started_unix_s(e.created_unix_s());
   row.set_state(StateLabel(e.state()));

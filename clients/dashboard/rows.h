@@ -20,6 +20,9 @@ void FillFromSpec(const v1::ExperimentSpec& resolved, ExperimentRow* row);
 // A row of the service's experiment (without the fields only the dashboard measures: the rate,
 // the time left, the best pair's check).
 ExperimentRow RowFromExperiment(const v1::Experiment& experiment);
+// The same, its spec's fields taken from `spec_row` (FillFromSpec of the same spec, made once:
+// a spec never changes, and a followed experiment's row is made at every generation).
+ExperimentRow RowFromExperiment(const v1::Experiment& experiment, const ExperimentRow& spec_row);
 // "running" from RUNNING, and so on.
 std::string StateLabel(v1::ExperimentState state);
 bool Ended(const std::string& state_label);

@@ -89,9 +89,12 @@ absl::Status ServiceSource::RefreshList() {
     auto meter = rates_.find(e.id());
     RateMeter& kept = rates[e.id()] = meter == rates_.end() ? RateMeter() : std::move(meter->second);
     if (!Ended(StateLabel(e.state()))) kept.Add(now, static_cast<double>(e.evaluations()));
-    rows.push_back(RowFromExperiment(e));
+    rows.push_back(Row(e));
   }
   rates_ = std::move(rates);  // deleted experiments drop out
+  for (auto it = spec_rows_.begin(); it != spec_rows_.end();) {
+    it = rates_.count(it->first) ? std::next(it) : spec_rows_.erase(it);
+  }
   for (auto& row : rows) row = Enrich(std::move(row));
   rows_ = std::move(rows);
   list_status_ = absl::OkStatus();
@@ -117,6 +120,16 @@ void ServiceSource::UpdateBest(const v1::Experiment& e) {
   }
   absl::MutexLock lock(&mu_);
   best_[e.id()] = std::move(seen);
+}
+
+ExperimentRow ServiceSource::Row(const v1::Experiment& e) {
+  auto it = spec_rows_.find(e.id());
+  if (it == spec_rows_.end()) {
+    ExperimentRow spec_row;
+    FillFromSpec(e.spec(), &spec_row);
+    it = spec_rows_.emplace(e.id(), std::move(spec_row)).first;
+  }
+  return RowFromExperiment(e, it->second);
 }
 
 ExperimentRow ServiceSource::Enrich(ExperimentRow row) {
@@ -184,7 +197,7 @@ void ServiceSource::WatchLoop(std::string id) {
     if (seeded.ok()) {
       w->rows.assign(seeded->history().begin(), seeded->history().end());
       skip = w->rows.size();
-      w->row = Enrich(RowFromExperiment(*seeded));
+      w->row = Enrich(Row(*seeded));
       w->has_row = true;
       w->done = Ended(w->row.state());
     } else if (seeded.status().code() != absl::StatusCode::kResourceExhausted) {  // too large: the stream brings it
@@ -208,7 +221,7 @@ void ServiceSource::WatchLoop(std::string id) {
     }
     if (progress.has_experiment()) {
       rates_[id].Add(now, static_cast<double>(progress.experiment().evaluations()));
-      w->row = Enrich(RowFromExperiment(progress.experiment()));
+      w->row = Enrich(Row(progress.experiment()));
       w->has_row = true;
     }
     if (progress.done()) w->done = true;
@@ -229,7 +242,7 @@ absl::StatusOr<ExperimentDetail> ServiceSource::Detail(const std::string& id) {
   UpdateBest(*experiment);
   ExperimentDetail detail;
   absl::MutexLock lock(&mu_);
-  *detail.mutable_row() = Enrich(RowFromExperiment(*experiment));
+  *detail.mutable_row() = Enrich(Row(*experiment));
   *detail.mutable_spec() = experiment->spec();
   *detail.mutable_awaiting_proposals() = experiment->awaiting_proposals();
   *detail.mutable_leases() = experiment->leases();

@@ -73,6 +73,8 @@ class ServiceSource : public Source {
   void Follow(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The row with what the dashboard measured (rate, time left, the best pair's figures).
   ExperimentRow Enrich(ExperimentRow row) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // RowFromExperiment with the spec's fields made once per experiment.
+  ExperimentRow Row(const v1::Experiment& experiment) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Fetches the best pair (and its check once the experiment ended) when it changed.
   void UpdateBest(const v1::Experiment& experiment);
   static double Now();
@@ -88,6 +90,7 @@ class ServiceSource : public Source {
   double list_wanted_at_ ABSL_GUARDED_BY(mu_) = -1e300;
   std::map<std::string, RateMeter> rates_ ABSL_GUARDED_BY(mu_);
   std::map<std::string, BestSeen> best_ ABSL_GUARDED_BY(mu_);
+  std::map<std::string, ExperimentRow> spec_rows_ ABSL_GUARDED_BY(mu_);  // FillFromSpec, by id
   std::map<std::string, std::shared_ptr<Watched>> watched_ ABSL_GUARDED_BY(mu_);
   std::vector<std::thread> watchers_ ABSL_GUARDED_BY(mu_);
   std::thread refresher_;

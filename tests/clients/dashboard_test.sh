@@ -66,6 +66,40 @@ check "a dashboard with nothing to show is refused" \
 check "a --runs that is not a directory is refused, naming it" \
   bash -c "'$coevo' dashboard --runs '$work/nope' --listen 127.0.0.1:0 2>&1 | grep -q -- '--runs $work/nope: not a directory'"
 
+# HTTPS: off loopback with a certificate and its key (a CA of the test's own, as docs/SERVICE.md
+# makes one), and a key that others may read is refused.
+pki=$work/pki
+mkdir -p "$pki"
+(
+  cd "$pki" || exit 1
+  ec=(-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes)
+  openssl req -x509 "${ec[@]}" -keyout ca.key -out ca.crt -days 2 -subj "/CN=coevo lab CA" &&
+  openssl req "${ec[@]}" -keyout server.key -out server.csr -subj "/CN=localhost" &&
+  printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\n' >san.ext &&
+  openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 -extfile san.ext -out server.crt &&
+  chmod 600 ./*.key
+) >"$work/pki.log" 2>&1 || { echo "FAIL openssl could not make the certificates"; cat "$work/pki.log"; exit 1; }
+"$coevo" dashboard --runs "$work/runs" --listen 0.0.0.0:0 --tls-cert "$pki/server.crt" --tls-key "$pki/server.key" \
+  2>"$work/https.err" &
+pids+=("$!")
+for _ in $(seq 100); do grep -q "coevo dashboard: https" "$work/https.err" && break; sleep 0.1; done
+https_port=$(sed -n 's|.*coevo dashboard: https://[^:]*:\([0-9]*\)/.*|\1|p' "$work/https.err")
+https_get() {  # https_get PATH: the body, over TLS trusting the test's CA
+  python3 - "$https_port" "$1" "$pki/ca.crt" <<'PY'
+import ssl, sys, urllib.request
+port, path, ca = sys.argv[1:]
+context = ssl.create_default_context(cafile=ca)
+print(urllib.request.urlopen(f"https://localhost:{port}{path}", context=context, timeout=20).read().decode())
+PY
+}
+check "off loopback it serves HTTPS with --tls-cert and --tls-key" \
+  bash -c "$(declare -f https_get); https_port=$https_port pki=$pki https_get '/api/experiments' | grep -q 'run:live'"
+check "and plain HTTP there gets no page" \
+  bash -c "! python3 -c \"import urllib.request; urllib.request.urlopen('http://127.0.0.1:$https_port/', timeout=5)\" 2>/dev/null"
+cp "$pki/server.key" "$work/open.key" && chmod 644 "$work/open.key"
+check "a key file that others may read is refused, naming --tls-key" \
+  bash -c "'$coevo' dashboard --runs '$work/runs' --listen 0.0.0.0:0 --tls-cert '$pki/server.crt' --tls-key '$work/open.key' 2>&1 | grep -q -- '--tls-key'"
+
 [ -n "$shots" ] && mkdir -p "$shots"
 node "$(dirname "$0")/dashboard_browser_test.mjs" "$viz" "$url" "$running_id" "$done_id" "$other_id" "run:live" \
   "$serve_pid" ${shots:+"$shots"} || failures=$((failures + 1))
