@@ -59,6 +59,8 @@
     const n = parseInt(hex.slice(1), 16);
     return `rgba(${n >> 16},${(n >> 8) & 255},${n & 255},${a})`;
   }
+  // Best so far is a step: it holds until the next improvement.
+  const stepped = () => uPlot.paths.stepped({ align: 1 });
   function chartWidth(container) { return Math.max(320, Math.min(container.clientWidth || 900, 1100)); }
 
   // ---- The experiments page --------------------------------------------------------------------
@@ -181,7 +183,7 @@
                  { label: s.population + ' mean−sd', stroke: alpha(color, 0.25), width: 0.5, points: { show: false } },
                  { label: s.population + ' mean', stroke: color, dash: [4, 4], width: 1 },
                  { label: s.population + ' best', stroke: color, width: 1.5 },
-                 { label: s.population + ' best so far', stroke: color, width: 2.5 });
+                 { label: s.population + ' best so far', stroke: color, width: 2.5, paths: stepped() });
       bands.push({ series: [base, base + 1], fill: alpha(color, 0.12) });
     });
     if (previous && previous.series.length === lines.length) {
@@ -445,9 +447,9 @@
         }
         const base = data.length;
         data.push(q3, q1, med);
-        lines.push({ label: g.label + ' q3', stroke: alpha(color, 0.3), width: 0.5, points: { show: false } },
-                   { label: g.label + ' q1', stroke: alpha(color, 0.3), width: 0.5, points: { show: false } },
-                   { label: `${g.label} median (${g.runs.length} runs)`, stroke: color, width: 2 });
+        lines.push({ label: g.label + ' q3', stroke: alpha(color, 0.3), width: 0.5, points: { show: false }, paths: stepped() },
+                   { label: g.label + ' q1', stroke: alpha(color, 0.3), width: 0.5, points: { show: false }, paths: stepped() },
+                   { label: `${g.label} median (${g.runs.length} runs)`, stroke: color, width: 2, paths: stepped() });
         bands.push({ series: [base, base + 1], fill: alpha(color, 0.15) });
         legend.append(el('li', {}, el('span', { class: 'swatch', style: 'background:' + color }), `${g.label}: ${g.runs.length} runs`));
       }
@@ -456,7 +458,7 @@
       runs.forEach((r, k) => {
         const color = palette[k % palette.length];
         data.push(xs.map(x => at(r.curve, x)));
-        lines.push({ label: (r.row.name || r.id), stroke: color, width: 1.5 });
+        lines.push({ label: (r.row.name || r.id), stroke: color, width: 1.5, paths: stepped() });
         legend.append(el('li', {}, el('span', { class: 'swatch', style: 'background:' + color }),
                           link(experimentHref(r.id), r.row.name || r.id), ` ${r.row.group_label || ''}, seed ${r.row.seed || ''}`));
       });
