@@ -573,6 +573,17 @@ class Experiment:
         run, cancel or delete it on a server with tokens."""
         return self.message.owner
 
+    @property
+    def created_unix_s(self) -> float:
+        """When the server created it, in seconds since 1970 by the server's clock (0: created
+        by a server version before this field). Metadata: no result depends on it."""
+        return self.message.created_unix_s
+
+    @property
+    def leases(self) -> Dict[str, int]:
+        """The pairs handed out and not told yet, by client key ("" for the server's own Run)."""
+        return {("" if holder.server else holder.client_key): holder.pairs for holder in self.message.leases}
+
     def refresh(self, include_history: bool = False, timeout_s: Optional[float] = None) -> "Experiment":
         """Fetches the experiment again; returns self."""
         self.message = self.client.experiment(self.id, include_history, timeout_s).message

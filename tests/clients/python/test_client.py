@@ -376,6 +376,15 @@ def test_same_key_gets_its_own_pending(make_experiment):
     assert list(waiting) == [] and waiting.state == coevo_client.RUNNING and not waiting.done
 
 
+def test_an_experiment_names_the_keys_holding_its_pairs_and_when_it_was_created(make_experiment):
+    exp = make_experiment(CONTROLLERS_SPEC)
+    exp.ask("controllers", 3, client_key="worker-1")
+    exp.ask("controllers", 1, client_key="worker-2")
+    exp.refresh()
+    assert exp.leases == {"worker-1": 3, "worker-2": 1}
+    assert exp.created_unix_s > 1.7e9
+
+
 def test_run_streams_progress(make_experiment, cli_history):
     exp = make_experiment(SPEC)
     progress = []
