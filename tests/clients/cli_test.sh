@@ -6,10 +6,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
 
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/test_lib.sh"  # check, free_port
 
 # refuses NAME EXPECTED_MESSAGE ARGS...: coevo must exit 2, with the message on stderr, no crash.
 refuses() {

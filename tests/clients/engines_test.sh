@@ -9,10 +9,7 @@ pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/test_lib.sh"  # check, free_port
 
 echo '{"engine": "ENGINE_MUJOCO"}' >"$work/mujoco.json"
 echo '{"physics": {"engine": "ENGINE_MUJOCO"}}' >"$work/spec.json"
@@ -91,7 +88,7 @@ check "compare runs the GA and an NLopt baseline in MuJoCo" \
   bash -c "'$coevo' compare --robot worm5 --evaluations 16 --population 4 --seeds 1 --steps 10 --algorithms ga,LN_COBYLA --params '$work/mujoco.json' --out '$work/cmp' --threads 2 >/dev/null 2>&1 && grep -rq ENGINE_MUJOCO '$work/cmp'"
 
 # The service: an experiment in MuJoCo, driven by the server and by a worker, the same history.
-port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_port)
 server=127.0.0.1:$port
 "$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 2>>"$work/serve.err" &
 pids+=($!)

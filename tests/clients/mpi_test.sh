@@ -10,10 +10,7 @@ failures=0
 # Root in a container: Open MPI refuses root unless told; --oversubscribe: 3 ranks on 2 cores.
 mpirun=(mpirun --allow-run-as-root --oversubscribe --bind-to none -np 3)
 
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/test_lib.sh"  # check, free_port
 
 same_run() {  # same_run A B: the two run directories agree byte for byte, timings aside
   local a=$1 b=$2 f

@@ -11,10 +11,7 @@ pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/test_lib.sh"  # check, free_port
 # fails NAME EXIT EXPECTED COMMAND...: the command must exit EXIT with EXPECTED on stderr.
 fails() {
   local name=$1 want=$2 expected=$3; shift 3

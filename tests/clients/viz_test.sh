@@ -10,10 +10,7 @@ trap 'rm -rf "$work"' EXIT
 failures=0
 passes=0
 
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@"; then echo "ok   $name"; passes=$((passes + 1)); else echo "FAIL $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/test_lib.sh"  # check, free_port
 
 # refuses NAME EXPECTED_MESSAGE OUT ARGS...: coevo must exit 2 with the message on stderr, and
 # leave nothing at OUT.
