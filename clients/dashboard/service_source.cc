@@ -173,6 +173,7 @@ absl::StatusOr<std::vector<ExperimentRow>> ServiceSource::List() {
 void ServiceSource::Follow(const std::string& id) {
   auto& w = watched_[id];
   if (w == nullptr) w = std::make_shared<Watched>();
+  w->asked_at = Now();
   if (w->streaming || stopped_ || w->done) return;
   if (!w->error.ok() && w->error.code() == absl::StatusCode::kNotFound) return;
   w->rows.clear();  // read again, in the same order
@@ -225,6 +226,10 @@ void ServiceSource::WatchLoop(std::string id) {
       w->has_row = true;
     }
     if (progress.done()) w->done = true;
+    if (now - w->asked_at > options_.unfollow_s) {
+      w->seeded = false;  // let go: the next page request follows it again from its history
+      return false;
+    }
     return !stopped_;
   });
   absl::MutexLock lock(&mu_);

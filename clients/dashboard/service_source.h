@@ -1,7 +1,8 @@
 // The experiments of a coevo service, read through its gRPC API as any client does.
 //
 // The experiments list is refreshed every `refresh_s` while a page asked for it in the last
-// `idle_s` (no page open: no call). An experiment whose page is open is followed by one Watch
+// `idle_s` (no page open: no call), and an experiment is followed while a page asked about it in
+// the last `unfollow_s`. An experiment whose page is open is followed by one Watch
 // stream, whatever the number of pages showing it: the stream brings each generation's row once,
 // and pages take the rows after their cursor from memory, never the whole history again.
 #pragma once
@@ -30,6 +31,10 @@ struct ServiceSourceOptions {
   std::string target;  // for messages: "the coevo service at TARGET"
   double refresh_s = 1;
   double idle_s = 15;
+  // A followed experiment that no page asked about for this long is no longer watched (its next
+  // page follows it again): a dashboard left open for days does not hold a stream per
+  // experiment ever shown.
+  double unfollow_s = 120;
   CheckBest check_best;
 };
 
@@ -57,6 +62,7 @@ class ServiceSource : public Source {
     bool done = false;
     bool seeded = false;     // the history so far is in (one GetExperiment), the stream follows it
     bool streaming = false;  // a watcher thread is on it
+    double asked_at = 0;     // the last page request for it: unasked for `unfollow_s`, it is let go
     absl::Status error;      // the stream's end, when it ended badly
   };
   struct BestSeen {

@@ -35,10 +35,11 @@ void Drive(client::Client& c, const std::string& id, const std::string& key) {
   }
 }
 
-std::unique_ptr<ServiceSource> SourceOf(const api::TestServer& server) {
+std::unique_ptr<ServiceSource> SourceOf(const api::TestServer& server, double unfollow_s = 120) {
   ServiceSourceOptions options;
   options.target = server.target();
   options.refresh_s = 0.05;
+  options.unfollow_s = unfollow_s;
   return std::make_unique<ServiceSource>(std::make_unique<client::Client>(server.target(), 5), options);
 }
 
@@ -74,12 +75,18 @@ TEST(ServiceSource, NamesTheWorkersHoldingPairs) {
   EXPECT_EQ(detail->spec().robot(), "worm5");
 }
 
-TEST(ServiceSource, AWaitingHistoryGetsEachGenerationAsItEndsAndEveryRowOnce) {
+class ServiceSourceFollowing : public ::testing::TestWithParam<double> {};
+
+// unfollow_s 0: the stream is let go at every message and followed again at the next request,
+// from the history so far: the rows are still every row once.
+INSTANTIATE_TEST_SUITE_P(UnfollowAfter, ServiceSourceFollowing, ::testing::Values(120.0, 0.0));
+
+TEST_P(ServiceSourceFollowing, AWaitingHistoryGetsEachGenerationAsItEndsAndEveryRowOnce) {
   api::TestServer server;
   auto created = server.client->CreateExperiment(api::SmallSpec(/*generations=*/5));
   ASSERT_TRUE(created.ok());
   const std::string id = created->id();
-  auto source = SourceOf(server);
+  auto source = SourceOf(server, GetParam());
   auto first = source->History(id, 0, absl::ZeroDuration());
   ASSERT_TRUE(first.ok()) << first.status();
   EXPECT_FALSE(first->done());
