@@ -8,6 +8,7 @@
 #include <future>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -56,6 +57,33 @@ inline double FakeDistance(const v1::EvaluationPair& pair) {
   double s = 0;
   for (double w : pair.controller().weights()) s += w * w;
   return 10.0 / (1.0 + s) + 0.1 * pair.motions().actions_size();
+}
+
+// Asks and tells with FakeDistance until the experiment ends; returns the number of tells.
+inline int DriveWithFakeFitness(client::Client& c, const std::string& id, const std::string& key, int count) {
+  int told = 0;
+  for (int rounds = 0; rounds < 100000; ++rounds) {
+    auto tasks = c.AskPairs(id, count, key);
+    EXPECT_TRUE(tasks.ok()) << tasks.status();
+    if (!tasks.ok()) return told;
+    if (tasks->empty()) {
+      auto e = c.GetExperiment(id);
+      if (!e.ok() || e->state() == v1::COMPLETED || e->state() == v1::CANCELLED) return told;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
+    }
+    std::vector<v1::PairFitness> results;
+    for (const auto& t : *tasks) {
+      v1::PairFitness r;
+      r.set_id(t.id());
+      r.set_distance_cm(FakeDistance(t.pair()));
+      results.push_back(r);
+    }
+    auto response = c.Tell(id, results);
+    EXPECT_TRUE(response.ok()) << response.status();
+    told += static_cast<int>(results.size());
+  }
+  return told;
 }
 
 struct TestServer {

@@ -65,16 +65,7 @@ check "a --runs that is not a directory is refused, naming it" \
 # HTTPS: off loopback with a certificate and its key (a CA of the test's own, as docs/SERVICE.md
 # makes one), and a key that others may read is refused.
 pki=$work/pki
-mkdir -p "$pki"
-(
-  cd "$pki" || exit 1
-  ec=(-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes)
-  openssl req -x509 "${ec[@]}" -keyout ca.key -out ca.crt -days 2 -subj "/CN=coevo lab CA" &&
-  openssl req "${ec[@]}" -keyout server.key -out server.csr -subj "/CN=localhost" &&
-  printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\n' >san.ext &&
-  openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 -extfile san.ext -out server.crt &&
-  chmod 600 ./*.key
-) >"$work/pki.log" 2>&1 || { echo "FAIL openssl could not make the certificates"; cat "$work/pki.log"; exit 1; }
+make_pki "$pki" || { echo "FAIL openssl could not make the certificates"; cat "$pki.log"; exit 1; }
 "$coevo" dashboard --runs "$work/runs" --listen 0.0.0.0:0 --tls-cert "$pki/server.crt" --tls-key "$pki/server.key" \
   2>"$work/https.err" &
 pids+=("$!")

@@ -27,18 +27,7 @@ fails() {
 
 # The lab's PKI, as docs/SERVICE.md makes it.
 pki=$work/pki
-mkdir -p "$pki"
-(
-  cd "$pki" || exit 1
-  ec=(-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes)
-  openssl req -x509 "${ec[@]}" -keyout ca.key -out ca.crt -days 2 -subj "/CN=coevo lab CA" &&
-  openssl req "${ec[@]}" -keyout server.key -out server.csr -subj "/CN=localhost" &&
-  printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\n' >san.ext &&
-  openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 -extfile san.ext -out server.crt &&
-  openssl req "${ec[@]}" -keyout worker.key -out worker.csr -subj "/CN=worker" &&
-  openssl x509 -req -in worker.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 -out worker.crt &&
-  chmod 600 ./*.key
-) >"$work/pki.log" 2>&1 || { echo "FAIL openssl could not make the certificates"; cat "$work/pki.log"; exit 1; }
+make_pki "$pki" || { echo "FAIL openssl could not make the certificates"; cat "$pki.log"; exit 1; }
 printf '# NAME TOKEN\nalice %s\nbob %s\n' "$(openssl rand -hex 16)" "$(openssl rand -hex 16)" >"$work/tokens"
 chmod 600 "$work/tokens"
 awk '/^alice/ {print $2}' "$work/tokens" >"$work/alice.token"

@@ -14,3 +14,21 @@ check() {
 
 # A TCP port on 127.0.0.1 that nothing listens on now.
 free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+
+# make_pki DIR: the lab's PKI as docs/SERVICE.md makes it, in DIR: ca.crt/ca.key, server.crt/.key
+# (localhost, 127.0.0.1) and worker.crt/.key (a client certificate), keys readable by their owner
+# only. Its openssl output goes to DIR.log; fails if openssl does.
+make_pki() {
+  mkdir -p "$1"
+  (
+    cd "$1" || exit 1
+    ec=(-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes)
+    openssl req -x509 "${ec[@]}" -keyout ca.key -out ca.crt -days 2 -subj "/CN=coevo lab CA" &&
+    openssl req "${ec[@]}" -keyout server.key -out server.csr -subj "/CN=localhost" &&
+    printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\n' >san.ext &&
+    openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 -extfile san.ext -out server.crt &&
+    openssl req "${ec[@]}" -keyout worker.key -out worker.csr -subj "/CN=worker" &&
+    openssl x509 -req -in worker.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 -out worker.crt &&
+    chmod 600 ./*.key
+  ) >"$1.log" 2>&1
+}

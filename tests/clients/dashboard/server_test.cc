@@ -148,24 +148,7 @@ TEST(Dashboard, TheEventStreamBringsEachGenerationAndEndsWithTheExperiment) {
     mu.Await(absl::Condition(+[](std::string* s) { return !s->empty(); }, &stream));
   }
   client::Client worker(f.service.target());
-  for (int round = 0; round < 100000; ++round) {
-    auto tasks = worker.AskPairs(f.id, 4, "w");
-    ASSERT_TRUE(tasks.ok());
-    if (tasks->empty()) {
-      auto e = worker.GetExperiment(f.id);
-      if (e.ok() && e->state() == v1::COMPLETED) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      continue;
-    }
-    std::vector<v1::PairFitness> results;
-    for (const auto& t : *tasks) {
-      v1::PairFitness r;
-      r.set_id(t.id());
-      r.set_distance_cm(api::FakeDistance(t.pair()));
-      results.push_back(r);
-    }
-    ASSERT_TRUE(worker.Tell(f.id, results).ok());
-  }
+  api::DriveWithFakeFitness(worker, f.id, "w", 4);
   reader.join();  // the stream ends once the experiment has
   auto full = f.service.client->GetExperiment(f.id, true);
   ASSERT_TRUE(full.ok());

@@ -12,29 +12,6 @@
 namespace coevo::dashboard {
 namespace {
 
-// Tells every pair of the experiment with FakeDistance, as `key`, until it ends.
-void Drive(client::Client& c, const std::string& id, const std::string& key) {
-  for (int round = 0; round < 100000; ++round) {
-    auto tasks = c.AskPairs(id, 4, key);
-    ASSERT_TRUE(tasks.ok()) << tasks.status();
-    if (tasks->empty()) {
-      auto e = c.GetExperiment(id);
-      ASSERT_TRUE(e.ok());
-      if (e->state() == v1::COMPLETED) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      continue;
-    }
-    std::vector<v1::PairFitness> results;
-    for (const auto& t : *tasks) {
-      v1::PairFitness r;
-      r.set_id(t.id());
-      r.set_distance_cm(api::FakeDistance(t.pair()));
-      results.push_back(r);
-    }
-    ASSERT_TRUE(c.Tell(id, results).ok());
-  }
-}
-
 std::unique_ptr<ServiceSource> SourceOf(const api::TestServer& server, double unfollow_s = 120) {
   ServiceSourceOptions options;
   options.target = server.target();
@@ -92,7 +69,7 @@ TEST_P(ServiceSourceFollowing, AWaitingHistoryGetsEachGenerationAsItEndsAndEvery
   EXPECT_FALSE(first->done());
 
   client::Client worker(server.target());
-  std::thread driver([&] { Drive(worker, id, "w"); });
+  std::thread driver([&] { api::DriveWithFakeFitness(worker, id, "w", 4); });
   int cursor = 0, pages = 0;
   bool done = false;
   while (!done && pages < 1000) {
