@@ -252,6 +252,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::string difference;
     google::protobuf::util::MessageDifferencer differ;
     differ.ReportDifferencesToString(&difference);
+    // Leases are held in memory by design: a restart forgets them and the pairs go out again.
+    differ.IgnoreField(v1::Experiment::descriptor()->FindFieldByName("leases"));
     fuzz::Check(differ.Compare(before[i], after[i]), "experiment " + before[i].id() +
                                                          " is not the same after a restart: " + difference);
   }
