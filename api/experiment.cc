@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
 #include "absl/time/time.h"
 
 namespace coevo::api {
@@ -722,16 +723,29 @@ void Experiment::Drive() {
 }
 
 absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& send,
-                               const std::function<bool()>& stop) {
+                               const std::function<bool()>& stop, absl::Duration min_interval) {
   {
     v1::Progress first;
     *first.mutable_experiment() = Snapshot(false);
     if (!send(first)) return absl::OkStatus();
   }
   size_t sent = 0;
+  absl::Time next_batch = absl::InfinitePast();
   for (;;) {
     std::vector<v1::Progress> out;
     bool done = false;
+    if (min_interval > absl::ZeroDuration()) {
+      // Rows made meanwhile wait for the batch. Slept in slices, so that an end or a watcher that
+      // went away is seen soon; the server's clock only paces messages, it changes no result.
+      for (absl::Duration left = next_batch - absl::Now(); left > absl::ZeroDuration() && !stop() && !shutting_down();
+           left = next_batch - absl::Now()) {
+        {
+          absl::MutexLock lock(&mu);
+          if (Terminal(stored_.state) || deleted_) break;
+        }
+        absl::SleepFor(std::min(left, absl::Milliseconds(50)));
+      }
+    }
     {
       absl::MutexLock lock(&mu);
       if (sent == run_->history().size() && !Terminal(stored_.state) && !deleted_ && !shutting_down()) {
@@ -740,12 +754,14 @@ absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& s
       // Read the history only now: a reload during the wait may have replaced (and shortened) it.
       const auto& history = run_->history();
       sent = std::min(sent, history.size());
+      const bool batched = min_interval > absl::ZeroDuration();
       for (; sent < history.size(); ++sent) {
         v1::Progress p;
         *p.mutable_row() = opt::ToProto(history[sent]);
-        *p.mutable_experiment() = SnapshotLocked(false);
+        if (!batched || sent + 1 == history.size()) *p.mutable_experiment() = SnapshotLocked(false);
         out.push_back(std::move(p));
       }
+      if (batched && !out.empty()) next_batch = absl::Now() + min_interval;
       done = Terminal(stored_.state) || deleted_;
       if (done) {
         v1::Progress p;

@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/time/time.h"
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -105,7 +106,10 @@ class Experiment final : public Journal {
   void ResumeRun();
   // Waits for the driver to end (it ends once deleted or the server shuts down).
   void JoinDriver();
-  absl::Status Watch(const std::function<bool(const v1::Progress&)>& send, const std::function<bool()>& stop);
+  // Streams the progress (v1::Progress); `min_interval` > 0 batches the rows made within it, the
+  // experiment snapshot on the last row of each batch only.
+  absl::Status Watch(const std::function<bool(const v1::Progress&)>& send, const std::function<bool()>& stop,
+                     absl::Duration min_interval = absl::ZeroDuration());
   // Wakes the driver and the watchers, so that they see the server stopping.
   void Wake() {
     changed_.SignalAll();

@@ -326,10 +326,10 @@ absl::Status Registry::StartRun(const std::string& id) {
 }
 
 absl::Status Registry::Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& send,
-                             const std::function<bool()>& stop) {
+                             const std::function<bool()>& stop, absl::Duration min_interval) {
   auto e = Find(id);
   if (!e.ok()) return e.status();
-  return (*e)->Watch(send, stop);
+  return (*e)->Watch(send, stop, min_interval);
 }
 
 }  // namespace coevo::api

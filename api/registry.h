@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/time/time.h"
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -96,9 +97,9 @@ class Registry {
   absl::Status StartRun(const std::string& id);
   // Calls `send` with every generation row so far and then each new one, and a final message
   // with done = true when the experiment ends; returns early when `send` returns false or
-  // `stop()` becomes true.
+  // `stop()` becomes true. `min_interval` > 0 batches rows (Experiment::Watch).
   absl::Status Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& send,
-                     const std::function<bool()>& stop);
+                     const std::function<bool()>& stop, absl::Duration min_interval = absl::ZeroDuration());
 
   // Stops the drivers; tells and asks after this are refused (UNAVAILABLE).
   void Shutdown();

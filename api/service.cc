@@ -58,6 +58,9 @@ constexpr std::size_t kClientReceiveBytes = 4 << 20;
 // their order whatever is deleted.
 constexpr absl::string_view kPageTokenPrefix = "after:";
 
+// The longest WatchRequest.min_interval_s a watcher may ask for: its rows wait at most this long.
+constexpr double kMaxWatchIntervalS = 60;
+
 // Only the form this server writes: the prefix and decimal digits without a sign, space or
 // leading zero (absl::SimpleAtoi alone would take "+1", " 1" and "1\n").
 std::optional<std::int64_t> PageTokenCreated(absl::string_view token) {
@@ -311,9 +314,10 @@ grpc::Status CoevoService::Evaluate(grpc::ServerContext* context, const v1::Eval
 }
 
 grpc::Status CoevoService::Stream(grpc::ServerContext* context, const std::string& id,
-                                  grpc::ServerWriter<v1::Progress>* writer) {
+                                  grpc::ServerWriter<v1::Progress>* writer, absl::Duration min_interval) {
   return ToGrpc(registry_->Watch(
-      id, [&](const v1::Progress& p) { return writer->Write(p); }, [&] { return context->IsCancelled(); }));
+      id, [&](const v1::Progress& p) { return writer->Write(p); }, [&] { return context->IsCancelled(); },
+      min_interval));
 }
 
 grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunRequest* request,
@@ -333,7 +337,12 @@ grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRe
   return Guarded([&] {
     if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
-    return Stream(context, request->experiment_id(), writer);
+    const double interval = request->min_interval_s();
+    if (!(interval >= 0 && interval <= kMaxWatchIntervalS)) {
+      return ToGrpc(absl::InvalidArgumentError(absl::StrCat("min_interval_s: ", interval, " is not between 0 and ",
+                                                            kMaxWatchIntervalS, " seconds")));
+    }
+    return Stream(context, request->experiment_id(), writer, absl::Seconds(interval));
   });
 }
 

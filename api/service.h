@@ -77,7 +77,8 @@ class CoevoService final : public CoevoServiceBase {
                                                v1::GetProposalResultsResponse*) override;
 
  private:
-  grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer);
+  grpc::Status Stream(grpc::ServerContext* context, const std::string& id, grpc::ServerWriter<v1::Progress>* writer,
+                      absl::Duration min_interval = absl::ZeroDuration());
   // NOT_FOUND for an id longer than any this server gives, quoted short.
   absl::Status CheckId(const std::string& id) const;
   absl::StatusOr<v1::ListExperimentsResponse> List(const v1::ListExperimentsRequest& request) const;

@@ -1,4 +1,4 @@
-// coevo dashboard against the service, in one process: (1) the service's Ask+Tell throughput with
+// coevo dashboard against the service: (1) the service's Ask+Tell throughput with
 // and without open experiment pages, alternated round by round; (2) how long after a generation
 // ends a page's event stream brings it; (3) the experiments list of a server holding many
 // experiments, and the history of an experiment of many generations, through the dashboard's API.
@@ -9,8 +9,18 @@
 // request (/api/experiment) every 5 s. The pages here make those requests without drawing, so that
 // the figure is the service's and the dashboard's load, not the browser's rendering.
 //
+// The dashboard runs in a process of its own, as `coevo dashboard` does beside `coevo serve`
+// (this program started again with --dashboard-child TARGET); --same-process puts it in the
+// service's process instead, where gRPC's client and server share one poller: a single Watch
+// stream read in the server's process costs its Ask+Tell about 11% in the closed loop, against
+// 2-4% from another process (docs/VIEWING.md, "Performance").
+//
 // Usage: coevo_bench_dashboard [--rounds R] [--seconds S] [--clients C] [--think-ms T] [--pages P]
 //                              [--list-experiments N] [--long-generations G] [--hold-s H]
+//                              [--same-process]
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,7 +29,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <map>
+#include <memory>
+#include <sstream>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -98,6 +111,107 @@ class GenerationClock {
 
 // Ask+Tell round trips of `clients` threads on `id` for `seconds`; each Tell's reply says which
 // generation the experiment is at, and the first to see generation g+1 dates g's end.
+// The CPU time this process has used (user and system, every thread), in seconds.
+double CpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return s(usage.ru_utime) + s(usage.ru_stime);
+}
+
+// The CPU time process `pid` has used so far (utime + stime of /proc/PID/stat), in seconds.
+double ProcessCpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t comm_end = stat.rfind(')');
+  if (comm_end == std::string::npos) return 0;
+  std::istringstream fields(stat.substr(comm_end + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  for (int i = 3; fields >> field; ++i) {  // field 3 is the state; 14 and 15 the times
+    if (i == 14) utime = std::stod(field);
+    if (i == 15) {
+      stime = std::stod(field);
+      break;
+    }
+  }
+  return (utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+// The dashboard over the service at `target`, in this process or in a child process (this
+// program with --dashboard-child), which ends when its standard input closes.
+class DashboardUnderTest {
+ public:
+  DashboardUnderTest(const std::string& target, bool same_process) {
+    if (same_process) {
+      dashboard_ = Start(target);
+      port_ = dashboard_->port();
+      return;
+    }
+    int to_child[2], from_child[2];
+    if (::pipe(to_child) != 0 || ::pipe(from_child) != 0) Die("pipe", absl::InternalError(std::strerror(errno)));
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, to_child[0], 0);
+    posix_spawn_file_actions_adddup2(&actions, from_child[1], 1);
+    posix_spawn_file_actions_addclose(&actions, to_child[1]);
+    posix_spawn_file_actions_addclose(&actions, from_child[0]);
+    std::string self = "/proc/self/exe", flag = "--dashboard-child", arg = target;
+    char* argv[] = {self.data(), flag.data(), arg.data(), nullptr};
+    if (posix_spawn(&child_, "/proc/self/exe", &actions, nullptr, argv, environ) != 0) {
+      Die("posix_spawn", absl::InternalError(std::strerror(errno)));
+    }
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(to_child[0]);
+    ::close(from_child[1]);
+    child_stdin_ = to_child[1];
+    FILE* out = ::fdopen(from_child[0], "r");
+    if (out == nullptr || std::fscanf(out, "PORT %d", &port_) != 1) Die("dashboard child", absl::InternalError("no port"));
+    std::fclose(out);
+  }
+  ~DashboardUnderTest() {
+    if (dashboard_) dashboard_->Shutdown();
+    if (child_ > 0) {
+      ::close(child_stdin_);
+      int status = 0;
+      ::waitpid(child_, &status, 0);
+    }
+  }
+  int port() const { return port_; }
+  // The CPU the dashboard has used so far: none apart from this process's when it is in it.
+  double CpuSeconds() const { return child_ > 0 ? ProcessCpuSeconds(child_) : 0; }
+
+  static std::unique_ptr<dashboard::Dashboard> Start(const std::string& target) {
+    std::vector<std::unique_ptr<dashboard::Source>> sources;
+    dashboard::ServiceSourceOptions source;
+    source.target = target;
+    sources.push_back(std::make_unique<dashboard::ServiceSource>(std::make_unique<client::Client>(target), source));
+    dashboard::DashboardOptions options;
+    options.port = 0;
+    auto d = dashboard::Dashboard::Start(std::move(sources), nullptr, options);
+    if (!d.ok()) Die("dashboard", d.status());
+    return *std::move(d);
+  }
+
+ private:
+  std::unique_ptr<dashboard::Dashboard> dashboard_;
+  pid_t child_ = -1;
+  int child_stdin_ = -1;
+  int port_ = 0;
+};
+
+// --dashboard-child TARGET: the dashboard alone; prints its port, serves until stdin closes.
+int DashboardChild(const std::string& target) {
+  auto d = DashboardUnderTest::Start(target);
+  std::printf("PORT %d\n", d->port());
+  std::fflush(stdout);
+  char buffer[64];
+  while (::read(0, buffer, sizeof buffer) > 0) {
+  }
+  d->Shutdown();
+  return 0;
+}
+
 long AskTell(const std::string& target, const std::string& id, int clients, double seconds, double think_ms,
              GenerationClock* gens) {
   std::atomic<long> trips{0};
@@ -220,7 +334,15 @@ double TimedGet(httplib::Client& http, const std::string& path, std::size_t* byt
 
 }  // namespace
 
+bool BoolFlag(int argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], name) == 0) return true;
+  }
+  return false;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 3 && std::strcmp(argv[1], "--dashboard-child") == 0) return DashboardChild(argv[2]);
   const int rounds = IntFlag(argc, argv, "--rounds", 5);
   const int seconds = IntFlag(argc, argv, "--seconds", 6);
   const int clients = IntFlag(argc, argv, "--clients", 8);
@@ -231,6 +353,7 @@ int main(int argc, char** argv) {
   // A client that simulates its pair before telling it pauses this long (0: a closed loop that
   // saturates the machine, the pages' load included).
   const int think_ms = IntFlag(argc, argv, "--think-ms", 0);
+  const bool same_process = BoolFlag(argc, argv, "--same-process");
 
   api::ServeOptions serve;
   serve.listen = "127.0.0.1:0";
@@ -242,15 +365,8 @@ int main(int argc, char** argv) {
   const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
   client::Client admin(target);
 
-  std::vector<std::unique_ptr<dashboard::Source>> sources;
-  dashboard::ServiceSourceOptions source;
-  source.target = target;
-  sources.push_back(std::make_unique<dashboard::ServiceSource>(std::make_unique<client::Client>(target), source));
-  dashboard::DashboardOptions options;
-  options.port = 0;
-  auto d = dashboard::Dashboard::Start(std::move(sources), nullptr, options);
-  if (!d.ok()) Die("dashboard", d.status());
-  const int port = (*d)->port();
+  DashboardUnderTest d(target, same_process);
+  const int port = d.port();
 
   // (1) and (2): each phase drives a fresh co-evolution of 60 + 60 (the paper's populations),
   // whose generations end every 120 tells: every phase starts from the same empty history (the
@@ -262,22 +378,27 @@ int main(int argc, char** argv) {
     return e->id();
   };
   std::printf("Ask+Tell round trips/s of %d clients (think %d ms), %d s a phase, without and with %d open experiment "
-              "pages\n\n",
-              clients, think_ms, seconds, pages);
-  std::printf("| round | no page | %d pages | ratio |\n|---:|---:|---:|---:|\n", pages);
-  std::vector<double> without, with, ratios, latencies;
+              "pages, the dashboard %s\n\n",
+              clients, think_ms, seconds, pages, same_process ? "in the service's process" : "in its own process");
+  std::printf("| round | no page | %d pages | ratio | cores busy, no page | cores busy, pages |\n"
+              "|---:|---:|---:|---:|---:|---:|\n", pages);
+  std::vector<double> without, with, ratios, latencies, cpu_without, cpu_with;
   for (int r = 1; r <= rounds; ++r) {
     GenerationClock gens;
     GenerationClock unused;
     const std::string first = fresh();
+    const double cpu_a0 = CpuSeconds() + d.CpuSeconds();
     const double a = AskTell(target, first, clients, seconds, think_ms, &unused) / static_cast<double>(seconds);
+    const double cpu_a = (CpuSeconds() + d.CpuSeconds() - cpu_a0) / seconds;
     if (auto s = admin.DeleteExperiment(first); !s.ok()) Die("DeleteExperiment", s);
-    double b;
+    double b, cpu_b;
     {
       const std::string id = fresh();
       Pages open(port, id, pages, &gens);
       std::this_thread::sleep_for(std::chrono::seconds(1));  // the streams connect
+      const double cpu_b0 = CpuSeconds() + d.CpuSeconds();
       b = AskTell(target, id, clients, seconds, think_ms, &gens) / static_cast<double>(seconds);
+      cpu_b = (CpuSeconds() + d.CpuSeconds() - cpu_b0) / seconds;
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
       const auto l = open.latencies_s();
       latencies.insert(latencies.end(), l.begin(), l.end());
@@ -286,10 +407,13 @@ int main(int argc, char** argv) {
     without.push_back(a);
     with.push_back(b);
     ratios.push_back(b / a);
-    std::printf("| %d | %.0f | %.0f | %.4f |\n", r, a, b, b / a);
+    cpu_without.push_back(cpu_a);
+    cpu_with.push_back(cpu_b);
+    std::printf("| %d | %.0f | %.0f | %.4f | %.2f | %.2f |\n", r, a, b, b / a, cpu_a, cpu_b);
     std::fflush(stdout);
   }
-  std::printf("| median | %.0f | %.0f | %.4f |\n\n", Quantile(without, 0.5), Quantile(with, 0.5), Quantile(ratios, 0.5));
+  std::printf("| median | %.0f | %.0f | %.4f | %.2f | %.2f |\n\n", Quantile(without, 0.5), Quantile(with, 0.5),
+              Quantile(ratios, 0.5), Quantile(cpu_without, 0.5), Quantile(cpu_with, 0.5));
   std::printf("A generation's end to its arrival on a page's event stream, over %zu (generation, page) pairs: "
               "median %.1f ms, p99 %.1f ms, max %.1f ms\n\n",
               latencies.size(), 1000 * Quantile(latencies, 0.5), 1000 * Quantile(latencies, 0.99),
@@ -363,6 +487,5 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     std::this_thread::sleep_for(std::chrono::seconds(hold_s));
   }
-  (*d)->Shutdown();
   return 0;
 }

@@ -319,9 +319,11 @@ absl::Status Client::Run(const std::string& id, const std::function<bool(const v
   return Stream(&v1::CoevoService::StubInterface::Run, request, on_progress);
 }
 
-absl::Status Client::Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress) {
+absl::Status Client::Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress,
+                           absl::Duration min_interval) {
   v1::WatchRequest request;
   request.set_experiment_id(id);
+  request.set_min_interval_s(absl::ToDoubleSeconds(min_interval));
   return Stream(&v1::CoevoService::StubInterface::Watch, request, on_progress);
 }
 

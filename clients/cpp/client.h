@@ -15,6 +15,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/time/time.h"
 #include "coevo/v1/service.grpc.pb.h"
 
 namespace coevo::client {
@@ -83,7 +84,10 @@ class Client {
   // Starts the server-driven run and streams its progress until it ends or `on_progress`
   // returns false (the run goes on on the server).
   absl::Status Run(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress);
-  absl::Status Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress);
+  // `min_interval` > 0 asks the server for batches at most that often (WatchRequest.min_interval_s):
+  // every row still comes, the experiment only on the last row of each batch.
+  absl::Status Watch(const std::string& id, const std::function<bool(const v1::Progress&)>& on_progress,
+                     absl::Duration min_interval = absl::ZeroDuration());
   // Ends every Run and Watch stream of this client, now and from now on (each returns
   // CANCELLED): how a program that watches from its own threads stops them.
   void CancelStreams();

@@ -231,7 +231,7 @@ void ServiceSource::WatchLoop(std::string id) {
       return false;
     }
     return !stopped_;
-  });
+  }, absl::Seconds(options_.watch_interval_s));
   absl::MutexLock lock(&mu_);
   w->streaming = false;
   if (!status.ok() && !w->done) w->error = Explain(status);

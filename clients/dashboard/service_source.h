@@ -35,6 +35,9 @@ struct ServiceSourceOptions {
   // page follows it again): a dashboard left open for days does not hold a stream per
   // experiment ever shown.
   double unfollow_s = 120;
+  // The Watch streams' WatchRequest.min_interval_s: rows come in batches at most this often, so
+  // the service takes one snapshot of a fast experiment per batch, not one per generation.
+  double watch_interval_s = 0.25;
   CheckBest check_best;
 };
 

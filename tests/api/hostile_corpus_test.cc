@@ -218,7 +218,9 @@ TEST(HostileCorpus, EveryRequestGetsItsDocumentedCodeAndFieldAndTheServerStaysSe
       bytes = request->SerializeAsString();
     }
     double deadline_s = 10;
-    if (!c.Get("deadline_s").empty()) ASSERT_TRUE(absl::SimpleAtod(c.Get("deadline_s"), &deadline_s)) << where;
+    if (!c.Get("deadline_s").empty()) {
+      ASSERT_TRUE(absl::SimpleAtod(c.Get("deadline_s"), &deadline_s)) << where;
+    }
     const std::string path = absl::StrCat("/", service->full_name(), "/", method->name());
     const auto start = std::chrono::steady_clock::now();
     const grpc::Status status = Call(stub, path, bytes, deadline_s);

@@ -11,6 +11,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <google/protobuf/util/message_differencer.h>
+
 #include "api/local_run.h"
 #include "api/service_test_support.h"
 #include "api/sqlite_store.h"
@@ -255,6 +257,44 @@ TEST(Service, RunDrivesTheExperimentOnTheServerAndStreamsEveryGeneration) {
                 return true;
               }).ok());
   EXPECT_EQ(watched, 6);
+}
+
+TEST(Service, AWatcherAskingForBatchesGetsEveryRowInOrderAndTheExperimentOnTheLastRowOfABatch) {
+  TestServer t;
+  auto e = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok());
+  ASSERT_TRUE(t.client->Run(e->id(), [](const v1::Progress&) { return true; }).ok());
+  auto finished = t.client->GetExperiment(e->id(), /*include_history=*/true);
+  ASSERT_TRUE(finished.ok());
+  ASSERT_EQ(finished->history_size(), 6);
+  // A finished experiment's rows are all there at once: one batch.
+  std::vector<v1::Progress> seen;
+  ASSERT_TRUE(t.client->Watch(e->id(), [&](const v1::Progress& p) {
+                seen.push_back(p);
+                return true;
+              }, absl::Seconds(0.2)).ok());
+  ASSERT_EQ(seen.size(), 8u);  // the experiment, 6 rows, done
+  EXPECT_FALSE(seen.front().has_row());
+  EXPECT_TRUE(seen.front().has_experiment());
+  for (int i = 0; i < 6; ++i) {
+    const v1::Progress& p = seen[i + 1];
+    ASSERT_TRUE(p.has_row());
+    EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(p.row(), finished->history(i))) << "row " << i;
+    EXPECT_EQ(p.has_experiment(), i == 5) << "row " << i;
+  }
+  EXPECT_TRUE(seen.back().done());
+  EXPECT_EQ(seen.back().experiment().state(), v1::COMPLETED);
+}
+
+TEST(Service, RefusesAWatchIntervalThatIsNegativeOrPastAMinute) {  // NaN: tests/api/hostile/corpus.txt
+  TestServer t;
+  auto e = t.client->CreateExperiment(SmallSpec());
+  ASSERT_TRUE(e.ok());
+  for (double interval : {-1.0, 61.0, std::numeric_limits<double>::infinity()}) {
+    absl::Status s = t.client->Watch(e->id(), [](const v1::Progress&) { return false; }, absl::Seconds(interval));
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << interval;
+    EXPECT_THAT(std::string(s.message()), HasSubstr("min_interval_s")) << interval;
+  }
 }
 
 TEST(Service, ARestartedServerResumesWithNothingLostOrCountedTwice) {

@@ -702,10 +702,14 @@ class Experiment:
             stream.close()
         return self.refresh()
 
-    def watch(self, timeout_s: Optional[float] = None) -> Iterator[service_pb2.Progress]:
+    def watch(self, timeout_s: Optional[float] = None,
+              min_interval_s: float = 0) -> Iterator[service_pb2.Progress]:
         """An iterator of coevo.v1.Progress, as run() streams them, without starting a run.
-        It ends once the experiment has ended; close it (or break out) to stop early."""
-        for progress in self.client._stream("Watch", experiment_id=self.id, timeout_s=timeout_s):
+        It ends once the experiment has ended; close it (or break out) to stop early.
+        `min_interval_s` > 0 has the server send rows in batches at most that often, the
+        experiment only on the last row of each batch (for a display: cheaper for the server)."""
+        for progress in self.client._stream("Watch", experiment_id=self.id, timeout_s=timeout_s,
+                                            min_interval_s=min_interval_s):
             if progress.HasField("experiment"):
                 self.message = progress.experiment
             yield progress

@@ -410,6 +410,12 @@ def test_run_detached_then_watch(make_experiment):
         last = p
     assert last.done and seen == 2 * SPEC["generations"]
     assert exp.state == coevo_client.COMPLETED and exp.refresh().evaluations == 36
+    # In batches: the same rows, the experiment only on the last row of the (single) batch.
+    batched = list(exp.watch(min_interval_s=0.2))
+    rows = [p for p in batched if p.HasField("row")]
+    assert [p.row for p in rows] == list(exp.history())
+    assert [p.HasField("experiment") for p in rows] == [False] * (len(rows) - 1) + [True]
+    assert batched[-1].done
 
 
 def test_cancel_and_delete(client):
