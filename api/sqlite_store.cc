@@ -63,6 +63,10 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
       "  experiment_id TEXT NOT NULL REFERENCES experiments(id) ON DELETE CASCADE,"
       "  seq INTEGER NOT NULL, pair_id INTEGER NOT NULL, evaluation BLOB NOT NULL,"
       "  PRIMARY KEY (experiment_id, seq), UNIQUE (experiment_id, pair_id)) WITHOUT ROWID",
+      // The rows of the checkpoint's history (store.h, "History"), numbered from 0.
+      "CREATE TABLE IF NOT EXISTS history ("
+      "  experiment_id TEXT NOT NULL REFERENCES experiments(id) ON DELETE CASCADE,"
+      "  row_index INTEGER NOT NULL, row BLOB NOT NULL, PRIMARY KEY (experiment_id, row_index)) WITHOUT ROWID",
   };
   {
     absl::MutexLock lock(&store->mutex_);  // no other thread has the store yet, but Exec needs it
@@ -94,7 +98,7 @@ absl::Status SqliteStore::AddColumnIfMissing(const std::string& column, const st
 }
 
 SqliteStore::~SqliteStore() {
-  for (sqlite3_stmt* st : {insert_tell_, update_row_, update_row_checkpoint_}) sqlite3_finalize(st);
+  for (sqlite3_stmt* st : {insert_tell_, update_row_, update_row_checkpoint_, insert_history_}) sqlite3_finalize(st);
   sqlite3_close(db_);
 }
 
@@ -160,6 +164,7 @@ absl::Status SqliteStore::Create(StoredExperiment* e) {
     break;
   }
   rows_[e->id] = Row{e->state, e->status_message, e->server_driven};
+  history_rows_[e->id] = 0;
   return absl::OkStatus();
 }
 
@@ -192,9 +197,33 @@ absl::StatusOr<std::vector<StoredExperiment>> SqliteStore::LoadAll() {
     out.push_back(std::move(e));
   }
   if (rc != SQLITE_DONE) return Error(db_, "load experiments");
+  std::map<std::string, std::int64_t> history_rows;
+  for (auto& e : out) {
+    auto rows = LoadHistory(e.id);
+    if (!rows.ok()) return rows.status();
+    history_rows[e.id] = static_cast<std::int64_t>(rows->size());
+    // Rows stored apart replace the blob's (empty); none: a checkpoint of an earlier version.
+    if (e.checkpoint && !rows->empty()) *e.checkpoint->state.mutable_history() = std::move(*rows);
+  }
   rows_.clear();
   for (const auto& e : out) rows_[e.id] = Row{e.state, e.status_message, e.server_driven};
+  history_rows_ = std::move(history_rows);
   return out;
+}
+
+absl::StatusOr<google::protobuf::RepeatedPtrField<v1::GenerationStats>> SqliteStore::LoadHistory(const std::string& id) {
+  Statement st(db_, "SELECT row FROM history WHERE experiment_id = ? ORDER BY row_index");
+  if (!st.ok()) return Error(db_, "prepare");
+  st.Text(1, id);
+  google::protobuf::RepeatedPtrField<v1::GenerationStats> rows;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    if (!rows.Add()->ParseFromString(st.ColumnBytes(0))) {
+      return absl::DataLossError(absl::StrCat("store: experiment ", id, ": bad history row ", rows.size() - 1));
+    }
+  }
+  if (rc != SQLITE_DONE) return Error(db_, "load history");
+  return rows;
 }
 
 absl::StatusOr<std::vector<StoredTell>> SqliteStore::LoadTells(const std::string& id, std::int64_t after_seq) {
@@ -225,6 +254,12 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
   const Row row{state, status_message, server_driven};
   const bool update_row = checkpoint.has_value() || !(known->second == row);
   if (tells.empty() && !update_row) return absl::OkStatus();  // nothing changes
+  std::int64_t& history_stored = history_rows_[id];
+  const std::int64_t history_size = checkpoint ? checkpoint->state.history_size() : history_stored;
+  if (history_size < history_stored) {
+    return absl::FailedPreconditionError(absl::StrCat("experiment ", id, ": the checkpoint has ", history_size,
+                                                      " history rows, fewer than the ", history_stored, " stored"));
+  }
   if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
   if (!tells.empty()) {
     auto st = Cached(&insert_tell_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
@@ -252,7 +287,10 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
     sqlite3_bind_int64(*st, 3, server_driven);
     std::string blob;
     if (checkpoint) {
-      checkpoint->state.SerializeToString(&blob);
+      // The checkpoint without its history, whose new rows go to their own table.
+      v1::CoevolutionState head = checkpoint->state;
+      head.clear_history();
+      head.SerializeToString(&blob);
       sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
       sqlite3_bind_int64(*st, 5, checkpoint->after_seq);
       sqlite3_bind_text(*st, 6, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
@@ -265,11 +303,25 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
       return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
     }
   }
+  if (checkpoint && history_size > history_stored) {
+    auto st = Cached(&insert_history_, "INSERT INTO history (experiment_id, row_index, row) VALUES (?, ?, ?)");
+    if (!st.ok()) return Fail("prepare");
+    std::string blob;
+    for (std::int64_t i = history_stored; i < history_size; ++i) {
+      sqlite3_reset(*st);
+      sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
+      sqlite3_bind_int64(*st, 2, i);
+      checkpoint->state.history(static_cast<int>(i)).SerializeToString(&blob);
+      sqlite3_bind_blob(*st, 3, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+      if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record history");
+    }
+  }
   if (auto s = Exec("COMMIT"); !s.ok()) {
     (void)Exec("ROLLBACK");
     return s;
   }
   known->second = row;
+  history_stored = history_size;
   return absl::OkStatus();
 }
 
@@ -280,6 +332,7 @@ absl::Status SqliteStore::Delete(const std::string& id) {
   st.Text(1, id);
   if (st.Step() != SQLITE_DONE) return Error(db_, "delete experiment");
   rows_.erase(id);
+  history_rows_.erase(id);
   return absl::OkStatus();
 }
 

@@ -62,9 +62,18 @@ class SqliteStore : public ExperimentStore {
   absl::Status Fail(const std::string& what) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // A statement prepared once and kept for the life of the connection (reset before each use).
   absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  // The history rows stored apart for `id`, in order.
+  absl::StatusOr<google::protobuf::RepeatedPtrField<v1::GenerationStats>> LoadHistory(const std::string& id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   absl::Mutex mutex_;  // one connection, used by one thread at a time
   sqlite3* const db_ ABSL_GUARDED_BY(mutex_);
   std::map<std::string, Row> rows_ ABSL_GUARDED_BY(mutex_);
+  // Per known experiment, the history rows of its checkpoint in the history table: a checkpoint
+  // is stored without its history, whose rows are written once each (store.h, "History"). A
+  // checkpoint of an earlier version holds its history in its blob and none here until its next
+  // commit, which writes them all.
+  std::map<std::string, std::int64_t> history_rows_ ABSL_GUARDED_BY(mutex_);
+  sqlite3_stmt* insert_history_ ABSL_GUARDED_BY(mutex_) = nullptr;
   sqlite3_stmt* insert_tell_ ABSL_GUARDED_BY(mutex_) = nullptr;
   sqlite3_stmt* update_row_ ABSL_GUARDED_BY(mutex_) = nullptr;
   sqlite3_stmt* update_row_checkpoint_ ABSL_GUARDED_BY(mutex_) = nullptr;

@@ -445,6 +445,9 @@ int main(int argc, char** argv) {
     if (!e.ok()) Die("CreateExperiment", e.status());
     long_id = e->id();
     const auto t1 = Clock::now();
+    // When each thousandth generation began: a checkpoint that carried the whole history made the
+    // last thousand several times slower than the first.
+    std::vector<Clock::time_point> thousands = {t1};
     for (;;) {
       auto tasks = admin.AskPairs(long_id, 64, "filler");
       if (!tasks.ok()) Die("AskPairs", tasks.status());
@@ -460,9 +463,17 @@ int main(int argc, char** argv) {
         r.set_distance_cm(Fake(t.pair()));
         results.push_back(r);
       }
-      if (auto told = admin.Tell(long_id, results); !told.ok()) Die("Tell", told.status());
+      auto told = admin.Tell(long_id, results);
+      if (!told.ok()) Die("Tell", told.status());
+      if (told->experiment().generation() >= 1000 * thousands.size()) thousands.push_back(Clock::now());
     }
-    std::printf("An experiment of %d generations told in %.1f s\n", long_generations, Seconds(Clock::now() - t1));
+    thousands.push_back(Clock::now());
+    std::printf("An experiment of %d generations told in %.1f s", long_generations, Seconds(Clock::now() - t1));
+    if (thousands.size() >= 3) {
+      std::printf(" (the first 1000 generations %.2f s, the last %.2f s)", Seconds(thousands[1] - thousands[0]),
+                  Seconds(thousands.back() - thousands[thousands.size() - 2]));
+    }
+    std::printf("\n");
     // The first page open follows it (one Watch stream); the history is then in the dashboard.
     (void)TimedGet(http, "/api/experiment?id=" + long_id);
     dashboard::HistoryPage page;

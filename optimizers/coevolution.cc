@@ -728,10 +728,14 @@ v1::CoevolutionState Coevolution::SaveState() const {
     state.set_best_generation(static_cast<std::uint32_t>(best_pair_->generation));
     state.set_best_id(best_pair_->id);
   }
+  // The populations' optimizers keep rows of their own that nothing here reads (the co-evolution's
+  // history above is the record): left out, a checkpoint does not carry the history three times.
   if (present(kConfiguration)) {
     *state.mutable_configuration_optimizer() = optimizers_[kConfiguration]->SaveState();
+    state.mutable_configuration_optimizer()->clear_history();
   }
   *state.mutable_controller_optimizer() = optimizers_[kControllers]->SaveState();
+  state.mutable_controller_optimizer()->clear_history();
   return state;
 }
 

@@ -103,6 +103,20 @@ Checkpoint MakeCheckpoint(std::int64_t after_seq) {
   return c;
 }
 
+// `c` with a history of `rows` rows, the same rows whatever `rows` (so a longer one extends a shorter).
+Checkpoint WithHistory(Checkpoint c, int rows) {
+  for (int i = 0; i < rows; ++i) {
+    v1::GenerationStats* r = c.state.add_history();
+    r->set_population(i % 2 == 0 ? v1::POPULATION_CONFIGURATION : v1::POPULATION_CONTROLLERS);
+    r->set_generation(static_cast<std::uint32_t>(i / 2));
+    r->set_evaluations(static_cast<std::uint64_t>(10 * (i + 1)));
+    r->set_best(1.0 / (i + 3));
+    r->set_mean(-0.0);
+    r->set_best_so_far(1e-300 * i);
+  }
+  return c;
+}
+
 std::string Brief(const google::protobuf::Message& m) {
   std::string s = m.ShortDebugString();
   return s.size() > 300 ? s.substr(0, 300) + "..." : s;
@@ -470,6 +484,52 @@ TEST_P(StoreConformance, LoadTellsOfAnIdWithoutExperimentIsEmpty) {
   ASSERT_TRUE(CommitTo(store(), e, {Tell(1, 1), Tell(2, 2)}).ok());
   ASSERT_TRUE(store().Delete(e.id).ok());
   EXPECT_TRUE(Tells(store(), e.id).empty());
+}
+
+// -- History ----------------------------------------------------------------------------------
+
+TEST_P(StoreConformance, ACheckpointsHistoryComesBackWholeAsItGrows) {
+  auto a = Created(store(), NewExperiment("a", v1::RUNNING));
+  auto b = Created(store(), NewExperiment("b", v1::RUNNING));
+  b.checkpoint = WithHistory(MakeCheckpoint(1), 2);
+  ASSERT_TRUE(CommitTo(store(), b, {Tell(1, 1)}, b.checkpoint).ok());
+  for (auto [seq, rows] : {std::pair{2, 3}, {4, 7}, {5, 7}, {6, 8}}) {
+    SCOPED_TRACE(rows);
+    a.checkpoint = WithHistory(MakeCheckpoint(seq), rows);
+    ASSERT_TRUE(CommitTo(store(), a, {Tell(seq, seq)}, a.checkpoint).ok());
+    const auto all = All(store());
+    ASSERT_EQ(all.size(), 2u);
+    ExpectExperiment(a, all[0]);
+    ExpectExperiment(b, all[1]);  // the other's rows stay its own
+    ExpectSameAfterReopen();
+  }
+  // A commit without a checkpoint keeps the history with the checkpoint.
+  ASSERT_TRUE(CommitTo(store(), a, {Tell(7, 7)}).ok());
+  ExpectExperiment(a, All(store()).at(0));
+}
+
+TEST_P(StoreConformance, ACheckpointWithFewerHistoryRowsThanTheStoredOneFailsWhole) {
+  auto e = Created(store(), NewExperiment("x", v1::RUNNING));
+  e.checkpoint = WithHistory(MakeCheckpoint(2), 5);
+  ASSERT_TRUE(CommitTo(store(), e, {Tell(1, 1), Tell(2, 2)}, e.checkpoint).ok());
+  auto s = store().Commit(e.id, {Tell(3, 3)}, WithHistory(MakeCheckpoint(3), 4), v1::COMPLETED, "done", true);
+  EXPECT_EQ(s.code(), absl::StatusCode::kFailedPrecondition) << s;
+  ExpectExperiment(e, All(store()).at(0));
+  EXPECT_EQ(Seqs(Tells(store(), e.id)), (std::vector<std::int64_t>{1, 2}));
+  ExpectSameAfterReopen();
+}
+
+TEST_P(StoreConformance, ADeletedExperimentTakesItsHistoryWithIt) {
+  auto a = Created(store(), NewExperiment("a", v1::RUNNING));
+  ASSERT_TRUE(CommitTo(store(), a, {Tell(1, 1)}, WithHistory(MakeCheckpoint(1), 6)).ok());
+  ASSERT_TRUE(store().Delete(a.id).ok());
+  auto b = Created(store(), NewExperiment("b", v1::RUNNING));
+  b.checkpoint = WithHistory(MakeCheckpoint(1), 2);
+  ASSERT_TRUE(CommitTo(store(), b, {Tell(1, 1)}, b.checkpoint).ok());
+  const auto all = All(store());
+  ASSERT_EQ(all.size(), 1u);
+  ExpectExperiment(b, all[0]);
+  ExpectSameAfterReopen();
 }
 
 // -- Delete -----------------------------------------------------------------------------------

@@ -84,5 +84,99 @@ TEST(SqliteStore, ADatabaseFromBeforeOwnersGainsTheColumnAndKeepsItsExperiments)
   std::filesystem::remove_all(dir, ignored);
 }
 
+std::string TempDbPath() {
+  std::string dir = (std::filesystem::path(::testing::TempDir()) / "coevo-history-XXXXXX").string();
+  EXPECT_NE(mkdtemp(dir.data()), nullptr);
+  return dir + "/coevo.db";
+}
+
+// One value of the database at `path`, as a blob (an empty string for NULL or no row).
+std::string Query(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+  std::string out;
+  if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_type(st, 0) != SQLITE_NULL) {
+    const void* p = sqlite3_column_blob(st, 0);
+    out.assign(static_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(st, 0)));
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return out;
+}
+
+v1::GenerationStats HistoryRow(int i) {
+  v1::GenerationStats r;
+  r.set_generation(static_cast<std::uint32_t>(i));
+  r.set_best(0.5 * i);
+  return r;
+}
+
+TEST(SqliteStore, StoresACheckpointWithoutItsHistoryAndWritesEachRowOnce) {
+  const std::string path = TempDbPath();
+  auto store = SqliteStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  StoredExperiment e;
+  ASSERT_TRUE((*store)->Create(&e).ok());
+  Checkpoint c;
+  for (int rows = 1; rows <= 30; ++rows) {
+    *c.state.add_history() = HistoryRow(rows - 1);
+    c.after_seq = rows;
+    ASSERT_TRUE((*store)->Commit(e.id, {}, c, v1::RUNNING, "", false).ok());
+  }
+  v1::CoevolutionState blob;
+  ASSERT_TRUE(blob.ParseFromString(Query(path, "SELECT checkpoint FROM experiments")));
+  EXPECT_EQ(blob.history_size(), 0);
+  EXPECT_EQ(Query(path, "SELECT CAST(COUNT(*) AS TEXT) FROM history"), "30");
+  store->reset();
+  auto reopened = SqliteStore::Open(path);
+  ASSERT_TRUE(reopened.ok());
+  auto all = (*reopened)->LoadAll();
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_TRUE(all->at(0).checkpoint.has_value());
+  EXPECT_EQ(all->at(0).checkpoint->state.SerializeAsString(), c.state.SerializeAsString());
+}
+
+TEST(SqliteStore, ACheckpointOfAnEarlierVersionKeepsItsHistoryAndMovesItOutAtItsNextCommit) {
+  const std::string path = TempDbPath();
+  std::string id;
+  Checkpoint old;
+  for (int i = 0; i < 4; ++i) *old.state.add_history() = HistoryRow(i);
+  old.state.set_generation(2);
+  {
+    auto store = SqliteStore::Open(path);
+    ASSERT_TRUE(store.ok());
+    StoredExperiment e;
+    ASSERT_TRUE((*store)->Create(&e).ok());
+    id = e.id;
+  }
+  {  // as an earlier version wrote it: the history inside the blob, no rows apart
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE experiments SET checkpoint = ?, checkpoint_seq = 4", -1, &st, nullptr),
+              SQLITE_OK);
+    const std::string blob = old.state.SerializeAsString();
+    sqlite3_bind_blob(st, 1, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+  }
+  auto store = SqliteStore::Open(path);
+  ASSERT_TRUE(store.ok());
+  auto all = (*store)->LoadAll();
+  ASSERT_TRUE(all.ok()) << all.status();
+  EXPECT_EQ(all->at(0).checkpoint->state.SerializeAsString(), old.state.SerializeAsString());
+  Checkpoint next = old;
+  *next.state.add_history() = HistoryRow(4);
+  next.after_seq = 5;
+  ASSERT_TRUE((*store)->Commit(id, {}, next, v1::RUNNING, "", false).ok());
+  EXPECT_EQ(Query(path, "SELECT CAST(COUNT(*) AS TEXT) FROM history"), "5");
+  all = (*store)->LoadAll();
+  ASSERT_TRUE(all.ok()) << all.status();
+  EXPECT_EQ(all->at(0).checkpoint->state.SerializeAsString(), next.state.SerializeAsString());
+}
+
 }  // namespace
 }  // namespace coevo::api::testing
