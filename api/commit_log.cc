@@ -1,8 +1,28 @@
 #include "api/commit_log.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 
 namespace coevo::api {
+namespace {
+
+// `later` as it replaces `earlier` in one transaction: with the history rows of `earlier` it left
+// out as queued already (store.h, "History"), so that none is lost to the batch.
+Checkpoint Supersede(Checkpoint earlier, Checkpoint later) {
+  const std::int64_t missing = later.history_from - earlier.history_from;
+  if (missing <= 0) return later;
+  google::protobuf::RepeatedPtrField<v1::GenerationStats> rows;
+  auto* from_earlier = earlier.state.mutable_history();
+  const int kept = static_cast<int>(std::min<std::int64_t>(missing, from_earlier->size()));
+  for (int i = 0; i < kept; ++i) rows.Add(std::move(*from_earlier->Mutable(i)));
+  for (auto& row : *later.state.mutable_history()) rows.Add(std::move(row));
+  later.state.mutable_history()->Swap(&rows);
+  later.history_from = earlier.history_from;
+  return later;
+}
+
+}  // namespace
 
 std::uint64_t Journal::Enqueue(Change change) {
   const std::uint64_t ticket = ++issued_;
@@ -67,7 +87,10 @@ void CommitLog::Serve(Journal& j) {
     std::optional<Checkpoint> checkpoint;
     for (auto& [ticket, change] : batch) {
       for (auto& r : change.records) records.push_back(std::move(r));
-      if (change.checkpoint) checkpoint = std::move(change.checkpoint);
+      if (change.checkpoint) {
+        checkpoint = checkpoint ? Supersede(*std::move(checkpoint), *std::move(change.checkpoint))
+                                : *std::move(change.checkpoint);
+      }
     }
     const Change& last = batch.back().second;
     status = store_->Commit(j.id_, records, checkpoint, last.state, last.message, last.server_driven);

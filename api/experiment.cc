@@ -66,7 +66,14 @@ Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
       told_(std::move(replayed.told)),
       seq_(replayed.seq) {
   absl::MutexLock lock(&mu);  // no one else sees it yet; the annotations ask for it
+  history_queued_ = stored_.checkpoint ? static_cast<std::size_t>(stored_.checkpoint->state.history_size()) : 0;
   SettleToldLocked();
+}
+
+Checkpoint Experiment::CheckpointLocked() {
+  Checkpoint c{seq_, run_->SaveState(history_queued_), static_cast<std::int64_t>(history_queued_)};
+  history_queued_ = run_->history().size();
+  return c;
 }
 
 // A settled slot whose pair was never told (-infinity: a told distance is finite or NaN).
@@ -266,6 +273,7 @@ bool Experiment::ReloadLocked() {
     auto fresh = Replay(std::move(stored), *context_);
     if (!fresh.ok()) return false;
     stored_ = std::move(fresh->stored);
+    history_queued_ = stored_.checkpoint ? static_cast<std::size_t>(stored_.checkpoint->state.history_size()) : 0;
     run_ = std::move(fresh->run);
     pool_ = std::move(fresh->pool);
     told_ = std::move(fresh->told);
@@ -513,7 +521,7 @@ absl::StatusOr<std::uint64_t> Experiment::ApplyLocked(std::vector<opt::PairResul
     // A checkpoint at every generation boundary, so that a restart replays one generation at most.
     std::optional<Checkpoint> checkpoint;
     if (run_->generation() != generation_before || !run_->running()) {
-      checkpoint = Checkpoint{seq_, run_->SaveState()};
+      checkpoint = CheckpointLocked();
     }
     ticket = EnqueueLocked(std::move(records), std::move(checkpoint));
     for (const auto& r : fresh) told_[r.id] = {r.evaluation.distance_cm(), r.evaluation.failed(), ticket};
@@ -583,7 +591,7 @@ absl::StatusOr<v1::ProposeResponse> Experiment::Propose(const v1::ProposeRequest
     if (stored_.state == v1::CREATED) stored_.state = v1::RUNNING;
     // Durable as a checkpoint of the whole state, the genomes included, in order with the tells:
     // a restart restores it and replays the tells after it.
-    ticket = proposal_ticket_ = EnqueueLocked({}, Checkpoint{seq_, run_->SaveState()});
+    ticket = proposal_ticket_ = EnqueueLocked({}, CheckpointLocked());
     PullLocked();  // the pairs of the individuals proposed
     changed_.SignalAll();  // a driver waiting for genomes goes on
     progressed_.SignalAll();  // and a watcher sees the awaited proposals change

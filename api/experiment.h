@@ -169,6 +169,8 @@ class Experiment final : public Journal {
   void PullLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
   v1::Experiment SnapshotLocked(bool include_history) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
   // Queues a change (records, checkpoint, the experiment's current state) for the commit log.
+  // The checkpoint of the state as it is now, with the history rows not queued before.
+  Checkpoint CheckpointLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
   std::uint64_t EnqueueLocked(std::vector<StoredTell> records, std::optional<Checkpoint> checkpoint)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
   // Commits the current state and waits for it (releasing the mutex meanwhile).
@@ -207,6 +209,9 @@ class Experiment final : public Journal {
   std::uint64_t told_floor_ ABSL_GUARDED_BY(mu) = 1;
   std::uint64_t settled_ticket_ ABSL_GUARDED_BY(mu) = 0;
   std::int64_t seq_ ABSL_GUARDED_BY(mu) = 0;  // the last applied tell
+  // The history rows of the checkpoints queued for the store so far: the next one brings only
+  // the rows after them (store.h, "History"), so a checkpoint does not grow with the generations.
+  std::size_t history_queued_ ABSL_GUARDED_BY(mu) = 0;
   std::vector<Waiter> waiters_ ABSL_GUARDED_BY(mu);
   std::uint64_t anonymous_ ABSL_GUARDED_BY(mu) = 0;  // keys handed to callers that gave none
   // The commit of the latest accepted proposal (0: every proposal in the state is durable): what a

@@ -255,7 +255,12 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
   const bool update_row = checkpoint.has_value() || !(known->second == row);
   if (tells.empty() && !update_row) return absl::OkStatus();  // nothing changes
   std::int64_t& history_stored = history_rows_[id];
-  const std::int64_t history_size = checkpoint ? checkpoint->state.history_size() : history_stored;
+  const std::int64_t history_from = checkpoint ? checkpoint->history_from : 0;
+  const std::int64_t history_size = checkpoint ? history_from + checkpoint->state.history_size() : history_stored;
+  if (history_from < 0 || history_from > history_stored) {
+    return absl::FailedPreconditionError(absl::StrCat("experiment ", id, ": the checkpoint's history starts at row ",
+                                                      history_from, ", past the ", history_stored, " stored"));
+  }
   if (history_size < history_stored) {
     return absl::FailedPreconditionError(absl::StrCat("experiment ", id, ": the checkpoint has ", history_size,
                                                       " history rows, fewer than the ", history_stored, " stored"));
@@ -287,7 +292,8 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
     sqlite3_bind_int64(*st, 3, server_driven);
     std::string blob;
     if (checkpoint) {
-      // The checkpoint without its history, whose new rows go to their own table.
+      // The checkpoint without its history, whose new rows go to their own table (the copy holds
+      // the rows of this commit only: the registry leaves out those stored).
       v1::CoevolutionState head = checkpoint->state;
       head.clear_history();
       head.SerializeToString(&blob);
@@ -311,7 +317,7 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
       sqlite3_reset(*st);
       sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
       sqlite3_bind_int64(*st, 2, i);
-      checkpoint->state.history(static_cast<int>(i)).SerializeToString(&blob);
+      checkpoint->state.history(static_cast<int>(i - history_from)).SerializeToString(&blob);
       sqlite3_bind_blob(*st, 3, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
       if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record history");
     }

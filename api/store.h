@@ -12,12 +12,14 @@
 // Specs, checkpoints and evaluations round-trip bit for bit, at any size up to 64 MiB each; a
 // status message and an owner are UTF-8 text without NUL.
 //
-// History. A checkpoint's history (state.history, a row per generation and population) only
-// grows: each checkpoint committed to an experiment holds the rows of the one it replaces, in
-// the same order, and maybe more after them (the registry's always do). So a store may keep the
-// rows apart from the rest of the checkpoint and write only the new ones (SqliteStore does: a
-// checkpoint then costs its population, not its generations so far). A commit whose checkpoint
-// has fewer rows than the stored one fails whole with FAILED_PRECONDITION.
+// History. A checkpoint's history (a row per generation and population) only grows: each
+// checkpoint committed to an experiment has the rows of the one it replaces, in the same order,
+// and maybe more after them. A committed Checkpoint may leave out the rows the store holds
+// already: its state.history holds the rows from `history_from` on (0: all of them), and the
+// store keeps them apart from the rest of the state and writes only the new ones, so that a
+// checkpoint costs its population, not its generations so far. LoadAll gives the whole history
+// back in state.history (history_from 0). A commit whose checkpoint starts its rows past those
+// stored, or ends them before, fails whole with FAILED_PRECONDITION.
 //
 // Ids. Create names an experiment with a fresh NewExperimentId() ("exp-" and 96 random bits in
 // hex, experiment_id.h) and sets its `created` to N, where N is 1 for the first experiment on
@@ -45,7 +47,8 @@
 //  - UNAVAILABLE: the storage failed: it cannot be opened, read or written, or stayed busy too long.
 //  - A commit with a tell whose seq or pair id is already stored for the experiment (or repeated
 //    in the commit) fails whole; the registry never sends one (SqliteStore says UNAVAILABLE).
-//  - FAILED_PRECONDITION: a commit whose checkpoint has fewer history rows than the stored one.
+//  - FAILED_PRECONDITION: a commit whose checkpoint's history rows start past the stored ones
+//    (history_from) or end before them.
 //  - No error: LoadTells of an id without an experiment (no tells); Delete of one (nothing to do).
 //
 // Threads. Every method may be called from several threads at once (the registry commits from its
@@ -77,7 +80,8 @@ struct StoredTell {
 
 struct Checkpoint {
   std::int64_t after_seq = 0;  // the state includes every tell up to this one
-  v1::CoevolutionState state;  // with its whole history (see "History" above)
+  v1::CoevolutionState state;  // its history: the rows from history_from on ("History" above)
+  std::int64_t history_from = 0;
 };
 
 struct StoredExperiment {

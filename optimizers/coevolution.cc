@@ -684,14 +684,14 @@ absl::StatusOr<ProposalResults> Coevolution::ResultsOf(v1::Population population
       absl::StrCat("generation: ", generation, " has not begun; the run is at generation ", ledger_.generation()));
 }
 
-v1::CoevolutionState Coevolution::SaveState() const {
+v1::CoevolutionState Coevolution::SaveState(std::size_t history_from) const {
   v1::CoevolutionState state;
   state.set_seed(*options_.seed);
   state.set_mode(ModeName(options_.mode));
   state.set_collaborators(CollaboratorPolicyName(options_.collaborators));
   state.set_credit(CreditPolicyName(options_.credit));
   state.set_controller_optimizer_kind((*FindControllerOptimizer(options_.controller_optimizer))->name);
-  ledger_.SaveTo(&state);
+  ledger_.SaveTo(&state, history_from);
   for (int p : {kConfiguration, kControllers}) {
     auto* members = p == kConfiguration ? state.mutable_configuration_members()
                                         : state.mutable_controller_members();

@@ -228,7 +228,8 @@ class Coevolution {
   const Optimizer* configuration_optimizer() const { return optimizers_[0].get(); }
   const Optimizer* controller_optimizer() const { return optimizers_[1].get(); }
 
-  v1::CoevolutionState SaveState() const;
+  // `history_from` > 0 leaves out the history rows before it (a store that holds them already).
+  v1::CoevolutionState SaveState(std::size_t history_from = 0) const;
   // Into a Coevolution created with the same options.
   absl::Status RestoreState(const v1::CoevolutionState& state);
 

@@ -65,9 +65,10 @@ class GenerationLedger {
     has_best_so_far_[track] = has;
   }
 
-  // The common fields of a saved state (OptimizerState and CoevolutionState name them alike).
+  // The common fields of a saved state (OptimizerState and CoevolutionState name them alike), with
+  // the history rows from `history_from` on.
   template <typename State>
-  void SaveTo(State* state) const {
+  void SaveTo(State* state, std::size_t history_from = 0) const {
     state->set_stop_reason(stop_reason_);
     state->set_stop_message(stop_message_);
     state->set_generation(static_cast<std::uint32_t>(generation_));
@@ -75,7 +76,7 @@ class GenerationLedger {
     state->set_evaluations(static_cast<std::uint64_t>(evaluations_));
     state->set_first_evaluation(static_cast<std::uint64_t>(first_evaluation_));
     state->set_ever_asked(ever_asked_);
-    for (const GenerationStats& stats : history_) *state->add_history() = ToProto(stats);
+    for (std::size_t i = history_from; i < history_.size(); ++i) *state->add_history() = ToProto(history_[i]);
   }
   template <typename State>
   void RestoreFrom(const State& state) {

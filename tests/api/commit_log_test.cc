@@ -90,6 +90,52 @@ TEST(CommitLog, ChangesQueuedWhileACommitIsInFlightGoTogetherInTheNextTransactio
   for (size_t i = 0; i < tells.size(); ++i) EXPECT_EQ(tells[i].seq, static_cast<std::int64_t>(i + 1));
 }
 
+// A change with a checkpoint whose history holds `rows` rows from row `from` on.
+Change WithCheckpoint(Change change, std::int64_t from, int rows) {
+  Checkpoint c;
+  c.after_seq = change.records.empty() ? 0 : change.records.back().seq;
+  c.history_from = from;
+  for (int i = 0; i < rows; ++i) c.state.add_history()->set_generation(static_cast<std::uint32_t>(from + i));
+  change.checkpoint = std::move(c);
+  return change;
+}
+
+TEST(CommitLog, CheckpointsQueuedTogetherKeepEveryHistoryRowEachBroughtOnce) {
+  FaultyStore store;
+  CommitLog log(&store);
+  auto j = NewExperiment(store);
+  {
+    absl::MutexLock lock(&j->mu);
+    ASSERT_TRUE(log.Await(*j, j->Enqueue(WithCheckpoint(Tells(1, 1), 0, 2))).ok());
+  }
+  store.HoldNextCommit();
+  std::uint64_t last = 0;
+  {
+    absl::MutexLock lock(&j->mu);
+    j->Enqueue(Tells(2, 1));
+    log.Request(*j);
+  }
+  store.WaitUntilHolding();
+  const int before = store.commits();
+  {
+    absl::MutexLock lock(&j->mu);
+    j->Enqueue(WithCheckpoint(Tells(3, 1), 2, 2));  // rows 2 and 3
+    j->Enqueue(WithCheckpoint(Tells(4, 1), 4, 1));  // row 4
+    last = j->Enqueue(WithCheckpoint(Tells(5, 1), 5, 2));  // rows 5 and 6
+  }
+  store.Release();
+  {
+    absl::MutexLock lock(&j->mu);
+    EXPECT_TRUE(log.Await(*j, last).ok()) << j->failure();
+  }
+  EXPECT_EQ(store.commits(), before + 1) << "the three changes queued meanwhile are one transaction";
+  auto all = store.LoadAll();
+  ASSERT_TRUE(all.ok()) << all.status();
+  const auto& history = all->at(0).checkpoint->state.history();
+  ASSERT_EQ(history.size(), 7);
+  for (int i = 0; i < history.size(); ++i) EXPECT_EQ(history[i].generation(), static_cast<std::uint32_t>(i));
+}
+
 TEST(CommitLog, AFailedCommitLosesEveryTicketQueuedUntilThenAndTheNextOneCommits) {
   FaultyStore store;
   CommitLog log(&store);
