@@ -40,6 +40,7 @@
 
 #include "absl/strings/numbers.h"
 #include "api/server.h"
+#include "bench_support.h"
 #include "cpp/client.h"
 #include "dashboard/server.h"
 #include "dashboard/service_source.h"
@@ -52,25 +53,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace coevo;
-
-[[noreturn]] void Die(const char* what, const absl::Status& status) {
-  std::fprintf(stderr, "%s: %s\n", what, std::string(status.message()).c_str());
-  std::exit(1);
-}
+using bench::Die;
+using bench::Quantile;
+using bench::TempDb;
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
-
-std::string TempDb() {
-  char tmpl[] = "/tmp/coevo-bench-XXXXXX";
-  if (::mkdtemp(tmpl) == nullptr) std::exit(1);
-  return std::string(tmpl) + "/coevo.db";
-}
 
 // A fitness any client computes the same.
 double Fake(const v1::EvaluationPair& pair) {
