@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "io/history_csv.h"
 #include "absl/strings/str_cat.h"
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"
@@ -92,16 +93,10 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
 }
 
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history) {
-  std::string out = absl::StrCat(kHistoryCsvHeader, "\n");
-  char line[512];
-  for (const auto& row : history) {
-    std::snprintf(line, sizeof line, "%s,%d,%lld,%d,%d,%.9g,%.9g,%.9g,%.9g\n",
-                  opt::PopulationName(row.population).c_str(), row.generation,
-                  static_cast<long long>(row.evaluations), row.individuals, row.failed, row.best, row.mean,
-                  row.stddev, row.best_so_far);
-    out += line;
-  }
-  return out;
+  std::vector<v1::GenerationStats> rows;
+  rows.reserve(history.size());
+  for (const auto& row : history) rows.push_back(opt::ToProto(row));
+  return io::HistoryCsv(rows);
 }
 
 absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const LocalRunOptions& options) {

@@ -62,8 +62,7 @@ absl::StatusOr<v1::Evaluation> EvaluateOnePair(const model::Robot& base, const v
                                                const v1::EvaluationPair& pair,
                                                const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
+// history.csv of these rows (io/history_csv.h).
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history);
-inline constexpr char kHistoryCsvHeader[] =
-    "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far";
 
 }  // namespace coevo::api

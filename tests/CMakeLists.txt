@@ -19,6 +19,7 @@ function(coevo_add_test name)
   endif()
 endfunction()
 
+add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(optimizers)
 add_subdirectory(api)

@@ -27,6 +27,7 @@
 #include "cli/viz_assets.h"
 #include "io/message_file.h"
 #include "sim/params.h"
+#include "io/history_csv.h"
 
 namespace coevo::cli {
 namespace {
@@ -248,19 +249,16 @@ absl::StatusOr<std::vector<HistoryRow>> ReadHistory(const std::string& dir) {
   if (auto s = io::ReadFile(path, &csv); !s.ok()) {
     return absl::NotFoundError(absl::StrCat(dir, ": not a run directory with results (", s.message(), ")"));
   }
-  std::vector<std::string> lines = absl::StrSplit(csv, '\n', absl::SkipEmpty());
-  if (lines.empty() || lines[0] != api::kHistoryCsvHeader) {
-    return absl::InvalidArgumentError(absl::StrCat(path, ": not a coevo history (header)"));
-  }
+  auto parsed = io::ParseHistoryCsv(csv, path);
+  if (!parsed.ok()) return parsed.status();
   std::vector<HistoryRow> rows;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    std::vector<std::string> f = absl::StrSplit(lines[i], ',');
+  for (const v1::GenerationStats& g : *parsed) {
     HistoryRow r;
-    if (f.size() != 9 || !absl::SimpleAtoi(f[1], &r.generation) || !absl::SimpleAtod(f[5], &r.best) ||
-        !absl::SimpleAtod(f[6], &r.mean) || !absl::SimpleAtod(f[8], &r.best_so_far)) {
-      return absl::InvalidArgumentError(absl::StrCat(path, ": line ", i + 1, " is not a history row"));
-    }
-    r.population = f[0];
+    r.population = g.population() == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers";
+    r.generation = static_cast<int>(g.generation());
+    r.best = g.best();
+    r.mean = g.mean();
+    r.best_so_far = g.best_so_far();
     rows.push_back(std::move(r));
   }
   if (rows.empty()) return absl::InvalidArgumentError(absl::StrCat(path, ": no generation completed"));

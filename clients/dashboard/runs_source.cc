@@ -14,6 +14,7 @@
 #include "absl/strings/strip.h"
 #include "absl/time/clock.h"
 #include "io/message_file.h"
+#include "io/history_csv.h"
 
 namespace coevo::dashboard {
 namespace {
@@ -21,7 +22,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr char kRunPrefix[] = "run:";
-constexpr char kHeader[] = "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far";
 constexpr int kMaxDepth = 8;
 
 double Now() { return absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()); }
@@ -46,52 +46,6 @@ std::string StudyFile(const fs::path& dir) {
 }
 
 }  // namespace
-
-absl::StatusOr<std::vector<v1::GenerationStats>> ParseHistoryCsv(const std::string& text, const std::string& origin) {
-  std::vector<v1::GenerationStats> rows;
-  std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
-  if (lines.empty() || absl::StripTrailingAsciiWhitespace(lines[0]) != kHeader) {
-    return absl::InvalidArgumentError(absl::StrCat(origin, ": line 1: not the header \"", kHeader, "\""));
-  }
-  for (std::size_t i = 1; i < lines.size(); ++i) {
-    const absl::string_view line = absl::StripTrailingAsciiWhitespace(lines[i]);
-    if (line.empty()) continue;
-    const std::vector<absl::string_view> f = absl::StrSplit(line, ',');
-    const std::string where = absl::StrCat(origin, ": line ", i + 1);
-    if (f.size() != 9) return absl::InvalidArgumentError(absl::StrCat(where, ": ", f.size(), " fields, not 9"));
-    v1::GenerationStats r;
-    if (f[0] == "configuration") {
-      r.set_population(v1::POPULATION_CONFIGURATION);
-    } else if (f[0] == "controllers") {
-      r.set_population(v1::POPULATION_CONTROLLERS);
-    } else {
-      return absl::InvalidArgumentError(absl::StrCat(where, ": population \"", f[0], "\" is neither configuration nor controllers"));
-    }
-    std::uint32_t generation, individuals, failed;
-    std::uint64_t evaluations;
-    double best, mean, stddev, best_so_far;
-    if (!absl::SimpleAtoi(f[1], &generation)) return absl::InvalidArgumentError(absl::StrCat(where, ": generation \"", f[1], "\""));
-    if (!absl::SimpleAtoi(f[2], &evaluations)) return absl::InvalidArgumentError(absl::StrCat(where, ": evaluations \"", f[2], "\""));
-    if (!absl::SimpleAtoi(f[3], &individuals)) return absl::InvalidArgumentError(absl::StrCat(where, ": individuals \"", f[3], "\""));
-    if (!absl::SimpleAtoi(f[4], &failed)) return absl::InvalidArgumentError(absl::StrCat(where, ": failed \"", f[4], "\""));
-    const std::pair<const char*, double*> numbers[] = {{"best", &best}, {"mean", &mean}, {"stddev", &stddev}, {"best_so_far", &best_so_far}};
-    for (int k = 0; k < 4; ++k) {
-      if (!absl::SimpleAtod(f[5 + k], numbers[k].second) || !std::isfinite(*numbers[k].second)) {
-        return absl::InvalidArgumentError(absl::StrCat(where, ": ", numbers[k].first, " \"", f[5 + k], "\" is not a finite number"));
-      }
-    }
-    r.set_generation(generation);
-    r.set_evaluations(evaluations);
-    r.set_individuals(individuals);
-    r.set_failed(failed);
-    r.set_best(best);
-    r.set_mean(mean);
-    r.set_stddev(stddev);
-    r.set_best_so_far(best_so_far);
-    rows.push_back(r);
-  }
-  return rows;
-}
 
 absl::StatusOr<std::unique_ptr<RunsSource>> RunsSource::Open(const std::string& root, RunsSourceOptions options) {
   std::error_code ec;
@@ -167,7 +121,7 @@ absl::StatusOr<ExperimentRow> RunsSource::ReadRow(const std::string& id, const s
   std::string history;
   std::vector<v1::GenerationStats> rows;
   if (io::ReadFile(dir + "/history.csv", &history).ok()) {
-    auto parsed = ParseHistoryCsv(history, dir + "/history.csv");
+    auto parsed = io::ParseHistoryCsv(history, dir + "/history.csv");
     if (parsed.ok()) rows = *std::move(parsed);
   }
   if (!rows.empty()) {
@@ -247,7 +201,7 @@ absl::StatusOr<HistoryPage> RunsSource::History(const std::string& id, int after
     std::string text;
     std::vector<v1::GenerationStats> rows;
     if (io::ReadFile(*dir + "/history.csv", &text).ok()) {
-      auto parsed = ParseHistoryCsv(text, *dir + "/history.csv");
+      auto parsed = io::ParseHistoryCsv(text, *dir + "/history.csv");
       if (!parsed.ok()) return parsed.status();
       rows = *std::move(parsed);
     }

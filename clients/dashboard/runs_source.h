@@ -26,9 +26,6 @@ struct RunsSourceOptions {
   std::function<absl::StatusOr<v1::ExperimentSpec>(const v1::ExperimentSpec&)> resolve_spec;
 };
 
-// The rows of history.csv (`coevo run`'s columns). INVALID_ARGUMENT names `origin`, the line and
-// the field.
-absl::StatusOr<std::vector<v1::GenerationStats>> ParseHistoryCsv(const std::string& text, const std::string& origin);
 
 class RunsSource : public Source {
  public:

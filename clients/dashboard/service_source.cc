@@ -6,16 +6,13 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "io/history_csv.h"
 
 namespace coevo::dashboard {
 namespace {
 
 // Best pairs fetched per refresh: a first list of thousands of experiments is not held up.
 constexpr int kBestFetchesPerRefresh = 40;
-
-std::string PopulationLabel(v1::Population p) {
-  return p == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers";
-}
 
 }  // namespace
 
@@ -291,15 +288,7 @@ absl::StatusOr<HistoryPage> ServiceSource::History(const std::string& id, int af
 absl::StatusOr<std::string> ServiceSource::HistoryCsv(const std::string& id) {
   auto experiment = client_->GetExperiment(id, /*include_history=*/true);
   if (!experiment.ok()) return Explain(experiment.status());
-  std::string out = "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far\n";
-  char line[512];
-  for (const auto& r : experiment->history()) {
-    std::snprintf(line, sizeof line, "%s,%u,%llu,%u,%u,%.9g,%.9g,%.9g,%.9g\n", PopulationLabel(r.population()).c_str(),
-                  r.generation(), static_cast<unsigned long long>(r.evaluations()), r.individuals(), r.failed(),
-                  r.best(), r.mean(), r.stddev(), r.best_so_far());
-    out += line;
-  }
-  return out;
+  return io::HistoryCsv({experiment->history().begin(), experiment->history().end()});
 }
 
 absl::StatusOr<BestPairToReplay> ServiceSource::Best(const std::string& id) {

@@ -14,6 +14,7 @@
 #include "io/message_file.h"
 #include "model/builtin_robots.h"
 #include "sim/engines.h"
+#include "io/history_csv.h"
 
 namespace coevo::api {
 namespace {
@@ -48,7 +49,7 @@ TEST(RunLocally, WritesTheRunDirectory) {
   const std::string dir = TempDir() + "/run";
   auto result = RunLocally(Small(), {dir, 1, nullptr, nullptr});
   ASSERT_TRUE(result.ok()) << result.status();
-  EXPECT_THAT(Read(dir + "/history.csv"), StartsWith(std::string(kHistoryCsvHeader) + "\nconfiguration,0,8,"));
+  EXPECT_THAT(Read(dir + "/history.csv"), StartsWith(std::string(io::kHistoryCsvHeader) + "\nconfiguration,0,8,"));
   v1::ExperimentSpec spec;
   ASSERT_TRUE(io::ReadMessageFile(dir + "/spec.json", &spec).ok());
   EXPECT_EQ(spec.SerializeAsString(), ResolveSpec(Small()).SerializeAsString());
@@ -135,7 +136,7 @@ TEST(HistoryCsv, HasARowPerGenerationAndPopulation) {
   row.mean = 4.25;
   row.stddev = 1.5;
   row.best_so_far = 13;
-  EXPECT_EQ(HistoryCsv({row}), std::string(kHistoryCsvHeader) + "\ncontrollers,3,240,60,1,12.5,4.25,1.5,13\n");
+  EXPECT_EQ(HistoryCsv({row}), std::string(io::kHistoryCsvHeader) + "\ncontrollers,3,240,60,1,12.5,4.25,1.5,13\n");
 }
 
 // summary.json without its timings, which differ from run to run.

@@ -7,13 +7,14 @@
 #include <gtest/gtest.h>
 
 #include "api/local_run.h"
+#include "io/history_csv.h"
 
 namespace coevo::cli {
 namespace {
 
 constexpr char kSummary[] = R"({"mode": "coevolution", "robot": "worm5", "seed": "3"})";
 
-std::string History(const std::string& rows) { return std::string(api::kHistoryCsvHeader) + "\n" + rows; }
+std::string History(const std::string& rows) { return std::string(io::kHistoryCsvHeader) + "\n" + rows; }
 
 TEST(RunFiles, AHistoryIsReadAsOnePointPerGeneration) {
   auto curve = ParseRunCurve("run", kSummary,
@@ -44,7 +45,7 @@ TEST(RunFiles, ABestThatIsNotFiniteIsNotAHistoryRow) {
   for (const char* best : {"nan", "inf", "-inf"}) {
     auto curve = ParseRunCurve("run", kSummary, History(std::string("configuration,0,8,4,0,") + best + ",1,0,1\n"));
     ASSERT_FALSE(curve.ok()) << best;
-    EXPECT_EQ(curve.status().message(), "run/history.csv: line 2 is not a history row");
+    EXPECT_EQ(curve.status().message(), std::string("run/history.csv: line 2: best \"") + best + "\" is not a finite number");
   }
 }
 

@@ -159,17 +159,18 @@ TEST(RunsSource, AStaleRunWithoutAStopReasonIsStoppedAndResumable) {
 }
 
 TEST(RunsSource, ABadHistoryIsRefusedNamingTheFileLineAndField) {
-  auto bad = ParseHistoryCsv(std::string(
-                                 "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far\n"
-                                 "controllers,0,40,20,0,nan,1,1,1\n"),
-                             "r/history.csv");
-  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_NE(bad.status().message().find("r/history.csv: line 2: best"), std::string::npos) << bad.status();
-  EXPECT_FALSE(ParseHistoryCsv("a,b\n", "h").ok());
-  EXPECT_FALSE(ParseHistoryCsv(std::string("population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far\n"
-                                           "neither,0,40,20,0,1,1,1,1\n"),
-                               "h")
-                   .ok());
+  const std::string root = TempDir();
+  const std::string run = FinishedRun(root + "/r");
+  Write(run + "/history.csv", "population,generation,evaluations,individuals,failed,best,mean,stddev,best_so_far\n"
+                              "controllers,0,40,20,0,nan,1,1,1\n");
+  auto source = RunsSource::Open(root);
+  ASSERT_TRUE(source.ok()) << source.status();
+  auto rows = (*source)->List();
+  ASSERT_TRUE(rows.ok()) << rows.status();
+  ASSERT_EQ(rows->size(), 1u);
+  auto history = (*source)->History(rows->at(0).id(), 0, absl::ZeroDuration());
+  EXPECT_EQ(history.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(history.status().message().find("r/history.csv: line 2: best"), std::string::npos) << history.status();
   EXPECT_EQ(RunsSource::Open("/nonexistent/dir").status().code(), absl::StatusCode::kNotFound);
 }
 
