@@ -64,9 +64,9 @@ Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
       run_(std::move(replayed.run)),
       pool_(std::move(replayed.pool)),
       told_(std::move(replayed.told)),
-      seq_(replayed.seq) {
+      seq_(replayed.seq),
+      history_queued_(replayed.history_rows) {
   absl::MutexLock lock(&mu);  // no one else sees it yet; the annotations ask for it
-  history_queued_ = stored_.checkpoint ? static_cast<std::size_t>(stored_.checkpoint->state.history_size()) : 0;
   SettleToldLocked();
 }
 
@@ -131,6 +131,8 @@ absl::StatusOr<Experiment::Replayed> Experiment::Replay(StoredExperiment stored,
       return absl::DataLossError(absl::StrCat("experiment ", stored.id, ": checkpoint: ", s.message()));
     }
     after = stored.checkpoint->after_seq;
+    r.history_rows = static_cast<std::size_t>(stored.checkpoint->state.history_size());
+    stored.checkpoint.reset();  // restored: the co-evolution holds it now, a copy would double the memory
   }
   auto tells = context.store->LoadTells(stored.id, 0);
   if (!tells.ok()) return tells.status();
@@ -273,7 +275,7 @@ bool Experiment::ReloadLocked() {
     auto fresh = Replay(std::move(stored), *context_);
     if (!fresh.ok()) return false;
     stored_ = std::move(fresh->stored);
-    history_queued_ = stored_.checkpoint ? static_cast<std::size_t>(stored_.checkpoint->state.history_size()) : 0;
+    history_queued_ = fresh->history_rows;
     run_ = std::move(fresh->run);
     pool_ = std::move(fresh->pool);
     told_ = std::move(fresh->told);

@@ -141,6 +141,7 @@ class Experiment final : public Journal {
     LeasePool pool;
     ToldMap told;
     std::int64_t seq = 0;
+    std::size_t history_rows = 0;  // the stored checkpoint's, which is not kept once restored
   };
   struct Applied {
     std::uint64_t ticket = 0;  // durable once this one is (0: nothing to wait for)
