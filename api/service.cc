@@ -115,9 +115,14 @@ absl::StatusOr<std::string> CoevoService::Caller(const grpc::ServerContextBase& 
   return tokens_->Authenticate(values);
 }
 
+absl::Status CoevoService::MayRead(const grpc::ServerContextBase& context, const std::string& id) const {
+  if (auto caller = Caller(context); !caller.ok()) return caller.status();
+  return CheckId(id);
+}
+
 absl::Status CoevoService::MayChange(const std::string& caller, const std::string& id, const char* what) const {
-  if (!tokens_) return absl::OkStatus();
   if (auto s = CheckId(id); !s.ok()) return s;
+  if (!tokens_) return absl::OkStatus();
   auto owner = registry_->Owner(id);
   if (!owner.ok()) return owner.status();
   if (owner->empty() || *owner == caller) return absl::OkStatus();
@@ -147,8 +152,7 @@ grpc::ServerUnaryReactor* CoevoService::GetExperiment(grpc::CallbackServerContex
                                                       const v1::GetExperimentRequest* request,
                                                       v1::Experiment* response) {
   return FinishNow(context, [&] {
-    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayRead(*context, request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Get(request->experiment_id(), request->include_history()), response);
   });
 }
@@ -206,7 +210,6 @@ grpc::Status CoevoService::CancelExperiment(grpc::ServerContext* context, const 
   return Guarded([&] {
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = MayChange(*caller, request->experiment_id(), "cancel it"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Cancel(request->experiment_id()), response);
   });
@@ -217,7 +220,6 @@ grpc::Status CoevoService::DeleteExperiment(grpc::ServerContext* context, const 
   return Guarded([&] {
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = MayChange(*caller, request->experiment_id(), "delete it"); !s.ok()) return ToGrpc(s);
     return ToGrpc(registry_->Delete(request->experiment_id()));
   });
@@ -233,7 +235,6 @@ grpc::ServerUnaryReactor* CoevoService::Ask(grpc::CallbackServerContext* context
                           "population: Ask needs POPULATION_CONFIGURATION or POPULATION_CONTROLLERS (or use AskPairs)");
     }
     if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     // Its pairs are leased to the asker: a worker acts for the owner, with the owner's token.
     if (auto s = MayChange(*caller, request->experiment_id(), "ask for its pairs"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), request->population(), static_cast<int>(request->count()),
@@ -248,7 +249,6 @@ grpc::ServerUnaryReactor* CoevoService::AskPairs(grpc::CallbackServerContext* co
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
     if (auto s = CheckAsk(*request, limits_); !s.ok()) return ToGrpc(s);
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = MayChange(*caller, request->experiment_id(), "ask for its pairs"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Ask(request->experiment_id(), v1::POPULATION_UNSPECIFIED,
                                 static_cast<int>(request->count()), request->client_key(),
@@ -268,7 +268,6 @@ grpc::ServerUnaryReactor* CoevoService::Tell(grpc::CallbackServerContext* contex
   const grpc::Status allowed = Guarded([&] {
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return ToGrpc(MayChange(*caller, request->experiment_id(), "tell it"));
   });
   if (!allowed.ok()) {
@@ -325,7 +324,6 @@ grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunReques
   return Guarded([&] {
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = MayChange(*caller, request->experiment_id(), "run it"); !s.ok()) return ToGrpc(s);
     if (auto s = registry_->StartRun(request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Stream(context, request->experiment_id(), writer);
@@ -335,8 +333,7 @@ grpc::Status CoevoService::Run(grpc::ServerContext* context, const v1::RunReques
 grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRequest* request,
                                  grpc::ServerWriter<v1::Progress>* writer) {
   return Guarded([&] {
-    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayRead(*context, request->experiment_id()); !s.ok()) return ToGrpc(s);
     const double interval = request->min_interval_s();
     if (!(interval >= 0 && interval <= kMaxWatchIntervalS)) {
       return ToGrpc(absl::InvalidArgumentError(absl::StrCat("min_interval_s: ", interval, " is not between 0 and ",
@@ -349,8 +346,7 @@ grpc::Status CoevoService::Watch(grpc::ServerContext* context, const v1::WatchRe
 grpc::ServerUnaryReactor* CoevoService::GetBest(grpc::CallbackServerContext* context,
                                                 const v1::GetBestRequest* request, v1::GetBestResponse* response) {
   return FinishNow(context, [&] {
-    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayRead(*context, request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->GetBest(request->experiment_id()), response);
   });
 }
@@ -360,7 +356,6 @@ grpc::Status CoevoService::Propose(grpc::ServerContext* context, const v1::Propo
   return Guarded([&] {
     auto caller = Caller(*context);
     if (!caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
     if (auto s = MayChange(*caller, request->experiment_id(), "propose its genomes"); !s.ok()) return ToGrpc(s);
     return Reply(registry_->Propose(*request), response);
   });
@@ -370,8 +365,7 @@ grpc::ServerUnaryReactor* CoevoService::GetProposalResults(grpc::CallbackServerC
                                                            const v1::GetProposalResultsRequest* request,
                                                            v1::GetProposalResultsResponse* response) {
   return FinishNow(context, [&] {
-    if (auto caller = Caller(*context); !caller.ok()) return ToGrpc(caller.status());
-    if (auto s = CheckId(request->experiment_id()); !s.ok()) return ToGrpc(s);
+    if (auto s = MayRead(*context, request->experiment_id()); !s.ok()) return ToGrpc(s);
     return Reply(registry_->ProposalResults(*request), response);
   });
 }

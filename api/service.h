@@ -84,9 +84,12 @@ class CoevoService final : public CoevoServiceBase {
   absl::StatusOr<v1::ListExperimentsResponse> List(const v1::ListExperimentsRequest& request) const;
   // Who the call is from: the owner of its token; "" when this server has no tokens.
   absl::StatusOr<std::string> Caller(const grpc::ServerContextBase& context) const;
-  // OK if `caller` may change experiment `id` (`what`: "tell it", "cancel it", ...): it owns it,
-  // nobody does, or this server has no tokens. PERMISSION_DENIED if another owns it, NOT_FOUND
-  // if there is no such experiment.
+  // OK if the call's token is good (or this server has none) and `id` may be an experiment's:
+  // the opening of every call that reads one experiment.
+  absl::Status MayRead(const grpc::ServerContextBase& context, const std::string& id) const;
+  // OK if `caller` may change experiment `id` (`what`: "tell it", "cancel it", ...): `id` may be an
+  // experiment's (CheckId) and it owns it, nobody does, or this server has no tokens.
+  // PERMISSION_DENIED if another owns it, NOT_FOUND if there is no such experiment.
   absl::Status MayChange(const std::string& caller, const std::string& id, const char* what) const;
   Registry* registry_;
   ServiceLimits limits_;
