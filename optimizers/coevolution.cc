@@ -730,12 +730,11 @@ v1::CoevolutionState Coevolution::SaveState(std::size_t history_from) const {
   }
   // The populations' optimizers keep rows of their own that nothing here reads (the co-evolution's
   // history above is the record): left out, a checkpoint does not carry the history three times.
+  auto without_history = [](const Optimizer& o) { return o.SaveStateFrom(o.history().size()); };
   if (present(kConfiguration)) {
-    *state.mutable_configuration_optimizer() = optimizers_[kConfiguration]->SaveState();
-    state.mutable_configuration_optimizer()->clear_history();
+    *state.mutable_configuration_optimizer() = without_history(*optimizers_[kConfiguration]);
   }
-  *state.mutable_controller_optimizer() = optimizers_[kControllers]->SaveState();
-  state.mutable_controller_optimizer()->clear_history();
+  *state.mutable_controller_optimizer() = without_history(*optimizers_[kControllers]);
   return state;
 }
 

@@ -160,14 +160,14 @@ std::vector<Candidate> GenerationalOptimizer::Pending() const {
   return out;
 }
 
-v1::OptimizerState GenerationalOptimizer::SaveState() const {
+v1::OptimizerState GenerationalOptimizer::SaveStateFrom(std::size_t history_from) const {
   v1::OptimizerState state;
   state.set_kind(settings_.kind);
   state.set_algorithm(settings_.algorithm);
   state.set_seed(settings_.seed);
   state.set_population(settings_.population);
   state.set_generation_size(static_cast<std::uint32_t>(settings_.generation_size));
-  ledger_.SaveTo(&state);
+  ledger_.SaveTo(&state, history_from);
   for (const Slot& slot : slots_) {
     v1::SlotState* s = state.add_slots();
     s->set_id(slot.id);

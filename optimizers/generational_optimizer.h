@@ -33,7 +33,7 @@ class GenerationalOptimizer : public Optimizer {
   const std::vector<GenerationStats>& history() const final { return ledger_.history(); }
   std::optional<BestIndividual> best() const final { return best_; }
 
-  v1::OptimizerState SaveState() const final;
+  v1::OptimizerState SaveStateFrom(std::size_t history_from) const final;
   absl::Status RestoreState(const v1::OptimizerState& state) final;
 
  protected:

@@ -20,6 +20,7 @@
 // Not thread-safe: one instance per experiment; the caller serializes calls.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -107,7 +108,11 @@ class Optimizer {
   virtual const std::vector<GenerationStats>& history() const = 0;
   virtual std::optional<BestIndividual> best() const = 0;
 
-  virtual v1::OptimizerState SaveState() const = 0;
+  v1::OptimizerState SaveState() const { return SaveStateFrom(0); }
+  // SaveState without the history rows before `history_from`: for a caller that keeps the rows
+  // itself (the co-evolution passes history().size(): none), so that a state saved at every
+  // generation does not grow with the generations.
+  virtual v1::OptimizerState SaveStateFrom(std::size_t history_from) const = 0;
   // Refuses a state saved by a different kind of optimizer, seed, population or size
   // (INVALID_ARGUMENT) or one that does not replay (FAILED_PRECONDITION).
   virtual absl::Status RestoreState(const v1::OptimizerState& state) = 0;
