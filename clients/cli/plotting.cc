@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "api/statistics.h"
 #include "io/message_file.h"
 
@@ -21,6 +22,28 @@ std::string Quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
   return out + "'";
+}
+
+// A tick label as a gnuplot string, its words wrapped into lines of about `width` characters, so
+// that the long names of a study's arms do not run into each other under the boxes.
+std::string WrappedTickLabel(const std::string& label, std::size_t width = 16) {
+  std::string out = "\"", line;
+  auto escaped = [](const std::string& w) {
+    std::string e;
+    for (char c : w) {
+      if (c == '"' || c == '\\') e += '\\';
+      e += c;
+    }
+    return e;
+  };
+  for (absl::string_view word : absl::StrSplit(label, ' ', absl::SkipEmpty())) {
+    if (!line.empty() && line.size() + 1 + word.size() > width) {
+      out += escaped(line) + "\\n";
+      line.clear();
+    }
+    line += line.empty() ? std::string(word) : absl::StrCat(" ", word);
+  }
+  return out + escaped(line) + "\"";
 }
 
 // Runs gnuplot on what `write` puts in the script (data files go to the temporary directory it is
@@ -101,8 +124,17 @@ absl::Status PlotBoxes(const std::vector<BoxGroup>& groups, const PlotLabels& la
     Header(script, partial, labels);
     script << "set key off\nset grid noxtics\nset boxwidth 0.45\nset xrange [0.4:" << groups.size() + 0.6
            << "]\nset xtics (";
-    for (size_t i = 0; i < groups.size(); ++i) script << (i ? ", " : "") << Quote(groups[i].label) << " " << i + 1;
+    int label_lines = 1;
+    for (size_t i = 0; i < groups.size(); ++i) {
+      const std::string label = WrappedTickLabel(groups[i].label);
+      int lines = 1;  // one more for each line break ("\\n" in the gnuplot string)
+      for (std::size_t at = label.find("\\n"); at != std::string::npos; at = label.find("\\n", at + 2)) ++lines;
+      label_lines = std::max(label_lines, lines);
+      script << (i ? ", " : "") << label << " " << i + 1;
+    }
     script << ")\n";
+    // Room under the boxes for the wrapped labels, the axis label below them.
+    if (label_lines > 1) script << "set bmargin " << label_lines + 3 << "\nset xlabel offset 0," << 1 - label_lines << "\n";
     std::string boxes, medians, points;
     for (size_t i = 0; i < groups.size(); ++i) {
       const std::vector<double>& v = groups[i].values;

@@ -1185,14 +1185,12 @@ int RunPaper(const PaperFlags& given) {
         }
       }
       lines.push_back(MedianSeries(absl::StrCat(kArms[a].short_label, " (", ArmGenerations(flags, kArms[a]),
-                                                " generations)"),
+                                                " generations, ", arm.runs.size(), " seeds)"),
                                    curves, x, /*band=*/true));
       boxes.push_back({kArms[a].short_label, arm.Finals()});
     }
-    size_t n = 0;
-    for (const auto& a : r.arms) n = std::max(n, a.runs.size());
     PlotLabels labels;
-    labels.title = absl::StrCat(r.robot, ": best distance so far, median and interquartile range of ", n, " seeds");
+    labels.title = absl::StrCat(r.robot, ": best distance so far, median and interquartile range over the seeds");
     labels.x = "evaluations";
     if (auto s = PlotLines(lines, labels, absl::StrCat(r.dir, "/", r.robot, ".png")); !s.ok()) {
       return ReportError(s);
