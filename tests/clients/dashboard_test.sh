@@ -13,7 +13,7 @@ work=$(mktemp -d)
 pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
-. "$(dirname "$0")/test_lib.sh"  # check, free_port
+. "$(dirname "$0")/test_lib.sh"  # check, free_port, start_server
 for tool in node chromium python3; do
   command -v "$tool" >/dev/null || { echo "FAIL $tool is missing (scripts/setup.sh installs it)"; exit 1; }
 done
@@ -29,11 +29,8 @@ spec 4000 11 long-worm >"$work/long.json"
 spec 6 21 small-worm-seed21 >"$work/small.json"
 spec 6 22 small-worm-seed22 >"$work/other.json"
 
-server=127.0.0.1:$(free_port)
-"$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 2>"$work/serve.err" &
-serve_pid=$!
-pids+=("$serve_pid")
-for _ in $(seq 100); do grep -q listening "$work/serve.err" && break; sleep 0.1; done
+start_server "$work/serve.err" "127.0.0.1:$(free_port)" --db "$work/serve.db" --threads 1 ||
+  { echo "FAIL the server did not start"; cat "$work/serve.err"; exit 1; }
 done_id=$("$coevo" submit "$work/small.json" --server "$server" --watch | tail -1)
 other_id=$("$coevo" submit "$work/other.json" --server "$server" --watch | tail -1)
 running_id=$("$coevo" submit "$work/long.json" --server "$server")

@@ -9,7 +9,7 @@ pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
-. "$(dirname "$0")/test_lib.sh"  # check, free_port
+. "$(dirname "$0")/test_lib.sh"  # check, free_port, start_server
 
 echo '{"engine": "ENGINE_MUJOCO"}' >"$work/mujoco.json"
 echo '{"physics": {"engine": "ENGINE_MUJOCO"}}' >"$work/spec.json"
@@ -88,11 +88,8 @@ check "compare runs the GA and an NLopt baseline in MuJoCo" \
   bash -c "'$coevo' compare --robot worm5 --evaluations 16 --population 4 --seeds 1 --steps 10 --algorithms ga,LN_COBYLA --params '$work/mujoco.json' --out '$work/cmp' --threads 2 >/dev/null 2>&1 && grep -rq ENGINE_MUJOCO '$work/cmp'"
 
 # The service: an experiment in MuJoCo, driven by the server and by a worker, the same history.
-port=$(free_port)
-server=127.0.0.1:$port
-"$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 2>>"$work/serve.err" &
-pids+=($!)
-for _ in $(seq 100); do grep -q listening "$work/serve.err" && break; sleep 0.1; done
+start_server "$work/serve.err" "127.0.0.1:$(free_port)" --db "$work/serve.db" --threads 1 ||
+  { echo "FAIL the server did not start"; cat "$work/serve.err"; exit 1; }
 cat >"$work/experiment.json" <<'SPEC'
 {"robot": "worm5", "generations": 2, "seed": 3, "configurationGa": {"populationSize": 4},
  "controllerGa": {"populationSize": 4}, "physics": {"controlSteps": 15, "engine": "ENGINE_MUJOCO"}}

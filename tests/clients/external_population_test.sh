@@ -13,14 +13,10 @@ pids=()
 trap 'kill "${pids[@]}" 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
-. "$(dirname "$0")/test_lib.sh"  # check, free_port
+. "$(dirname "$0")/test_lib.sh"  # check, free_port, start_server
 
-port=$(free_port)
-server=127.0.0.1:$port
-"$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 2>"$work/serve.err" &
-pids+=($!)
-for _ in $(seq 100); do grep -q listening "$work/serve.err" && break; sleep 0.1; done
-grep -q listening "$work/serve.err" || { echo "FAIL the server did not start"; cat "$work/serve.err"; exit 1; }
+start_server "$work/serve.err" "127.0.0.1:$(free_port)" --db "$work/serve.db" --threads 1 ||
+  { echo "FAIL the server did not start"; cat "$work/serve.err"; exit 1; }
 
 for run in a b; do
   timeout 120 "$example" --server "$server" --generations 3 --population 4 --steps 20 --seed 3 --start-seed 7 \

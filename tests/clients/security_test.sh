@@ -11,7 +11,7 @@ pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
-. "$(dirname "$0")/test_lib.sh"  # check, free_port
+. "$(dirname "$0")/test_lib.sh"  # check, free_port, make_pki, start_server
 # fails NAME EXIT EXPECTED COMMAND...: the command must exit EXIT with EXPECTED on stderr.
 fails() {
   local name=$1 want=$2 expected=$3; shift 3
@@ -74,13 +74,9 @@ bad_tokens "a line that is not NAME TOKEN" "--tokens $work/bad:1: 1 fields" "012
 bad_tokens "a file without tokens" "holds no token" "# nobody\n"
 
 # A server for the network: TLS and tokens (on 127.0.0.1 here, as a test must).
-serve() {  # serve LOG ARGS...: starts coevo serve and sets $server
+serve() {  # serve LOG ARGS...: starts coevo serve on a port of its own and sets $server
   local log=$1; shift
-  "$coevo" serve --listen 127.0.0.1:0 --db "$work/$log.db" --threads 1 "$@" 2>"$work/$log.err" &
-  pids+=($!)
-  serve_pid=$!
-  for _ in $(seq 100); do grep -q listening "$work/$log.err" && break; sleep 0.1; done
-  server=127.0.0.1:$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$work/$log.err")
+  start_server "$work/$log.err" 127.0.0.1:0 --db "$work/$log.db" --threads 1 "$@"
 }
 serve secure "${tls[@]}" --tokens "$work/tokens"
 check "the server says it serves TLS and wants tokens" grep -q "TLS, tokens required" "$work/secure.err"

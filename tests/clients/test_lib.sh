@@ -32,3 +32,24 @@ make_pki() {
     chmod 600 ./*.key
   ) >"$1.log" 2>&1
 }
+
+# start_server LOG LISTEN ARGS...: `$coevo serve --listen LISTEN ARGS` in the background, its
+# stderr appended to LOG. Returns once it says it listens (once more than LOG said before: a
+# restart on the same log), 1 if it has not within 10 s. Sets serve_pid (added to pids too) and
+# server, the address it listens on (with LISTEN's port 0, the port it was given).
+start_server() {
+  local log=$1 listen=$2 before now port _
+  shift 2
+  before=$(grep -c listening "$log" 2>/dev/null)
+  "$coevo" serve --listen "$listen" "$@" 2>>"$log" &
+  serve_pid=$!
+  pids+=("$serve_pid")
+  for _ in $(seq 100); do
+    now=$(grep -c listening "$log" 2>/dev/null)
+    [ "${now:-0}" -gt "${before:-0}" ] && break
+    sleep 0.1
+  done
+  port=$(grep listening "$log" 2>/dev/null | tail -1 | sed -n 's/.*listening on port \([0-9]*\).*/\1/p')
+  [ "${now:-0}" -gt "${before:-0}" ] && [ -n "$port" ] || return 1
+  server=${listen%:*}:$port
+}

@@ -10,16 +10,12 @@ pids=()
 trap 'kill -9 "${pids[@]}" 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 
-. "$(dirname "$0")/test_lib.sh"  # check, free_port
+. "$(dirname "$0")/test_lib.sh"  # check, free_port, start_server
 
 port=$(free_port)
 server=127.0.0.1:$port
-serve() {  # a server on $port over $work/serve.db, pairs leased for 2 s
-  "$coevo" serve --listen "$server" --db "$work/serve.db" --threads 1 --lease-s 2 2>>"$work/serve.err" &
-  serve_pid=$!
-  pids+=("$serve_pid")
-  for _ in $(seq 100); do [ "$(grep -c listening "$work/serve.err")" -ge "$1" ] && return 0; sleep 0.1; done
-  return 1
+serve() {  # a server on $port over $work/serve.db, pairs leased for 2 s (the same address when restarted)
+  start_server "$work/serve.err" "127.0.0.1:$port" --db "$work/serve.db" --threads 1 --lease-s 2
 }
 generation() { "$coevo" status "$1" --server "$server" 2>/dev/null | sed -n 's/.* gen *\([0-9]*\) .*/\1/p'; }
 
@@ -27,7 +23,7 @@ cat >"$work/spec.json" <<'SPEC'
 {"robot": "worm5", "generations": 4, "seed": 4, "configurationGa": {"populationSize": 6},
  "controllerGa": {"populationSize": 6}, "physics": {"controlSteps": 40}}
 SPEC
-serve 1 || { echo "FAIL the server did not start"; cat "$work/serve.err"; exit 1; }
+serve || { echo "FAIL the server did not start"; cat "$work/serve.err"; exit 1; }
 id=$("$coevo" submit "$work/spec.json" --no-run --server "$server")
 check "submit --no-run creates the experiment without running it" \
   bash -c "'$coevo' status '$id' --server '$server' | grep -q CREATED"
@@ -43,7 +39,7 @@ kill -9 "$b"            # a worker dies holding pairs: they come back when its l
 kill -9 "$serve_pid"    # and the server dies: worker a retries until it is back
 wait "$serve_pid" "$b" 2>/dev/null
 for _ in $(seq 300); do grep -q "retrying in" "$work/a.err" && break; sleep 0.1; done
-serve 2 || { echo "FAIL the server did not restart"; cat "$work/serve.err"; exit 1; }
+serve || { echo "FAIL the server did not restart"; cat "$work/serve.err"; exit 1; }
 timeout 240 bash -c "wait $a" 2>/dev/null; wait "$a"; rc=$?
 check "the surviving worker ends once the experiment has (exit 0)" [ "$rc" -eq 0 ]
 check "it retried while the server was down" grep -q "retrying in" "$work/a.err"
