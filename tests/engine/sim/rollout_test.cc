@@ -64,18 +64,25 @@ Setup Load(const char* name) {
   return {*robot, *pose};
 }
 
-class EveryBuiltinRobot : public ::testing::TestWithParam<const char*> {};
+class EveryBuiltinRobot : public ::testing::TestWithParam<std::string> {};
+
+// Every robot the table holds, a robot added later included.
+std::vector<std::string> BuiltinRobotNames() {
+  std::vector<std::string> names;
+  for (const auto& robot : model::BuiltinRobots()) names.push_back(robot.name);
+  return names;
+}
 
 TEST_P(EveryBuiltinRobot, StaysPutWhenItsControllerNeverMoves) {
-  auto s = Load(GetParam());
+  auto s = Load(GetParam().c_str());
   HoldPolicy hold;
   const auto eval = Rollout(s.robot, s.pose, hold, ResolveParams({}));
   EXPECT_FALSE(eval.failed()) << eval.failure_reason();
   EXPECT_LT(eval.distance_cm(), kStillToleranceCm);
 }
 
-INSTANTIATE_TEST_SUITE_P(Robots, EveryBuiltinRobot,
-                         ::testing::Values("worm5", "linear7", "quadruped16", "spider17"));
+INSTANTIATE_TEST_SUITE_P(Robots, EveryBuiltinRobot, ::testing::ValuesIn(BuiltinRobotNames()),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 TEST(Rollout, DroppedWormSettlesAtTheHeightOfItsModules) {
   auto s = Load("worm5");
