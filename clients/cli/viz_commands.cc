@@ -237,31 +237,14 @@ int RunSnapshot(const SnapshotFlags& flags) {
 // ---------------------------------------------------------------------------------------------
 // report
 
-struct HistoryRow {
-  std::string population;
-  int generation = 0;
-  double best = 0, mean = 0, best_so_far = 0;
-};
-
-absl::StatusOr<std::vector<HistoryRow>> ReadHistory(const std::string& dir) {
+absl::StatusOr<std::vector<v1::GenerationStats>> ReadHistory(const std::string& dir) {
   const std::string path = dir + "/history.csv";
   std::string csv;
   if (auto s = io::ReadFile(path, &csv); !s.ok()) {
     return absl::NotFoundError(absl::StrCat(dir, ": not a run directory with results (", s.message(), ")"));
   }
-  auto parsed = io::ParseHistoryCsv(csv, path);
-  if (!parsed.ok()) return parsed.status();
-  std::vector<HistoryRow> rows;
-  for (const v1::GenerationStats& g : *parsed) {
-    HistoryRow r;
-    r.population = g.population() == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers";
-    r.generation = static_cast<int>(g.generation());
-    r.best = g.best();
-    r.mean = g.mean();
-    r.best_so_far = g.best_so_far();
-    rows.push_back(std::move(r));
-  }
-  if (rows.empty()) return absl::InvalidArgumentError(absl::StrCat(path, ": no generation completed"));
+  auto rows = io::ParseHistoryCsv(csv, path);
+  if (rows.ok() && rows->empty()) return absl::InvalidArgumentError(absl::StrCat(path, ": no generation completed"));
   return rows;
 }
 
@@ -276,17 +259,19 @@ double NiceStep(double span, int ticks) {
 
 // The fitness curves as an inline SVG: each population's best and mean per generation, and the
 // best so far.
-std::string CurvesSvg(const std::vector<HistoryRow>& rows) {
+std::string CurvesSvg(const std::vector<v1::GenerationStats>& rows) {
   std::map<std::string, std::vector<std::pair<int, double>>> best, mean;
   std::map<int, double> so_far;
   int max_gen = 0;
   double max_y = 1e-9;
   for (const auto& r : rows) {
-    best[r.population].push_back({r.generation, r.best});
-    mean[r.population].push_back({r.generation, r.mean});
-    so_far[r.generation] = std::max(so_far[r.generation], r.best_so_far);
-    max_gen = std::max(max_gen, r.generation);
-    max_y = std::max({max_y, r.best, r.mean, r.best_so_far});
+    const std::string population = r.population() == v1::POPULATION_CONFIGURATION ? "configuration" : "controllers";
+    const int generation = static_cast<int>(r.generation());
+    best[population].push_back({generation, r.best()});
+    mean[population].push_back({generation, r.mean()});
+    so_far[generation] = std::max(so_far[generation], r.best_so_far());
+    max_gen = std::max(max_gen, generation);
+    max_y = std::max({max_y, r.best(), r.mean(), r.best_so_far()});
   }
   const int W = 860, H = 340, L = 60, R = 190, T = 20, B = 44;
   const double ystep = NiceStep(max_y, 5);

@@ -288,13 +288,7 @@ TEST(Security, OnlyTheOwnerMayChangeAnExperimentWhileEveryTokenMayReadIt) {
   auto asked = alice.AskPairs(id, 2, "alice's worker");
   ASSERT_TRUE(asked.ok()) << asked.status();
   ASSERT_EQ(asked->size(), 2u);
-  std::vector<v1::PairFitness> results;
-  for (const auto& task : *asked) {
-    v1::PairFitness f;
-    f.set_id(task.id());
-    f.set_distance_cm(FakeDistance(task.pair()));
-    results.push_back(f);
-  }
+  const std::vector<v1::PairFitness> results = FakeResults(*asked);
 
   // Bob may not change it...
   auto expect_denied = [&](const absl::Status& s, const std::string& what) {

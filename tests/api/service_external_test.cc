@@ -68,13 +68,7 @@ void TellWhatIsAsked(client::Client& c, const std::string& id) {
     auto tasks = c.AskPairs(id, 100, "evaluator");
     ASSERT_TRUE(tasks.ok()) << tasks.status();
     if (tasks->empty()) return;
-    std::vector<v1::PairFitness> results;
-    for (const auto& task : *tasks) {
-      v1::PairFitness r;
-      r.set_id(task.id());
-      r.set_distance_cm(FakeDistance(task.pair()));
-      results.push_back(r);
-    }
+    const std::vector<v1::PairFitness> results = FakeResults(*tasks);
     ASSERT_TRUE(c.Tell(id, results).ok());
   }
 }
@@ -287,13 +281,7 @@ TEST(ServiceExternal, AcknowledgedProposalsSurviveARestartOnTheSameStore) {
     auto tasks = t.client->AskPairs(id, 3, "w");
     ASSERT_TRUE(tasks.ok());
     ASSERT_EQ(tasks->size(), 3u);
-    std::vector<v1::PairFitness> results;
-    for (const auto& task : *tasks) {
-      v1::PairFitness r;
-      r.set_id(task.id());
-      r.set_distance_cm(FakeDistance(task.pair()));
-      results.push_back(r);
-    }
+    const std::vector<v1::PairFitness> results = FakeResults(*tasks);
     ASSERT_TRUE(t.client->Tell(id, results).ok());
   }
   TestServer restarted(options);

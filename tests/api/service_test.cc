@@ -312,13 +312,7 @@ TEST(Service, ARestartedServerResumesWithNothingLostOrCountedTwice) {
     for (int round = 0; round < 5; ++round) {
       auto tasks = t.client->AskPairs(id, 5, "w");
       ASSERT_TRUE(tasks.ok());
-      std::vector<v1::PairFitness> results;
-      for (const auto& task : *tasks) {
-        v1::PairFitness r;
-        r.set_id(task.id());
-        r.set_distance_cm(FakeDistance(task.pair()));
-        results.push_back(r);
-      }
+      const std::vector<v1::PairFitness> results = FakeResults(*tasks);
       ASSERT_TRUE(t.client->Tell(id, results).ok());
       told_before += static_cast<int>(results.size());
     }

@@ -59,6 +59,18 @@ inline double FakeDistance(const v1::EvaluationPair& pair) {
   return 10.0 / (1.0 + s) + 0.1 * pair.motions().actions_size();
 }
 
+// What a client tells for `tasks`: FakeDistance of each pair, under its id.
+inline std::vector<v1::PairFitness> FakeResults(const std::vector<v1::PairTask>& tasks) {
+  std::vector<v1::PairFitness> results;
+  for (const auto& t : tasks) {
+    v1::PairFitness r;
+    r.set_id(t.id());
+    r.set_distance_cm(FakeDistance(t.pair()));
+    results.push_back(r);
+  }
+  return results;
+}
+
 // Asks and tells with FakeDistance until the experiment ends; returns the number of tells.
 inline int DriveWithFakeFitness(client::Client& c, const std::string& id, const std::string& key, int count) {
   int told = 0;
@@ -72,13 +84,7 @@ inline int DriveWithFakeFitness(client::Client& c, const std::string& id, const 
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
       continue;
     }
-    std::vector<v1::PairFitness> results;
-    for (const auto& t : *tasks) {
-      v1::PairFitness r;
-      r.set_id(t.id());
-      r.set_distance_cm(FakeDistance(t.pair()));
-      results.push_back(r);
-    }
+    const std::vector<v1::PairFitness> results = FakeResults(*tasks);
     auto response = c.Tell(id, results);
     EXPECT_TRUE(response.ok()) << response.status();
     told += static_cast<int>(results.size());

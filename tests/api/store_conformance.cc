@@ -522,20 +522,18 @@ TEST_P(StoreConformance, ACheckpointWithFewerHistoryRowsThanTheStoredOneFailsWho
 TEST_P(StoreConformance, ACheckpointMayLeaveOutTheHistoryRowsStoredAlready) {
   auto e = Created(store(), NewExperiment("x", v1::RUNNING));
   ASSERT_TRUE(CommitTo(store(), e, {Tell(1, 1)}, WithHistory(MakeCheckpoint(1), 3)).ok());
+  // `whole` with only its rows from `from` on.
+  auto from_row = [](Checkpoint whole, int from) {
+    whole.state.mutable_history()->DeleteSubrange(0, from);
+    whole.history_from = from;
+    return whole;
+  };
   // Rows 3 to 5 only, then rows 2 to 7 (row 2 again, as stored).
-  Checkpoint rows_3_to_5 = MakeCheckpoint(2);
-  Checkpoint all = WithHistory(MakeCheckpoint(2), 6);
-  for (int i = 3; i < 6; ++i) *rows_3_to_5.state.add_history() = all.state.history(i);
-  rows_3_to_5.history_from = 3;
-  ASSERT_TRUE(CommitTo(store(), e, {Tell(2, 2)}, rows_3_to_5).ok());
-  e.checkpoint = all;
+  e.checkpoint = WithHistory(MakeCheckpoint(2), 6);
+  ASSERT_TRUE(CommitTo(store(), e, {Tell(2, 2)}, from_row(*e.checkpoint, 3)).ok());
   ExpectExperiment(e, All(store()).at(0));
-  Checkpoint rows_2_to_7 = MakeCheckpoint(3);
-  Checkpoint all8 = WithHistory(MakeCheckpoint(3), 8);
-  for (int i = 2; i < 8; ++i) *rows_2_to_7.state.add_history() = all8.state.history(i);
-  rows_2_to_7.history_from = 2;
-  ASSERT_TRUE(CommitTo(store(), e, {Tell(3, 3)}, rows_2_to_7).ok());
-  e.checkpoint = all8;
+  e.checkpoint = WithHistory(MakeCheckpoint(3), 8);
+  ASSERT_TRUE(CommitTo(store(), e, {Tell(3, 3)}, from_row(*e.checkpoint, 2)).ok());
   ExpectExperiment(e, All(store()).at(0));
   EXPECT_EQ(All(store()).at(0).checkpoint->history_from, 0);
   ExpectSameAfterReopen();
