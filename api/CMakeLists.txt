@@ -18,8 +18,8 @@ target_link_libraries(coevo_sqlite_store PUBLIC coevo_store absl::synchronizatio
 # and TLS files (OpenSSL's libcrypto, which gRPC uses too, checks certificates and keys and
 # hashes tokens).
 find_package(OpenSSL REQUIRED)
-add_library(coevo_api auth.cc commit_log.cc executor.cc evaluation_service.cc experiment.cc lease_pool.cc registry.cc
-                      service.cc server.cc tls.cc undecodable_request.cc)
+add_library(coevo_api auth.cc clock.cc commit_log.cc executor.cc evaluation_service.cc experiment.cc experiment_run.cc lease_pool.cc registry.cc
+                      service.cc server.cc tell_ledger.cc tls.cc undecodable_request.cc)
 target_include_directories(coevo_api PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_api PUBLIC coevo_experiment coevo_eval coevo_service_proto coevo_sqlite_store gRPC::grpc++
                                        absl::synchronization

@@ -8,18 +8,16 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
+#include "api/experiment_internal.h"
 
 namespace coevo::api {
+
+using experiment_internal::kAll;
+using experiment_internal::kServerClient;
+using experiment_internal::Lease;
+using experiment_internal::Terminal;
+
 namespace {
-
-using Clock = LeasePool::Clock;
-
-constexpr int kAll = std::numeric_limits<int>::max();
-constexpr char kServerClient[] = "\x01server-run";  // the lease holder of a server-driven Run
-
-bool Terminal(v1::ExperimentState s) {
-  return s == v1::COMPLETED || s == v1::FAILED || s == v1::CANCELLED;
-}
 
 // The state an experiment is in once its co-evolution stopped for `reason`.
 v1::ExperimentState StateFor(v1::StopReason reason) {
@@ -48,10 +46,6 @@ v1::PairTask ToTask(const opt::PairCandidate& c, double lease_s) {
   return t;
 }
 
-Clock::duration Lease(double lease_s) {
-  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(lease_s));
-}
-
 }  // namespace
 
 Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
@@ -67,44 +61,13 @@ Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
       seq_(replayed.seq),
       history_queued_(replayed.history_rows) {
   absl::MutexLock lock(&mu);  // no one else sees it yet; the annotations ask for it
-  SettleToldLocked();
+  told_.Settle(run_->first_id());
 }
 
 Checkpoint Experiment::CheckpointLocked() {
   Checkpoint c{seq_, run_->SaveState(history_queued_), static_cast<std::int64_t>(history_queued_)};
   history_queued_ = run_->history().size();
   return c;
-}
-
-// A settled slot whose pair was never told (-infinity: a told distance is finite or NaN).
-constexpr double kNeverTold = -std::numeric_limits<double>::infinity();
-
-std::optional<Experiment::Told> Experiment::FindToldLocked(std::uint64_t id) const {
-  if (const auto it = told_.find(id); it != told_.end()) return it->second;
-  if (id == 0 || id >= told_floor_ || id > settled_.size()) return std::nullopt;
-  const double distance = settled_[id - 1];
-  if (distance == kNeverTold) return std::nullopt;
-  const bool failed = std::isnan(distance);
-  return Told{failed ? 0.0 : distance, failed, settled_ticket_};
-}
-
-void Experiment::SettleToldLocked() {
-  const std::uint64_t floor = run_->first_id();
-  if (floor <= told_floor_) return;
-  // Every id in [told_floor_, floor) should be in told_ (a told distance is finite, NaN marks a
-  // failed one); one that is not stays kNeverTold, as unknown as before.
-  settled_.resize(floor - 1, kNeverTold);
-  for (auto it = told_.begin(); it != told_.end();) {
-    if (it->first >= floor) {
-      ++it;
-      continue;
-    }
-    settled_[it->first - 1] = it->second.failed ? std::numeric_limits<double>::quiet_NaN() : it->second.distance_cm;
-    settled_ticket_ = std::max(settled_ticket_, it->second.ticket);
-    it = told_.erase(it);
-  }
-  told_floor_ = floor;
-  told_.rehash(0);  // the buckets of one generation, not of every tell so far
 }
 
 absl::StatusOr<std::shared_ptr<Experiment>> Experiment::Load(StoredExperiment stored,
@@ -137,7 +100,7 @@ absl::StatusOr<Experiment::Replayed> Experiment::Replay(StoredExperiment stored,
   auto tells = context.store->LoadTells(stored.id, 0);
   if (!tells.ok()) return tells.status();
   for (const auto& t : *tells) {
-    r.told[t.pair_id] = {t.evaluation.distance_cm(), t.evaluation.failed(), 0};
+    r.told.Record(t.pair_id, {t.evaluation.distance_cm(), t.evaluation.failed(), 0});
     r.seq = t.seq;
     if (t.seq <= after) continue;
     (void)r.run->AskPairs(kAll);
@@ -278,11 +241,8 @@ bool Experiment::ReloadLocked() {
     history_queued_ = fresh->history_rows;
     run_ = std::move(fresh->run);
     pool_ = std::move(fresh->pool);
-    told_ = std::move(fresh->told);
-    settled_.clear();
-    told_floor_ = 1;
-    settled_ticket_ = 0;  // what the store holds is durable
-    SettleToldLocked();
+    told_ = std::move(fresh->told);  // what the store holds is durable: its tickets are 0
+    told_.Settle(run_->first_id());
     seq_ = fresh->seq;
     proposal_ticket_ = 0;  // what the store holds is durable
     stale_ = false;
@@ -368,7 +328,7 @@ absl::StatusOr<v1::AskResponse> Experiment::Ask(v1::Population population, int c
     if (auto s = CommitStateLocked(); !s.ok()) return s;
     if (auto s = FreshLocked(); !s.ok()) return s;
   }
-  const auto now = Clock::now();
+  const auto now = context_->clock->Now();
   if (!pool_.ReclaimExpired(now)) PullLocked();
   // Anonymous callers each get a key of their own, so that they never share pending pairs.
   const std::string key = client_key.empty() ? absl::StrCat("\x02anonymous-", ++anonymous_) : client_key;
@@ -449,7 +409,7 @@ absl::StatusOr<Experiment::Applied> Experiment::TellLocked(const std::vector<v1:
           absl::StrCat("results[", i, "].distance_cm: ", r.distance_cm(), " is not finite (mark it failed)"));
     }
     const double value = r.failed() ? 0.0 : r.distance_cm();
-    if (const std::optional<Told> told = FindToldLocked(r.id()); told) {
+    if (const std::optional<TellLedger::Told> told = told_.Find(r.id()); told) {
       if (told->failed != r.failed() || (!r.failed() && told->distance_cm != value)) {
         return absl::FailedPreconditionError(absl::StrCat(
             "results[", i, "]: pair ", r.id(), " was already told ",
@@ -526,8 +486,8 @@ absl::StatusOr<std::uint64_t> Experiment::ApplyLocked(std::vector<opt::PairResul
       checkpoint = CheckpointLocked();
     }
     ticket = EnqueueLocked(std::move(records), std::move(checkpoint));
-    for (const auto& r : fresh) told_[r.id] = {r.evaluation.distance_cm(), r.evaluation.failed(), ticket};
-    SettleToldLocked();
+    for (const auto& r : fresh) told_.Record(r.id, {r.evaluation.distance_cm(), r.evaluation.failed(), ticket});
+    told_.Settle(run_->first_id());
     PullLocked();
   }
   return ticket;
@@ -633,160 +593,6 @@ absl::StatusOr<v1::GetProposalResultsResponse> Experiment::ProposalResults(v1::P
   }
   response.set_state(stored_.state);
   return response;
-}
-
-absl::Status Experiment::StartRun() {
-  absl::MutexLock lock(&mu);
-  if (Terminal(stored_.state)) return absl::OkStatus();  // Watch reports the end
-  if (driving_) return absl::OkStatus();
-  stored_.server_driven = true;
-  if (stored_.state == v1::CREATED) stored_.state = v1::RUNNING;
-  if (auto s = CommitStateLocked(); !s.ok()) return s;
-  // The lock was released while committing: the experiment may have been deleted, or a driver
-  // started, meanwhile.
-  if (auto s = FreshLocked(); !s.ok()) return s;
-  if (shutting_down()) return absl::UnavailableError("the server is shutting down");
-  if (driving_ || Terminal(stored_.state)) return absl::OkStatus();
-  if (driver_.joinable()) driver_.join();  // a driver that ended: it let go of the lock for good
-  StartDriverLocked();
-  return absl::OkStatus();
-}
-
-void Experiment::ResumeRun() {
-  absl::MutexLock lock(&mu);
-  if (stored_.server_driven && !Terminal(stored_.state)) StartDriverLocked();
-}
-
-void Experiment::StartDriverLocked() {
-  driving_ = true;
-  std::shared_ptr<Experiment> self = std::static_pointer_cast<Experiment>(shared_from_this());
-  driver_ = std::thread([self] { self->Drive(); });
-}
-
-void Experiment::FailLocked(const std::string& message) {
-  stored_.state = v1::FAILED;
-  stored_.status_message = message;
-  run_->Cancel();
-  pool_.Clear();
-  changed_.SignalAll();
-  progressed_.SignalAll();
-  (void)CommitStateLocked();
-}
-
-void Experiment::Drive() {
-  for (;;) {
-    std::vector<opt::PairCandidate> batch;
-    eval::Evaluator* evaluator = nullptr;
-    {
-      absl::MutexLock lock(&mu);
-      if (shutting_down() || deleted_) break;
-      if (!FreshLocked().ok()) {  // the store is failing: try again shortly
-        changed_.WaitWithTimeout(&mu, absl::Milliseconds(200));
-        continue;
-      }
-      if (Terminal(stored_.state) || !run_->running()) break;
-      const auto now = Clock::now();
-      if (!pool_.ReclaimExpired(now)) PullLocked();
-      batch = pool_.Lease(kServerClient, kAll, now, Lease(context_->lease_s),
-                          [](const opt::PairCandidate&) { return true; });
-      if (batch.empty()) {
-        // Clients hold the rest of the generation: wait for their tells or their leases.
-        changed_.WaitWithTimeout(&mu, absl::Milliseconds(50));
-        continue;
-      }
-      auto made = EvaluatorLocked();
-      if (!made.ok()) {
-        FailLocked(std::string(made.status().message()));
-        break;
-      }
-      evaluator = *made;
-    }
-    absl::StatusOr<std::vector<opt::PairResult>> results = opt::EvaluateCandidates(*evaluator, batch);
-    bool store_failing = false;
-    {
-      absl::MutexLock lock(&mu);
-      if (shutting_down() || deleted_) break;
-      if (!results.ok()) {
-        FailLocked(std::string(results.status().message()));
-        break;
-      }
-      if (stale_ || Terminal(stored_.state)) continue;  // reloaded or ended meanwhile
-      std::vector<opt::PairResult> fresh;
-      for (auto& result : *results) {
-        // A client may have told some of these meanwhile.
-        if (!pool_.Contains(result.id) || FindToldLocked(result.id)) continue;
-        result.evaluation.clear_params();  // the experiment's physics, stored once in its spec
-        fresh.push_back(std::move(result));
-      }
-      if (!fresh.empty()) {
-        absl::StatusOr<std::uint64_t> ticket = ApplyLocked(std::move(fresh), 0);
-        absl::Status told = ticket.ok() ? context_->commit_log->Await(*this, *ticket) : ticket.status();
-        store_failing = !told.ok();
-      }
-    }
-    if (store_failing) std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the store may recover
-  }
-  absl::MutexLock lock(&mu);
-  driving_ = false;
-  changed_.SignalAll();
-  progressed_.SignalAll();
-}
-
-absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& send,
-                               const std::function<bool()>& stop, absl::Duration min_interval) {
-  {
-    v1::Progress first;
-    *first.mutable_experiment() = Snapshot(false);
-    if (!send(first)) return absl::OkStatus();
-  }
-  size_t sent = 0;
-  absl::Time next_batch = absl::InfinitePast();
-  for (;;) {
-    std::vector<v1::Progress> out;
-    bool done = false;
-    if (min_interval > absl::ZeroDuration()) {
-      // Rows made meanwhile wait for the batch. Slept in slices, so that an end or a watcher that
-      // went away is seen soon; the server's clock only paces messages, it changes no result.
-      for (absl::Duration left = next_batch - absl::Now(); left > absl::ZeroDuration() && !stop() && !shutting_down();
-           left = next_batch - absl::Now()) {
-        {
-          absl::MutexLock lock(&mu);
-          if (Terminal(stored_.state) || deleted_) break;
-        }
-        absl::SleepFor(std::min(left, absl::Milliseconds(50)));
-      }
-    }
-    {
-      absl::MutexLock lock(&mu);
-      if (sent == run_->history().size() && !Terminal(stored_.state) && !deleted_ && !shutting_down()) {
-        progressed_.WaitWithTimeout(&mu, absl::Milliseconds(200));
-      }
-      // Read the history only now: a reload during the wait may have replaced (and shortened) it.
-      const auto& history = run_->history();
-      sent = std::min(sent, history.size());
-      const bool batched = min_interval > absl::ZeroDuration();
-      for (; sent < history.size(); ++sent) {
-        v1::Progress p;
-        *p.mutable_row() = opt::ToProto(history[sent]);
-        if (!batched || sent + 1 == history.size()) *p.mutable_experiment() = SnapshotLocked(false);
-        out.push_back(std::move(p));
-      }
-      if (batched && !out.empty()) next_batch = absl::Now() + min_interval;
-      done = Terminal(stored_.state) || deleted_;
-      if (done) {
-        v1::Progress p;
-        *p.mutable_experiment() = SnapshotLocked(false);
-        p.set_done(true);
-        out.push_back(std::move(p));
-      }
-    }
-    for (const auto& p : out) {
-      if (!send(p)) return absl::OkStatus();
-    }
-    if (done) return absl::OkStatus();
-    if (stop()) return absl::CancelledError("the watcher went away");
-    if (shutting_down()) return absl::UnavailableError("the server is shutting down");
-  }
 }
 
 }  // namespace coevo::api

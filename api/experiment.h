@@ -28,11 +28,13 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
+#include "api/clock.h"
 #include "api/commit_log.h"
 #include "api/experiment_cost.h"
 #include "api/experiment_spec.h"
 #include "api/lease_pool.h"
 #include "api/store.h"
+#include "api/tell_ledger.h"
 #include "coevo/v1/service.pb.h"
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
@@ -44,6 +46,7 @@ struct ExperimentContext {
   ExperimentStore* store = nullptr;
   CommitLog* commit_log = nullptr;
   double lease_s = 60;  // an asked pair not told within this is offered again
+  const Clock* clock = SteadyClock();  // what leases run out by
   int threads = 0;      // evaluation threads of a server-driven run; 0 = all cores
   SpecLimits limits;
   eval::EvaluatorFactory evaluators;
@@ -123,23 +126,13 @@ class Experiment final : public Journal {
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
 
  private:
-  struct Told {
-    double distance_cm;
-    bool failed;
-    std::uint64_t ticket;  // the commit that records it
-  };
-  // The tell applied for pair `id`, if any.
-  std::optional<Told> FindToldLocked(std::uint64_t id) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
-  // Moves the tells of the generations that ended from told_ into settled_.
-  void SettleToldLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu);
-  using ToldMap = std::unordered_map<std::uint64_t, Told>;
   // What an experiment rebuilds from its record (Load, and ReloadLocked after a failed commit).
   struct Replayed {
     StoredExperiment stored;
     PreparedExperiment prepared;
     std::unique_ptr<opt::Coevolution> run;
     LeasePool pool;
-    ToldMap told;
+    TellLedger told;
     std::int64_t seq = 0;
     std::size_t history_rows = 0;  // the stored checkpoint's, which is not kept once restored
   };
@@ -201,14 +194,7 @@ class Experiment final : public Journal {
   std::unique_ptr<opt::Coevolution> run_ ABSL_GUARDED_BY(mu);
   std::unique_ptr<eval::Evaluator> evaluator_ ABSL_GUARDED_BY(mu);  // created on first use
   LeasePool pool_ ABSL_GUARDED_BY(mu);  // asked from the co-evolution, not yet told
-  // Every applied tell, for idempotency: this generation's in `told_`; those of generations that
-  // ended (every id below told_floor_, all told) settled into `settled_`, the distance of pair id
-  // at [id - 1] (NaN: told failed), 8 bytes a tell instead of a hash node's ~70, and answered
-  // after the newest ticket among them (settled_ticket_), which is at least their own.
-  ToldMap told_ ABSL_GUARDED_BY(mu);
-  std::vector<double> settled_ ABSL_GUARDED_BY(mu);
-  std::uint64_t told_floor_ ABSL_GUARDED_BY(mu) = 1;
-  std::uint64_t settled_ticket_ ABSL_GUARDED_BY(mu) = 0;
+  TellLedger told_ ABSL_GUARDED_BY(mu);  // every applied tell, for idempotency
   std::int64_t seq_ ABSL_GUARDED_BY(mu) = 0;  // the last applied tell
   // The history rows of the checkpoints queued for the store so far: the next one brings only
   // the rows after them (store.h, "History"), so a checkpoint does not grow with the generations.

@@ -23,7 +23,7 @@ std::uint64_t Mib(std::uint64_t bytes) { return (bytes + (std::uint64_t{1} << 20
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
     : store_(store),
       options_(options),
-      context_{store, &commit_log_, options.lease_s, options.threads, options.limits, options.evaluators,
+      context_{store, &commit_log_, options.lease_s, options.clock, options.threads, options.limits, options.evaluators,
                &shutting_down_},
       evaluations_({options.threads, options.engine_workers, options.max_pairs_per_request, options.limits,
                     options.evaluators}),
@@ -52,6 +52,7 @@ void Registry::Shutdown() {
 
 absl::StatusOr<std::unique_ptr<Registry>> Registry::Open(ExperimentStore* store, const ServerOptions& options) {
   if (!options.evaluators) return absl::InvalidArgumentError("evaluators: no evaluator factory given");
+  if (options.clock == nullptr) return absl::InvalidArgumentError("clock: no clock given (SteadyClock() in a server)");
   std::unique_ptr<Registry> registry(new Registry(store, options));
   auto stored = store->LoadAll();
   if (!stored.ok()) return stored.status();

@@ -40,6 +40,7 @@ namespace coevo::api {
 
 struct ServerOptions {
   double lease_s = 60;             // an asked pair not told within this is offered again
+  const Clock* clock = SteadyClock();  // what leases run out by (api/clock.h); outlives the server
   int max_experiments = 16;        // concurrently CREATED or RUNNING
   int max_pairs_per_request = 4096;  // Ask count and Evaluate pairs
   // What all the experiments held may take together: their estimated memory (every stored

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The sanitizer and fuzzing checks (docs/TESTING.md); .ci/run runs them after scripts/test.sh.
 #   asan  build-asan: clang, AddressSanitizer + UndefinedBehaviorSanitizer (COEVO_SANITIZE) and the
-#         fuzz targets (COEVO_BUILD_FUZZ); the whole ctest suite there
+#         fuzz targets (COEVO_BUILD_FUZZ); the unit tier there (ctest -LE integration: every test
+#         but the integration tier, which scripts/test.sh runs once; ASAN_INTEGRATION=1 adds it)
 #   tsan  build-tsan: clang, ThreadSanitizer; the service and registry tests alone (ctest -L service)
 #         and the sanitizer checks (-L sanitizers)
 #   fuzz  each libFuzzer target of build-asan for FUZZ_SECONDS (default 30) over its committed
@@ -41,8 +42,10 @@ asan() {
   stage "asan: configure and build build-asan"
   cmake -S . -B build-asan "${configure[@]}" -DCOEVO_SANITIZE=address,undefined -DCOEVO_BUILD_FUZZ=ON >/dev/null
   cmake --build build-asan --parallel "$jobs"
-  stage "asan: ctest"
-  ctest --test-dir build-asan --output-on-failure --parallel "$jobs" --timeout 900
+  local tier=(-LE integration)
+  [ "${ASAN_INTEGRATION:-0}" = 1 ] && tier=()
+  stage "asan: ctest ${tier[*]}"
+  ctest --test-dir build-asan --output-on-failure --parallel "$jobs" --timeout 900 "${tier[@]}"
 }
 
 tsan() {

@@ -7,6 +7,7 @@ cd "$(dirname "$0")/.."
 
 packages=(
   build-essential cmake ninja-build pkg-config
+  ccache  # what was compiled before (a rerun of .ci/run on one machine, a branch switched back) is a lookup
   clang  # the thread-safety check of api/'s locks (ctest api_thread_safety); the build itself is GCC's
   libclang-rt-14-dev  # clang's sanitizer and libFuzzer runtimes (scripts/sanitize.sh)
   libbullet-dev libmujoco-dev libeigen3-dev libtbb-dev libnlopt-dev libnlopt-cxx-dev
@@ -45,5 +46,7 @@ if ! cmp -s clients/viz/package-lock.json clients/viz/node_modules/.coevo-packag
   cp clients/viz/package-lock.json clients/viz/node_modules/.coevo-package-lock.json
 fi
 
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@" >/dev/null
 cmake --build build --parallel "$(nproc)"

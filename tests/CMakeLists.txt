@@ -19,6 +19,30 @@ function(coevo_add_test name)
   endif()
 endfunction()
 
+# coevo_integration_test(NAME SECONDS): NAME runs coevo's programs as a user does (the CLI, a live
+# server, the browser pages, MPI, the Python client, the installed package): label `integration`.
+# scripts/test.sh runs the unit tier (every other test) first and this tier after it; the sanitizer
+# stage runs the unit tier only, so each integration test runs once in CI (docs/TESTING.md).
+# SECONDS, about its time in a Release build on 2 cores, is its ctest COST: on a clean clone, with
+# no timings of an earlier run, ctest still starts the longest first.
+function(coevo_integration_test name seconds)
+  set_tests_properties(${name} PROPERTIES LABELS integration COST ${seconds})
+endfunction()
+
+# coevo_check_integration_tier(): called last in a directory of such tests. Every test there that
+# runs the programs from a shell script (cli.*, python.*, install.*) must be in the tier: one added
+# without coevo_integration_test fails the configure, not CI's time.
+function(coevo_check_integration_tier)
+  get_property(_tests DIRECTORY PROPERTY TESTS)
+  foreach(_test ${_tests})
+    get_test_property(${_test} LABELS _labels)
+    if(_test MATCHES "^(cli|python|install)\\." AND NOT "integration" IN_LIST _labels)
+      message(FATAL_ERROR "test ${_test} runs the programs but is not in the integration tier: "
+                          "call coevo_integration_test(${_test} SECONDS) beside its add_test")
+    endif()
+  endforeach()
+endfunction()
+
 add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(optimizers)
@@ -26,3 +50,4 @@ add_subdirectory(api)
 add_subdirectory(clients)
 add_subdirectory(install)
 add_subdirectory(sanitizers)
+

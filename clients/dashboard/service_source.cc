@@ -171,12 +171,18 @@ void ServiceSource::Follow(const std::string& id) {
   auto& w = watched_[id];
   if (w == nullptr) w = std::make_shared<Watched>();
   w->asked_at = Now();
+  if (w->streaming && w->letting_go) w->asked_while_letting_go = true;  // WatchLoop follows it again
   if (w->streaming || stopped_ || w->done) return;
   if (!w->error.ok() && w->error.code() == absl::StatusCode::kNotFound) return;
-  w->rows.clear();  // read again, in the same order
-  w->seeded = false;
-  w->error = absl::OkStatus();
-  w->streaming = true;
+  StartWatching(id, *w);
+}
+
+void ServiceSource::StartWatching(const std::string& id, Watched& w) {
+  w.rows.clear();  // read again, in the same order
+  w.seeded = false;
+  w.error = absl::OkStatus();
+  w.streaming = true;
+  w.letting_go = w.asked_while_letting_go = false;
   watchers_.emplace_back([this, id] { WatchLoop(id); });
 }
 
@@ -223,8 +229,9 @@ void ServiceSource::WatchLoop(std::string id) {
       w->has_row = true;
     }
     if (progress.done()) w->done = true;
-    if (now - w->asked_at > options_.unfollow_s) {
+    if (!w->done && w->waiting == 0 && now - w->asked_at > options_.unfollow_s) {  // (an ended one keeps its rows)
       w->seeded = false;  // let go: the next page request follows it again from its history
+      w->letting_go = true;
       return false;
     }
     return !stopped_;
@@ -232,6 +239,8 @@ void ServiceSource::WatchLoop(std::string id) {
   absl::MutexLock lock(&mu_);
   w->streaming = false;
   if (!status.ok() && !w->done) w->error = Explain(status);
+  // A page asked for it while the stream closed, found it streaming and waits for its history.
+  if (w->asked_while_letting_go && !stopped_ && !w->done && w->error.ok()) StartWatching(id, *w);
 }
 
 absl::StatusOr<ExperimentDetail> ServiceSource::Detail(const std::string& id) {
@@ -268,7 +277,9 @@ absl::StatusOr<HistoryPage> ServiceSource::History(const std::string& id, int af
     auto ready = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
       return stopped_ || w->done || !w->error.ok() || static_cast<int>(w->rows.size()) > after;
     };
+    ++w->waiting;
     mu_.AwaitWithTimeout(absl::Condition(&ready), wait);
+    --w->waiting;
     if (!w->error.ok()) return w->error;
     HistoryPage page;
     page.set_id(id);

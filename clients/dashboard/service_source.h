@@ -66,6 +66,9 @@ class ServiceSource : public Source {
     bool seeded = false;     // the history so far is in (one GetExperiment), the stream follows it
     bool streaming = false;  // a watcher thread is on it
     double asked_at = 0;     // the last page request for it: unasked for `unfollow_s`, it is let go
+    bool letting_go = false;  // the stream is being let go: a request now follows it again after
+    bool asked_while_letting_go = false;
+    int waiting = 0;  // page requests waiting for its rows now: it is asked for, never let go
     absl::Status error;      // the stream's end, when it ended badly
   };
   struct BestSeen {
@@ -80,6 +83,7 @@ class ServiceSource : public Source {
   void WatchLoop(std::string id);
   // Starts a watcher for `id` unless one runs; one that ended badly is started anew.
   void Follow(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void StartWatching(const std::string& id, Watched& w) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The row with what the dashboard measured (rate, time left, the best pair's figures).
   ExperimentRow Enrich(ExperimentRow row) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // RowFromExperiment with the spec's fields made once per experiment.

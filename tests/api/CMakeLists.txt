@@ -21,6 +21,7 @@ gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo"
                                 TIMEOUT ${_crash_recovery_timeout})
 coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api LABELS service)
+coevo_add_test(api_tell_ledger_test SOURCES tell_ledger_test.cc LIBS coevo_api)
 coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api LABELS service)
 coevo_add_test(api_commit_log_test SOURCES commit_log_test.cc LIBS coevo_api LABELS service)
 # The store contract (store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
@@ -46,7 +47,8 @@ coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_e
 # A source of api/ that takes a lock is listed here. Skipped where there is no clang++
 # (scripts/setup.sh installs it).
 find_program(COEVO_CLANGXX NAMES clang++ clang++-14 DOC "clang++ for the thread-safety check of api/")
-set(locking_sources commit_log.cc evaluation_service.cc executor.cc experiment.cc registry.cc sqlite_store.cc)
+set(locking_sources commit_log.cc evaluation_service.cc executor.cc experiment.cc experiment_run.cc registry.cc
+                    sqlite_store.cc)
 list(TRANSFORM locking_sources PREPEND ${PROJECT_SOURCE_DIR}/api/)
 if(COEVO_CLANGXX)
   set(thread_safety_check ${COEVO_CLANGXX} -fsyntax-only -std=c++17 -Wthread-safety -Werror=thread-safety

@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "api/clock.h"
 #include "api/experiment_cost.h"
 #include "api/faulty_store.h"
 #include "api/small_spec.h"
@@ -392,6 +393,46 @@ TEST(Registry, ACreateWhoseRecordWouldTakeTheStorePastItsBoundIsRefused) {
   // Once the first has ended, it adds nothing more: the bound counts what the store holds.
   ASSERT_TRUE(registry->Cancel(a.id()).ok());
   EXPECT_TRUE(registry->Create(SmallSpec()).ok());
+}
+
+TEST(Registry, LeasesRunOutByTheRegistrysClockForClientsAndForItsOwnRun) {
+  ManualClock clock;  // simulated time: nothing here sleeps for a lease
+  FaultyStore store;
+  ServerOptions options;
+  options.lease_s = 30;
+  options.clock = &clock;
+  auto registry = *Registry::Open(&store, options);
+  const auto e = *registry->Create(SmallSpec());
+  const auto held = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "a");
+  ASSERT_EQ(held.tasks_size(), 8);  // the first generation: 4 + 4 pairs
+  clock.Advance(std::chrono::seconds(29));
+  EXPECT_EQ(registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "b")->tasks_size(), 0);
+  clock.Advance(std::chrono::seconds(2));
+  const auto freed = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "b");
+  ASSERT_EQ(freed.tasks_size(), 8);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(freed.tasks(i).id(), held.tasks(i).id());
+
+  // The server's own run waits for b's leases and takes the pairs once the clock says they ran out.
+  ASSERT_TRUE(registry->StartRun(e.id()).ok());
+  std::this_thread::sleep_for(kSettle);  // the driver is at its wait
+  EXPECT_EQ(registry->Get(e.id(), false)->evaluations(), 0u) << "b's pairs are b's for 30 s of the clock";
+  clock.Advance(std::chrono::seconds(31));
+  v1::ExperimentState state = v1::RUNNING;
+  for (int i = 0; i < 600 && state != v1::COMPLETED; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    state = registry->Get(e.id(), false)->state();
+  }
+  EXPECT_EQ(state, v1::COMPLETED);
+  EXPECT_EQ(registry->Get(e.id(), false)->evaluations(), 24u);
+}
+
+TEST(Registry, RefusesToOpenWithoutAClock) {
+  FaultyStore store;
+  ServerOptions options;
+  options.clock = nullptr;
+  const auto opened = Registry::Open(&store, options);
+  ASSERT_EQ(opened.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(opened.status().message().find("clock"), std::string::npos) << opened.status();
 }
 
 }  // namespace coevo::api

@@ -13,6 +13,7 @@
 
 #include <google/protobuf/util/message_differencer.h>
 
+#include "api/clock.h"
 #include "api/local_run.h"
 #include "api/service_test_support.h"
 #include "api/sqlite_store.h"
@@ -191,8 +192,10 @@ TEST(Service, EveryStatusCodeOfTheTableIsProvokedAndNamesTheField) {
 }
 
 TEST(Service, AnAskedPairNotToldWithinItsLeaseIsOfferedAgainUnchanged) {
+  ManualClock clock;  // the lease runs out when the test moves the clock, not after a sleep
   ServeOptions options;
-  options.server.lease_s = 0.2;
+  options.server.lease_s = 60;
+  options.server.clock = &clock;
   TestServer t(options);
   auto e = t.client->CreateExperiment(SmallSpec(2, 2));  // 2 + 2 pairs per generation
   ASSERT_TRUE(e.ok());
@@ -206,7 +209,11 @@ TEST(Service, AnAskedPairNotToldWithinItsLeaseIsOfferedAgainUnchanged) {
   ASSERT_TRUE(a_again.ok());
   ASSERT_EQ(a_again->size(), 4u);  // the same key gets its own pending pairs back
   EXPECT_EQ((*a_again)[0].id(), (*a)[0].id());
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  clock.Advance(std::chrono::seconds(59));
+  auto b_within = t.client->AskPairs(e->id(), 4, "b");
+  ASSERT_TRUE(b_within.ok());
+  EXPECT_TRUE(b_within->empty()) << "a's lease, renewed by its second ask, has a second left";
+  clock.Advance(std::chrono::seconds(2));
   auto b_later = t.client->AskPairs(e->id(), 4, "b");
   ASSERT_TRUE(b_later.ok());
   ASSERT_EQ(b_later->size(), 4u);

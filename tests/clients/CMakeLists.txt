@@ -64,3 +64,18 @@ add_test(NAME cli.every_command_in_every_engine
 add_test(NAME cli.dashboard_in_browser
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_test.sh $<TARGET_FILE:coevo> ${PROJECT_SOURCE_DIR}/clients/viz)
 set_tests_properties(cli.dashboard_in_browser PROPERTIES TIMEOUT 400)
+
+# The integration tier (coevo_integration_test, tests/CMakeLists.txt), each with its seconds in a
+# Release build on 2 cores (a clean clone's run).
+foreach(_test cli.coevo_command_line:92 cli.mpi_ranks_match_one_process:54 cli.dashboard_in_browser:47
+              cli.viz_replay_report_in_browser:41 python.client:31 cli.every_command_in_every_engine:21
+              cli.workers_complete_an_experiment:17 cli.security_tls_tokens_owners:5
+              cli.nlopt_population_example_completes_the_same_twice:4)
+  string(REPLACE ":" ";" _test "${_test}")
+  list(GET _test 0 _name)
+  list(GET _test 1 _seconds)
+  if(TEST ${_name})  # python.client needs grpc_python_plugin
+    coevo_integration_test(${_name} ${_seconds})
+  endif()
+endforeach()
+coevo_check_integration_tier()

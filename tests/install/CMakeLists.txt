@@ -7,3 +7,5 @@ add_test(NAME install.consumer_project_builds_and_runs
 set_tests_properties(install.consumer_project_builds_and_runs PROPERTIES TIMEOUT 400)
 
 coevo_scale_timeouts()
+coevo_integration_test(install.consumer_project_builds_and_runs 10)
+coevo_check_integration_tier()
