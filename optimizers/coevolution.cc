@@ -1,3 +1,5 @@
+// opt::Coevolution: its generations, the pairs it asks and is told, and their credit. Its options:
+// coevolution_options.cc; its checkpoints: coevolution_state.cc.
 #include "optimizers/coevolution.h"
 
 #include <algorithm>
@@ -7,110 +9,16 @@
 
 #include "absl/strings/str_cat.h"
 #include "model/random.h"
+#include "optimizers/coevolution_internal.h"
 
 namespace coevo::opt {
-namespace {
 
-constexpr int kConfiguration = 0;
-constexpr int kControllers = 1;
-
-v1::Population PopulationOf(int population) {
-  return population == kConfiguration ? v1::POPULATION_CONFIGURATION
-                                      : v1::POPULATION_CONTROLLERS;
-}
-
-int PopulationIndex(v1::Population population) {
-  return population == v1::POPULATION_CONFIGURATION ? kConfiguration : kControllers;
-}
-
-template <typename Enum>
-absl::StatusOr<Enum> ParseName(const std::string& field, const std::string& name,
-                               std::initializer_list<Enum> values,
-                               std::string (*to_name)(Enum)) {
-  std::string known;
-  for (Enum value : values) {
-    if (to_name(value) == name) return value;
-    absl::StrAppend(&known, known.empty() ? "" : ", ", to_name(value));
-  }
-  return absl::InvalidArgumentError(
-      absl::StrCat(field, ": unknown value \"", name, "\"; expected one of ", known));
-}
-
-// The configuration population's optimizer options, with the coordinator's seed, population and
-// CoordinatedBudget().
-ConfigurationGaOptions ConfigurationGaOptionsOf(const CoevolutionOptions& options) {
-  ConfigurationGaOptions o = options.configuration;
-  o.seed = options.seed;
-  o.budget = CoordinatedBudget();
-  o.population = v1::POPULATION_CONFIGURATION;
-  o.draw_anew = options.configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_RANDOM;
-  return o;
-}
-ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options) {
-  ExternalOptions o = options.external_configurations;
-  o.seed = options.seed;
-  o.budget = CoordinatedBudget();
-  o.population = v1::POPULATION_CONFIGURATION;
-  return o;
-}
-
-absl::Status ValidateConfigurationOptimizer(const CoevolutionOptions& options) {
-  switch (options.configuration_optimizer) {
-    case v1::CONFIGURATION_OPTIMIZER_GA:
-    case v1::CONFIGURATION_OPTIMIZER_RANDOM: return ConfigurationGaOptionsOf(options).Validate();
-    case v1::CONFIGURATION_OPTIMIZER_EXTERNAL: return ExternalConfigurationOptions(options).Validate();
-    default:
-      return absl::InvalidArgumentError(
-          absl::StrCat("configuration_optimizer: unknown value ", static_cast<int>(options.configuration_optimizer)));
-  }
-}
-
-}  // namespace
-
-std::string ModeName(CoevolutionMode mode) {
-  return mode == CoevolutionMode::kControllers ? "controllers" : "coevolution";
-}
-std::string CollaboratorPolicyName(CollaboratorPolicy policy) {
-  switch (policy) {
-    case CollaboratorPolicy::kRandom: return "random";
-    case CollaboratorPolicy::kBest: return "best";
-    case CollaboratorPolicy::kBestAndRandom: return "best_and_random";
-  }
-  return "?";
-}
-std::string CreditPolicyName(CreditPolicy credit) {
-  return credit == CreditPolicy::kMax ? "max" : "mean";
-}
-absl::StatusOr<CoevolutionMode> ParseMode(const std::string& name) {
-  return ParseName<CoevolutionMode>(
-      "mode", name, {CoevolutionMode::kControllers, CoevolutionMode::kCoevolution}, &ModeName);
-}
-absl::StatusOr<CollaboratorPolicy> ParseCollaboratorPolicy(const std::string& name) {
-  return ParseName<CollaboratorPolicy>(
-      "collaborators", name,
-      {CollaboratorPolicy::kRandom, CollaboratorPolicy::kBest, CollaboratorPolicy::kBestAndRandom},
-      &CollaboratorPolicyName);
-}
-absl::StatusOr<CreditPolicy> ParseCreditPolicy(const std::string& name) {
-  return ParseName<CreditPolicy>("credit", name, {CreditPolicy::kMax, CreditPolicy::kMean},
-                                 &CreditPolicyName);
-}
-
-absl::Status CoevolutionOptions::Validate() const {
-  if (!seed.has_value()) return absl::InvalidArgumentError("seed: required");
-  if (absl::Status status = budget.Validate(); !status.ok()) return status;
-  if (mode == CoevolutionMode::kCoevolution) {
-    if (absl::Status status = ValidateConfigurationOptimizer(*this); !status.ok()) return status;
-  } else if (configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL ||
-             configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_RANDOM) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "configuration_optimizer: ", v1::ConfigurationOptimizer_Name(configuration_optimizer),
-        " needs MODE_COEVOLUTION (a controllers-mode experiment has no configuration population)"));
-  }
-  auto controllers = FindControllerOptimizer(controller_optimizer);
-  if (!controllers.ok()) return controllers.status();
-  return (*controllers)->validate(*this);
-}
+using coevolution_internal::ConfigurationGaOptionsOf;
+using coevolution_internal::ExternalConfigurationOptions;
+using coevolution_internal::kConfiguration;
+using coevolution_internal::kControllers;
+using coevolution_internal::PopulationIndex;
+using coevolution_internal::PopulationOf;
 
 absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
     const CoevolutionOptions& options) {
@@ -682,149 +590,6 @@ absl::StatusOr<ProposalResults> Coevolution::ResultsOf(v1::Population population
   }
   return absl::FailedPreconditionError(
       absl::StrCat("generation: ", generation, " has not begun; the run is at generation ", ledger_.generation()));
-}
-
-v1::CoevolutionState Coevolution::SaveState(std::size_t history_from) const {
-  v1::CoevolutionState state;
-  state.set_seed(*options_.seed);
-  state.set_mode(ModeName(options_.mode));
-  state.set_collaborators(CollaboratorPolicyName(options_.collaborators));
-  state.set_credit(CreditPolicyName(options_.credit));
-  state.set_controller_optimizer_kind((*FindControllerOptimizer(options_.controller_optimizer))->name);
-  ledger_.SaveTo(&state, history_from);
-  for (int p : {kConfiguration, kControllers}) {
-    auto* members = p == kConfiguration ? state.mutable_configuration_members()
-                                        : state.mutable_controller_members();
-    for (const Member& member : members_[p]) {
-      v1::CoevolutionMember* m = members->Add();
-      if (member.candidate) *m->mutable_candidate() = ToProto(*member.candidate);
-      m->set_told(member.told);
-    }
-    state.add_best_so_far(ledger_.best_so_far(p));
-    state.add_has_best_so_far(ledger_.has_best_so_far(p));
-  }
-  for (const Task& task : tasks_) {
-    v1::CoevolutionTask* t = state.add_tasks();
-    t->set_id(task.id);
-    t->set_population(PopulationOf(task.population));
-    t->set_index(static_cast<std::uint32_t>(task.index));
-    t->set_partner(task.partner);
-    t->set_partner_index(task.partner_index);
-    t->set_asked(task.asked);
-    t->set_told(task.told);
-    t->set_skipped(task.skipped);
-    if (task.asked) *t->mutable_pair() = task.pair;
-    if (task.told) *t->mutable_evaluation() = task.evaluation;
-  }
-  if (previous_best_[kConfiguration]) {
-    *state.mutable_configuration_previous_best() = *previous_best_[kConfiguration];
-  }
-  if (previous_best_[kControllers]) {
-    *state.mutable_controllers_previous_best() = *previous_best_[kControllers];
-  }
-  if (best_pair_) {
-    *state.mutable_best_pair() = best_pair_->pair;
-    *state.mutable_best_evaluation() = best_pair_->evaluation;
-    state.set_best_generation(static_cast<std::uint32_t>(best_pair_->generation));
-    state.set_best_id(best_pair_->id);
-  }
-  // The populations' optimizers keep rows of their own that nothing here reads (the co-evolution's
-  // history above is the record): left out, a checkpoint does not carry the history three times.
-  auto without_history = [](const Optimizer& o) { return o.SaveStateFrom(o.history().size()); };
-  if (present(kConfiguration)) {
-    *state.mutable_configuration_optimizer() = without_history(*optimizers_[kConfiguration]);
-  }
-  *state.mutable_controller_optimizer() = without_history(*optimizers_[kControllers]);
-  return state;
-}
-
-absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
-  const auto mismatch = [](const char* field, const auto& saved, const auto& mine) {
-    return absl::InvalidArgumentError(absl::StrCat("state.", field, ": saved with ", saved,
-                                                   ", this run has ", mine));
-  };
-  if (state.seed() != *options_.seed) return mismatch("seed", state.seed(), *options_.seed);
-  if (state.mode() != ModeName(options_.mode)) {
-    return mismatch("mode", state.mode(), ModeName(options_.mode));
-  }
-  if (state.collaborators() != CollaboratorPolicyName(options_.collaborators)) {
-    return mismatch("collaborators", state.collaborators(),
-                    CollaboratorPolicyName(options_.collaborators));
-  }
-  if (state.credit() != CreditPolicyName(options_.credit)) {
-    return mismatch("credit", state.credit(), CreditPolicyName(options_.credit));
-  }
-  if (const std::string& kind = (*FindControllerOptimizer(options_.controller_optimizer))->name;
-      state.controller_optimizer_kind() != kind) {
-    return mismatch("controller_optimizer_kind", state.controller_optimizer_kind(), kind);
-  }
-  const int sizes[2] = {
-      present(kConfiguration) ? optimizers_[kConfiguration]->generation_size() : 0,
-      optimizers_[kControllers]->generation_size()};
-  if (state.configuration_members_size() != sizes[kConfiguration] ||
-      state.controller_members_size() != sizes[kControllers] ||
-      state.tasks_size() != (sizes[0] + sizes[1]) * collaborators_per_individual() ||
-      state.best_so_far_size() != 2 || state.has_best_so_far_size() != 2) {
-    return absl::InvalidArgumentError(
-        "state: population sizes or pair counts differ from this run's options");
-  }
-  if (present(kConfiguration)) {
-    if (absl::Status s = optimizers_[kConfiguration]->RestoreState(state.configuration_optimizer());
-        !s.ok()) {
-      return s;
-    }
-  }
-  if (absl::Status s = optimizers_[kControllers]->RestoreState(state.controller_optimizer());
-      !s.ok()) {
-    return s;
-  }
-  ledger_.RestoreFrom(state);
-  settled_ = false;
-  ask_from_ = 0;
-  open_from_ = 0;
-  skips_stale_ = true;
-  pull_needed_[kConfiguration] = pull_needed_[kControllers] = true;
-  for (int p : {kConfiguration, kControllers}) {
-    const auto& members =
-        p == kConfiguration ? state.configuration_members() : state.controller_members();
-    members_[p].assign(members.size(), Member{});
-    for (int i = 0; i < members.size(); ++i) {
-      if (members[i].has_candidate()) members_[p][i].candidate = FromProto(members[i].candidate());
-      members_[p][i].told = members[i].told();
-    }
-    ledger_.set_best_so_far(p, state.best_so_far(p), state.has_best_so_far(p));
-  }
-  const int c = collaborators_per_individual();
-  tasks_.assign(state.tasks_size(), Task{});
-  for (int t = 0; t < state.tasks_size(); ++t) {
-    const v1::CoevolutionTask& s = state.tasks(t);
-    Task& task = tasks_[t];
-    task.id = s.id();
-    task.population = PopulationIndex(s.population());
-    task.index = static_cast<int>(s.index());
-    task.k = t % c;
-    task.partner = s.partner();
-    task.partner_index = s.partner_index();
-    task.asked = s.asked();
-    task.told = s.told();
-    task.skipped = s.skipped();
-    task.pair = s.pair();
-    task.evaluation = s.evaluation();
-  }
-  previous_best_[kConfiguration].reset();
-  previous_best_[kControllers].reset();
-  if (state.configuration_previous_best().kind_case() != v1::Genome::KIND_NOT_SET) {
-    previous_best_[kConfiguration] = state.configuration_previous_best();
-  }
-  if (state.controllers_previous_best().kind_case() != v1::Genome::KIND_NOT_SET) {
-    previous_best_[kControllers] = state.controllers_previous_best();
-  }
-  best_pair_.reset();
-  if (state.has_best_pair()) {
-    best_pair_ = BestPair{state.best_id(), static_cast<int>(state.best_generation()),
-                          state.best_pair(), state.best_evaluation()};
-  }
-  return absl::OkStatus();
 }
 
 }  // namespace coevo::opt

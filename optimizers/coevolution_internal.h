@@ -1,0 +1,27 @@
+// What the files of opt::Coevolution share (coevolution.cc: generations, pairs and credit;
+// coevolution_options.cc: its options, their names and checks; coevolution_state.cc: its
+// checkpoints). Not for use outside them.
+#pragma once
+
+#include "optimizers/coevolution.h"
+
+namespace coevo::opt::coevolution_internal {
+
+inline constexpr int kConfiguration = 0;
+inline constexpr int kControllers = 1;
+
+inline v1::Population PopulationOf(int population) {
+  return population == kConfiguration ? v1::POPULATION_CONFIGURATION
+                                      : v1::POPULATION_CONTROLLERS;
+}
+
+inline int PopulationIndex(v1::Population population) {
+  return population == v1::POPULATION_CONFIGURATION ? kConfiguration : kControllers;
+}
+
+// The configuration population's optimizer options, with the coordinator's seed, population and
+// CoordinatedBudget(); the external one's likewise.
+ConfigurationGaOptions ConfigurationGaOptionsOf(const CoevolutionOptions& options);
+ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options);
+
+}  // namespace coevo::opt::coevolution_internal
