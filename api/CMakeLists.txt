@@ -4,6 +4,12 @@ target_include_directories(coevo_experiment PUBLIC $<BUILD_INTERFACE:${PROJECT_S
 target_link_libraries(coevo_experiment PUBLIC coevo_optimizers coevo_model coevo_proto
                                        PRIVATE coevo_eval coevo_sim coevo_io absl::strings)
 
+# Studies (coevo paper, coevo compare): their design, runs, rank tests and tables (api/study).
+add_library(coevo_study study/design.cc study/run_files.cc study/runs.cc study/tables.cc study/text.cc)
+target_include_directories(coevo_study PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(coevo_study PUBLIC coevo_experiment coevo_evaluator coevo_model coevo_proto
+                                  PRIVATE coevo_sim coevo_io absl::strings absl::str_format)
+
 # The store interface alone (store.h): what the registry sees of storage, no SQLite, no gRPC.
 add_library(coevo_store INTERFACE)
 target_include_directories(coevo_store INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

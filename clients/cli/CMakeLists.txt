@@ -14,11 +14,11 @@ coevo_embed_text(${CMAKE_CURRENT_BINARY_DIR}/generated/cli/viz_assets.h coevo::c
                  ViewerCss ${COEVO_VIZ_DIR}/viewer.css
                  ReportCss ${COEVO_VIZ_DIR}/report.css)
 
-add_executable(coevo main.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc run_files.cc
+add_executable(coevo main.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc
                study_commands.cc physics_check_command.cc replay_page.cc viz_commands.cc service_commands.cc
                worker_command.cc dashboard_command.cc)
 target_include_directories(coevo PRIVATE ${PROJECT_SOURCE_DIR}/clients ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(coevo PRIVATE coevo_api coevo_dashboard coevo_client coevo_worker coevo_experiment coevo_eval coevo_mpi_eval coevo_sim coevo_io
+target_link_libraries(coevo PRIVATE coevo_api coevo_study coevo_dashboard coevo_client coevo_worker coevo_experiment coevo_eval coevo_mpi_eval coevo_sim coevo_io
                                     CLI11::CLI11 absl::strings)
 # --evaluator's table: every coevo_evaluator_backend (engine/eval/CMakeLists.txt), linked.
 coevo_link_evaluator_backends(coevo ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/evaluator_backend_table.h)

@@ -7,7 +7,7 @@
 
 #include "cli/commands.h"
 #include "cli/plotting.h"
-#include "cli/run_files.h"
+#include "api/study/run_files.h"
 
 namespace coevo::cli {
 namespace {
@@ -22,7 +22,7 @@ struct PlotFlags {
 int RunPlot(const PlotFlags& flags) {
   std::vector<Series> series;
   for (const auto& dir : flags.runs) {
-    auto curve = ReadRunCurve(dir);
+    auto curve = study::ReadRunCurve(dir);
     if (!curve.ok()) return ReportError(curve.status());
     Series line{curve->label, {}, flags.so_far ? curve->best_so_far : curve->best, {}, {}};
     for (size_t g = 0; g < line.y.size(); ++g) line.x.push_back(static_cast<double>(g));

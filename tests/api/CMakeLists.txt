@@ -62,3 +62,8 @@ else()
   add_test(NAME api_thread_safety COMMAND ${CMAKE_COMMAND} -E echo "no clang++: the thread-safety check is skipped")
   set_tests_properties(api_thread_safety PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
 endif()
+
+# Studies (api/study): reading run directories back, the design, the tests and the tables.
+coevo_add_test(study_run_files_test SOURCES study/run_files_test.cc LIBS coevo_study coevo_experiment coevo_io)
+coevo_add_test(study_design_test SOURCES study/design_test.cc LIBS coevo_study)
+coevo_add_test(study_tables_test SOURCES study/tables_test.cc LIBS coevo_study coevo_io)

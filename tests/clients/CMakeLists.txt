@@ -51,11 +51,6 @@ add_test(NAME cli.security_tls_tokens_owners
                  $<TARGET_FILE:coevo_nlopt_population>)
 set_tests_properties(cli.security_tls_tokens_owners PROPERTIES TIMEOUT 300)
 
-# Reading run directories back (clients/cli/run_files.cc, compiled here as in the coevo binary).
-coevo_add_test(cli_run_files_test SOURCES run_files_test.cc ${PROJECT_SOURCE_DIR}/clients/cli/run_files.cc
-               LIBS coevo_experiment coevo_io absl::strings)
-target_include_directories(cli_run_files_test PRIVATE ${PROJECT_SOURCE_DIR}/clients)
-
 coevo_scale_timeouts()
 add_test(NAME cli.every_command_in_every_engine
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/engines_test.sh $<TARGET_FILE:coevo>)

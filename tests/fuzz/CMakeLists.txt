@@ -19,9 +19,7 @@ coevo_add_fuzzer(spec SOURCES spec_fuzzer.cc LIBS coevo_experiment coevo_io)
 coevo_add_fuzzer(robot SOURCES robot_fuzzer.cc LIBS coevo_experiment coevo_io)
 coevo_add_fuzzer(motion SOURCES motion_fuzzer.cc LIBS coevo_eval coevo_model coevo_io)
 coevo_add_fuzzer(params SOURCES params_fuzzer.cc LIBS coevo_eval coevo_sim coevo_model coevo_io)
-coevo_add_fuzzer(run_files SOURCES run_files_fuzzer.cc ${PROJECT_SOURCE_DIR}/clients/cli/run_files.cc
-                 LIBS coevo_experiment coevo_io absl::strings)
-target_include_directories(coevo_fuzz_run_files PRIVATE ${PROJECT_SOURCE_DIR}/clients)
+coevo_add_fuzzer(run_files SOURCES run_files_fuzzer.cc LIBS coevo_study coevo_io absl::strings)
 coevo_add_fuzzer(tokens SOURCES tokens_fuzzer.cc LIBS coevo_api coevo_io)
 coevo_add_fuzzer(service SOURCES service_fuzzer.cc LIBS coevo_api coevo_sqlite_store coevo_sim coevo_io)
 

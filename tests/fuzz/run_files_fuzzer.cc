@@ -1,5 +1,5 @@
 // Run directories as `coevo plot`, `paper` and `compare` read them back: the bytes up to the first
-// NUL are summary.json, the rest history.csv, read by cli::ParseRunCurve (ReadRunCurve's parser).
+// NUL are summary.json, the rest history.csv, read by study::ParseRunCurve (ReadRunCurve's parser).
 //
 // Checks: no crash, leak or undefined behaviour; an error has a documented code and a message; a
 // curve that is read has a point per generation, every one finite.
@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "cli/run_files.h"
+#include "api/study/run_files.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -16,7 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string input(reinterpret_cast<const char*>(data), size);
   const std::size_t nul = input.find('\0');
   if (nul == std::string::npos) return 0;
-  auto curve = cli::ParseRunCurve("run", input.substr(0, nul), input.substr(nul + 1));
+  auto curve = study::ParseRunCurve("run", input.substr(0, nul), input.substr(nul + 1));
   fuzz::CheckError(curve.status(), "ParseRunCurve");
   if (!curve.ok()) return 0;
   fuzz::Check(!curve->best.empty() && curve->best.size() == curve->best_so_far.size() &&

@@ -1,4 +1,4 @@
-#include "cli/run_files.h"
+#include "api/study/run_files.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "io/message_file.h"
 #include "io/history_csv.h"
 
-namespace coevo::cli {
+namespace coevo::study {
 
 absl::StatusOr<RunCurve> ReadRunCurve(const std::string& dir) {
   std::string summary, csv;
@@ -60,4 +60,4 @@ absl::StatusOr<RunCurve> ParseRunCurve(const std::string& dir, const std::string
   return curve;
 }
 
-}  // namespace coevo::cli
+}  // namespace coevo::study

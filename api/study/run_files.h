@@ -1,4 +1,4 @@
-// Reading run directories back (plot, paper and compare commands).
+// Reading run directories back (coevo plot, the studies of api/study, coevo compare).
 #pragma once
 
 #include <string>
@@ -7,7 +7,7 @@
 #include "absl/status/statusor.h"
 #include "coevo/v1/experiment.pb.h"
 
-namespace coevo::cli {
+namespace coevo::study {
 
 // The best distance per generation over both populations, from history.csv.
 struct RunCurve {
@@ -26,4 +26,4 @@ absl::StatusOr<RunCurve> ReadRunCurve(const std::string& dir);
 absl::StatusOr<RunCurve> ParseRunCurve(const std::string& dir, const std::string& summary_json,
                                        const std::string& history_csv);
 
-}  // namespace coevo::cli
+}  // namespace coevo::study

@@ -1,6 +1,6 @@
-// Reading a run directory back (clients/cli/run_files.h), as `coevo plot`, `paper` and `compare`
+// Reading a run directory back (api/study/run_files.h), as `coevo plot`, `paper` and `compare`
 // do, from files a run wrote or someone else did.
-#include "cli/run_files.h"
+#include "api/study/run_files.h"
 
 #include <string>
 
@@ -9,7 +9,7 @@
 #include "api/local_run.h"
 #include "io/history_csv.h"
 
-namespace coevo::cli {
+namespace coevo::study {
 namespace {
 
 constexpr char kSummary[] = R"({"mode": "coevolution", "robot": "worm5", "seed": "3"})";
@@ -57,4 +57,4 @@ TEST(RunFiles, ASummaryThatIsNotJsonIsNotARunDirectory) {
 }
 
 }  // namespace
-}  // namespace coevo::cli
+}  // namespace coevo::study

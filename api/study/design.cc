@@ -1,0 +1,152 @@
+#include "api/study/design.h"
+
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+#include <google/protobuf/util/message_differencer.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "api/study/text.h"
+#include "sim/engines.h"
+#include "sim/params.h"
+
+namespace coevo::study {
+
+size_t ArmCount(const StudyOptions& f) { return f.ablations ? kArmCount : kPaperArmCount; }
+
+size_t ComparisonCount(const StudyOptions& f) { return f.ablations ? kComparisonCount : kFirstAblation; }
+
+int ArmSeed(size_t arm, int k) { return static_cast<int>(arm) * kSeedsPerArm + k; }
+
+const PaperFigure* PaperFigureOf(const std::string& robot) {
+  for (const auto& p : kPaper) {
+    if (robot == p.robot) return &p;
+  }
+  return nullptr;
+}
+
+std::uint64_t ArmGenerations(const StudyOptions& f, const Arm& arm) { return std::uint64_t{f.generations} * arm.generation_factor; }
+
+std::uint64_t ArmEvaluations(const StudyOptions& f, const Arm& arm) {
+  const std::uint64_t per_generation =
+      arm.mode == v1::MODE_COEVOLUTION ? 2 * std::uint64_t{f.population} : std::uint64_t{f.population};
+  return ArmGenerations(f, arm) * per_generation;
+}
+
+std::string ArmBudget(const StudyOptions& f, const Arm& arm) {
+  return absl::StrCat(ArmGenerations(f, arm), " generations of ", f.population, ", ", ArmEvaluations(f, arm),
+                      " evaluations");
+}
+
+std::string Hash8(const std::string& bytes) {
+  std::uint64_t hash = 14695981039346656037ull;
+  for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "%08llx", static_cast<unsigned long long>(hash & 0xffffffffull));
+  return hex;
+}
+
+std::string PhysicsKey(const v1::SimulationParams& given) {
+  v1::SimulationParams physics = given;
+  physics.clear_control_steps();
+  const v1::SimulationParams resolved = sim::ResolveParams(physics);
+  if (google::protobuf::util::MessageDifferencer::Equals(resolved, sim::ResolveParams({}))) return "";
+  // The Bullet hinge world is keyed by its iterations, as every study made before there were
+  // engines ("-1920hz-60it"); another engine by its name ("-960hz-mujoco"). The rest is compared
+  // with that engine's defaults.
+  v1::SimulationParams engine_only;
+  engine_only.set_engine(resolved.engine());
+  const v1::SimulationParams defaults = sim::ResolveParams(engine_only);
+  const bool bullet = resolved.engine() == v1::ENGINE_BULLET_HINGE;
+  const sim::EngineInfo* engine = sim::FindEngine(resolved.engine());
+  std::string key = absl::StrCat("-", Format(1.0 / resolved.timestep_s(), "%.4g"), "hz-",
+                                 bullet ? absl::StrCat(resolved.solver_iterations(), "it")
+                                        : std::string(engine != nullptr ? engine->name : "engine"));
+  // Only the fields that differ from their defaults enter the hash, so that a field added to the
+  // schema later (taking its default) leaves the keys of committed studies as they are.
+  v1::SimulationParams rest = resolved;
+  rest.clear_timestep_s();
+  rest.clear_engine();
+  if (bullet) rest.clear_solver_iterations();
+  const auto* reflection = rest.GetReflection();
+  const auto* descriptor = rest.GetDescriptor();
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const auto* field = descriptor->field(i);
+    v1::SimulationParams a, b;
+    reflection->SwapFields(&a, &rest, {field});  // move the field out of `rest` into `a`
+    b.CopyFrom(defaults);
+    for (int j = 0; j < descriptor->field_count(); ++j) {
+      if (j != i) b.GetReflection()->ClearField(&b, descriptor->field(j));
+    }
+    if (!google::protobuf::util::MessageDifferencer::Equals(a, b)) reflection->SwapFields(&a, &rest, {field});
+  }
+  if (rest.ByteSizeLong() > 0) {
+    std::string bytes;
+    google::protobuf::io::StringOutputStream stream(&bytes);
+    google::protobuf::io::CodedOutputStream coded(&stream);
+    coded.SetSerializationDeterministic(true);
+    rest.SerializeToCodedStream(&coded);
+    coded.Trim();
+    absl::StrAppend(&key, "-x", Hash8(bytes));
+  }
+  return key;
+}
+
+const v1::SimulationParams& PhysicsOf(const StudyOptions& f, const std::string& robot) {
+  const auto it = f.robot_physics.find(robot);
+  return it == f.robot_physics.end() ? f.physics : it->second;
+}
+
+std::optional<unsigned> StepsOf(const StudyOptions& f, const std::string& robot) {
+  if (f.steps) return f.steps;
+  const v1::SimulationParams& physics = PhysicsOf(f, robot);
+  if (physics.has_control_steps()) return physics.control_steps();
+  return std::nullopt;
+}
+
+std::string GenerationsKey(const StudyOptions& f) { return absl::StrCat("g", f.generations, "-p", f.population); }
+
+std::string BudgetKey(const StudyOptions& f, const std::string& robot) {
+  const std::optional<unsigned> steps = StepsOf(f, robot);
+  return absl::StrCat(GenerationsKey(f), steps ? absl::StrCat("-s", *steps) : "", PhysicsKey(PhysicsOf(f, robot)));
+}
+
+bool OnePhysics(const StudyOptions& f) {
+  for (const auto& robot : f.robots) {
+    if (BudgetKey(f, robot) != BudgetKey(f, f.robots.front())) return false;
+  }
+  return true;
+}
+
+std::string StudyKey(const StudyOptions& f) {
+  if (OnePhysics(f)) return BudgetKey(f, f.robots.front());
+  std::vector<std::string> pairs;
+  for (const auto& robot : f.robots) pairs.push_back(absl::StrCat(robot, "=", BudgetKey(f, robot)));
+  std::sort(pairs.begin(), pairs.end());
+  return absl::StrCat(GenerationsKey(f), f.steps ? absl::StrCat("-s", *f.steps) : "", "-per-robot-x",
+                      Hash8(absl::StrJoin(pairs, ";")));
+}
+
+v1::ExperimentSpec ArmSpec(const StudyOptions& f, const std::string& robot, const Arm& arm, int seed) {
+  // `seed` is the run's own (ArmSeed).
+  v1::ExperimentSpec spec;
+  spec.set_name(absl::StrCat(robot, "-", arm.id, "-seed", seed));
+  spec.set_robot(robot);
+  spec.set_mode(arm.mode);
+  spec.set_generations(static_cast<std::uint32_t>(ArmGenerations(f, arm)));
+  spec.set_evaluations(ArmEvaluations(f, arm));
+  spec.mutable_configuration_ga()->set_population_size(f.population);
+  spec.mutable_controller_ga()->set_population_size(f.population);
+  spec.set_seed(seed);
+  if (arm.configuration_optimizer != v1::CONFIGURATION_OPTIMIZER_UNSPECIFIED) {
+    spec.set_configuration_optimizer(arm.configuration_optimizer);
+  }
+  *spec.mutable_physics() = PhysicsOf(f, robot);
+  if (f.steps) spec.mutable_physics()->set_control_steps(*f.steps);
+  return spec;
+}
+
+}  // namespace coevo::study

@@ -1,0 +1,26 @@
+// Numbers and physics as a study's tables print them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "coevo/v1/sim.pb.h"
+
+namespace coevo::study {
+
+// "median [first quartile, third quartile]" in `format`, or "-" for no values.
+std::string MedianIqr(const std::vector<double>& v, const char* format = "%.2f");
+
+// `value` in `format`, or "-" when it is NaN; a value that prints as zero prints without a minus.
+std::string Format(double value, const char* format);
+
+// The physics of a study's runs in one line, as its tables print them.
+std::string PhysicsLine(const v1::SimulationParams& p);
+
+// What the check physics changes of `p` (sim::CheckParams), in one line.
+std::string CheckPhysicsLine(const v1::SimulationParams& p);
+
+// `target` relative to the directory `from_dir`, for links in a markdown file there.
+std::string RelativeTo(const std::string& target, const std::string& from_dir);
+
+}  // namespace coevo::study

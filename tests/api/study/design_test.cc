@@ -1,0 +1,122 @@
+// A study's design (api/study/design.h): disjoint seeds, the budgets that make the comparisons
+// fair, the spec of each run, and the keys that name the directories of committed studies.
+#include "api/study/design.h"
+
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "absl/strings/match.h"
+
+namespace coevo::study {
+namespace {
+
+StudyOptions Worm5(bool ablations = true) {
+  StudyOptions o;
+  o.robots = {"worm5"};
+  o.generations = 20;
+  o.population = 20;
+  o.seeds = 30;
+  o.ablations = ablations;
+  return o;
+}
+
+TEST(StudyDesign, EveryArmsSeedsAreDisjointFromEveryOthers) {
+  std::set<int> seen;
+  for (size_t a = 0; a < kArmCount; ++a) {
+    for (int k = 1; k < kSeedsPerArm; ++k) EXPECT_TRUE(seen.insert(ArmSeed(a, k)).second) << kArms[a].id << " " << k;
+  }
+}
+
+TEST(StudyDesign, TheArmsAtEqualEvaluationsMakeAsManyAsTheCoevolution) {
+  const StudyOptions o = Worm5();
+  const std::uint64_t coevolution = ArmEvaluations(o, kArms[kCoevolution]);
+  EXPECT_EQ(coevolution, 2u * 20 * 20) << "both populations every generation";
+  EXPECT_EQ(ArmEvaluations(o, kArms[kControllers]), 20u * 20) << "the paper's protocol: equal generations";
+  for (size_t a : {kControllersEqual, kCoevolvedPose, kRandomPose, kRandomConfigurations}) {
+    EXPECT_EQ(ArmEvaluations(o, kArms[a]), coevolution) << kArms[a].id;
+  }
+  EXPECT_EQ(ArmGenerations(o, kArms[kControllersEqual]), 40u);
+}
+
+TEST(StudyDesign, ThePrimaryTheAAAndEveryAblationCompareAtEqualEvaluations) {
+  const StudyOptions o = Worm5();
+  for (size_t c = 0; c < kComparisonCount; ++c) {
+    const Comparison& cmp = kComparisons[c];
+    const bool equal = ArmEvaluations(o, kArms[cmp.first_read_at]) == ArmEvaluations(o, kArms[cmp.second]);
+    if (c == kProtocol || c == kLonger) {
+      EXPECT_FALSE(equal) << cmp.label << ": the paper's protocol compares at equal generations";
+    } else {
+      EXPECT_TRUE(equal) << cmp.label;
+    }
+  }
+  EXPECT_EQ(ComparisonCount(Worm5(false)), static_cast<size_t>(kFirstAblation));
+  EXPECT_EQ(ComparisonCount(Worm5(true)), kComparisonCount);
+  EXPECT_EQ(ArmCount(Worm5(false)), kPaperArmCount);
+}
+
+TEST(StudyDesign, ARunsSpecCarriesItsArmBudgetSeedAndPhysics) {
+  StudyOptions o = Worm5();
+  o.steps = 50;
+  o.physics.set_friction(0.5);
+  const v1::ExperimentSpec spec = ArmSpec(o, "worm5", kArms[kRandomConfigurations], ArmSeed(kRandomConfigurations, 3));
+  EXPECT_EQ(spec.name(), "worm5-coevolution-random-configurations-seed5003");
+  EXPECT_EQ(spec.robot(), "worm5");
+  EXPECT_EQ(spec.mode(), v1::MODE_COEVOLUTION);
+  EXPECT_EQ(spec.generations(), 20u);
+  EXPECT_EQ(spec.evaluations(), 800u);
+  EXPECT_EQ(spec.configuration_ga().population_size(), 20u);
+  EXPECT_EQ(spec.controller_ga().population_size(), 20u);
+  EXPECT_EQ(spec.seed(), 5003u);
+  EXPECT_EQ(spec.configuration_optimizer(), v1::CONFIGURATION_OPTIMIZER_RANDOM);
+  EXPECT_EQ(spec.physics().control_steps(), 50u);
+  EXPECT_EQ(spec.physics().friction(), 0.5);
+  EXPECT_EQ(ArmSpec(o, "worm5", kArms[kCoevolution], 1001).configuration_optimizer(),
+            v1::CONFIGURATION_OPTIMIZER_UNSPECIFIED);
+}
+
+TEST(StudyDesign, TheDefaultPhysicsHasNoKeyAndAnotherNamesItsRateAndEngine) {
+  EXPECT_EQ(PhysicsKey({}), "");
+  v1::SimulationParams steps_only;
+  steps_only.set_control_steps(50);  // the budget key's own "-s" part
+  EXPECT_EQ(PhysicsKey(steps_only), "");
+  v1::SimulationParams bullet;
+  bullet.set_engine(v1::ENGINE_BULLET_HINGE);
+  bullet.set_timestep_s(1.0 / 1920);
+  bullet.set_solver_iterations(60);
+  EXPECT_EQ(PhysicsKey(bullet), "-1920hz-60it") << "the key of the committed Bullet worm5 study";
+  v1::SimulationParams mujoco;
+  mujoco.set_engine(v1::ENGINE_MUJOCO);
+  mujoco.set_timestep_s(1.0 / 1920);
+  EXPECT_EQ(PhysicsKey(mujoco), "-1920hz-mujoco");
+}
+
+TEST(StudyDesign, AnyOtherFieldAddsAStableHashOfWhatDiffers) {
+  v1::SimulationParams a;
+  a.set_friction(0.5);
+  const std::string key = PhysicsKey(a);
+  ASSERT_TRUE(absl::StartsWith(key, "-960hz-mujoco-x")) << key;
+  EXPECT_EQ(key.size(), std::string("-960hz-mujoco-x").size() + 8);
+  EXPECT_EQ(PhysicsKey(a), key);
+  v1::SimulationParams b;
+  b.set_friction(0.6);
+  EXPECT_NE(PhysicsKey(b), key);
+  EXPECT_EQ(Hash8(""), "84222325") << "FNV-1a, lower 32 bits";
+}
+
+TEST(StudyDesign, RobotsAtOnePhysicsShareTheirDirectoryAndOthersGetAStudyKeyOfTheirOwn) {
+  StudyOptions o = Worm5();
+  o.robots = {"worm5", "linear7"};
+  EXPECT_EQ(BudgetKey(o, "worm5"), "g20-p20");
+  EXPECT_TRUE(OnePhysics(o));
+  EXPECT_EQ(StudyKey(o), "g20-p20");
+  o.robot_physics["linear7"].set_control_steps(50);
+  EXPECT_EQ(BudgetKey(o, "linear7"), "g20-p20-s50");
+  EXPECT_FALSE(OnePhysics(o));
+  const std::string key = StudyKey(o);
+  EXPECT_TRUE(absl::StartsWith(key, "g20-p20-per-robot-x")) << key;
+  EXPECT_EQ(key.size(), std::string("g20-p20-per-robot-x").size() + 8);
+}
+
+}  // namespace
+}  // namespace coevo::study

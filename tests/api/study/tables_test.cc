@@ -1,0 +1,149 @@
+// What a study found (api/study/tables.h): the rank tests between arms with Holm's correction, a
+// first arm read part way through its runs, locomotion, and the Markdown section written between
+// its markers. Runs are made up here: no physics, milliseconds.
+#include "api/study/tables.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "api/study/text.h"
+#include "io/message_file.h"
+
+namespace coevo::study {
+namespace {
+
+StudyOptions Worm5() {
+  StudyOptions o;
+  o.robots = {"worm5"};
+  o.generations = 2;
+  o.population = 10;
+  o.seeds = 8;
+  return o;
+}
+
+// A run whose best so far is `early` after its first generation and `best` at its end.
+RunCurve Run(double best, double early, std::uint64_t evaluations_per_generation) {
+  RunCurve r;
+  r.best_so_far = {early, best};
+  r.best = {early, best};
+  r.evaluations = {static_cast<long long>(evaluations_per_generation),
+                   static_cast<long long>(2 * evaluations_per_generation)};
+  r.summary.set_best_distance_cm(best);
+  r.summary.set_evaluations(2 * evaluations_per_generation);
+  r.summary.set_wall_s(10);
+  return r;
+}
+
+// worm5 with `n` runs in each paper arm: co-evolution's bests from `coevolution`, both controller
+// arms' from `controllers`.
+RobotResult Robot(const StudyOptions& o, double coevolution, double controllers, int n) {
+  RobotResult r;
+  r.robot = "worm5";
+  r.dir = "study/g2-p10";
+  for (int k = 0; k < n; ++k) {
+    const double spread = 0.1 * k;
+    r.arms[kCoevolution].runs.push_back(Run(coevolution + spread, controllers + spread, 2 * o.population));
+    r.arms[kControllers].runs.push_back(Run(controllers + spread, controllers + spread, o.population));
+    r.arms[kControllersEqual].runs.push_back(Run(controllers + spread, controllers + spread, o.population));
+    for (size_t a : {kCoevolution, kControllers, kControllersEqual}) r.arms[a].measures.push_back({});
+  }
+  return r;
+}
+
+TEST(StudyTables, AnArmBetterInEveryRunIsBetterAfterHolmAndEqualArmsShowNoDifference) {
+  const StudyOptions o = Worm5();
+  const std::vector<RobotResult> results = {Robot(o, 20, 10, 8)};
+  const StudyTests tests = RunTests(o, results);
+  const TestResult& primary = tests[kBestDistance][kPrimary][0];
+  ASSERT_TRUE(primary.tested);
+  EXPECT_EQ(primary.n_first, 8u);
+  EXPECT_EQ(primary.a12, 1.0);
+  EXPECT_NEAR(primary.median_difference, 10.0, 1e-9);
+  EXPECT_LT(primary.p_holm, kAlpha);
+  EXPECT_GE(primary.p_holm, primary.u.p) << "Holm never lowers a p-value";
+  EXPECT_EQ(Verdict(primary), "better");
+  // The A/A row: the two controller arms made the same runs.
+  const TestResult& aa = tests[kBestDistance][kAA][0];
+  ASSERT_TRUE(aa.tested);
+  EXPECT_EQ(aa.a12, 0.5);
+  EXPECT_EQ(Verdict(aa), "no difference detected");
+  // No ablation runs: those rows are not tested, and say so.
+  EXPECT_FALSE(tests[kBestDistance][kFirstAblation][0].tested);
+  EXPECT_EQ(Verdict(tests[kBestDistance][kFirstAblation][0]), "-");
+}
+
+TEST(StudyTables, AnArmReadAtAnotherArmsBudgetIsItsBestSoFarThenAndOnlyForTheBestDistance) {
+  const StudyOptions o = Worm5();
+  // Co-evolution's runs are as good as the controllers' after the controllers' budget (their first
+  // generation) and better only at their end.
+  const std::vector<RobotResult> results = {Robot(o, 20, 10, 8)};
+  const std::vector<double> early = results[0].arms[kCoevolution].BestSoFarAt(ArmEvaluations(o, kArms[kControllers]));
+  ASSERT_EQ(early.size(), 8u);
+  EXPECT_EQ(early[0], 10.0);
+  const StudyTests tests = RunTests(o, results);
+  EXPECT_EQ(Verdict(tests[kBestDistance][kCoevolutionEarly][0]), "no difference detected");
+  EXPECT_FALSE(tests[kCheckDistance][kCoevolutionEarly][0].testable) << "no best pair is kept part way";
+  EXPECT_TRUE(absl::StrContains(TestsTable(o, results, tests[kCheckDistance]), "no best pair kept part way"));
+}
+
+TEST(StudyTables, ABestPairLocomotesWhenItsSecondHalfCoversAQuarterOfItsDistance) {
+  EXPECT_EQ(Locomotes({10.0, 2.5, std::nullopt}), std::optional<bool>(true));
+  EXPECT_EQ(Locomotes({10.0, 2.4, std::nullopt}), std::optional<bool>(false)) << "a fold at the start";
+  EXPECT_EQ(Locomotes({0.0, 0.0, std::nullopt}), std::optional<bool>(false));
+  EXPECT_EQ(Locomotes({10.0, std::nullopt, std::nullopt}), std::nullopt) << "a run from before the measure";
+}
+
+TEST(StudyTables, TheTestsTableHasARowPerComparisonOfTheStudyAndRobot) {
+  const StudyOptions o = Worm5();
+  const std::vector<RobotResult> results = {Robot(o, 20, 10, 4)};
+  const std::string table = TestsTable(o, results, RunTests(o, results)[kBestDistance]);
+  const std::vector<std::string> lines = absl::StrSplit(table, '\n', absl::SkipEmpty());
+  EXPECT_EQ(lines.size(), 2 + static_cast<size_t>(kFirstAblation)) << table;  // header, rule, a row each
+}
+
+TEST(StudyTables, NumbersPrintAsTheTablesShowThem) {
+  EXPECT_EQ(Format(-0.001, "%.2f"), "0.00") << "no minus zero";
+  EXPECT_EQ(Format(std::nan(""), "%.2f"), "-");
+  EXPECT_EQ(MedianIqr({}), "-");
+  EXPECT_EQ(MedianIqr({1, 2, 3, 4, 5}), "3.00 [2.00, 4.00]");
+}
+
+class StudyMarkdown : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/coevo-study-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  std::string Read(const std::string& path) {
+    std::string text;
+    EXPECT_TRUE(io::ReadFile(path, &text).ok());
+    return text;
+  }
+  std::string dir_;
+};
+
+TEST_F(StudyMarkdown, ASectionIsWrittenBetweenItsMarkersAndReplacedThereLeavingTheRest) {
+  const std::string path = dir_ + "/RESULTS.md";
+  ASSERT_TRUE(WriteMarkdownSection(path, "g2-p10", "first\n").ok()) << "a missing file is created";
+  ASSERT_TRUE(io::WriteFileAtomically(path, "# Results\n\n" + Read(path) + "\nMore prose.\n").ok());
+  ASSERT_TRUE(WriteMarkdownSection(path, "g2-p10", "second\n").ok());
+  const std::string text = Read(path);
+  EXPECT_TRUE(absl::StartsWith(text, "# Results\n\n<!-- coevo paper g2-p10: begin")) << text;
+  EXPECT_TRUE(absl::StrContains(text, "-->\nsecond\n<!-- coevo paper g2-p10: end -->\n")) << text;
+  EXPECT_FALSE(absl::StrContains(text, "first")) << text;
+  EXPECT_TRUE(absl::EndsWith(text, "\nMore prose.\n")) << text;
+  // Another study's section is appended beside it.
+  ASSERT_TRUE(WriteMarkdownSection(path, "g3-p6", "third\n").ok());
+  EXPECT_TRUE(absl::StrContains(Read(path), "second\n<!-- coevo paper g2-p10: end -->"));
+  EXPECT_TRUE(absl::StrContains(Read(path), "third\n<!-- coevo paper g3-p6: end -->\n"));
+}
+
+}  // namespace
+}  // namespace coevo::study
