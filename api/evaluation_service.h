@@ -22,7 +22,7 @@ struct EvaluationServiceOptions {
   int workers = 2;                   // concurrent requests
   int max_pairs_per_request = 4096;
   SpecLimits limits;                 // modules and control steps of a request
-  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();
+  eval::EvaluatorFactory evaluators;  // the back end (the registry passes its own)
 };
 
 class EvaluationService {

@@ -21,6 +21,7 @@
 #include "absl/status/statusor.h"
 #include "api/experiment_spec.h"
 #include "coevo/v1/experiment.pb.h"
+#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
 

@@ -51,7 +51,9 @@ struct ServerOptions {
   int threads = 0;                 // evaluation threads; 0 = all cores
   int engine_workers = 2;          // concurrent Evaluate requests
   SpecLimits limits;
-  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
+  // The back end; none is refused (Registry::Open). Server::Start's default, DefaultServerOptions()
+  // in server.h, is DefaultEvaluatorFactory(): this library links no back end.
+  eval::EvaluatorFactory evaluators;
 };
 
 class Registry {

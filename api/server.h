@@ -11,10 +11,20 @@
 #include "api/auth.h"
 #include "api/registry.h"
 #include "api/service.h"
+#include "api/sqlite_store.h"
 #include "api/store.h"
 #include "api/tls.h"
+#include "eval/bullet_evaluator.h"
 
 namespace coevo::api {
+
+// The registry's options with the default back end (DefaultEvaluatorFactory()): a server is where
+// the back ends are wired, the registry and the service link none.
+inline ServerOptions DefaultServerOptions() {
+  ServerOptions options;
+  options.evaluators = eval::DefaultEvaluatorFactory();
+  return options;
+}
 
 struct ServeOptions {
   // Loopback only unless told otherwise; another address needs TLS (IsLoopbackListen).
@@ -25,7 +35,7 @@ struct ServeOptions {
   StoreFactory stores = DefaultStoreFactory();  // the store back end (SQLite)
   int max_message_bytes = 16 << 20;
   int max_stored_experiments = 1000;  // every stored experiment, whatever its state
-  ServerOptions server;
+  ServerOptions server = DefaultServerOptions();
 };
 
 class Server {

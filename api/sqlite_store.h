@@ -79,4 +79,8 @@ class SqliteStore : public ExperimentStore {
   sqlite3_stmt* update_row_checkpoint_ ABSL_GUARDED_BY(mutex_) = nullptr;
 };
 
+// SqliteStore as a StoreFactory: `location` is the database file, ":memory:" for none. The
+// default of ServeOptions::stores.
+StoreFactory DefaultStoreFactory();
+
 }  // namespace coevo::api

@@ -134,12 +134,8 @@ class ExperimentStore {
 };
 
 // Opens the store a server keeps its experiments in, from `coevo serve --db`'s argument: the seam
-// where a store back end is chosen (ServeOptions::stores), in the way LevelDB defaults
-// Options::env to Env::Default().
+// where a store back end is chosen (ServeOptions::stores, which defaults to SQLite's,
+// DefaultStoreFactory() in sqlite_store.h: this interface links no store).
 using StoreFactory = std::function<absl::StatusOr<std::unique_ptr<ExperimentStore>>(const std::string& location)>;
-
-// SqliteStore (sqlite_store.h): `location` is the database file, ":memory:" for none. Declared
-// here so that options can default to it; defined in the coevo_sqlite_store library.
-StoreFactory DefaultStoreFactory();
 
 }  // namespace coevo::api

@@ -21,6 +21,7 @@
 #include "model/random.h"
 #include "sim/params.h"
 #include "sim/engines.h"
+#include "sim/worlds.h"
 
 namespace {
 

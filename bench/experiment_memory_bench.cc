@@ -27,6 +27,7 @@
 #include "api/experiment_cost.h"
 #include "api/experiment_spec.h"
 #include "api/registry.h"
+#include "api/server.h"
 #include "api/sqlite_store.h"
 
 namespace {
@@ -92,7 +93,7 @@ v1::ExperimentSpec SpecOf(const std::string& text) {
 // closed (or `evaluations` were told), timing the slowest tell (a generation boundary); print a row.
 int Measure(const std::string& text, int generations, std::uint64_t evaluations) {
   const v1::ExperimentSpec spec = SpecOf(text);
-  api::ServerOptions options;
+  api::ServerOptions options = api::DefaultServerOptions();
   // Every per-field limit at its default except the memory budget: measured, not refused.
   options.limits.max_experiment_mb = 1 << 20;
   auto prepared = api::PrepareExperiment(spec, options.limits);

@@ -11,10 +11,12 @@ set(COEVO_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/coevo)
 # target -> its name in the package (coevo::NAME)
 set(COEVO_EXPORTED
   coevo_proto:proto coevo_service_proto:service_proto coevo_io:io coevo_bullet:bullet coevo_mujoco:mujoco
-  coevo_model:model coevo_world:world coevo_bullet_hinge_world:bullet_hinge_world
-  coevo_mujoco_world:mujoco_world coevo_bullet_multibody_world:bullet_multibody_world coevo_sim:sim coevo_evaluator:evaluator coevo_eval:eval coevo_mpi_eval:mpi_eval
-  coevo_optimizers:optimizers coevo_experiment:experiment coevo_store:store
-  coevo_sqlite_store:sqlite_store coevo_api:api coevo_client:client coevo_worker:worker)
+  coevo_model:model coevo_world:world coevo_bullet_hinge_engine:bullet_hinge_engine
+  coevo_bullet_hinge_world:bullet_hinge_world coevo_mujoco_engine:mujoco_engine coevo_mujoco_world:mujoco_world
+  coevo_bullet_multibody_engine:bullet_multibody_engine coevo_bullet_multibody_world:bullet_multibody_world
+  coevo_sim_params:sim_params coevo_sim:sim coevo_evaluator:evaluator coevo_eval:eval coevo_mpi_eval:mpi_eval
+  coevo_optimizers:optimizers coevo_spec:spec coevo_experiment:experiment coevo_study:study coevo_store:store
+  coevo_sqlite_store:sqlite_store coevo_service:service coevo_api:api coevo_client:client coevo_worker:worker)
 set(_coevo_targets)
 foreach(_pair ${COEVO_EXPORTED})
   string(REPLACE ":" ";" _pair ${_pair})

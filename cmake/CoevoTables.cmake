@@ -59,22 +59,37 @@ function(coevo_link_evaluator_backends target file)
   coevo_x_macro(COEVO_EVALUATOR_BACKEND_ROWS "${rows}" "${headers}" ${file})
 endfunction()
 
-# coevo_engine(LIBRARY HEADER ROW_FUNCTION)
-#   Makes the physics engine `ROW_FUNCTION()` (a `coevo::sim::EngineInfo`, declared in HEADER,
-#   defined in LIBRARY) a row of sim::Engines(), in call order; coevo_sim links LIBRARY.
-function(coevo_engine library header row)
-  set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_LIBRARIES ${library})
+# coevo_engine(ROW_LIBRARY WORLD_LIBRARY HEADER ROW_FUNCTION BUILDER_FUNCTION)
+#   Makes the physics engine a row of sim::Engines() (`ROW_FUNCTION()`, a `coevo::sim::EngineInfo`
+#   defined in ROW_LIBRARY, which links no physics library) and of sim::BuildWorld's builders
+#   (`BUILDER_FUNCTION()`, a `coevo::sim::WorldBuilder` defined in WORLD_LIBRARY, which links the
+#   engine's physics), both declared in HEADER, in call order.
+function(coevo_engine row_library world_library header row builder)
+  set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_LIBRARIES ${row_library})
+  set_property(GLOBAL APPEND PROPERTY COEVO_WORLD_LIBRARIES ${world_library})
   set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_HEADERS ${header})
   set_property(GLOBAL APPEND PROPERTY COEVO_ENGINE_ROWS ${row})
+  set_property(GLOBAL APPEND PROPERTY COEVO_WORLD_BUILDERS ${builder})
 endfunction()
 
-# coevo_link_engines(TARGET FILE): TARGET links every engine's library (publicly: a program that
-# links TARGET gets every engine), and FILE is a header that includes theirs and defines
-# COEVO_ENGINE_ROWS(ROW), applying ROW to each engine's row function, in order.
+# coevo_link_engines(TARGET FILE): TARGET links every engine's row library (publicly), and FILE is a
+# header that includes the engines' headers and defines COEVO_ENGINE_ROWS(ROW), applying ROW to
+# each engine's row function, in order.
 function(coevo_link_engines target file)
   get_property(libraries GLOBAL PROPERTY COEVO_ENGINE_LIBRARIES)
   get_property(headers GLOBAL PROPERTY COEVO_ENGINE_HEADERS)
   get_property(rows GLOBAL PROPERTY COEVO_ENGINE_ROWS)
   target_link_libraries(${target} PUBLIC ${libraries})
   coevo_x_macro(COEVO_ENGINE_ROWS "${rows}" "${headers}" ${file})
+endfunction()
+
+# coevo_link_worlds(TARGET FILE): TARGET links every engine's world library (publicly: a program
+# that links TARGET gets every engine's physics), and FILE defines COEVO_WORLD_BUILDERS(ROW) over
+# the builder functions, in order.
+function(coevo_link_worlds target file)
+  get_property(libraries GLOBAL PROPERTY COEVO_WORLD_LIBRARIES)
+  get_property(headers GLOBAL PROPERTY COEVO_ENGINE_HEADERS)
+  get_property(builders GLOBAL PROPERTY COEVO_WORLD_BUILDERS)
+  target_link_libraries(${target} PUBLIC ${libraries})
+  coevo_x_macro(COEVO_WORLD_BUILDERS "${builders}" "${headers}" ${file})
 endfunction()

@@ -50,4 +50,5 @@ add_subdirectory(api)
 add_subdirectory(clients)
 add_subdirectory(install)
 add_subdirectory(sanitizers)
+add_subdirectory(architecture)
 

@@ -1,7 +1,8 @@
-# The Evaluator interface alone: what the optimizers may see of the engine.
-add_library(coevo_evaluator INTERFACE)
-target_include_directories(coevo_evaluator INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/engine>)
-target_link_libraries(coevo_evaluator INTERFACE coevo_proto coevo_model absl::statusor)
+# The Evaluator interface and MakeEvaluator, with no back end: what the optimizers and the service
+# see of the engine.
+add_library(coevo_evaluator evaluator.cc)
+target_include_directories(coevo_evaluator PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/engine>)
+target_link_libraries(coevo_evaluator PUBLIC coevo_proto coevo_model absl::statusor PRIVATE absl::strings)
 
 # The back ends, each a library and a row of `--evaluator` (coevo_evaluator_backend,
 # cmake/CoevoTables.cmake). Adding one: its files, its library and its call.

@@ -26,6 +26,10 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
 absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pair,
                           const model::ReconfigurationOptions& reconfiguration = {});
 
+// In this process, oneTBB-parallel (BulletEvaluator), in whichever engine params.engine names: the
+// default back end of the programs and of local runs.
+EvaluatorFactory DefaultEvaluatorFactory();
+
 // `--evaluator bullet`: DefaultEvaluatorFactory(), in this process on --threads.
 EvaluatorBackendInfo BulletBackend();
 

@@ -3,9 +3,10 @@
 // process; a cluster backend implements the same interface.
 //
 // The back end is chosen in one place, an EvaluatorFactory, which every user of evaluations (the
-// registry, local runs, the physics check, the CLI) takes in its options and defaults to
-// DefaultEvaluatorFactory() (in-process Bullet), in the way LevelDB defaults Options::env to
-// Env::Default(). A new back end is its own files (an Evaluator, its factory and its
+// registry, local runs, the physics check, the CLI) takes in its options. This library links no
+// back end: the programs (the CLI, Server::Start, the worker) and the libraries that run physics
+// themselves (local runs, the physics check) default to DefaultEvaluatorFactory()
+// (eval/bullet_evaluator.h: in this process, in the engine the params name). A new back end is its own files (an Evaluator, its factory and its
 // EvaluatorBackendInfo, below) and its coevo_evaluator_backend call in engine/eval/CMakeLists.txt.
 #pragma once
 
@@ -53,10 +54,6 @@ struct EvaluatorOptions {
 // fields take their defaults) and validates them and the robot: INVALID_ARGUMENT names the field.
 using EvaluatorFactory = std::function<absl::StatusOr<std::unique_ptr<Evaluator>>(
     const model::Robot& base, const v1::SimulationParams& params, const EvaluatorOptions& options)>;
-
-// In-process Bullet, oneTBB-parallel (BulletEvaluator). Declared here so that options can default
-// to it; defined in the coevo_eval library (bullet_evaluator.cc), which users of the default link.
-EvaluatorFactory DefaultEvaluatorFactory();
 
 // A back end as `--evaluator NAME` offers it (clients/cli). Each back end's own files define the
 // function that gives its row (BulletBackend(), MpiBackend()); its library's

@@ -106,11 +106,6 @@ void Refine(v1::SimulationParams* p) {
 
 std::string NumericsLabel(const v1::SimulationParams& p) { return absl::StrCat(p.solver_iterations(), "it"); }
 
-absl::StatusOr<std::unique_ptr<World>> Build(const model::Robot& robot, const model::Pose& pose,
-                                             const v1::SimulationParams& params, const BuildOptions& options) {
-  return std::unique_ptr<World>(BulletHingeWorld::Build(robot, pose, params, options));
-}
-
 }  // namespace
 
 EngineInfo BulletHingeEngine() {
@@ -122,8 +117,7 @@ EngineInfo BulletHingeEngine() {
           &Resolve,
           &Validate,
           &Refine,
-          &NumericsLabel,
-          &Build};
+          &NumericsLabel};
 }
 
 }  // namespace coevo::sim

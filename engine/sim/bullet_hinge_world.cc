@@ -448,4 +448,15 @@ double BulletHingeWorld::MeasuredConnectionAngleDeg(int connection) const {
   return model::RadToDeg(Impl::ConnectionAngleRad(j) - j.orientation_rad);
 }
 
+namespace {
+
+absl::StatusOr<std::unique_ptr<World>> BuildIt(const model::Robot& robot, const model::Pose& pose,
+                                             const v1::SimulationParams& params, const BuildOptions& options) {
+  return std::unique_ptr<World>(BulletHingeWorld::Build(robot, pose, params, options));
+}
+
+}  // namespace
+
+WorldBuilder BulletHingeWorldBuilder() { return {v1::ENGINE_BULLET_HINGE, &BuildIt}; }
+
 }  // namespace coevo::sim

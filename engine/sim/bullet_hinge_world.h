@@ -36,5 +36,7 @@ class BulletHingeWorld : public World {
 
 // The engine table's row of ENGINE_BULLET_HINGE ("bullet_hinge").
 EngineInfo BulletHingeEngine();
+// How its world is built (sim::BuildWorld), in the library that links its physics.
+WorldBuilder BulletHingeWorldBuilder();
 
 }  // namespace coevo::sim

@@ -9,11 +9,6 @@ namespace {
 std::vector<std::string> NoOwnKnobs(const v1::SimulationParams&) { return {}; }
 void NothingToClear(v1::SimulationParams*) {}
 
-absl::StatusOr<std::unique_ptr<World>> Build(const model::Robot& robot, const model::Pose& pose,
-                                             const v1::SimulationParams& params, const BuildOptions&) {
-  return std::unique_ptr<World>(BulletMultibodyWorld::Build(robot, pose, params));
-}
-
 }  // namespace
 
 EngineInfo BulletMultibodyEngine() {
@@ -26,8 +21,7 @@ EngineInfo BulletMultibodyEngine() {
                  hinge.resolve,
                  hinge.validate,
                  hinge.refine,
-                 hinge.numerics_label,
-                 &Build};
+                 hinge.numerics_label};
   row.knobs_of = v1::ENGINE_BULLET_HINGE;
   return row;
 }

@@ -263,4 +263,15 @@ double BulletMultibodyWorld::MeasuredConnectionAngleDeg(int connection) const {
   return model::RadToDeg(impl_->AngleRad(robot().module_count() + connection));
 }
 
+namespace {
+
+absl::StatusOr<std::unique_ptr<World>> BuildIt(const model::Robot& robot, const model::Pose& pose,
+                                             const v1::SimulationParams& params, const BuildOptions&) {
+  return std::unique_ptr<World>(BulletMultibodyWorld::Build(robot, pose, params));
+}
+
+}  // namespace
+
+WorldBuilder BulletMultibodyWorldBuilder() { return {v1::ENGINE_BULLET_MULTIBODY, &BuildIt}; }
+
 }  // namespace coevo::sim

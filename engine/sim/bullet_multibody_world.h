@@ -39,5 +39,7 @@ class BulletMultibodyWorld : public World {
 
 // The engine table's row of ENGINE_BULLET_MULTIBODY ("bullet_multibody").
 EngineInfo BulletMultibodyEngine();
+// How its world is built (sim::BuildWorld), in the library that links its physics.
+WorldBuilder BulletMultibodyWorldBuilder();
 
 }  // namespace coevo::sim

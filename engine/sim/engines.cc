@@ -27,13 +27,4 @@ const EngineInfo* FindEngineByName(const std::string& name) {
   return nullptr;
 }
 
-absl::StatusOr<std::unique_ptr<World>> BuildWorld(const model::Robot& robot, const model::Pose& pose,
-                                                  const v1::SimulationParams& params, const BuildOptions& options) {
-  const EngineInfo* engine = FindEngine(params.engine());
-  if (engine == nullptr) {
-    return absl::InvalidArgumentError(absl::StrCat("params.engine: ", params.engine(), " is no engine of this build"));
-  }
-  return engine->build(robot, pose, params, options);
-}
-
 }  // namespace coevo::sim

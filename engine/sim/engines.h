@@ -1,5 +1,7 @@
 // The engine table: one row per physics engine, in the order of their `coevo_engine(...)` calls
-// (engine/sim/CMakeLists.txt). The engine of an evaluation is data (SimulationParams.engine).
+// (engine/sim/CMakeLists.txt). The engine of an evaluation is data (SimulationParams.engine). A row
+// holds what the parameters need (names, knobs, defaults, checks, check physics) and no physics
+// library: building an engine's world is sim/worlds.h.
 #pragma once
 
 #include <memory>
@@ -21,10 +23,5 @@ const std::vector<EngineInfo>& Engines();
 const EngineInfo* FindEngine(v1::Engine engine);
 // The row whose name is `name`, or null.
 const EngineInfo* FindEngineByName(const std::string& name);
-
-// Builds the world of the engine `params` names; `params` resolved and valid.
-absl::StatusOr<std::unique_ptr<World>> BuildWorld(const model::Robot& robot, const model::Pose& pose,
-                                                  const v1::SimulationParams& params,
-                                                  const BuildOptions& options = {});
 
 }  // namespace coevo::sim

@@ -100,13 +100,6 @@ std::string NumericsLabel(const v1::SimulationParams& p) {
   }
 }
 
-absl::StatusOr<std::unique_ptr<World>> Build(const model::Robot& robot, const model::Pose& pose,
-                                             const v1::SimulationParams& params, const BuildOptions&) {
-  auto world = MujocoWorld::Build(robot, pose, params);
-  if (!world.ok()) return world.status();
-  return std::unique_ptr<World>(*std::move(world));
-}
-
 }  // namespace
 
 EngineInfo MujocoEngine() {
@@ -118,8 +111,7 @@ EngineInfo MujocoEngine() {
           &Resolve,
           &Validate,
           &Refine,
-          &NumericsLabel,
-          &Build};
+          &NumericsLabel};
 }
 
 }  // namespace coevo::sim

@@ -416,4 +416,17 @@ double MujocoWorld::MeasuredConnectionAngleDeg(int connection) const {
 
 const std::string& MujocoWorld::mjcf() const { return impl_->xml; }
 
+namespace {
+
+absl::StatusOr<std::unique_ptr<World>> BuildIt(const model::Robot& robot, const model::Pose& pose,
+                                             const v1::SimulationParams& params, const BuildOptions&) {
+  auto world = MujocoWorld::Build(robot, pose, params);
+  if (!world.ok()) return world.status();
+  return std::unique_ptr<World>(*std::move(world));
+}
+
+}  // namespace
+
+WorldBuilder MujocoWorldBuilder() { return {v1::ENGINE_MUJOCO, &BuildIt}; }
+
 }  // namespace coevo::sim

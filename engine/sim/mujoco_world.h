@@ -48,5 +48,7 @@ std::string MujocoModelXml(const model::Robot& robot, const model::Pose& pose, c
 
 // The engine table's row of ENGINE_MUJOCO ("mujoco").
 EngineInfo MujocoEngine();
+// How its world is built (sim::BuildWorld), in the library that links its physics.
+WorldBuilder MujocoWorldBuilder();
 
 }  // namespace coevo::sim

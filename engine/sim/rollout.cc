@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "model/geometry.h"
 #include "sim/engines.h"
+#include "sim/worlds.h"
 #include "sim/params.h"
 #include "sim/world.h"
 

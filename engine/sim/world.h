@@ -93,13 +93,19 @@ struct EngineInfo {
   void (*refine)(v1::SimulationParams* params);
   // Its numerics in a few characters, for directory names and tables ("60it", "newton").
   std::string (*numerics_label)(const v1::SimulationParams& resolved);
+  // An engine that takes another's knobs (the btMultiBody world takes the Bullet hinge world's)
+  // names it here: those knobs are then not refused for it.
+  v1::Engine knobs_of = v1::ENGINE_UNSPECIFIED;
+};
+
+// How an engine's world is built: the other half of its row, in the engine's own library (the one
+// that links its physics), so that the parameters' rows (EngineInfo) need no physics library.
+struct WorldBuilder {
+  v1::Engine engine;
   // `params` resolved and valid, `pose` ComputePose(robot).
   absl::StatusOr<std::unique_ptr<World>> (*build)(const model::Robot& robot, const model::Pose& pose,
                                                   const v1::SimulationParams& params,
                                                   const BuildOptions& options);
-  // An engine that takes another's knobs (the btMultiBody world takes the Bullet hinge world's)
-  // names it here: those knobs are then not refused for it.
-  v1::Engine knobs_of = v1::ENGINE_UNSPECIFIED;
 };
 
 // OK when `ok`; else INVALID_ARGUMENT "params.FIELD: VALUE REASON", for the checks of the params

@@ -41,7 +41,7 @@ coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_e
 
 # Compiler-checked locking: api/'s mutexes are absl::Mutex, and what each one guards is annotated
 # (ABSL_GUARDED_BY, ABSL_EXCLUSIVE_LOCKS_REQUIRED, ...). GCC ignores the annotations, so clang reads
-# the sources that lock, syntax only (a few seconds), with coevo_api's own include directories:
+# the sources that lock, syntax only (a few seconds), with coevo_service's own include directories:
 # a lock violation fails api_thread_safety. api_thread_safety_catches runs the same command on a
 # violation and passes only if clang reports it, so that a check that stopped checking fails too.
 # A source of api/ that takes a lock is listed here. Skipped where there is no clang++
@@ -52,7 +52,7 @@ set(locking_sources commit_log.cc evaluation_service.cc executor.cc experiment.c
 list(TRANSFORM locking_sources PREPEND ${PROJECT_SOURCE_DIR}/api/)
 if(COEVO_CLANGXX)
   set(thread_safety_check ${COEVO_CLANGXX} -fsyntax-only -std=c++17 -Wthread-safety -Werror=thread-safety
-      "-I$<JOIN:$<REMOVE_DUPLICATES:$<TARGET_PROPERTY:coevo_api,INCLUDE_DIRECTORIES>>,$<SEMICOLON>-I>")
+      "-I$<JOIN:$<REMOVE_DUPLICATES:$<TARGET_PROPERTY:coevo_service,INCLUDE_DIRECTORIES>>,$<SEMICOLON>-I>")
   add_test(NAME api_thread_safety COMMAND ${thread_safety_check} ${locking_sources} COMMAND_EXPAND_LISTS)
   add_test(NAME api_thread_safety_catches
            COMMAND ${thread_safety_check} ${CMAKE_CURRENT_SOURCE_DIR}/thread_safety_violation.cc COMMAND_EXPAND_LISTS)

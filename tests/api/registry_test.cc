@@ -3,6 +3,8 @@
 // failed commit.
 #include "api/registry.h"
 
+#include "api/server.h"  // DefaultServerOptions(): the registry with the default back end
+
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -33,7 +35,7 @@ v1::PairFitness Fitness(std::uint64_t id, double distance) {
 
 TEST(Registry, ADuplicateOfATellLostToAFailedCommitIsNeverAcknowledged) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
   ASSERT_GE(asked.tasks_size(), 3);
@@ -66,7 +68,7 @@ TEST(Registry, ADuplicateOfATellLostToAFailedCommitIsNeverAcknowledged) {
 
 TEST(Registry, AnAsynchronousTellIsAnsweredOnlyOnceDurableAndExactlyOnce) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
   ASSERT_GE(asked.tasks_size(), 2);
@@ -102,7 +104,7 @@ TEST(Registry, AnAsynchronousTellIsAnsweredOnlyOnceDurableAndExactlyOnce) {
 
 TEST(Registry, ATellInFlightWhenTheRegistryStopsIsStillCommittedAndAnswered) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
   store.HoldNextCommit();
@@ -123,7 +125,7 @@ TEST(Registry, ATellInFlightWhenTheRegistryStopsIsStillCommittedAndAnswered) {
 
 TEST(Registry, AWatcherSurvivesTheReloadAfterAFailedCommit) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
   std::atomic<bool> stop{false};
@@ -143,7 +145,7 @@ TEST(Registry, AWatcherSurvivesTheReloadAfterAFailedCommit) {
 
 TEST(Registry, ARunStartedWhileTheExperimentIsDeletedStartsNoDriver) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   store.HoldNextCommit();
   store.DeleteWaitsForCommit();
@@ -160,7 +162,7 @@ TEST(Registry, ARunStartedWhileTheExperimentIsDeletedStartsNoDriver) {
 
 TEST(Registry, ACancelledExperimentHandsOutAndAcceptsNothing) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 2, "k");
   ASSERT_TRUE(registry->Cancel(e.id()).ok());
@@ -198,7 +200,7 @@ v1::Experiment RunToTheEnd(Registry& registry, const std::string& id) {
 TEST(Registry, AServerDrivenRunEvaluatesThroughTheInjectedBackEndAndFailsNonFiniteDistances) {
   FaultyStore store;
   std::atomic<int> evaluated{0};
-  ServerOptions options;
+  ServerOptions options = DefaultServerOptions();
   options.evaluators = [&](const model::Robot&, const v1::SimulationParams&,
                            const eval::EvaluatorOptions&) -> absl::StatusOr<std::unique_ptr<eval::Evaluator>> {
     return std::make_unique<NanEvaluator>(&evaluated);
@@ -228,7 +230,7 @@ TEST(Registry, AServerDrivenRunEvaluatesThroughTheInjectedBackEndAndFailsNonFini
 
 TEST(Registry, AnEvaluatorFactoryThatThrowsFailsTheRunWithItsMessageNotTheServer) {
   FaultyStore store;
-  ServerOptions options;
+  ServerOptions options = DefaultServerOptions();
   options.evaluators = [](const model::Robot&, const v1::SimulationParams&,
                           const eval::EvaluatorOptions&) -> absl::StatusOr<std::unique_ptr<eval::Evaluator>> {
     throw std::runtime_error("no cluster today");
@@ -245,15 +247,14 @@ TEST(Registry, AnEvaluatorFactoryThatThrowsFailsTheRunWithItsMessageNotTheServer
 
 TEST(Registry, RefusesToOpenWithoutAnEvaluatorFactory) {
   FaultyStore store;
-  ServerOptions options;
-  options.evaluators = nullptr;
+  ServerOptions options;  // the service links no back end, so it has no default one either
   EXPECT_EQ(Registry::Open(&store, options).status().message(), "evaluators: no evaluator factory given");
 }
 
 }  // namespace
 TEST(Registry, ATellForAPairNeverHandedOutIsRefusedEvenWithTheIdsOfTheSameSpec) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto a = *registry->Create(SmallSpec());
   const auto b = *registry->Create(SmallSpec());
   const auto asked = *registry->Ask(a.id(), v1::POPULATION_UNSPECIFIED, 2, "k");
@@ -309,7 +310,7 @@ TEST(Registry, ATellOfAGenerationThatEndedIsStillIdempotentAndItsValueStillCheck
     EXPECT_EQ(registry.Tell(id, {Fitness(100000, 1)}).status().code(), absl::StatusCode::kNotFound);
   };
   {
-    auto registry = *Registry::Open(&store, {});
+    auto registry = *Registry::Open(&store, DefaultServerOptions());
     id = registry->Create(SmallSpec(5, 4))->id();
     tell_generation(*registry, id, &generation0);
     tell_generation(*registry, id, nullptr);
@@ -317,7 +318,7 @@ TEST(Registry, ATellOfAGenerationThatEndedIsStillIdempotentAndItsValueStillCheck
     ASSERT_EQ(registry->Get(id, false)->generation(), 3u);
     check_old(*registry);
   }
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   check_old(*registry);
 }
 
@@ -326,13 +327,13 @@ TEST(Registry, AfterARestartAPairAskedBeforeItIsToldWithoutAskingAgain) {
   std::string running, created;
   std::vector<std::uint64_t> ids;
   {
-    auto registry = *Registry::Open(&store, {});
+    auto registry = *Registry::Open(&store, DefaultServerOptions());
     running = registry->Create(SmallSpec())->id();
     created = registry->Create(SmallSpec())->id();
     const auto asked = *registry->Ask(running, v1::POPULATION_UNSPECIFIED, 3, "k");
     for (const auto& t : asked.tasks()) ids.push_back(t.id());
   }
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto told = registry->Tell(running, {Fitness(ids[0], 1), Fitness(ids[2], 2)});
   ASSERT_TRUE(told.ok()) << told.status();
   EXPECT_EQ(told->accepted(), 2u);
@@ -342,7 +343,7 @@ TEST(Registry, AfterARestartAPairAskedBeforeItIsToldWithoutAskingAgain) {
 
 TEST(Registry, AnAskLeasesOnlyThePairsItsReplyHolds) {
   FaultyStore store;
-  auto registry = *Registry::Open(&store, {});
+  auto registry = *Registry::Open(&store, DefaultServerOptions());
   const auto e = *registry->Create(SmallSpec());
   const auto one = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 1, "probe");
   ASSERT_EQ(one.tasks_size(), 1);
@@ -364,7 +365,7 @@ TEST(Registry, AnAskLeasesOnlyThePairsItsReplyHolds) {
 
 TEST(Registry, ACreateBeyondTheServersMemoryBudgetIsRefusedNamingTheFlagAndADeleteMakesRoom) {
   FaultyStore store;
-  ServerOptions options;
+  ServerOptions options = DefaultServerOptions();
   const std::uint64_t one = EstimateExperimentCost(ResolveSpec(SmallSpec())).bytes;
   options.max_memory_bytes = 2 * one + one / 2;  // two fit, a third does not
   auto registry = *Registry::Open(&store, options);
@@ -381,7 +382,7 @@ TEST(Registry, ACreateBeyondTheServersMemoryBudgetIsRefusedNamingTheFlagAndADele
 
 TEST(Registry, ACreateWhoseRecordWouldTakeTheStorePastItsBoundIsRefused) {
   FaultyStore store;
-  ServerOptions options;
+  ServerOptions options = DefaultServerOptions();
   const std::uint64_t record = EstimateExperimentCost(ResolveSpec(SmallSpec())).stored_bytes;
   const std::uint64_t empty = *store.SizeBytes();
   options.max_store_bytes = empty + record + record / 2;  // room for one record to come, not two
@@ -398,7 +399,7 @@ TEST(Registry, ACreateWhoseRecordWouldTakeTheStorePastItsBoundIsRefused) {
 TEST(Registry, LeasesRunOutByTheRegistrysClockForClientsAndForItsOwnRun) {
   ManualClock clock;  // simulated time: nothing here sleeps for a lease
   FaultyStore store;
-  ServerOptions options;
+  ServerOptions options = DefaultServerOptions();
   options.lease_s = 30;
   options.clock = &clock;
   auto registry = *Registry::Open(&store, options);
@@ -428,7 +429,7 @@ TEST(Registry, LeasesRunOutByTheRegistrysClockForClientsAndForItsOwnRun) {
 
 TEST(Registry, RefusesToOpenWithoutAClock) {
   FaultyStore store;
-  ServerOptions options;
+  ServerOptions options = DefaultServerOptions();
   options.clock = nullptr;
   const auto opened = Registry::Open(&store, options);
   ASSERT_EQ(opened.status().code(), absl::StatusCode::kInvalidArgument);

@@ -16,6 +16,7 @@
 
 #include "api/local_run.h"
 #include "api/registry.h"
+#include "api/server.h"
 #include "api/small_spec.h"
 #include "api/sqlite_store.h"
 #include "fuzz_limits.h"
@@ -178,7 +179,7 @@ void TokensSeeds(const fs::path& dir) {
 void ServiceSeeds(const fs::path& dir) {
   auto store = api::SqliteStore::Open(":memory:");
   if (!store.ok()) Fail(store.status().ToString());
-  api::ServerOptions options;
+  api::ServerOptions options = api::DefaultServerOptions();
   options.limits = FuzzLimits();
   auto registry = api::Registry::Open(store->get(), options);
   if (!registry.ok()) Fail(registry.status().ToString());

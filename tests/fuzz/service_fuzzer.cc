@@ -33,6 +33,7 @@
 #include "absl/strings/numbers.h"
 #include "api/quote.h"
 #include "api/registry.h"
+#include "api/server.h"
 #include "api/service.h"
 #include "api/sqlite_store.h"
 #include "fuzz_limits.h"
@@ -46,7 +47,7 @@ namespace {
 constexpr double kMaxEvaluateSteps = 4000;  // physics steps of all the pairs of one Evaluate
 
 api::ServerOptions FuzzServerOptions() {
-  api::ServerOptions options;
+  api::ServerOptions options = api::DefaultServerOptions();
   options.max_experiments = 4;
   options.max_pairs_per_request = 16;
   options.threads = 1;

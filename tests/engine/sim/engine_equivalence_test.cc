@@ -9,6 +9,7 @@
 #include "model/builtin_robots.h"
 #include "model/robot.h"
 #include "sim/engines.h"
+#include "sim/worlds.h"
 #include "sim/params.h"
 #include "sim/world.h"
 

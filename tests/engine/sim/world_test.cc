@@ -10,6 +10,7 @@
 #include "model/builtin_robots.h"
 #include "model/robot.h"
 #include "sim/engines.h"
+#include "sim/worlds.h"
 #include "sim/params.h"
 
 namespace coevo::sim {

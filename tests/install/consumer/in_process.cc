@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "api/experiment_spec.h"
+#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory()
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
 #include "spec.h"

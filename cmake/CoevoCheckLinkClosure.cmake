@@ -1,0 +1,16 @@
+# cmake -DCLOSURE=FILE -DTARGET=NAME -DFORBIDDEN=REGEX -P CoevoCheckLinkClosure.cmake: fails, naming
+# them, when a library listed in FILE (TARGET's link closure, one per line) matches REGEX.
+file(STRINGS ${CLOSURE} libraries)
+string(TOLOWER "${FORBIDDEN}" forbidden)
+set(found)
+foreach(library ${libraries})
+  string(TOLOWER "${library}" lower)
+  if(lower MATCHES "${forbidden}")
+    list(APPEND found ${library})
+  endif()
+endforeach()
+list(LENGTH libraries count)
+if(found)
+  message(FATAL_ERROR "${TARGET} links ${found} (its link closure: ${count} libraries, ${CLOSURE})")
+endif()
+message(STATUS "${TARGET}: none of its ${count} libraries matches ${FORBIDDEN}")
