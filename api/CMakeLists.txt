@@ -30,7 +30,7 @@ target_link_libraries(coevo_sqlite_store PUBLIC coevo_store absl::synchronizatio
 # and keys and hashes tokens). It links no back end: no store, no physics library
 # (tests/api/link_closure: the test that says so).
 find_package(OpenSSL REQUIRED)
-add_library(coevo_service auth.cc clock.cc commit_log.cc executor.cc evaluation_service.cc experiment.cc
+add_library(coevo_service admission.cc auth.cc clock.cc commit_log.cc executor.cc evaluation_service.cc experiment.cc
                           experiment_run.cc lease_pool.cc registry.cc service.cc tell_ledger.cc tls.cc
                           undecodable_request.cc)
 target_include_directories(coevo_service PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

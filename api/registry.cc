@@ -13,12 +13,6 @@
 #include "api/experiment_cost.h"
 
 namespace coevo::api {
-namespace {
-
-// Bytes as MiB for a message, rounded up (a budget of 1 MiB refusing 0.2 MiB says 1, not 0).
-std::uint64_t Mib(std::uint64_t bytes) { return (bytes + (std::uint64_t{1} << 20) - 1) >> 20; }
-
-}  // namespace
 
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
     : store_(store),
@@ -79,93 +73,63 @@ absl::StatusOr<std::shared_ptr<Experiment>> Registry::Find(const std::string& id
   return it->second;
 }
 
-absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec, const std::string& owner) {
-  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
-  auto prepared = PrepareExperiment(spec, options_.limits);
-  if (!prepared.ok()) return prepared.status();
-  const ExperimentCost cost = EstimateExperimentCost(prepared->spec);
+absl::Status Registry::Reserve(const ExperimentCost& cost) {
+  Holdings held;
   // The store's size is read before the lock: it may take a moment, and it only grows meanwhile
   // by the commits of experiments already counted below.
-  std::uint64_t store_bytes = 0;
   if (options_.max_store_bytes > 0) {
     auto size = store_->SizeBytes();
     if (!size.ok()) return size.status();
-    store_bytes = *size;
+    held.store_bytes = *size;
   }
   // What the experiments hold now, read with no registry lock held: each answer waits for its
   // experiment's own lock, which a large generation may hold a while, and the registry's lock
   // would stop every other experiment's calls meanwhile.
   const std::vector<std::shared_ptr<Experiment>> counted = All();
-  int active = 0;
-  std::uint64_t memory = 0, to_come = 0;
   for (const auto& e : counted) {
-    active += e->active();
-    memory += e->memory_bytes();
-    to_come += e->StoredBytesToCome();
+    held.active += e->active();
+    held.memory_bytes += e->memory_bytes();
+    held.to_come_bytes += e->StoredBytesToCome();
   }
-  {
-    absl::MutexLock lock(&mutex_);
-    // Those created since (the lookups need no experiment lock): counted whole. Those deleted
-    // since are still counted, which errs on the safe side.
-    const std::unordered_set<const Experiment*> seen = [&] {
-      std::unordered_set<const Experiment*> out;
-      for (const auto& e : counted) out.insert(e.get());
-      return out;
-    }();
-    for (auto& [id, e] : experiments_) {
-      if (seen.count(e.get())) continue;
-      ++active;
-      memory += e->memory_bytes();
-      to_come += e->stored_bytes();
-    }
-    memory += creating_memory_;
-    to_come += creating_stored_;
-    if (active + creating_ >= options_.max_experiments) {
-      return absl::ResourceExhaustedError(absl::StrCat("experiments: ", active + creating_,
-                                                       " are created or running, the limit of this server"));
-    }
-    if (memory + cost.bytes > options_.max_memory_bytes) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "spec: its estimated memory of ", Mib(cost.bytes), " MiB (", cost.fields, ") would bring this server's ",
-          experiments_.size(), " experiments to ", Mib(memory + cost.bytes), " MiB, over its budget of ",
-          Mib(options_.max_memory_bytes), " MiB (--max-memory-mb); delete finished experiments or ask for less"));
-    }
-    if (options_.max_store_bytes > 0 && store_bytes + to_come + cost.stored_bytes > options_.max_store_bytes) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "spec: its record may take ", Mib(cost.stored_bytes), " MiB in the store, which holds ", Mib(store_bytes),
-          " MiB with ", Mib(to_come), " MiB to come from the running experiments, over its bound of ",
-          Mib(options_.max_store_bytes), " MiB (--max-db-mb); delete finished experiments or ask for fewer evaluations"));
-    }
-    ++creating_;  // a slot held until the experiment is in experiments_
-    creating_memory_ += cost.bytes;
-    creating_stored_ += cost.stored_bytes;
+  absl::MutexLock lock(&mutex_);
+  // Those created since (the lookups need no experiment lock): counted whole. Those deleted
+  // since are still counted, which errs on the safe side.
+  std::unordered_set<const Experiment*> seen;
+  for (const auto& e : counted) seen.insert(e.get());
+  for (auto& [id, e] : experiments_) {
+    if (seen.count(e.get())) continue;
+    ++held.active;
+    held.memory_bytes += e->memory_bytes();
+    held.to_come_bytes += e->stored_bytes();
   }
-  auto release = [this, &cost] {
-    absl::MutexLock lock(&mutex_);
-    --creating_;
-    creating_memory_ -= cost.bytes;
-    creating_stored_ -= cost.stored_bytes;
-  };
+  held.experiments = experiments_.size();
+  held.active += creating_.active;
+  held.memory_bytes += creating_.memory_bytes;
+  held.to_come_bytes += creating_.to_come_bytes;
+  const AdmissionLimits limits{options_.max_experiments, options_.max_memory_bytes, options_.max_store_bytes};
+  if (auto s = Admit(held, cost, limits); !s.ok()) return s;
+  creating_.Reserve(cost);  // held until the experiment is in experiments_ or the Create failed
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::Experiment> Registry::Create(const v1::ExperimentSpec& spec, const std::string& owner) {
+  if (shutting_down_.load()) return absl::UnavailableError("the server is shutting down");
+  auto prepared = PrepareExperiment(spec, options_.limits);
+  if (!prepared.ok()) return prepared.status();
+  const ExperimentCost cost = EstimateExperimentCost(prepared->spec);
+  if (auto s = Reserve(cost); !s.ok()) return s;
   StoredExperiment stored;
   stored.spec = prepared->spec;
   stored.owner = owner;
   stored.created_unix_s = absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch());  // metadata, never a result
   stored.state = v1::CREATED;
-  if (auto s = store_->Create(&stored); !s.ok()) {
-    release();
-    return s;
-  }
-  const std::string id = stored.id;
-  auto e = Experiment::Load(std::move(stored), &context_);
-  if (!e.ok()) {
-    release();
-    return e.status();
-  }
+  const absl::Status created = store_->Create(&stored);
+  absl::StatusOr<std::shared_ptr<Experiment>> e =
+      created.ok() ? Experiment::Load(std::move(stored), &context_) : absl::StatusOr<std::shared_ptr<Experiment>>(created);
   absl::MutexLock lock(&mutex_);
-  --creating_;
-  creating_memory_ -= cost.bytes;
-  creating_stored_ -= cost.stored_bytes;
-  experiments_[id] = *e;
+  creating_.Release(cost);
+  if (!e.ok()) return e.status();
+  experiments_[(*e)->id()] = *e;
   return (*e)->Snapshot(false);
 }
 

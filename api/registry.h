@@ -28,6 +28,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
+#include "api/admission.h"
 #include "api/commit_log.h"
 #include "api/evaluation_service.h"
 #include "api/experiment.h"
@@ -111,6 +112,8 @@ class Registry {
   Registry(ExperimentStore* store, const ServerOptions& options);
   absl::StatusOr<std::shared_ptr<Experiment>> Find(const std::string& id) ABSL_LOCKS_EXCLUDED(mutex_);
   std::vector<std::shared_ptr<Experiment>> All() ABSL_LOCKS_EXCLUDED(mutex_);
+  // Reserves `cost` against the server's limits (api/admission.h), or says which it would break.
+  absl::Status Reserve(const ExperimentCost& cost) ABSL_LOCKS_EXCLUDED(mutex_);
 
   ExperimentStore* store_;
   ServerOptions options_;
@@ -119,10 +122,8 @@ class Registry {
   EvaluationService evaluations_;  // the stateless Evaluate
   absl::Mutex mutex_;
   std::map<std::string, std::shared_ptr<Experiment>> experiments_ ABSL_GUARDED_BY(mutex_);
-  int creating_ ABSL_GUARDED_BY(mutex_) = 0;  // Creates between their limit check and their insert
-  // Their estimates (ExperimentCost), counted against the budgets meanwhile.
-  std::uint64_t creating_memory_ ABSL_GUARDED_BY(mutex_) = 0;
-  std::uint64_t creating_stored_ ABSL_GUARDED_BY(mutex_) = 0;
+  // The Creates admitted and not yet in experiments_, counted against the limits meanwhile.
+  Holdings creating_ ABSL_GUARDED_BY(mutex_);
   CommitLog commit_log_;  // last member, destroyed first: drivers and tells in flight wait for it
 };
 

@@ -21,7 +21,8 @@ gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo"
                                 TIMEOUT ${_crash_recovery_timeout})
 coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api LABELS service)
-coevo_add_test(api_tell_ledger_test SOURCES tell_ledger_test.cc LIBS coevo_api)
+coevo_add_test(api_tell_ledger_test SOURCES tell_ledger_test.cc LIBS coevo_service)
+coevo_add_test(api_admission_test SOURCES admission_test.cc LIBS coevo_service)
 coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api LABELS service)
 coevo_add_test(api_commit_log_test SOURCES commit_log_test.cc LIBS coevo_api LABELS service)
 # The store contract (store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
