@@ -65,11 +65,13 @@ v1::PhysicsLadder DefaultPhysicsLadder() {
   return ladder;
 }
 
-absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& options) {
-  if (options.pairs.empty()) return absl::InvalidArgumentError("pairs: nothing to check");
-  if (!options.ladder.has_reference()) return absl::InvalidArgumentError("ladder.reference: missing");
-  std::vector<v1::PhysicsRung> rungs(options.ladder.rungs().begin(), options.ladder.rungs().end());
-  v1::PhysicsRung reference = options.ladder.reference();
+namespace {
+
+// The ladder's rungs, its reference last (named kReference); every other rung named.
+absl::StatusOr<std::vector<v1::PhysicsRung>> LadderRungs(const v1::PhysicsLadder& ladder) {
+  if (!ladder.has_reference()) return absl::InvalidArgumentError("ladder.reference: missing");
+  std::vector<v1::PhysicsRung> rungs(ladder.rungs().begin(), ladder.rungs().end());
+  v1::PhysicsRung reference = ladder.reference();
   reference.set_name(kReference);
   rungs.push_back(reference);
   for (size_t r = 0; r + 1 < rungs.size(); ++r) {
@@ -78,27 +80,37 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
                                                      kReference, "\""));
     }
   }
+  return rungs;
+}
 
+// The pairs in groups of one robot at one base physics (one evaluator each), in first-seen order.
+std::vector<Group> GroupPairs(const std::vector<CheckedPair>& pairs) {
   std::vector<Group> groups;
   std::map<std::string, size_t> group_of;
-  for (size_t i = 0; i < options.pairs.size(); ++i) {
-    const CheckedPair& p = options.pairs[i];
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const CheckedPair& p = pairs[i];
     const std::string key = absl::StrCat(p.robot, "\n", p.base_params.SerializeAsString());
     auto [it, added] = group_of.emplace(key, groups.size());
     if (added) groups.push_back({p.robot, {}});
     groups[it->second].pairs.push_back(i);
   }
-  std::vector<std::string> robots;
-  for (const Group& g : groups) {
-    if (std::find(robots.begin(), robots.end(), g.robot) == robots.end()) robots.push_back(g.robot);
-  }
+  return groups;
+}
 
-  PhysicsCheckResult result;
-  // distance[rung][pair]
-  std::vector<std::vector<double>> distance(rungs.size(), std::vector<double>(options.pairs.size()));
-  std::vector<std::vector<bool>> failed(rungs.size(), std::vector<bool>(options.pairs.size()));
-  std::map<std::pair<size_t, std::string>, double> cpu_s;  // (rung, robot)
+// Every pair at every rung: distance[rung][pair], failed[rung][pair], the CPU seconds and the
+// resolved physics of each (rung, robot).
+struct Simulated {
+  std::vector<std::vector<double>> distance;
+  std::vector<std::vector<bool>> failed;
+  std::map<std::pair<size_t, std::string>, double> cpu_s;
   std::map<std::pair<size_t, std::string>, v1::SimulationParams> shown;
+};
+
+absl::StatusOr<Simulated> SimulateRungs(const PhysicsCheckOptions& options, const std::vector<v1::PhysicsRung>& rungs,
+                                        const std::vector<Group>& groups, PhysicsCheckResult& result) {
+  Simulated out;
+  out.distance.assign(rungs.size(), std::vector<double>(options.pairs.size()));
+  out.failed.assign(rungs.size(), std::vector<bool>(options.pairs.size()));
   for (size_t r = 0; r < rungs.size(); ++r) {
     for (const Group& g : groups) {
       if (options.cancel != nullptr && options.cancel->load()) return absl::CancelledError("cancelled");
@@ -120,13 +132,13 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
       if (!evaluations.ok()) {
         return absl::Status(evaluations.status().code(), absl::StrCat(where, ": ", evaluations.status().message()));
       }
-      cpu_s[{r, g.robot}] += seconds;
-      shown.emplace(std::make_pair(r, g.robot), sim::ResolveParams(params));
+      out.cpu_s[{r, g.robot}] += seconds;
+      out.shown.emplace(std::make_pair(r, g.robot), sim::ResolveParams(params));
       for (size_t k = 0; k < g.pairs.size(); ++k) {
         const v1::Evaluation& e = (*evaluations)[k];
         const size_t i = g.pairs[k];
-        distance[r][i] = e.distance_cm();
-        failed[r][i] = e.failed();
+        out.distance[r][i] = e.distance_cm();
+        out.failed[r][i] = e.failed();
         result.evaluations.push_back({i, rungs[r].name(), e.distance_cm(), e.failed(), e.peak_contact_impulse()});
       }
       if (options.progress) {
@@ -135,44 +147,66 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
       }
     }
   }
+  return out;
+}
 
+// `robot`'s row of every rung: its error against the reference over the random pairs, what the
+// evolved ones keep of their distance, its CPU time.
+void SummarizeRobot(const PhysicsCheckOptions& options, const std::vector<v1::PhysicsRung>& rungs,
+                    const std::vector<Group>& groups, const Simulated& sim, const std::string& robot,
+                    PhysicsCheckResult& result) {
   const size_t ref = rungs.size() - 1;
-  for (const std::string& robot : robots) {
-    std::vector<size_t> random, best;
-    for (size_t i = 0; i < options.pairs.size(); ++i) {
-      if (options.pairs[i].robot != robot) continue;
-      (options.pairs[i].evolved_distance_cm ? best : random).push_back(i);
-    }
-    size_t count = 0;
-    for (const Group& g : groups) count += g.robot == robot ? g.pairs.size() : 0;
-    for (size_t r = 0; r < rungs.size(); ++r) {
-      RungSummary s;
-      s.robot = robot;
-      s.rung = rungs[r].name();
-      const v1::SimulationParams& p = shown[{r, robot}];
-      s.timestep_s = p.timestep_s();
-      s.solver_iterations = static_cast<int>(p.solver_iterations());
-      s.cpu_ms_per_evaluation = 1000 * cpu_s[{r, robot}] / count;
-      s.random_pairs = static_cast<int>(random.size());
-      std::vector<double> here, there, relative;
-      for (size_t i : random) {
-        here.push_back(distance[r][i]);
-        there.push_back(distance[ref][i]);
-        s.failed += failed[r][i] ? 1 : 0;
-        if (distance[ref][i] >= kMovingCm) {
-          relative.push_back(std::abs(distance[r][i] - distance[ref][i]) / distance[ref][i]);
-        }
-      }
-      s.spearman = SpearmanRho(here, there);
-      s.moving_pairs = static_cast<int>(relative.size());
-      s.median_relative_error = relative.empty() ? std::numeric_limits<double>::quiet_NaN() : Median(relative);
-      for (size_t i : best) {
-        const double evolved = *options.pairs[i].evolved_distance_cm;
-        if (evolved > 0) s.kept.push_back(distance[r][i] / evolved);
-      }
-      result.rungs.push_back(std::move(s));
-    }
+  std::vector<size_t> random, best;
+  for (size_t i = 0; i < options.pairs.size(); ++i) {
+    if (options.pairs[i].robot != robot) continue;
+    (options.pairs[i].evolved_distance_cm ? best : random).push_back(i);
   }
+  size_t count = 0;
+  for (const Group& g : groups) count += g.robot == robot ? g.pairs.size() : 0;
+  for (size_t r = 0; r < rungs.size(); ++r) {
+    RungSummary s;
+    s.robot = robot;
+    s.rung = rungs[r].name();
+    const v1::SimulationParams& p = sim.shown.at({r, robot});
+    s.timestep_s = p.timestep_s();
+    s.solver_iterations = static_cast<int>(p.solver_iterations());
+    s.cpu_ms_per_evaluation = 1000 * sim.cpu_s.at({r, robot}) / count;
+    s.random_pairs = static_cast<int>(random.size());
+    std::vector<double> here, there, relative;
+    for (size_t i : random) {
+      here.push_back(sim.distance[r][i]);
+      there.push_back(sim.distance[ref][i]);
+      s.failed += sim.failed[r][i] ? 1 : 0;
+      if (sim.distance[ref][i] >= kMovingCm) {
+        relative.push_back(std::abs(sim.distance[r][i] - sim.distance[ref][i]) / sim.distance[ref][i]);
+      }
+    }
+    s.spearman = SpearmanRho(here, there);
+    s.moving_pairs = static_cast<int>(relative.size());
+    s.median_relative_error = relative.empty() ? std::numeric_limits<double>::quiet_NaN() : Median(relative);
+    for (size_t i : best) {
+      const double evolved = *options.pairs[i].evolved_distance_cm;
+      if (evolved > 0) s.kept.push_back(sim.distance[r][i] / evolved);
+    }
+    result.rungs.push_back(std::move(s));
+  }
+}
+
+}  // namespace
+
+absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& options) {
+  if (options.pairs.empty()) return absl::InvalidArgumentError("pairs: nothing to check");
+  auto rungs = LadderRungs(options.ladder);
+  if (!rungs.ok()) return rungs.status();
+  const std::vector<Group> groups = GroupPairs(options.pairs);
+  std::vector<std::string> robots;
+  for (const Group& g : groups) {
+    if (std::find(robots.begin(), robots.end(), g.robot) == robots.end()) robots.push_back(g.robot);
+  }
+  PhysicsCheckResult result;
+  auto simulated = SimulateRungs(options, *rungs, groups, result);
+  if (!simulated.ok()) return simulated.status();
+  for (const std::string& robot : robots) SummarizeRobot(options, *rungs, groups, *simulated, robot, result);
   return result;
 }
 

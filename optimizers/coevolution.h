@@ -256,6 +256,8 @@ class Coevolution {
   bool present(int population) const { return optimizers_[population] != nullptr; }
   int collaborators_per_individual() const;
   void StartGeneration(int generation);
+  // The pairs of a saved generation, as RestoreState reads them back.
+  void RestoreTasks(const v1::CoevolutionState& state);
   // After a tell (and before an ask): hands out new members, tells sequential optimizers, marks
   // what can never be evaluated, closes the generation when every pair is in, applies budgets.
   void Progress();

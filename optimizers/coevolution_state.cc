@@ -69,26 +69,56 @@ v1::CoevolutionState Coevolution::SaveState(std::size_t history_from) const {
   return state;
 }
 
-absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
+namespace {
+
+// OK when `state` was saved by a run of the same seed, mode, policies and controller optimizer.
+absl::Status CheckSavedWith(const v1::CoevolutionState& state, const CoevolutionOptions& options) {
   const auto mismatch = [](const char* field, const auto& saved, const auto& mine) {
     return absl::InvalidArgumentError(absl::StrCat("state.", field, ": saved with ", saved,
                                                    ", this run has ", mine));
   };
-  if (state.seed() != *options_.seed) return mismatch("seed", state.seed(), *options_.seed);
-  if (state.mode() != ModeName(options_.mode)) {
-    return mismatch("mode", state.mode(), ModeName(options_.mode));
+  if (state.seed() != *options.seed) return mismatch("seed", state.seed(), *options.seed);
+  if (state.mode() != ModeName(options.mode)) {
+    return mismatch("mode", state.mode(), ModeName(options.mode));
   }
-  if (state.collaborators() != CollaboratorPolicyName(options_.collaborators)) {
+  if (state.collaborators() != CollaboratorPolicyName(options.collaborators)) {
     return mismatch("collaborators", state.collaborators(),
-                    CollaboratorPolicyName(options_.collaborators));
+                    CollaboratorPolicyName(options.collaborators));
   }
-  if (state.credit() != CreditPolicyName(options_.credit)) {
-    return mismatch("credit", state.credit(), CreditPolicyName(options_.credit));
+  if (state.credit() != CreditPolicyName(options.credit)) {
+    return mismatch("credit", state.credit(), CreditPolicyName(options.credit));
   }
-  if (const std::string& kind = (*FindControllerOptimizer(options_.controller_optimizer))->name;
+  if (const std::string& kind = (*FindControllerOptimizer(options.controller_optimizer))->name;
       state.controller_optimizer_kind() != kind) {
     return mismatch("controller_optimizer_kind", state.controller_optimizer_kind(), kind);
   }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+void Coevolution::RestoreTasks(const v1::CoevolutionState& state) {
+  const int c = collaborators_per_individual();
+  tasks_.assign(state.tasks_size(), Task{});
+  for (int t = 0; t < state.tasks_size(); ++t) {
+    const v1::CoevolutionTask& s = state.tasks(t);
+    Task& task = tasks_[t];
+    task.id = s.id();
+    task.population = PopulationIndex(s.population());
+    task.index = static_cast<int>(s.index());
+    task.k = t % c;
+    task.partner = s.partner();
+    task.partner_index = s.partner_index();
+    task.asked = s.asked();
+    task.told = s.told();
+    task.skipped = s.skipped();
+    task.pair = s.pair();
+    task.evaluation = s.evaluation();
+  }
+}
+
+absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
+  if (absl::Status s = CheckSavedWith(state, options_); !s.ok()) return s;
   const int sizes[2] = {
       present(kConfiguration) ? optimizers_[kConfiguration]->generation_size() : 0,
       optimizers_[kControllers]->generation_size()};
@@ -125,23 +155,7 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
     }
     ledger_.set_best_so_far(p, state.best_so_far(p), state.has_best_so_far(p));
   }
-  const int c = collaborators_per_individual();
-  tasks_.assign(state.tasks_size(), Task{});
-  for (int t = 0; t < state.tasks_size(); ++t) {
-    const v1::CoevolutionTask& s = state.tasks(t);
-    Task& task = tasks_[t];
-    task.id = s.id();
-    task.population = PopulationIndex(s.population());
-    task.index = static_cast<int>(s.index());
-    task.k = t % c;
-    task.partner = s.partner();
-    task.partner_index = s.partner_index();
-    task.asked = s.asked();
-    task.told = s.told();
-    task.skipped = s.skipped();
-    task.pair = s.pair();
-    task.evaluation = s.evaluation();
-  }
+  RestoreTasks(state);
   previous_best_[kConfiguration].reset();
   previous_best_[kControllers].reset();
   if (state.configuration_previous_best().kind_case() != v1::Genome::KIND_NOT_SET) {

@@ -53,6 +53,71 @@ absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::strin
   return api::ResolveRobot(name, nullptr, {}, "");
 }
 
+// The pairs `coevo evaluate` evaluates: pair i's genomes from --motions / --controller, or drawn
+// from its own generator, (seed, i).
+absl::StatusOr<std::vector<v1::EvaluationPair>> EvaluatedPairs(const EvaluateFlags& flags, const model::Robot& robot) {
+  std::optional<v1::MotionSequence> motions;
+  std::optional<v1::ControllerGenome> controller;
+  if (!flags.motions_file.empty()) {
+    motions.emplace();
+    if (auto s = io::ReadMessageFile(flags.motions_file, &*motions); !s.ok()) return s;
+  }
+  if (!flags.controller_file.empty()) {
+    controller.emplace();
+    if (auto s = io::ReadMessageFile(flags.controller_file, &*controller); !s.ok()) return s;
+  }
+  std::vector<v1::EvaluationPair> pairs(flags.count);
+  for (int i = 0; i < flags.count; ++i) {
+    model::Rng rng(model::DeriveSeed({flags.seed, static_cast<std::uint64_t>(i)}));
+    *pairs[i].mutable_motions() = motions ? *motions : model::RandomMotionSequence(rng, robot.module_count());
+    *pairs[i].mutable_controller() = controller ? *controller : model::RandomController(rng, flags.hidden);
+  }
+  return pairs;
+}
+
+// Every pair evaluated one at a time on this thread, its trajectory recorded: one JSON line each
+// in `trajectories`.
+absl::StatusOr<std::vector<v1::Evaluation>> EvaluateRecording(const model::Robot& robot,
+                                                              const std::vector<v1::EvaluationPair>& pairs,
+                                                              const v1::SimulationParams& params,
+                                                              std::string* trajectories) {
+  std::vector<v1::Evaluation> evals;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (auto s = eval::ValidatePair(robot, pairs[i]); !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat("pairs[", i, "].", s.message()));
+    }
+    v1::Trajectory trajectory;
+    auto e = eval::EvaluatePair(robot, pairs[i], params, {}, &trajectory);
+    if (!e.ok()) return e.status();
+    evals.push_back(*e);
+    *trajectories += io::ToJson(trajectory) + "\n";
+  }
+  return evals;
+}
+
+// The evaluations as --format asks: a table (with the engine and timestep that made them) or JSON
+// lines.
+void PrintEvaluations(const EvaluateFlags& flags, std::vector<v1::Evaluation>& results, double wall) {
+  if (flags.format == "table") {
+    // Which engine and timestep made the distances is part of them.
+    if (!results.empty()) {
+      const auto& p = results.front().params();
+      std::printf("physics: %s, %.4g Hz\n", sim::EngineLabel(p).c_str(), 1.0 / p.timestep_s());
+    }
+    std::printf("%4s %12s %8s %8s  %s\n", "pair", "distance_cm", "applied", "skipped", "status");
+    for (size_t i = 0; i < results.size(); ++i) {
+      const auto& e = results[i];
+      std::printf("%4zu %12.3f %8u %8u  %s\n", i, e.distance_cm(), e.actions_applied(),
+                  e.actions_skipped(), e.failed() ? ("failed: " + e.failure_reason()).c_str() : "ok");
+    }
+    return;
+  }
+  for (auto& e : results) {
+    if (flags.timing) e.set_wall_s(wall / flags.count);
+    std::cout << io::ToJson(e) << "\n";
+  }
+}
+
 int RunEvaluate(const EvaluateFlags& flags) {
   auto robot = LoadRobot(flags.robot, flags.robot_file);
   if (!robot.ok()) return Report(robot.status());
@@ -68,71 +133,24 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (flags.hidden < 1 || flags.hidden > model::kMaxHiddenSize) {
     return Report(absl::InvalidArgumentError("--hidden: must be in 1..256"));
   }
-  std::optional<v1::MotionSequence> motions;
-  std::optional<v1::ControllerGenome> controller;
-  if (!flags.motions_file.empty()) {
-    motions.emplace();
-    if (auto s = io::ReadMessageFile(flags.motions_file, &*motions); !s.ok()) return Report(s);
-  }
-  if (!flags.controller_file.empty()) {
-    controller.emplace();
-    if (auto s = io::ReadMessageFile(flags.controller_file, &*controller); !s.ok()) return Report(s);
-  }
-  // Pair i draws whatever genome no file gives from its own generator: (seed, i).
-  std::vector<v1::EvaluationPair> pairs(flags.count);
-  for (int i = 0; i < flags.count; ++i) {
-    model::Rng rng(model::DeriveSeed({flags.seed, static_cast<std::uint64_t>(i)}));
-    *pairs[i].mutable_motions() = motions ? *motions : model::RandomMotionSequence(rng, robot->module_count());
-    *pairs[i].mutable_controller() = controller ? *controller : model::RandomController(rng, flags.hidden);
-  }
+  auto pairs = EvaluatedPairs(flags, *robot);
+  if (!pairs.ok()) return Report(pairs.status());
   eval::EvaluatorOptions options;
   options.max_threads = flags.threads;
   auto evaluator = eval::BulletEvaluator::Create(*robot, params, options);
   if (!evaluator.ok()) return Report(evaluator.status());
 
   const auto start = std::chrono::steady_clock::now();
-  absl::StatusOr<std::vector<v1::Evaluation>> results;
   std::string trajectories;
-  if (!flags.trajectory_file.empty()) {
-    // Trajectories are recorded one pair at a time on this thread.
-    std::vector<v1::Evaluation> evals;
-    for (int i = 0; i < flags.count; ++i) {
-      if (auto s = eval::ValidatePair(*robot, pairs[i]); !s.ok()) {
-        return Report(absl::Status(s.code(), absl::StrCat("pairs[", i, "].", s.message())));
-      }
-      v1::Trajectory trajectory;
-      auto e = eval::EvaluatePair(*robot, pairs[i], (*evaluator)->params(), {}, &trajectory);
-      if (!e.ok()) return Report(e.status());
-      evals.push_back(*e);
-      trajectories += io::ToJson(trajectory) + "\n";
-    }
-    results = std::move(evals);
-  } else {
-    results = (*evaluator)->Evaluate(pairs);
-  }
+  absl::StatusOr<std::vector<v1::Evaluation>> results =
+      flags.trajectory_file.empty() ? (*evaluator)->Evaluate(*pairs)
+                                    : EvaluateRecording(*robot, *pairs, (*evaluator)->params(), &trajectories);
   if (!results.ok()) return Report(results.status());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!flags.trajectory_file.empty()) {
     if (auto s = io::WriteFileAtomically(flags.trajectory_file, trajectories); !s.ok()) return Report(s);
   }
-  if (flags.format == "table") {
-    // Which engine and timestep made the distances is part of them.
-    if (!results->empty()) {
-      const auto& p = results->front().params();
-      std::printf("physics: %s, %.4g Hz\n", sim::EngineLabel(p).c_str(), 1.0 / p.timestep_s());
-    }
-    std::printf("%4s %12s %8s %8s  %s\n", "pair", "distance_cm", "applied", "skipped", "status");
-    for (size_t i = 0; i < results->size(); ++i) {
-      const auto& e = (*results)[i];
-      std::printf("%4zu %12.3f %8u %8u  %s\n", i, e.distance_cm(), e.actions_applied(),
-                  e.actions_skipped(), e.failed() ? ("failed: " + e.failure_reason()).c_str() : "ok");
-    }
-  } else {
-    for (auto& e : *results) {
-      if (flags.timing) e.set_wall_s(wall / flags.count);
-      std::cout << io::ToJson(e) << "\n";
-    }
-  }
+  PrintEvaluations(flags, *results, wall);
   if (flags.timing) {
     std::fprintf(stderr, "{\"pairs\": %d, \"wall_s\": %.4f, \"evaluations_per_s\": %.3f}\n", flags.count,
                  wall, flags.count / wall);

@@ -60,6 +60,58 @@ absl::StatusOr<api::CheckedPair> BestPairOf(const std::string& dir) {
   return pair;
 }
 
+// --random-pairs random pairs per robot: pair i draws its genomes from (seed, i), as `coevo
+// evaluate --seed` does.
+absl::Status AddRandomPairs(const PhysicsCheckFlags& flags, const std::vector<std::string>& robots,
+                            const v1::SimulationParams& base, std::vector<api::CheckedPair>* pairs) {
+  for (const auto& name : robots) {
+    auto robot = model::BuiltinRobot(name);
+    if (!robot.ok()) return absl::InvalidArgumentError(absl::StrCat("--robot: ", robot.status().message()));
+    for (int i = 0; i < flags.random_pairs; ++i) {
+      model::Rng rng(model::DeriveSeed({flags.seed, static_cast<std::uint64_t>(i)}));
+      api::CheckedPair pair;
+      pair.robot = name;
+      pair.source = "random";
+      pair.index = i;
+      pair.base = *robot;
+      *pair.pair.mutable_motions() = model::RandomMotionSequence(rng, robot->module_count());
+      *pair.pair.mutable_controller() = model::RandomController(rng, flags.hidden);
+      pair.base_params = base;
+      pairs->push_back(std::move(pair));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Rank correlation against cost, a line per robot through its rungs in order of cost, into
+// OUT/rungs.png.
+absl::Status PlotRungs(const api::PhysicsCheckResult& result, const std::string& reference, const std::string& out) {
+  std::map<std::string, std::vector<std::pair<double, double>>> points;
+  for (const auto& s : result.rungs) {
+    if (s.rung != "reference" && !std::isnan(s.spearman)) points[s.robot].push_back({s.cpu_ms_per_evaluation, s.spearman});
+  }
+  std::vector<Series> series;
+  for (auto& [robot, p] : points) {
+    std::sort(p.begin(), p.end());
+    Series s{robot, {}, {}, {}, {}};
+    for (const auto& [x, y] : p) {
+      s.x.push_back(x);
+      s.y.push_back(y);
+    }
+    series.push_back(std::move(s));
+  }
+  if (!series.empty()) {
+    PlotLabels labels;
+    labels.title = absl::StrCat("rank correlation with the reference (", reference, ")");
+    labels.x = "CPU ms per evaluation";
+    labels.y = "Spearman rho";
+    labels.y_range = "[-1:1]";
+    labels.points = true;
+    return PlotLines(series, labels, out + "/rungs.png");
+  }
+  return absl::OkStatus();
+}
+
 int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
   if (flags.out.empty()) return ReportError(absl::InvalidArgumentError("--out: required"));
   if (flags.random_pairs < 0) return ReportError(absl::InvalidArgumentError("--random-pairs: must not be negative"));
@@ -79,23 +131,7 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
   }
   std::vector<std::string> robots = flags.robots;
   if (robots.empty() && flags.runs.empty()) robots = {"worm5", "linear7", "quadruped16", "spider17"};
-  for (const auto& name : robots) {
-    auto robot = model::BuiltinRobot(name);
-    if (!robot.ok()) return ReportError(absl::InvalidArgumentError(absl::StrCat("--robot: ", robot.status().message())));
-    // Pair i draws its genomes from (seed, i), as `coevo evaluate --seed` does.
-    for (int i = 0; i < flags.random_pairs; ++i) {
-      model::Rng rng(model::DeriveSeed({flags.seed, static_cast<std::uint64_t>(i)}));
-      api::CheckedPair pair;
-      pair.robot = name;
-      pair.source = "random";
-      pair.index = i;
-      pair.base = *robot;
-      *pair.pair.mutable_motions() = model::RandomMotionSequence(rng, robot->module_count());
-      *pair.pair.mutable_controller() = model::RandomController(rng, flags.hidden);
-      pair.base_params = base;
-      options.pairs.push_back(std::move(pair));
-    }
-  }
+  if (auto s = AddRandomPairs(flags, robots, base, &options.pairs); !s.ok()) return ReportError(s);
   for (const auto& dir : flags.runs) {
     auto pair = BestPairOf(dir);
     if (!pair.ok()) return ReportError(pair.status());
@@ -115,30 +151,7 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
            {"rungs.md", markdown}}) {
     if (auto s = io::WriteFileAtomically(flags.out + "/" + file, text); !s.ok()) return ReportError(s);
   }
-  // Rank correlation against cost, a line per robot through its rungs in order of cost.
-  std::map<std::string, std::vector<std::pair<double, double>>> points;
-  for (const auto& s : result->rungs) {
-    if (s.rung != "reference" && !std::isnan(s.spearman)) points[s.robot].push_back({s.cpu_ms_per_evaluation, s.spearman});
-  }
-  std::vector<Series> series;
-  for (auto& [robot, p] : points) {
-    std::sort(p.begin(), p.end());
-    Series s{robot, {}, {}, {}, {}};
-    for (const auto& [x, y] : p) {
-      s.x.push_back(x);
-      s.y.push_back(y);
-    }
-    series.push_back(std::move(s));
-  }
-  if (!series.empty()) {
-    PlotLabels labels;
-    labels.title = absl::StrCat("rank correlation with the reference (", options.ladder.reference().name(), ")");
-    labels.x = "CPU ms per evaluation";
-    labels.y = "Spearman rho";
-    labels.y_range = "[-1:1]";
-    labels.points = true;
-    if (auto s = PlotLines(series, labels, flags.out + "/rungs.png"); !s.ok()) return ReportError(s);
-  }
+  if (auto s = PlotRungs(*result, options.ladder.reference().name(), flags.out); !s.ok()) return ReportError(s);
   std::printf("%s", markdown.c_str());
   return kExitOk;
 }

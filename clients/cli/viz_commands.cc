@@ -396,6 +396,87 @@ struct ReportFlags {
   bool shared_three = false;
 };
 
+// The best pair's figures and its replay.
+std::string BestPairSection(const RunReplay& run, const std::string& title, bool shared_three) {
+  const auto& eval = run.trajectory.evaluation();
+  std::string h;
+  h += "<h2>Best pair</h2>\n";
+  h += absl::StrFormat("<p>Found in generation %d (pair %d), re-simulated here from best.json.</p>\n",
+                       run.best.generation(), run.best.id());
+  h += "<table class=\"grid\" id=\"best-metrics\">\n";
+  h += Row("distance", absl::StrFormat("%.3f cm", eval.distance_cm()));
+  h += Row("recorded distance", absl::StrFormat("%.3f cm", run.best.evaluation().distance_cm()));
+  h += Row("peak contact impulse", absl::StrFormat("%.4g kg&middot;cm/s", eval.peak_contact_impulse()));
+  if (run.best.has_check()) {
+    const auto& c = run.best.check().params();
+    h += Row("at the check physics",
+             absl::StrFormat("%.3f cm%s (timestep %.4g s, %s)", run.best.check().distance_cm(),
+                             run.best.has_kept_fraction()
+                                 ? absl::StrFormat(", %.0f%% kept", 100 * run.best.kept_fraction())
+                                 : std::string(),
+                             c.timestep_s(), sim::EngineLabel(c)));
+  }
+  h += Row("actions applied", absl::StrCat(eval.actions_applied()));
+  h += Row("actions skipped", absl::StrCat(eval.actions_skipped()));
+  h += Row("simulated", absl::StrFormat("%.2f s", eval.simulated_s()));
+  h += Row("modules", absl::StrCat(eval.module_count()));
+  h += Row("controller", absl::StrCat(run.best.pair().controller().hidden_size(), " hidden neurons, ",
+                                      run.best.pair().controller().weights_size(), " weights"));
+  if (eval.failed()) h += Row("failed", HtmlEscape(eval.failure_reason()));
+  h += "</table>\n";
+  h += ViewerMarkup(run.trajectory, title + ": best pair", false, ThreeFor(shared_three));
+
+  return h;
+}
+
+// The motion sequence, each action's outcome, and the configurations before and after it.
+std::string MotionSection(const RunReplay& run) {
+  const auto& eval = run.trajectory.evaluation();
+  std::string h;
+  h += "<h2>Motion sequence</h2>\n<div class=\"cols\">\n<div><h3>Actions</h3>\n<ol start=\"0\" id=\"actions\">\n";
+  const auto& actions = run.best.pair().motions().actions();
+  for (int i = 0; i < actions.size(); ++i) {
+    std::string outcome;
+    for (const auto& o : eval.action_outcomes()) {
+      if (static_cast<int>(o.index()) != i) continue;
+      outcome = o.applied() ? "<span class=\"applied\">applied</span>"
+                            : "<span class=\"skipped\">skipped: " + HtmlEscape(o.skipped_rule()) +
+                                  (o.detail().empty() ? "" : " (" + HtmlEscape(o.detail()) + ")") + "</span>";
+    }
+    h += "<li>" + ActionText(actions[i]) + (outcome.empty() ? "" : " &mdash; " + outcome) + "</li>\n";
+  }
+  if (actions.empty()) h += "<li>(none: the base configuration)</li>\n";
+  h += "</ol></div>\n";
+  h += "<div><h3>Configuration before (" + HtmlEscape(run.base.name()) + ")</h3>\n" + ConfigurationHtml(run.base) +
+       "</div>\n";
+  h += "<div><h3>Configuration after</h3>\n" + ConfigurationHtml(run.trajectory.configuration()) + "</div>\n</div>\n";
+  return h;
+}
+
+// Still pictures through headless Chromium: the robot before and after the motion sequence,
+// and where the gait took it.
+absl::StatusOr<std::string> PicturesSection(const RunReplay& run, const std::string& title) {
+  std::string h;
+  h += "<div class=\"cols\" id=\"pictures\">\n";
+  const struct {
+    const char* caption;
+    const v1::Trajectory* trajectory;
+    std::string hash;
+  } pictures[] = {
+      {"before the motion sequence", &run.before, "step=0&still"},
+      {"after it, at the start", &run.trajectory, "step=start&still"},
+      {"at the end", &run.trajectory, "step=end&still"},
+  };
+  for (const auto& p : pictures) {
+    auto png = Screenshot(ReplayPage(*p.trajectory, title), p.hash, 640, 480);
+    if (!png.ok()) return png.status();
+    h += absl::StrCat("<figure><img width=\"100%\" alt=\"", p.caption, "\" src=\"data:image/png;base64,",
+                      absl::Base64Escape(*png), "\"><figcaption>", p.caption, "</figcaption></figure>\n");
+  }
+  h += "</div>\n";
+  return h;
+}
+
 int RunReport(const ReportFlags& flags) {
   if (auto s = ViewerAvailable(); !s.ok()) return ReportError(s);
   auto history = ReadHistory(flags.run_dir);
@@ -403,7 +484,6 @@ int RunReport(const ReportFlags& flags) {
   auto run = ReplayRun(flags.run_dir);
   if (!run.ok()) return ReportError(run.status());
   const auto& sum = run->summary;
-  const auto& eval = run->trajectory.evaluation();
   const std::string title = absl::StrFormat("coevo run: %s %s %s seed %d", sum.robot(), sum.mode(),
                                             sum.controller_optimizer(), sum.seed());
 
@@ -421,69 +501,12 @@ int RunReport(const ReportFlags& flags) {
        "(solid), its mean (dashed), and the best so far.</p>\n";
   h += CurvesSvg(*history);
 
-  h += "<h2>Best pair</h2>\n";
-  h += absl::StrFormat("<p>Found in generation %d (pair %d), re-simulated here from best.json.</p>\n",
-                       run->best.generation(), run->best.id());
-  h += "<table class=\"grid\" id=\"best-metrics\">\n";
-  h += Row("distance", absl::StrFormat("%.3f cm", eval.distance_cm()));
-  h += Row("recorded distance", absl::StrFormat("%.3f cm", run->best.evaluation().distance_cm()));
-  h += Row("peak contact impulse", absl::StrFormat("%.4g kg&middot;cm/s", eval.peak_contact_impulse()));
-  if (run->best.has_check()) {
-    const auto& c = run->best.check().params();
-    h += Row("at the check physics",
-             absl::StrFormat("%.3f cm%s (timestep %.4g s, %s)", run->best.check().distance_cm(),
-                             run->best.has_kept_fraction()
-                                 ? absl::StrFormat(", %.0f%% kept", 100 * run->best.kept_fraction())
-                                 : std::string(),
-                             c.timestep_s(), sim::EngineLabel(c)));
-  }
-  h += Row("actions applied", absl::StrCat(eval.actions_applied()));
-  h += Row("actions skipped", absl::StrCat(eval.actions_skipped()));
-  h += Row("simulated", absl::StrFormat("%.2f s", eval.simulated_s()));
-  h += Row("modules", absl::StrCat(eval.module_count()));
-  h += Row("controller", absl::StrCat(run->best.pair().controller().hidden_size(), " hidden neurons, ",
-                                      run->best.pair().controller().weights_size(), " weights"));
-  if (eval.failed()) h += Row("failed", HtmlEscape(eval.failure_reason()));
-  h += "</table>\n";
-  h += ViewerMarkup(run->trajectory, title + ": best pair", false, ThreeFor(flags.shared_three));
-
-  h += "<h2>Motion sequence</h2>\n<div class=\"cols\">\n<div><h3>Actions</h3>\n<ol start=\"0\" id=\"actions\">\n";
-  const auto& actions = run->best.pair().motions().actions();
-  for (int i = 0; i < actions.size(); ++i) {
-    std::string outcome;
-    for (const auto& o : eval.action_outcomes()) {
-      if (static_cast<int>(o.index()) != i) continue;
-      outcome = o.applied() ? "<span class=\"applied\">applied</span>"
-                            : "<span class=\"skipped\">skipped: " + HtmlEscape(o.skipped_rule()) +
-                                  (o.detail().empty() ? "" : " (" + HtmlEscape(o.detail()) + ")") + "</span>";
-    }
-    h += "<li>" + ActionText(actions[i]) + (outcome.empty() ? "" : " &mdash; " + outcome) + "</li>\n";
-  }
-  if (actions.empty()) h += "<li>(none: the base configuration)</li>\n";
-  h += "</ol></div>\n";
-  h += "<div><h3>Configuration before (" + HtmlEscape(run->base.name()) + ")</h3>\n" + ConfigurationHtml(run->base) +
-       "</div>\n";
-  h += "<div><h3>Configuration after</h3>\n" + ConfigurationHtml(run->trajectory.configuration()) + "</div>\n</div>\n";
+  h += BestPairSection(*run, title, flags.shared_three);
+  h += MotionSection(*run);
   if (flags.pictures) {
-    // Still pictures through headless Chromium: the robot before and after the motion sequence,
-    // and where the gait took it.
-    h += "<div class=\"cols\" id=\"pictures\">\n";
-    const struct {
-      const char* caption;
-      const v1::Trajectory* trajectory;
-      std::string hash;
-    } pictures[] = {
-        {"before the motion sequence", &run->before, "step=0&still"},
-        {"after it, at the start", &run->trajectory, "step=start&still"},
-        {"at the end", &run->trajectory, "step=end&still"},
-    };
-    for (const auto& p : pictures) {
-      auto png = Screenshot(ReplayPage(*p.trajectory, title), p.hash, 640, 480);
-      if (!png.ok()) return ReportError(png.status());
-      h += absl::StrCat("<figure><img width=\"100%\" alt=\"", p.caption, "\" src=\"data:image/png;base64,",
-                        absl::Base64Escape(*png), "\"><figcaption>", p.caption, "</figcaption></figure>\n");
-    }
-    h += "</div>\n";
+    auto pictures = PicturesSection(*run, title);
+    if (!pictures.ok()) return ReportError(pictures.status());
+    h += *pictures;
   }
 
   h += "<h2>Physics</h2>\n" + ParamsTable(run->spec.physics());
