@@ -48,15 +48,23 @@ function(coevo_evaluator_backend library header row)
   set_property(GLOBAL APPEND PROPERTY COEVO_EVALUATOR_BACKEND_ROWS ${row})
 endfunction()
 
+# coevo_link_table(TARGET FILE SCOPE LIBRARIES HEADERS ROWS MACRO): TARGET links (SCOPE: PUBLIC or
+# PRIVATE) the libraries of the global property LIBRARIES, and FILE is a header that includes those
+# of HEADERS and defines MACRO(ROW), applying ROW to each function of ROWS, in order.
+function(coevo_link_table target file scope libraries_property headers_property rows_property macro)
+  get_property(libraries GLOBAL PROPERTY ${libraries_property})
+  get_property(headers GLOBAL PROPERTY ${headers_property})
+  get_property(rows GLOBAL PROPERTY ${rows_property})
+  target_link_libraries(${target} ${scope} ${libraries})
+  coevo_x_macro(${macro} "${rows}" "${headers}" ${file})
+endfunction()
+
 # coevo_link_evaluator_backends(TARGET FILE): TARGET links every back end's library, and FILE is a
 # header that includes theirs and defines COEVO_EVALUATOR_BACKEND_ROWS(ROW), applying ROW to each
 # back end's row function, in order.
 function(coevo_link_evaluator_backends target file)
-  get_property(libraries GLOBAL PROPERTY COEVO_EVALUATOR_BACKEND_LIBRARIES)
-  get_property(headers GLOBAL PROPERTY COEVO_EVALUATOR_BACKEND_HEADERS)
-  get_property(rows GLOBAL PROPERTY COEVO_EVALUATOR_BACKEND_ROWS)
-  target_link_libraries(${target} PRIVATE ${libraries})
-  coevo_x_macro(COEVO_EVALUATOR_BACKEND_ROWS "${rows}" "${headers}" ${file})
+  coevo_link_table(${target} ${file} PRIVATE COEVO_EVALUATOR_BACKEND_LIBRARIES COEVO_EVALUATOR_BACKEND_HEADERS
+                   COEVO_EVALUATOR_BACKEND_ROWS COEVO_EVALUATOR_BACKEND_ROWS)
 endfunction()
 
 # coevo_engine(ROW_LIBRARY WORLD_LIBRARY HEADER ROW_FUNCTION BUILDER_FUNCTION)
@@ -76,20 +84,14 @@ endfunction()
 # header that includes the engines' headers and defines COEVO_ENGINE_ROWS(ROW), applying ROW to
 # each engine's row function, in order.
 function(coevo_link_engines target file)
-  get_property(libraries GLOBAL PROPERTY COEVO_ENGINE_LIBRARIES)
-  get_property(headers GLOBAL PROPERTY COEVO_ENGINE_HEADERS)
-  get_property(rows GLOBAL PROPERTY COEVO_ENGINE_ROWS)
-  target_link_libraries(${target} PUBLIC ${libraries})
-  coevo_x_macro(COEVO_ENGINE_ROWS "${rows}" "${headers}" ${file})
+  coevo_link_table(${target} ${file} PUBLIC COEVO_ENGINE_LIBRARIES COEVO_ENGINE_HEADERS COEVO_ENGINE_ROWS
+                   COEVO_ENGINE_ROWS)
 endfunction()
 
 # coevo_link_worlds(TARGET FILE): TARGET links every engine's world library (publicly: a program
 # that links TARGET gets every engine's physics), and FILE defines COEVO_WORLD_BUILDERS(ROW) over
 # the builder functions, in order.
 function(coevo_link_worlds target file)
-  get_property(libraries GLOBAL PROPERTY COEVO_WORLD_LIBRARIES)
-  get_property(headers GLOBAL PROPERTY COEVO_ENGINE_HEADERS)
-  get_property(builders GLOBAL PROPERTY COEVO_WORLD_BUILDERS)
-  target_link_libraries(${target} PUBLIC ${libraries})
-  coevo_x_macro(COEVO_WORLD_BUILDERS "${builders}" "${headers}" ${file})
+  coevo_link_table(${target} ${file} PUBLIC COEVO_WORLD_LIBRARIES COEVO_ENGINE_HEADERS COEVO_WORLD_BUILDERS
+                   COEVO_WORLD_BUILDERS)
 endfunction()

@@ -13,12 +13,7 @@
 
 namespace coevo::opt {
 
-using coevolution_internal::ConfigurationGaOptionsOf;
-using coevolution_internal::ExternalConfigurationOptions;
-using coevolution_internal::kConfiguration;
-using coevolution_internal::kControllers;
-using coevolution_internal::PopulationIndex;
-using coevolution_internal::PopulationOf;
+using namespace coevolution_internal;  // what the files of Coevolution share
 
 absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
     const CoevolutionOptions& options) {

@@ -8,12 +8,7 @@
 
 namespace coevo::opt {
 
-using coevolution_internal::ConfigurationGaOptionsOf;
-using coevolution_internal::ExternalConfigurationOptions;
-using coevolution_internal::kConfiguration;
-using coevolution_internal::kControllers;
-using coevolution_internal::PopulationIndex;
-using coevolution_internal::PopulationOf;
+using namespace coevolution_internal;  // what the files of Coevolution share
 
 v1::CoevolutionState Coevolution::SaveState(std::size_t history_from) const {
   v1::CoevolutionState state;
