@@ -18,6 +18,14 @@ add_executable(coevo main.cc engine_commands.cc run_commands.cc plot_command.cc 
                study_commands.cc physics_check_command.cc replay_page.cc viz_commands.cc service_commands.cc
                worker_command.cc dashboard_command.cc)
 target_include_directories(coevo PRIVATE ${PROJECT_SOURCE_DIR}/clients ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# The subcommands' table, in the order `coevo --help` lists them: each a
+# `void RegisterX(CLI::App& app, int* exit_code)` defined in one of the sources above (service's
+# adds serve, submit, status, watch, best, cancel and delete). Adding a command: its file above and
+# its function here (cli/command_table.h, generated, is what main.cc reads).
+set(COEVO_CLI_COMMANDS RegisterRobots RegisterEvaluate RegisterRun RegisterAlgorithms RegisterPlot RegisterPaper
+                       RegisterCompare RegisterReplay RegisterReport RegisterSnapshot RegisterPhysicsCheck
+                       RegisterService RegisterWorker RegisterDashboard)
+coevo_x_macro(COEVO_CLI_COMMANDS "${COEVO_CLI_COMMANDS}" "" ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/command_table.h)
 target_link_libraries(coevo PRIVATE coevo_api coevo_study coevo_dashboard coevo_client coevo_worker coevo_experiment coevo_eval coevo_mpi_eval coevo_sim coevo_io
                                     CLI11::CLI11 absl::strings)
 # --evaluator's table: every coevo_evaluator_backend (engine/eval/CMakeLists.txt), linked.

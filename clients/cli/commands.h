@@ -1,5 +1,6 @@
-// The `coevo` subcommands. Each Register* adds its subcommand to the app; the callback runs
-// it and returns the process's exit code through CommandResult.
+// What the `coevo` subcommands share. Each command is a `void RegisterX(CLI::App& app, int*
+// exit_code)` in its own file that adds its subcommand to the app (its callback sets the process's
+// exit code), and a row of the commands' table (clients/cli/CMakeLists.txt, COEVO_CLI_COMMANDS).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -36,26 +37,10 @@ absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name)
 // "Where pairs are evaluated: bullet (this process, --threads) or mpi (...)".
 std::string EvaluatorFlagHelp();
 
-void RegisterRobots(CLI::App& app, int* exit_code);
-void RegisterEvaluate(CLI::App& app, int* exit_code);
-void RegisterRun(CLI::App& app, int* exit_code);
-void RegisterAlgorithms(CLI::App& app, int* exit_code);
-void RegisterPlot(CLI::App& app, int* exit_code);
-void RegisterPaper(CLI::App& app, int* exit_code);
-void RegisterCompare(CLI::App& app, int* exit_code);
-void RegisterReplay(CLI::App& app, int* exit_code);
-void RegisterReport(CLI::App& app, int* exit_code);
-void RegisterSnapshot(CLI::App& app, int* exit_code);
-void RegisterPhysicsCheck(CLI::App& app, int* exit_code);
-// serve, submit, status, watch, best, cancel, delete
-void RegisterService(CLI::App& app, int* exit_code);
 // A client command's --tls, --tls-ca, --tls-cert, --tls-key and --token-file (or
 // $COEVO_TOKEN_FILE), read with client::ReadConnection (service_commands.cc). With
 // `client_cert_flags`, the client's certificate and key are --client-cert and --client-key (a
 // command that serves with --tls-cert and --tls-key of its own).
 void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags = false);
-void RegisterWorker(CLI::App& app, int* exit_code);
-// coevo dashboard (dashboard_command.cc)
-void RegisterDashboard(CLI::App& app, int* exit_code);
 
 }  // namespace coevo::cli

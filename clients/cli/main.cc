@@ -5,8 +5,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cli/command_table.h"  // generated: COEVO_CLI_COMMANDS (clients/cli/CMakeLists.txt)
 #include "cli/commands.h"
 #include "eval/mpi_evaluator.h"
+
+namespace coevo::cli {
+// Each command's function, defined in its own file.
+#define COEVO_CLI_COMMAND_DECLARATION(row) void row(CLI::App& app, int* exit_code);
+COEVO_CLI_COMMANDS(COEVO_CLI_COMMAND_DECLARATION)
+#undef COEVO_CLI_COMMAND_DECLARATION
+}  // namespace coevo::cli
 
 int main(int argc, char** argv) {
   // Under mpirun or srun: the worker ranks evaluate what rank 0 sends them (--evaluator mpi), and
@@ -16,20 +24,9 @@ int main(int argc, char** argv) {
   CLI::App app{"coevo: co-evolve the configuration and control of modular robots", "coevo"};
   app.require_subcommand(1);
   int exit_code = coevo::cli::kExitOk;
-  coevo::cli::RegisterRobots(app, &exit_code);
-  coevo::cli::RegisterEvaluate(app, &exit_code);
-  coevo::cli::RegisterRun(app, &exit_code);
-  coevo::cli::RegisterAlgorithms(app, &exit_code);
-  coevo::cli::RegisterPlot(app, &exit_code);
-  coevo::cli::RegisterPaper(app, &exit_code);
-  coevo::cli::RegisterCompare(app, &exit_code);
-  coevo::cli::RegisterReplay(app, &exit_code);
-  coevo::cli::RegisterReport(app, &exit_code);
-  coevo::cli::RegisterSnapshot(app, &exit_code);
-  coevo::cli::RegisterPhysicsCheck(app, &exit_code);
-  coevo::cli::RegisterService(app, &exit_code);
-  coevo::cli::RegisterWorker(app, &exit_code);
-  coevo::cli::RegisterDashboard(app, &exit_code);
+#define COEVO_CLI_COMMAND_REGISTRATION(row) coevo::cli::row(app, &exit_code);
+  COEVO_CLI_COMMANDS(COEVO_CLI_COMMAND_REGISTRATION)
+#undef COEVO_CLI_COMMAND_REGISTRATION
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
