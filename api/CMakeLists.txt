@@ -24,6 +24,7 @@ target_link_libraries(coevo_store INTERFACE coevo_proto absl::status absl::statu
 find_package(SQLite3 REQUIRED)
 add_library(coevo_sqlite_store experiment_id.cc sqlite_store.cc)
 target_link_libraries(coevo_sqlite_store PUBLIC coevo_store absl::synchronization PRIVATE SQLite::SQLite3 absl::strings)
+coevo_store_backend(coevo_sqlite_store api/sqlite_store.h coevo::api::SqliteBackend)
 
 # The gRPC service: the registry of experiments, the commit log, the evaluation service, the
 # handlers, its tokens and TLS files (OpenSSL's libcrypto, which gRPC uses too, checks certificates

@@ -362,4 +362,8 @@ StoreFactory DefaultStoreFactory() {
   };
 }
 
+StoreBackendInfo SqliteBackend() {
+  return {"sqlite", "SQLite, in the database file --db names; :memory: keeps nothing", &DefaultStoreFactory};
+}
+
 }  // namespace coevo::api

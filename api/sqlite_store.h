@@ -82,5 +82,7 @@ class SqliteStore : public ExperimentStore {
 // SqliteStore as a StoreFactory: `location` is the database file, ":memory:" for none. The
 // default of ServeOptions::stores.
 StoreFactory DefaultStoreFactory();
+// `--store sqlite`: DefaultStoreFactory().
+StoreBackendInfo SqliteBackend();
 
 }  // namespace coevo::api

@@ -138,4 +138,13 @@ class ExperimentStore {
 // DefaultStoreFactory() in sqlite_store.h: this interface links no store).
 using StoreFactory = std::function<absl::StatusOr<std::unique_ptr<ExperimentStore>>(const std::string& location)>;
 
+// A store as `coevo serve --store NAME` offers it. Each store's own files define the function that
+// gives its row (SqliteBackend()); its library's `coevo_store_backend(...)` call
+// (cmake/CoevoTables.cmake) adds it to the CLI's table.
+struct StoreBackendInfo {
+  const char* name;
+  const char* description;  // --store's help: what --db names for it
+  StoreFactory (*factory)();
+};
+
 }  // namespace coevo::api

@@ -67,6 +67,22 @@ function(coevo_link_evaluator_backends target file)
                    COEVO_EVALUATOR_BACKEND_ROWS COEVO_EVALUATOR_BACKEND_ROWS)
 endfunction()
 
+# coevo_store_backend(LIBRARY HEADER ROW_FUNCTION)
+#   Makes the store `ROW_FUNCTION()` (a `coevo::api::StoreBackendInfo`, declared in HEADER, defined
+#   in LIBRARY) a row of the CLI's `--store` table, in call order; `coevo serve` links LIBRARY.
+function(coevo_store_backend library header row)
+  set_property(GLOBAL APPEND PROPERTY COEVO_STORE_BACKEND_LIBRARIES ${library})
+  set_property(GLOBAL APPEND PROPERTY COEVO_STORE_BACKEND_HEADERS ${header})
+  set_property(GLOBAL APPEND PROPERTY COEVO_STORE_BACKEND_ROWS ${row})
+endfunction()
+
+# coevo_link_store_backends(TARGET FILE): TARGET links every store's library, and FILE defines
+# COEVO_STORE_BACKEND_ROWS(ROW) over their row functions, in order.
+function(coevo_link_store_backends target file)
+  coevo_link_table(${target} ${file} PRIVATE COEVO_STORE_BACKEND_LIBRARIES COEVO_STORE_BACKEND_HEADERS
+                   COEVO_STORE_BACKEND_ROWS COEVO_STORE_BACKEND_ROWS)
+endfunction()
+
 # coevo_engine(ROW_LIBRARY WORLD_LIBRARY HEADER ROW_FUNCTION BUILDER_FUNCTION)
 #   Makes the physics engine a row of sim::Engines() (`ROW_FUNCTION()`, a `coevo::sim::EngineInfo`
 #   defined in ROW_LIBRARY, which links no physics library) and of sim::BuildWorld's builders

@@ -14,7 +14,7 @@ coevo_embed_text(${CMAKE_CURRENT_BINARY_DIR}/generated/cli/viz_assets.h coevo::c
                  ViewerCss ${COEVO_VIZ_DIR}/viewer.css
                  ReportCss ${COEVO_VIZ_DIR}/report.css)
 
-add_executable(coevo main.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc
+add_executable(coevo main.cc backend_tables.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc
                study_commands.cc physics_check_command.cc replay_page.cc viz_commands.cc service_commands.cc
                worker_command.cc dashboard_command.cc)
 target_include_directories(coevo PRIVATE ${PROJECT_SOURCE_DIR}/clients ${CMAKE_CURRENT_BINARY_DIR}/generated)
@@ -30,3 +30,5 @@ target_link_libraries(coevo PRIVATE coevo_api coevo_study coevo_dashboard coevo_
                                     CLI11::CLI11 absl::strings)
 # --evaluator's table: every coevo_evaluator_backend (engine/eval/CMakeLists.txt), linked.
 coevo_link_evaluator_backends(coevo ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/evaluator_backend_table.h)
+# --store's table: every coevo_store_backend (api/CMakeLists.txt), linked.
+coevo_link_store_backends(coevo ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/store_backend_table.h)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "api/store.h"
 #include "eval/evaluator.h"
 
 #include "absl/status/status.h"
@@ -36,6 +37,13 @@ const std::vector<eval::EvaluatorBackendInfo>& EvaluatorBackends();
 absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name);
 // "Where pairs are evaluated: bullet (this process, --threads) or mpi (...)".
 std::string EvaluatorFlagHelp();
+
+// The stores `coevo serve --store` names, a row each, generated from the coevo_store_backend calls.
+const std::vector<api::StoreBackendInfo>& StoreBackends();
+// The store of that name; INVALID_ARGUMENT naming --store and the names it takes.
+absl::StatusOr<api::StoreFactory> StoreBackend(const std::string& name);
+// "Where the experiments are kept: sqlite (...)".
+std::string StoreFlagHelp();
 
 // A client command's --tls, --tls-ca, --tls-cert, --tls-key and --token-file (or
 // $COEVO_TOKEN_FILE), read with client::ReadConnection (service_commands.cc). With

@@ -13,7 +13,6 @@
 #include "absl/strings/str_format.h"
 #include "api/local_run.h"
 #include "cli/commands.h"
-#include "cli/evaluator_backend_table.h"  // generated: the coevo_evaluator_backend calls
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"
 #include "optimizers/nlopt_optimizer.h"
@@ -143,49 +142,6 @@ int RunRun(const RunFlags& flags) {
 }
 
 }  // namespace
-
-const std::vector<eval::EvaluatorBackendInfo>& EvaluatorBackends() {
-  static const auto* table = new std::vector<eval::EvaluatorBackendInfo>{
-#define COEVO_ROW(row) row(),
-      COEVO_EVALUATOR_BACKEND_ROWS(COEVO_ROW)
-#undef COEVO_ROW
-  };
-  return *table;
-}
-
-namespace {
-
-// "a", "a or b", "a, b or c": the back ends, each as `item` writes it.
-std::string JoinBackends(const std::function<std::string(const eval::EvaluatorBackendInfo&)>& item) {
-  const auto& rows = EvaluatorBackends();
-  std::string out;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    absl::StrAppend(&out, i == 0 ? "" : i + 1 == rows.size() ? " or " : ", ", item(rows[i]));
-  }
-  return out;
-}
-
-}  // namespace
-
-absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name) {
-  for (const auto& row : EvaluatorBackends()) {
-    if (name != row.name) continue;
-    if (row.usable != nullptr) {
-      if (absl::Status s = row.usable(); !s.ok()) {
-        return absl::Status(s.code(), absl::StrCat("--evaluator ", name, ": ", s.message()));
-      }
-    }
-    return row.factory();
-  }
-  return absl::InvalidArgumentError(absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected ",
-                                                 JoinBackends([](const auto& row) { return row.name; })));
-}
-
-std::string EvaluatorFlagHelp() {
-  return absl::StrCat("Where pairs are evaluated: ", JoinBackends([](const auto& row) {
-                        return absl::StrCat(row.name, " (", row.description, ")");
-                      }));
-}
 
 void RegisterRun(CLI::App& app, int* exit_code) {
   auto flags = std::make_shared<RunFlags>();

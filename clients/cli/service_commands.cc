@@ -66,6 +66,7 @@ bool PrintProgress(const v1::Progress& p) {
 struct ServeFlags {
   api::ServeOptions options;
   std::string evaluator = "bullet";
+  std::string store = "sqlite";
   // ServerOptions keeps bytes; the flags take MiB.
   int max_memory_mb = static_cast<int>(api::ServerOptions{}.max_memory_bytes >> 20);
   int max_db_mb = static_cast<int>(api::ServerOptions{}.max_store_bytes >> 20);
@@ -126,6 +127,9 @@ int RunServe(const ServeFlags& given) {
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
   flags.options.server.evaluators = *std::move(backend);
+  auto stores = StoreBackend(flags.store);
+  if (!stores.ok()) return ReportError(stores.status());
+  flags.options.stores = *std::move(stores);
   auto server = api::Server::Start(flags.options);
   if (!server.ok()) return ReportError(server.status());
   std::fprintf(stderr, "coevo serve: listening on port %d (%s), store %s, %s, %s\n", (*server)->port(),
@@ -261,7 +265,8 @@ void RegisterService(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand("serve", "Serve the ask/tell gRPC API (durable experiments in SQLite)");
   auto& o = serve->options;
   cmd->add_option("--listen", o.listen, "Address to listen on (port 0: any free port)")->capture_default_str();
-  cmd->add_option("--db", o.db, "SQLite database of the experiments")->capture_default_str();
+  cmd->add_option("--store", serve->store, StoreFlagHelp())->capture_default_str();
+  cmd->add_option("--db", o.db, "Where the store keeps the experiments (sqlite: its database file)")->capture_default_str();
   cmd->add_option("--threads", o.server.threads, "Evaluation threads; 0 = all cores")->capture_default_str();
   cmd->add_option("--lease-s", o.server.lease_s, "Seconds before an unanswered candidate is offered again")
       ->capture_default_str();

@@ -404,6 +404,8 @@ at=(--listen 127.0.0.1:0 --db "$work/serve.db")
 refuses_to_serve "an empty listen address" "--listen: must not be empty" --listen "" --db "$work/serve.db"
 refuses_to_serve "an empty database path" "--db: must not be empty" --listen 127.0.0.1:0 --db ""
 refuses_to_serve "negative threads" "--threads: -3 must be >= 0" "${at[@]}" --threads -3
+refuses_to_serve "a store no row of --store's table names" '--store: unknown store "nosuch"; expected sqlite' \
+  "${at[@]}" --store nosuch
 refuses_to_serve "a negative lease" "--lease-s: -5 must be > 0" "${at[@]}" --lease-s -5
 refuses_to_serve "a zero lease" "--lease-s: 0 must be > 0" "${at[@]}" --lease-s 0
 refuses_to_serve "a NaN lease" "--lease-s: nan is not finite" "${at[@]}" --lease-s nan
