@@ -198,23 +198,11 @@ std::vector<PairCandidate> Coevolution::PendingPairs() const {
 }
 
 absl::Status Coevolution::ValidateTell(absl::Span<const PairResult> results) const {
-  if (absl::Status s = ledger_.CheckTellsAccepted("the run", "pair"); !s.ok()) return s;
-  std::vector<std::uint64_t> ids;
-  for (const PairResult& r : results) ids.push_back(r.id);
-  if (auto s = CheckTellIds(ids, ledger_.first_id(), tasks_.size(), "pair", [&](std::size_t t) { return tasks_[t].asked; },
-                            [&](std::size_t t) { return tasks_[t].told; });
-      !s.ok()) {
-    return s;
-  }
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    const PairResult& r = results[i];
-    if (!r.evaluation.failed() && !std::isfinite(r.evaluation.distance_cm())) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "results[", i, "].evaluation.distance_cm: ", r.evaluation.distance_cm(),
-          " is not finite; tell a failed evaluation with failed = true"));
-    }
-  }
-  return absl::OkStatus();
+  std::vector<GenerationLedger::Told> batch;
+  for (const PairResult& r : results) batch.push_back({r.id, r.evaluation.distance_cm(), r.evaluation.failed()});
+  return ledger_.CheckTellBatch(batch, tasks_.size(), {"the run", "pair", "evaluation.distance_cm"},
+                                [&](std::size_t t) { return tasks_[t].asked; },
+                                [&](std::size_t t) { return tasks_[t].told; });
 }
 
 absl::Status Coevolution::TellPairs(absl::Span<const PairResult> results) {

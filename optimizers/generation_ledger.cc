@@ -1,6 +1,7 @@
 #include "optimizers/generation_ledger.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "absl/strings/str_cat.h"
 
@@ -30,6 +31,22 @@ absl::Status GenerationLedger::CheckTellsAccepted(const char* who, const char* w
   if (!running()) {
     return absl::FailedPreconditionError(
         absl::StrCat(who, " has stopped (", StopReasonName(stop_reason_), "); it takes no more results"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status GenerationLedger::CheckTellBatch(const std::vector<Told>& batch, std::size_t slots, const TellNames& names,
+                                              const std::function<bool(std::size_t)>& asked,
+                                              const std::function<bool(std::size_t)>& told) const {
+  if (absl::Status s = CheckTellsAccepted(names.who, names.what); !s.ok()) return s;
+  std::vector<std::uint64_t> ids;
+  for (const Told& t : batch) ids.push_back(t.id);
+  if (auto s = CheckTellIds(ids, first_id_, slots, names.what, asked, told); !s.ok()) return s;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    if (!batch[i].failed && !std::isfinite(batch[i].value)) {
+      return absl::InvalidArgumentError(absl::StrCat("results[", i, "].", names.value_field, ": ", batch[i].value,
+                                                     " is not finite; tell a failed evaluation with failed = true"));
+    }
   }
   return absl::OkStatus();
 }

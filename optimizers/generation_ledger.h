@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,27 @@ class GenerationLedger {
   // OK, or FAILED_PRECONDITION: nothing was ever asked ("no `what` has been handed out"), or
   // `who` has stopped.
   absl::Status CheckTellsAccepted(const char* who, const char* what) const;
+
+  // A tell batch of this generation, as every optimizer checks it before applying any of it: one
+  // result each with its slot's id, its value and whether it failed.
+  struct Told {
+    std::uint64_t id;
+    double value;
+    bool failed;
+  };
+  // Which of `slots` slots were handed out and told, and how the messages name things:
+  // `who` stops, `what` is handed out, `value_field` of results[i] holds the value.
+  struct TellNames {
+    const char* who;          // "the optimizer", "the run"
+    const char* what;         // "candidate", "pair"
+    const char* value_field;  // "fitness", "evaluation.distance_cm"
+  };
+  // OK, or the first thing wrong with the batch: tells not accepted (CheckTellsAccepted), an id
+  // not handed out, told already or twice (CheckTellIds), a value that is not finite though the
+  // result did not fail (INVALID_ARGUMENT naming results[i].`value_field`).
+  absl::Status CheckTellBatch(const std::vector<Told>& batch, std::size_t slots, const TellNames& names,
+                              const std::function<bool(std::size_t)>& asked,
+                              const std::function<bool(std::size_t)>& told) const;
 
   bool EvaluationBudgetSpent() const {
     return budget_.max_evaluations > 0 && evaluations_ >= budget_.max_evaluations;

@@ -65,23 +65,11 @@ std::vector<Candidate> GenerationalOptimizer::Ask(int max_count) {
 }
 
 absl::Status GenerationalOptimizer::ValidateTell(absl::Span<const Result> results) const {
-  if (absl::Status s = ledger_.CheckTellsAccepted("the optimizer", "candidate"); !s.ok()) return s;
-  std::vector<std::uint64_t> ids;
-  for (const Result& r : results) ids.push_back(r.id);
-  if (auto s = CheckTellIds(ids, ledger_.first_id(), slots_.size(), "candidate", [&](std::size_t j) { return slots_[j].asked; },
-                            [&](std::size_t j) { return slots_[j].told; });
-      !s.ok()) {
-    return s;
-  }
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    const Result& r = results[i];
-    if (!r.failed && !std::isfinite(r.fitness)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("results[", i, "].fitness: ", r.fitness,
-                       " is not finite; tell a failed evaluation with failed = true"));
-    }
-  }
-  return absl::OkStatus();
+  std::vector<GenerationLedger::Told> batch;
+  for (const Result& r : results) batch.push_back({r.id, r.fitness, r.failed});
+  return ledger_.CheckTellBatch(batch, slots_.size(), {"the optimizer", "candidate", "fitness"},
+                                [&](std::size_t j) { return slots_[j].asked; },
+                                [&](std::size_t j) { return slots_[j].told; });
 }
 
 absl::Status GenerationalOptimizer::Tell(absl::Span<const Result> results) {
