@@ -98,9 +98,10 @@ v1::ExperimentSpec ResolveSpec(const v1::ExperimentSpec& in) {
   return s;
 }
 
-absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& raw,
-                                                     const SpecLimits& limits) {
-  // Sizes first, before anything is copied or echoed in a message.
+namespace {
+
+// Sizes first, before anything is copied or echoed in a message.
+absl::Status CheckSizes(const v1::ExperimentSpec& raw, const SpecLimits& limits) {
   const auto sizes = {
       SizeLimit("spec", raw.ByteSizeLong(), limits.max_spec_bytes),
       SizeLimit("spec.name", raw.name().size(), limits.max_name_bytes),
@@ -113,12 +114,13 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
     if (!st.ok()) return st;
   }
 
-  PreparedExperiment out;
-  out.spec = ResolveSpec(raw);
-  const v1::ExperimentSpec& s = out.spec;
+  return absl::OkStatus();
+}
 
-  // A value no version of the schema names is refused, not run as some default (a client built
-  // from a newer schema, or a typo in a numeric JSON field).
+// A value no version of the schema names is refused, not run as some default (a client built
+// from a newer schema, or a typo in a numeric JSON field); then each controller optimizer's own
+// checks.
+absl::Status CheckKnownValues(const v1::ExperimentSpec& s) {
   const auto unknown = [](const char* field, int value) {
     return absl::InvalidArgumentError(absl::StrCat("spec.", field, ": unknown value ", value));
   };
@@ -132,16 +134,11 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
     if (!row.check) continue;
     if (auto st = row.check(s); !st.ok()) return Prefixed(st, "spec.");
   }
-  auto robot = ResolveRobot(s.robot(), s.has_configuration() ? &s.configuration() : nullptr, limits, "spec.");
-  if (!robot.ok()) return robot.status();
-  out.robot = *std::move(robot);
-  if (auto st = sim::ValidateParams(s.physics()); !st.ok()) return Prefixed(st, "spec.physics: ");
-  // Every run ends by re-simulating its best pair at the check physics: refused now, not after
-  // the whole run, if that would exceed the limits (twice the steps of the spec's own physics).
-  if (auto st = sim::ValidateParams(sim::CheckParams(s.physics())); !st.ok()) {
-    return Prefixed(st, "spec.physics: at the check physics (half the timestep, 3x the iterations): ");
-  }
+  return absl::OkStatus();
+}
 
+// Every field within the server's limits, and the experiment as a whole small enough to hold.
+absl::Status CheckLimits(const v1::ExperimentSpec& s, const SpecLimits& limits) {
   std::vector<absl::Status> checks = {
       Limit(s.configuration_ga().population_size() <= static_cast<uint32_t>(limits.max_population),
             "configuration_ga.population_size", s.configuration_ga().population_size(), limits.max_population),
@@ -200,7 +197,12 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
         ") is more than the limit of ", limits.max_experiment_mb, " MiB"));
   }
 
-  opt::CoevolutionOptions& o = out.options;
+  return absl::OkStatus();
+}
+
+// The co-evolution's options from the resolved spec `s` on `robot`.
+opt::CoevolutionOptions CoevolutionOptionsOf(const v1::ExperimentSpec& s, const model::Robot& robot) {
+  opt::CoevolutionOptions o;
   o.mode = s.mode() == v1::MODE_CONTROLLERS ? opt::CoevolutionMode::kControllers
                                             : opt::CoevolutionMode::kCoevolution;
   switch (s.collaborators()) {
@@ -223,19 +225,42 @@ absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& r
   o.configuration.max_length = static_cast<int>(c.max_length());
   o.configuration.initial.min_actions = 1;
   o.configuration.initial.max_actions = static_cast<int>(c.initial_max_actions());
-  o.configuration.module_count = out.robot.module_count();
+  o.configuration.module_count = robot.module_count();
   o.configuration_optimizer = s.configuration_optimizer();
   const auto& x = s.external_configurations();
   o.external_configurations.population_size = static_cast<int>(x.population_size());
   o.external_configurations.min_length = static_cast<int>(x.min_length());
   o.external_configurations.max_length = static_cast<int>(x.max_length());
-  o.external_configurations.module_count = out.robot.module_count();
+  o.external_configurations.module_count = robot.module_count();
 
   o.controller_optimizer = s.controller_optimizer();
   for (const auto& row : opt::ControllerOptimizers()) row.read(s, &o);
 
+  return o;
+}
+
+}  // namespace
+
+absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& raw,
+                                                     const SpecLimits& limits) {
+  if (auto st = CheckSizes(raw, limits); !st.ok()) return st;
+  PreparedExperiment out;
+  out.spec = ResolveSpec(raw);
+  const v1::ExperimentSpec& s = out.spec;
+  if (auto st = CheckKnownValues(s); !st.ok()) return st;
+  auto robot = ResolveRobot(s.robot(), s.has_configuration() ? &s.configuration() : nullptr, limits, "spec.");
+  if (!robot.ok()) return robot.status();
+  out.robot = *std::move(robot);
+  if (auto st = sim::ValidateParams(s.physics()); !st.ok()) return Prefixed(st, "spec.physics: ");
+  // Every run ends by re-simulating its best pair at the check physics: refused now, not after
+  // the whole run, if that would exceed the limits (twice the steps of the spec's own physics).
+  if (auto st = sim::ValidateParams(sim::CheckParams(s.physics())); !st.ok()) {
+    return Prefixed(st, "spec.physics: at the check physics (half the timestep, 3x the iterations): ");
+  }
+  if (auto st = CheckLimits(s, limits); !st.ok()) return st;
+  out.options = CoevolutionOptionsOf(s, out.robot);
   // The optimizers name their fields as the spec does (configuration_ga.mutation_rate, ...).
-  if (auto st = o.Validate(); !st.ok()) return Prefixed(st, "spec.");
+  if (auto st = out.options.Validate(); !st.ok()) return Prefixed(st, "spec.");
   return out;
 }
 

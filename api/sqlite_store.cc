@@ -245,6 +245,69 @@ absl::StatusOr<std::vector<StoredTell>> SqliteStore::LoadTells(const std::string
   return out;
 }
 
+absl::Status SqliteStore::InsertTells(const std::string& id, const std::vector<StoredTell>& tells) {
+  auto st = Cached(&insert_tell_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
+  if (!st.ok()) return Fail("prepare");
+  std::string blob;
+  for (const auto& t : tells) {
+    sqlite3_reset(*st);
+    sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(*st, 2, t.seq);
+    sqlite3_bind_int64(*st, 3, static_cast<std::int64_t>(t.pair_id));
+    t.evaluation.SerializeToString(&blob);
+    sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+    if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record tell");
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SqliteStore::UpdateRow(const std::string& id, const Row& row, const std::optional<Checkpoint>& checkpoint) {
+  auto st = checkpoint ? Cached(&update_row_checkpoint_,
+                                "UPDATE experiments SET state = ?, status_message = ?, server_driven = ?, "
+                                "checkpoint = ?, checkpoint_seq = ? WHERE id = ?")
+                       : Cached(&update_row_,
+                                "UPDATE experiments SET state = ?, status_message = ?, server_driven = ? WHERE id = ?");
+  if (!st.ok()) return Fail("prepare");
+  sqlite3_bind_int64(*st, 1, row.state);
+  sqlite3_bind_text(*st, 2, row.status_message.data(), static_cast<int>(row.status_message.size()), SQLITE_STATIC);
+  sqlite3_bind_int64(*st, 3, row.server_driven);
+  std::string blob;
+  if (checkpoint) {
+    // The checkpoint without its history, whose new rows go to their own table (the copy holds
+    // the rows of this commit only: the registry leaves out those stored).
+    v1::CoevolutionState head = checkpoint->state;
+    head.clear_history();
+    head.SerializeToString(&blob);
+    sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(*st, 5, checkpoint->after_seq);
+    sqlite3_bind_text(*st, 6, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
+  } else {
+    sqlite3_bind_text(*st, 4, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
+  }
+  if (sqlite3_step(*st) != SQLITE_DONE) return Fail("update experiment");
+  if (sqlite3_changes(db_) != 1) {
+    (void)Exec("ROLLBACK");
+    return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SqliteStore::InsertHistory(const std::string& id, const Checkpoint& checkpoint, std::int64_t first,
+                                        std::int64_t end) {
+  auto st = Cached(&insert_history_, "INSERT INTO history (experiment_id, row_index, row) VALUES (?, ?, ?)");
+  if (!st.ok()) return Fail("prepare");
+  std::string blob;
+  for (std::int64_t i = first; i < end; ++i) {
+    sqlite3_reset(*st);
+    sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(*st, 2, i);
+    checkpoint.state.history(static_cast<int>(i - checkpoint.history_from)).SerializeToString(&blob);
+    sqlite3_bind_blob(*st, 3, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+    if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record history");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status SqliteStore::Commit(const std::string& id, const std::vector<StoredTell>& tells,
                                  const std::optional<Checkpoint>& checkpoint, v1::ExperimentState state,
                                  const std::string& status_message, bool server_driven) {
@@ -267,60 +330,13 @@ absl::Status SqliteStore::Commit(const std::string& id, const std::vector<Stored
   }
   if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
   if (!tells.empty()) {
-    auto st = Cached(&insert_tell_, "INSERT INTO tells (experiment_id, seq, pair_id, evaluation) VALUES (?, ?, ?, ?)");
-    if (!st.ok()) return Fail("prepare");
-    std::string blob;
-    for (const auto& t : tells) {
-      sqlite3_reset(*st);
-      sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
-      sqlite3_bind_int64(*st, 2, t.seq);
-      sqlite3_bind_int64(*st, 3, static_cast<std::int64_t>(t.pair_id));
-      t.evaluation.SerializeToString(&blob);
-      sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
-      if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record tell");
-    }
+    if (auto s = InsertTells(id, tells); !s.ok()) return s;
   }
   if (update_row) {
-    auto st = checkpoint ? Cached(&update_row_checkpoint_,
-                                  "UPDATE experiments SET state = ?, status_message = ?, server_driven = ?, "
-                                  "checkpoint = ?, checkpoint_seq = ? WHERE id = ?")
-                         : Cached(&update_row_,
-                                  "UPDATE experiments SET state = ?, status_message = ?, server_driven = ? WHERE id = ?");
-    if (!st.ok()) return Fail("prepare");
-    sqlite3_bind_int64(*st, 1, state);
-    sqlite3_bind_text(*st, 2, status_message.data(), static_cast<int>(status_message.size()), SQLITE_STATIC);
-    sqlite3_bind_int64(*st, 3, server_driven);
-    std::string blob;
-    if (checkpoint) {
-      // The checkpoint without its history, whose new rows go to their own table (the copy holds
-      // the rows of this commit only: the registry leaves out those stored).
-      v1::CoevolutionState head = checkpoint->state;
-      head.clear_history();
-      head.SerializeToString(&blob);
-      sqlite3_bind_blob(*st, 4, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
-      sqlite3_bind_int64(*st, 5, checkpoint->after_seq);
-      sqlite3_bind_text(*st, 6, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
-    } else {
-      sqlite3_bind_text(*st, 4, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
-    }
-    if (sqlite3_step(*st) != SQLITE_DONE) return Fail("update experiment");
-    if (sqlite3_changes(db_) != 1) {
-      (void)Exec("ROLLBACK");
-      return absl::NotFoundError(absl::StrCat("experiment ", id, " is not stored"));
-    }
+    if (auto s = UpdateRow(id, row, checkpoint); !s.ok()) return s;
   }
   if (checkpoint && history_size > history_stored) {
-    auto st = Cached(&insert_history_, "INSERT INTO history (experiment_id, row_index, row) VALUES (?, ?, ?)");
-    if (!st.ok()) return Fail("prepare");
-    std::string blob;
-    for (std::int64_t i = history_stored; i < history_size; ++i) {
-      sqlite3_reset(*st);
-      sqlite3_bind_text(*st, 1, id.data(), static_cast<int>(id.size()), SQLITE_STATIC);
-      sqlite3_bind_int64(*st, 2, i);
-      checkpoint->state.history(static_cast<int>(i - history_from)).SerializeToString(&blob);
-      sqlite3_bind_blob(*st, 3, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
-      if (sqlite3_step(*st) != SQLITE_DONE) return Fail("record history");
-    }
+    if (auto s = InsertHistory(id, *checkpoint, history_stored, history_size); !s.ok()) return s;
   }
   if (auto s = Exec("COMMIT"); !s.ok()) {
     (void)Exec("ROLLBACK");

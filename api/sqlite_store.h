@@ -62,6 +62,15 @@ class SqliteStore : public ExperimentStore {
   absl::Status Fail(const std::string& what) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // A statement prepared once and kept for the life of the connection (reset before each use).
   absl::StatusOr<sqlite3_stmt*> Cached(sqlite3_stmt** slot, const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  // The parts of a Commit, inside its transaction (each rolls it back when it fails): the tells,
+  // the experiment's row (with the checkpoint's head when there is one), and the history rows
+  // [first, end) of the checkpoint.
+  absl::Status InsertTells(const std::string& id, const std::vector<StoredTell>& tells)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  absl::Status UpdateRow(const std::string& id, const Row& row, const std::optional<Checkpoint>& checkpoint)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
+  absl::Status InsertHistory(const std::string& id, const Checkpoint& checkpoint, std::int64_t first, std::int64_t end)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
   // The history rows stored apart for `id`, in order.
   absl::StatusOr<google::protobuf::RepeatedPtrField<v1::GenerationStats>> LoadHistory(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_);
