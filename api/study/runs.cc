@@ -185,9 +185,9 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
     result.robot = robot;
     result.dir = absl::StrCat(out, "/", BudgetKey(f, robot));
     // The physics the runs run with (every run of a robot has the same; SameSpec sees to it).
-    result.physics = api::ResolveSpec(ArmSpec(f, robot, kArms[0], 1)).physics();
     auto prepared = api::PrepareExperiment(ArmSpec(f, robot, kArms[0], 1));
     if (!prepared.ok()) return prepared.status();
+    result.physics = prepared->spec.physics();  // resolved
     // Seed by seed, the three arms of each seed in turn: a study stopped part way has as many runs
     // in every arm, so that the arms can be compared before the study is complete.
     for (int seed = 1; seed <= f.seeds; ++seed) {
