@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The sanitizer and fuzzing checks (docs/TESTING.md); .ci/run runs them after scripts/test.sh.
 #   asan  build-asan: clang, AddressSanitizer + UndefinedBehaviorSanitizer (COEVO_SANITIZE) and the
-#         fuzz targets (COEVO_BUILD_FUZZ); the unit tier there (ctest -LE integration: every test
-#         but the integration tier, which scripts/test.sh runs once; ASAN_INTEGRATION=1 adds it)
+#         fuzz targets (COEVO_BUILD_FUZZ); what the unit tier runs is built (target coevo_unit_tier:
+#         not the CLI) and the unit tier run (ctest -LE integration: every test but the integration
+#         tier, which scripts/test.sh runs once; ASAN_INTEGRATION=1 builds everything and adds it)
 #   tsan  build-tsan: clang, ThreadSanitizer; the service and registry tests alone (ctest -L service)
 #         and the sanitizer checks (-L sanitizers)
 #   fuzz  each libFuzzer target of build-asan for FUZZ_SECONDS (default 30) over its committed
@@ -41,9 +42,9 @@ stage() { echo "== sanitize: $* ($(date +%T))"; }
 asan() {
   stage "asan: configure and build build-asan"
   cmake -S . -B build-asan "${configure[@]}" -DCOEVO_SANITIZE=address,undefined -DCOEVO_BUILD_FUZZ=ON >/dev/null
-  cmake --build build-asan --parallel "$jobs"
-  local tier=(-LE integration)
-  [ "${ASAN_INTEGRATION:-0}" = 1 ] && tier=()
+  local tier=(-LE integration) target=(--target coevo_unit_tier)
+  [ "${ASAN_INTEGRATION:-0}" = 1 ] && tier=() && target=()
+  cmake --build build-asan --parallel "$jobs" "${target[@]}"
   stage "asan: ctest ${tier[*]}"
   ctest --test-dir build-asan --output-on-failure --parallel "$jobs" --timeout 900 "${tier[@]}"
 }

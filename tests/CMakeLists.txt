@@ -5,6 +5,8 @@
 function(coevo_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  coevo_unit_tier_needs(${name})
+  coevo_optimize_for_compile_time(${name})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gmock_main)
   if("thread" IN_LIST COEVO_SANITIZERS)
@@ -17,6 +19,15 @@ function(coevo_add_test name)
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   endif()
+endfunction()
+
+# coevo_unit_tier_needs(TARGET...): the unit tier runs TARGET (a test binary, or a program a unit
+# test calls). The target `coevo_unit_tier` (CMakeLists.txt) builds every such target and nothing
+# else: what a build that runs only the unit tier needs. scripts/sanitize.sh's ASan stage builds
+# it alone, so the CLI, which only the integration tier runs, is not compiled a second time there.
+# A unit test whose program is missing from it fails there as "Could not find executable".
+function(coevo_unit_tier_needs)
+  set_property(GLOBAL APPEND PROPERTY COEVO_UNIT_TIER_TARGETS ${ARGN})
 endfunction()
 
 # coevo_integration_test(NAME SECONDS): NAME runs coevo's programs as a user does (the CLI, a live

@@ -14,10 +14,11 @@ coevo_embed_text(${CMAKE_CURRENT_BINARY_DIR}/generated/cli/viz_assets.h coevo::c
                  ViewerCss ${COEVO_VIZ_DIR}/viewer.css
                  ReportCss ${COEVO_VIZ_DIR}/report.css)
 
-add_executable(coevo main.cc backend_tables.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc
+add_executable(coevo main.cc backend_tables.cc common_flags.cc engine_commands.cc run_commands.cc plot_command.cc plotting.cc
                study_commands.cc physics_check_command.cc replay_page.cc viz_commands.cc service_commands.cc
                worker_command.cc dashboard_command.cc)
 target_include_directories(coevo PRIVATE ${PROJECT_SOURCE_DIR}/clients ${CMAKE_CURRENT_BINARY_DIR}/generated)
+coevo_optimize_for_compile_time(coevo)
 # The subcommands' table, in the order `coevo --help` lists them: each a
 # `void RegisterX(CLI::App& app, int* exit_code)` defined in one of the sources above (service's
 # adds serve, submit, status, watch, best, cancel and delete). Adding a command: its file above and

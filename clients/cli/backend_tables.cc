@@ -57,6 +57,10 @@ absl::StatusOr<eval::EvaluatorFactory> EvaluatorBackend(const std::string& name)
       absl::StrCat("--evaluator: unknown back end \"", name, "\"; expected ", Names(EvaluatorBackends())));
 }
 
+std::string DefaultEvaluatorBackend() {
+  return EvaluatorBackends().empty() ? std::string() : std::string(EvaluatorBackends().front().name);
+}
+
 std::string EvaluatorFlagHelp() { return absl::StrCat("Where pairs are evaluated: ", Help(EvaluatorBackends())); }
 
 const std::vector<api::StoreBackendInfo>& StoreBackends() {

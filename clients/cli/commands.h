@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,10 +46,23 @@ absl::StatusOr<api::StoreFactory> StoreBackend(const std::string& name);
 // "Where the experiments are kept: sqlite (...)".
 std::string StoreFlagHelp();
 
+// The flags several commands share, each defined once (common_flags.cc). A command registers
+// them where its --help lists them.
+//
+// --threads: "WHOSE threads; 0 = all cores", its default shown.
+void AddThreadsFlag(CLI::App* cmd, int* threads, const std::string& whose = "Worker");
+// --evaluator: a row of EvaluatorBackends(), its default shown.
+void AddEvaluatorFlag(CLI::App* cmd, std::string* evaluator);
+// The back end an --evaluator that is not given names: the table's first row ("bullet").
+std::string DefaultEvaluatorBackend();
+// --steps: control steps per evaluation, over the physics' default (unset: not given; a negative
+// number is refused by the parser, naming the flag).
+void AddStepsFlag(CLI::App* cmd, std::optional<unsigned>* steps,
+                  const std::string& help = "Control steps per evaluation (default 100)");
 // A client command's --tls, --tls-ca, --tls-cert, --tls-key and --token-file (or
-// $COEVO_TOKEN_FILE), read with client::ReadConnection (service_commands.cc). With
-// `client_cert_flags`, the client's certificate and key are --client-cert and --client-key (a
-// command that serves with --tls-cert and --tls-key of its own).
+// $COEVO_TOKEN_FILE), read with client::ReadConnection. With `client_cert_flags`, the client's
+// certificate and key are --client-cert and --client-key (a command that serves with --tls-cert
+// and --tls-key of its own).
 void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags = false);
 
 }  // namespace coevo::cli

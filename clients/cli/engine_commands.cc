@@ -35,7 +35,7 @@ struct EvaluateFlags {
   int count = 1;
   int threads = 0;
   int hidden = model::kDefaultHiddenSize;
-  std::optional<int> steps;
+  std::optional<unsigned> steps;
   bool timing = false;
   std::string format = "jsonl";
 };
@@ -125,10 +125,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (!flags.params_file.empty()) {
     if (auto s = io::ReadMessageFile(flags.params_file, &params); !s.ok()) return Report(s);
   }
-  if (flags.steps) {
-    if (*flags.steps < 0) return Report(absl::InvalidArgumentError("--steps: must not be negative"));
-    params.set_control_steps(*flags.steps);
-  }
+  if (flags.steps) params.set_control_steps(*flags.steps);
   if (flags.count < 1) return Report(absl::InvalidArgumentError("--count: must be at least 1"));
   if (flags.hidden < 1 || flags.hidden > model::kMaxHiddenSize) {
     return Report(absl::InvalidArgumentError("--hidden: must be in 1..256"));
@@ -191,11 +188,11 @@ void RegisterEvaluate(CLI::App& app, int* exit_code) {
   cmd->add_option("--motions", flags->motions_file, "MotionSequence file; default: seeded random");
   cmd->add_option("--controller", flags->controller_file, "ControllerGenome file; default: seeded random");
   cmd->add_option("--params", flags->params_file, "SimulationParams file; unset fields take defaults");
-  cmd->add_option("--steps", flags->steps, "Control steps (overrides the params file)");
+  AddStepsFlag(cmd, &flags->steps, "Control steps (overrides the params file)");
   cmd->add_option("--seed", flags->seed, "Seed of the random genomes")->capture_default_str();
   cmd->add_option("--count", flags->count, "Number of pairs")->capture_default_str();
   cmd->add_option("--hidden", flags->hidden, "Hidden neurons of random controllers")->capture_default_str();
-  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  AddThreadsFlag(cmd, &flags->threads);
   cmd->add_option("--trajectory", flags->trajectory_file,
                   "Write every half-module's pose at every control step (one JSON Trajectory per pair per line)");
   cmd->add_option("--format", flags->format, "jsonl: one Evaluation per line; table: a summary")

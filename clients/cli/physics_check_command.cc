@@ -169,7 +169,7 @@ void RegisterPhysicsCheck(CLI::App& app, int* exit_code) {
   cmd->add_option("--hidden", flags->hidden, "Hidden neurons of random controllers")->capture_default_str();
   cmd->add_option("--ladder", flags->ladder_file, "PhysicsLadder file (rungs and reference); default: built in");
   cmd->add_option("--base", flags->base_file, "SimulationParams under every rung of the random pairs");
-  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
+  AddThreadsFlag(cmd, &flags->threads);
   cmd->add_option("--out", flags->out, "Directory for evaluations.csv, rungs.csv, rungs.md and rungs.png")->required();
   cmd->callback([flags, exit_code] { *exit_code = RunPhysicsCheck(*flags); });
 }

@@ -38,7 +38,7 @@ struct RunFlags {
   std::optional<unsigned> steps;
   std::string out;
   int threads = 0;
-  std::string evaluator = "bullet";
+  std::string evaluator = DefaultEvaluatorBackend();
   std::string resume;
   bool quiet = false;
 };
@@ -164,10 +164,10 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   cmd->add_option("--population", flags->population, "Size of both populations (default 60)");
   cmd->add_option("--evaluations", flags->evaluations, "Evaluation budget (default none)");
   cmd->add_option("--seed", flags->seed, "Seed (default 1)");
-  cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
+  AddStepsFlag(cmd, &flags->steps);
   cmd->add_option("--out", flags->out, "Run directory to write (spec.json, history.csv, best.json, summary.json)");
-  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  AddThreadsFlag(cmd, &flags->threads);
+  AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->add_option("--resume", flags->resume,
                   "Continue the interrupted run in this directory from its last generation (checkpoint.binpb)");
   cmd->add_flag("--quiet", flags->quiet, "No progress output");

@@ -65,7 +65,7 @@ bool PrintProgress(const v1::Progress& p) {
 
 struct ServeFlags {
   api::ServeOptions options;
-  std::string evaluator = "bullet";
+  std::string evaluator = DefaultEvaluatorBackend();
   std::string store = "sqlite";
   // ServerOptions keeps bytes; the flags take MiB.
   int max_memory_mb = static_cast<int>(api::ServerOptions{}.max_memory_bytes >> 20);
@@ -247,19 +247,6 @@ CLI::App* ClientCommand(CLI::App& app, const char* name, const char* help, std::
 
 }  // namespace
 
-void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags) {
-  if (client_cert_flags) {
-    files->cert_flag = "--client-cert";
-    files->key_flag = "--client-key";
-  }
-  cmd->add_flag("--tls", files->tls, "Connect over TLS, trusting the system's certificate authorities");
-  cmd->add_option("--tls-ca", files->tls_ca, "Connect over TLS, trusting this CA certificate (PEM)");
-  cmd->add_option(files->cert_flag, files->tls_cert, "This client's certificate (PEM), for a server that asks for one");
-  cmd->add_option(files->key_flag, files->tls_key, "Its private key (PEM)");
-  cmd->add_option("--token-file", files->token_file, "A file holding this client's token, sent with every call")
-      ->envname("COEVO_TOKEN_FILE");
-}
-
 void RegisterService(CLI::App& app, int* exit_code) {
   auto serve = std::make_shared<ServeFlags>();
   auto* cmd = app.add_subcommand("serve", "Serve the ask/tell gRPC API (durable experiments in SQLite)");
@@ -267,7 +254,7 @@ void RegisterService(CLI::App& app, int* exit_code) {
   cmd->add_option("--listen", o.listen, "Address to listen on (port 0: any free port)")->capture_default_str();
   cmd->add_option("--store", serve->store, StoreFlagHelp())->capture_default_str();
   cmd->add_option("--db", o.db, "Where the store keeps the experiments (sqlite: its database file)")->capture_default_str();
-  cmd->add_option("--threads", o.server.threads, "Evaluation threads; 0 = all cores")->capture_default_str();
+  AddThreadsFlag(cmd, &o.server.threads, "Evaluation");
   cmd->add_option("--lease-s", o.server.lease_s, "Seconds before an unanswered candidate is offered again")
       ->capture_default_str();
   cmd->add_option("--max-experiments", o.server.max_experiments, "Experiments created or running at once")
@@ -290,7 +277,7 @@ void RegisterService(CLI::App& app, int* exit_code) {
                   "Bound on the database with what its running experiments may still add (MiB); a Create beyond it is refused")
       ->capture_default_str();
   cmd->add_option("--max-message-bytes", o.max_message_bytes, "Largest request or reply")->capture_default_str();
-  cmd->add_option("--evaluator", serve->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  AddEvaluatorFlag(cmd, &serve->evaluator);
   cmd->add_option("--tls-cert", o.tls.cert_file, "Serve over TLS with this certificate chain (PEM)");
   cmd->add_option("--tls-key", o.tls.key_file, "The certificate's private key (PEM; others may not read the file)");
   cmd->add_option("--tls-client-ca", o.tls.client_ca_file,

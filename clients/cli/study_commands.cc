@@ -106,7 +106,7 @@ struct PaperFlags {
   std::string markdown;  // also write the study's section into this file
   bool no_run = false;   // only tabulate the completed runs already there
   int threads = 0;
-  std::string evaluator = "bullet";
+  std::string evaluator = DefaultEvaluatorBackend();
 };
 
 // Reads the SimulationParams file `path` into `physics` (unset fields stay unset) and checks that
@@ -247,7 +247,7 @@ struct CompareFlags {
   std::string params_file;  // --params: physics of every run; unset fields take defaults
   std::string out = "compare";
   int threads = 0;
-  std::string evaluator = "bullet";
+  std::string evaluator = DefaultEvaluatorBackend();
 };
 
 int RunCompare(const CompareFlags& flags) {
@@ -328,7 +328,7 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
                   "Generations of the paper's protocol (controllers at equal evaluations: twice as many)")
       ->capture_default_str();
   cmd->add_option("--population", flags->study.population, "Size of each population")->capture_default_str();
-  cmd->add_option("--steps", flags->study.steps, "Control steps per evaluation (default 100)");
+  AddStepsFlag(cmd, &flags->study.steps);
   cmd->add_option("--params", flags->params,
                   "SimulationParams FILE for every robot, or ROBOT=FILE for one robot's runs (repeat it; an entry "
                   "with no / or . before its first = is ROBOT=FILE: write ./a=b.json for such a file); unset "
@@ -347,8 +347,8 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_flag("--ablations", flags->study.ablations,
                 "Also the ablation arms: the controllers alone at equal evaluations from the co-evolved pose of the "
                 "same seed index, and from a random pose");
-  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  AddThreadsFlag(cmd, &flags->threads);
+  AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });
 }
 
@@ -361,12 +361,12 @@ void RegisterCompare(CLI::App& app, int* exit_code) {
   cmd->add_option("--population", flags->population, "GA population and NLopt generation rows")->capture_default_str();
   cmd->add_option("--seeds", flags->seeds, "Seeds per algorithm (1..N)")->capture_default_str();
   cmd->add_option("--target", flags->target, "Target distance (cm) for evaluations-to-target")->capture_default_str();
-  cmd->add_option("--steps", flags->steps, "Control steps per evaluation (default 100)");
+  AddStepsFlag(cmd, &flags->steps);
   cmd->add_option("--params", flags->params_file, "SimulationParams file for every run; unset fields take defaults");
   cmd->add_option("--out", flags->out, "Study directory (compare.md, compare.png, run directories)")
       ->capture_default_str();
-  cmd->add_option("--threads", flags->threads, "Worker threads; 0 = all cores")->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  AddThreadsFlag(cmd, &flags->threads);
+  AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->callback([flags, exit_code] { *exit_code = RunCompare(*flags); });
 }
 

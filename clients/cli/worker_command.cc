@@ -19,7 +19,7 @@ extern "C" void OnWorkerSignal(int signal) { g_worker_signal.store(signal); }
 struct WorkerFlags {
   client::WorkerOptions options;
   client::ConnectionFiles connection;
-  std::string evaluator = "bullet";
+  std::string evaluator = DefaultEvaluatorBackend();
   bool quiet = false;
 };
 
@@ -81,14 +81,14 @@ void RegisterWorker(CLI::App& app, int* exit_code) {
                   "An experiment to work on (repeatable; stops once all have ended). Default: every created or running "
                   "one, until stopped");
   cmd->add_option("--key", o.client_key, "Client key its pairs are leased to (default worker-HOST-PID)");
-  cmd->add_option("--threads", o.threads, "Evaluation threads; 0 = all cores")->capture_default_str();
+  AddThreadsFlag(cmd, &o.threads, "Evaluation");
   cmd->add_option("--batch", o.batch, "Pairs per ask; 0 = 2 x threads")->capture_default_str();
   cmd->add_option("--timeout-s", o.timeout_s, "Deadline of each call")->capture_default_str();
   cmd->add_option("--max-backoff-s", o.max_backoff_s, "Longest wait between retries while the server is unreachable")
       ->capture_default_str();
   cmd->add_option("--give-up-s", o.give_up_s, "Stop (exit 1) after the server was unreachable this long; 0 = never")
       ->capture_default_str();
-  cmd->add_option("--evaluator", flags->evaluator, EvaluatorFlagHelp())->capture_default_str();
+  AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->add_flag("--quiet", flags->quiet, "No line per batch");
   cmd->callback([flags, exit_code] { *exit_code = RunWorkerCommand(*flags); });
 }

@@ -11,15 +11,20 @@ coevo_add_test(api_service_external_test SOURCES service_external_test.cc LIBS c
 coevo_add_test(api_security_test SOURCES security_test.cc LIBS coevo_api coevo_client LABELS service)
 coevo_add_test(api_auth_test SOURCES auth_test.cc LIBS coevo_api LABELS service)
 
-# Kills a real `coevo serve` process: needs the binary.
+# Kills a real `coevo serve` process (SIGKILL mid-run, SIGTERM mid-evaluation): needs the binary,
+# so it is in the integration tier, with the other tests that run the programs. One ctest test for
+# the binary's GoogleTest cases, so that its label is known when the binary is not built (a build
+# of the unit tier alone, coevo_unit_tier).
 add_executable(api_crash_recovery_test crash_recovery_test.cc)
+coevo_optimize_for_compile_time(api_crash_recovery_test)
 target_include_directories(api_crash_recovery_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(api_crash_recovery_test PRIVATE coevo_api coevo_client GTest::gmock_main)
 add_dependencies(api_crash_recovery_test coevo)
 math(EXPR _crash_recovery_timeout "${COEVO_TIMEOUT_FACTOR} * 300")
-gtest_discover_tests(api_crash_recovery_test DISCOVERY_TIMEOUT 60
-                     PROPERTIES ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo"
-                                TIMEOUT ${_crash_recovery_timeout})
+add_test(NAME cli.serve_recovers_from_kill_and_sigterm COMMAND api_crash_recovery_test)
+set_tests_properties(cli.serve_recovers_from_kill_and_sigterm PROPERTIES
+                     ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo" TIMEOUT ${_crash_recovery_timeout})
+coevo_integration_test(cli.serve_recovers_from_kill_and_sigterm 12)
 coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api LABELS service)
 coevo_add_test(api_tell_ledger_test SOURCES tell_ledger_test.cc LIBS coevo_service)
 coevo_add_test(api_admission_test SOURCES admission_test.cc LIBS coevo_service)

@@ -8,6 +8,7 @@ set(COEVO_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 function(coevo_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(coevo_fuzz_${name} ${ARG_SOURCES})
+  coevo_unit_tier_needs(coevo_fuzz_${name})
   target_include_directories(coevo_fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(coevo_fuzz_${name} PRIVATE ${ARG_LIBS})
   target_link_options(coevo_fuzz_${name} PRIVATE -fsanitize=fuzzer)
@@ -26,6 +27,7 @@ coevo_add_fuzzer(service SOURCES service_fuzzer.cc LIBS coevo_api coevo_sqlite_s
 # The seeds: `coevo_fuzz_corpus tests/fuzz/corpus` writes them; fuzz.corpus_is_generated checks
 # that the committed ones are what it writes.
 add_executable(coevo_fuzz_corpus make_corpus.cc)
+coevo_unit_tier_needs(coevo_fuzz_corpus)
 target_include_directories(coevo_fuzz_corpus PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(coevo_fuzz_corpus PRIVATE coevo_api coevo_sqlite_store coevo_experiment coevo_eval coevo_sim coevo_model coevo_io)
 add_test(NAME fuzz.corpus_is_generated

@@ -46,7 +46,7 @@ class FlailPolicy : public ControlPolicy {
 // rolls over once, then stays.
 class FoldPolicy : public ControlPolicy {
  public:
-  model::ControllerDecision Decide(const ModuleInput& in) override {
+  model::ControllerDecision Decide(const ModuleInput& /*in*/) override {
     return {model::kInternalConnector, 120.0};
   }
 };

@@ -1,0 +1,37 @@
+// The flags several commands share, each defined once: where and how pairs are evaluated
+// (--threads, --evaluator, --steps) and how a client reaches a server (--tls, --token-file, ...).
+#include <optional>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "cli/commands.h"
+#include "cpp/client.h"
+
+namespace coevo::cli {
+
+void AddThreadsFlag(CLI::App* cmd, int* threads, const std::string& whose) {
+  cmd->add_option("--threads", *threads, absl::StrCat(whose, " threads; 0 = all cores"))->capture_default_str();
+}
+
+void AddEvaluatorFlag(CLI::App* cmd, std::string* evaluator) {
+  cmd->add_option("--evaluator", *evaluator, EvaluatorFlagHelp())->capture_default_str();
+}
+
+void AddStepsFlag(CLI::App* cmd, std::optional<unsigned>* steps, const std::string& help) {
+  cmd->add_option("--steps", *steps, help);
+}
+
+void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags) {
+  if (client_cert_flags) {
+    files->cert_flag = "--client-cert";
+    files->key_flag = "--client-key";
+  }
+  cmd->add_flag("--tls", files->tls, "Connect over TLS, trusting the system's certificate authorities");
+  cmd->add_option("--tls-ca", files->tls_ca, "Connect over TLS, trusting this CA certificate (PEM)");
+  cmd->add_option(files->cert_flag, files->tls_cert, "This client's certificate (PEM), for a server that asks for one");
+  cmd->add_option(files->key_flag, files->tls_key, "Its private key (PEM)");
+  cmd->add_option("--token-file", files->token_file, "A file holding this client's token, sent with every call")
+      ->envname("COEVO_TOKEN_FILE");
+}
+
+}  // namespace coevo::cli
