@@ -39,7 +39,7 @@
 #include <vector>
 
 #include "absl/strings/numbers.h"
-#include "api/server.h"
+#include "api/service/server.h"
 #include "bench_support.h"
 #include "cpp/client.h"
 #include "dashboard/server.h"

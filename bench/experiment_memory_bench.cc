@@ -2,7 +2,7 @@
 // memory a registry holds after Create and after the first generation boundary (every pair of
 // generation 0 asked and told a fitness), the time of that closing Tell, what is left once the
 // experiment is deleted, and the estimate
-// api::EstimateExperimentCost gives; the figures behind the constants of api/experiment_cost.cc
+// api::EstimateExperimentCost gives; the figures behind the constants of api/experiments/experiment_cost.cc
 // and the --max-experiment-mb default (docs/SERVICE.md, "Limits").
 //
 // Usage: coevo_bench_experiment_memory [SPEC ...]
@@ -24,11 +24,11 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "api/experiment_cost.h"
-#include "api/experiment_spec.h"
-#include "api/registry.h"
-#include "api/server.h"
-#include "api/sqlite_store.h"
+#include "api/experiments/experiment_cost.h"
+#include "api/experiments/experiment_spec.h"
+#include "api/service/registry.h"
+#include "api/service/server.h"
+#include "api/store/sqlite_store.h"
 
 namespace {
 

@@ -21,8 +21,8 @@
 #include <thread>
 #include <vector>
 
-#include "api/local_run.h"
-#include "api/server.h"
+#include "api/experiments/local_run.h"
+#include "api/service/server.h"
 #include "bench_support.h"
 #include "cpp/client.h"
 

@@ -37,7 +37,7 @@ install(TARGETS ${_coevo_targets} EXPORT coevoTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS coevo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# Headers keep the paths the sources include them by ("api/local_run.h", "eval/evaluator.h",
+# Headers keep the paths the sources include them by ("api/experiments/local_run.h", "eval/evaluator.h",
 # "cpp/client.h", "coevo/v1/experiment.pb.h"), under one include directory.
 foreach(_dir api optimizers engine/model engine/sim engine/eval clients/cpp proto/io)
   get_filename_component(_leaf ${_dir} NAME)

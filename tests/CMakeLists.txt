@@ -14,7 +14,16 @@ function(coevo_add_test name)
                                    ${PROJECT_SOURCE_DIR}/tests/sanitizers/tsan_tbb_serial.cc)
     target_link_libraries(${name} PRIVATE absl::synchronization absl::time TBB::tbb ${CMAKE_DL_LIBS})
   endif()
-  if(ARG_LABELS)
+  if(COEVO_SANITIZE)
+    # A sanitizer build runs each binary as one ctest test, its cases in one process (as a run by
+    # hand does): an ASan program takes about 0.17 s to start, and one process per case made 700
+    # starts, about half of the stage's unit tier on 2 cores. The main build keeps a ctest test
+    # per case (`ctest -R Registry.`).
+    add_test(NAME ${name} COMMAND ${name})
+    if(ARG_LABELS)
+      set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+    endif()
+  elseif(ARG_LABELS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)

@@ -7,7 +7,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "api/local_run.h"
+#include "api/experiments/local_run.h"
 #include "io/message_file.h"
 #include "io/history_csv.h"
 

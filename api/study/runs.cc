@@ -10,8 +10,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "api/experiment_spec.h"
-#include "api/local_run.h"
+#include "api/experiments/experiment_spec.h"
+#include "api/experiments/local_run.h"
 #include "io/message_file.h"
 #include "model/motion.h"
 #include "model/random.h"

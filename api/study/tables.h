@@ -12,7 +12,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "api/statistics.h"
+#include "api/experiments/statistics.h"
 #include "api/study/design.h"
 #include "api/study/run_files.h"
 #include "coevo/v1/experiment.pb.h"

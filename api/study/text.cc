@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
-#include "api/statistics.h"
+#include "api/experiments/statistics.h"
 #include "sim/engines.h"
 #include "sim/params.h"
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "api/store.h"
+#include "api/store/store.h"
 #include "eval/evaluator.h"
 
 #include "absl/status/status.h"

@@ -9,7 +9,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 #include "cli/commands.h"
 #include "coevo/v1/sim.pb.h"
 #include "eval/bullet_evaluator.h"

@@ -1,4 +1,4 @@
-// `coevo physics-check`: the convergence study of the physics settings (api/physics_check.h).
+// `coevo physics-check`: the convergence study of the physics settings (api/experiments/physics_check.h).
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "api/experiment_spec.h"
-#include "api/physics_check.h"
+#include "api/experiments/experiment_spec.h"
+#include "api/experiments/physics_check.h"
 #include "cli/commands.h"
 #include "cli/plotting.h"
 #include "coevo/v1/experiment.pb.h"

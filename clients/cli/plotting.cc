@@ -11,7 +11,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "api/statistics.h"
+#include "api/experiments/statistics.h"
 #include "io/message_file.h"
 
 namespace coevo::cli {

@@ -9,7 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 #include "cli/viz_assets.h"
 #include "eval/bullet_evaluator.h"
 #include "io/message_file.h"

@@ -11,7 +11,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "api/local_run.h"
+#include "api/experiments/local_run.h"
 #include "cli/commands.h"
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
-#include "api/server.h"
+#include "api/service/server.h"
 #include "cli/commands.h"
 #include "cpp/client.h"
 #include "io/message_file.h"

@@ -12,7 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 #include "cpp/client.h"
 #include "optimizers/coevolution.h"
 

@@ -1,21 +1,21 @@
-coevo_add_test(api_experiment_spec_test SOURCES experiment_spec_test.cc LIBS coevo_experiment coevo_io)
-coevo_add_test(api_experiment_cost_test SOURCES experiment_cost_test.cc LIBS coevo_experiment)
-coevo_add_test(api_local_run_test SOURCES local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
-coevo_add_test(api_service_test SOURCES service_test.cc LIBS coevo_api coevo_client LABELS service)
-coevo_add_test(api_service_limits_test SOURCES service_limits_test.cc LIBS coevo_api coevo_client LABELS service)
-coevo_add_test(api_hostile_corpus_test SOURCES hostile_corpus_test.cc LIBS coevo_api coevo_client LABELS service)
+coevo_add_test(api_experiment_spec_test SOURCES experiments/experiment_spec_test.cc LIBS coevo_experiment coevo_io)
+coevo_add_test(api_experiment_cost_test SOURCES experiments/experiment_cost_test.cc LIBS coevo_experiment)
+coevo_add_test(api_local_run_test SOURCES experiments/local_run_test.cc LIBS coevo_experiment coevo_eval coevo_io)
+coevo_add_test(api_service_test SOURCES service/service_test.cc LIBS coevo_api coevo_client LABELS service)
+coevo_add_test(api_service_limits_test SOURCES service/service_limits_test.cc LIBS coevo_api coevo_client LABELS service)
+coevo_add_test(api_hostile_corpus_test SOURCES service/hostile_corpus_test.cc LIBS coevo_api coevo_client LABELS service)
 target_compile_definitions(api_hostile_corpus_test PRIVATE
-                           COEVO_HOSTILE_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/hostile/corpus.txt")
-coevo_add_test(api_service_external_test SOURCES service_external_test.cc LIBS coevo_api coevo_client LABELS service)
+                           COEVO_HOSTILE_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/service/hostile/corpus.txt")
+coevo_add_test(api_service_external_test SOURCES service/service_external_test.cc LIBS coevo_api coevo_client LABELS service)
 # TLS (certificates made with openssl at run time), tokens and owners.
-coevo_add_test(api_security_test SOURCES security_test.cc LIBS coevo_api coevo_client LABELS service)
-coevo_add_test(api_auth_test SOURCES auth_test.cc LIBS coevo_api LABELS service)
+coevo_add_test(api_security_test SOURCES service/security_test.cc LIBS coevo_api coevo_client LABELS service)
+coevo_add_test(api_auth_test SOURCES service/auth_test.cc LIBS coevo_api LABELS service)
 
 # Kills a real `coevo serve` process (SIGKILL mid-run, SIGTERM mid-evaluation): needs the binary,
 # so it is in the integration tier, with the other tests that run the programs. One ctest test for
 # the binary's GoogleTest cases, so that its label is known when the binary is not built (a build
 # of the unit tier alone, coevo_unit_tier).
-add_executable(api_crash_recovery_test crash_recovery_test.cc)
+add_executable(api_crash_recovery_test service/crash_recovery_test.cc)
 coevo_optimize_for_compile_time(api_crash_recovery_test)
 target_include_directories(api_crash_recovery_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(api_crash_recovery_test PRIVATE coevo_api coevo_client GTest::gmock_main)
@@ -25,15 +25,15 @@ add_test(NAME cli.serve_recovers_from_kill_and_sigterm COMMAND api_crash_recover
 set_tests_properties(cli.serve_recovers_from_kill_and_sigterm PROPERTIES
                      ENVIRONMENT "COEVO_BIN=${PROJECT_BINARY_DIR}/clients/cli/coevo" TIMEOUT ${_crash_recovery_timeout})
 coevo_integration_test(cli.serve_recovers_from_kill_and_sigterm 12)
-coevo_add_test(api_lease_pool_test SOURCES lease_pool_test.cc LIBS coevo_api LABELS service)
-coevo_add_test(api_tell_ledger_test SOURCES tell_ledger_test.cc LIBS coevo_service)
-coevo_add_test(api_admission_test SOURCES admission_test.cc LIBS coevo_service)
-coevo_add_test(api_registry_test SOURCES registry_test.cc LIBS coevo_api LABELS service)
-coevo_add_test(api_commit_log_test SOURCES commit_log_test.cc LIBS coevo_api LABELS service)
-# The store contract (store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
+coevo_add_test(api_lease_pool_test SOURCES service/lease_pool_test.cc LIBS coevo_api LABELS service)
+coevo_add_test(api_tell_ledger_test SOURCES service/tell_ledger_test.cc LIBS coevo_service)
+coevo_add_test(api_admission_test SOURCES service/admission_test.cc LIBS coevo_service)
+coevo_add_test(api_registry_test SOURCES service/registry_test.cc LIBS coevo_api LABELS service)
+coevo_add_test(api_commit_log_test SOURCES service/commit_log_test.cc LIBS coevo_api LABELS service)
+# The store contract (store/store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
 # SQLite itself too, to write a database as an earlier version did.
 find_package(SQLite3 REQUIRED)
-coevo_add_test(api_store_conformance_test SOURCES store_conformance_test.cc store_conformance.cc
+coevo_add_test(api_store_conformance_test SOURCES store/store_conformance_test.cc store/store_conformance.cc
                LIBS coevo_sqlite_store absl::strings SQLite::SQLite3 LABELS service)
 # The service and registry tests (label `service`): scripts/sanitize.sh builds them alone under
 # ThreadSanitizer (`--target coevo_service_tests`) and runs them (`ctest -L service`).
@@ -41,9 +41,9 @@ add_custom_target(coevo_service_tests DEPENDS api_service_test api_service_limit
                                               api_service_external_test api_security_test api_auth_test
                                               api_lease_pool_test api_registry_test api_commit_log_test
                                               api_store_conformance_test)
-coevo_add_test(api_statistics_test SOURCES statistics_test.cc LIBS coevo_experiment)
-coevo_add_test(api_quote_test SOURCES quote_test.cc LIBS coevo_experiment)
-coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_experiment coevo_model)
+coevo_add_test(api_statistics_test SOURCES experiments/statistics_test.cc LIBS coevo_experiment)
+coevo_add_test(api_quote_test SOURCES experiments/quote_test.cc LIBS coevo_experiment)
+coevo_add_test(api_physics_check_test SOURCES experiments/physics_check_test.cc LIBS coevo_experiment coevo_model)
 
 # Compiler-checked locking: api/'s mutexes are absl::Mutex, and what each one guards is annotated
 # (ABSL_GUARDED_BY, ABSL_EXCLUSIVE_LOCKS_REQUIRED, ...). GCC ignores the annotations, so clang reads
@@ -51,17 +51,20 @@ coevo_add_test(api_physics_check_test SOURCES physics_check_test.cc LIBS coevo_e
 # a lock violation fails api_thread_safety. api_thread_safety_catches runs the same command on a
 # violation and passes only if clang reports it, so that a check that stopped checking fails too.
 # A source of api/ that takes a lock is listed here. Skipped where there is no clang++
-# (scripts/setup.sh installs it).
+# (scripts/setup.sh installs it). A check of the sources, not of a build: the main build runs it,
+# a sanitizer build (the same sources) does not run it again.
 find_program(COEVO_CLANGXX NAMES clang++ clang++-14 DOC "clang++ for the thread-safety check of api/")
-set(locking_sources commit_log.cc evaluation_service.cc executor.cc experiment.cc experiment_run.cc registry.cc
-                    sqlite_store.cc)
+set(locking_sources service/commit_log.cc service/evaluation_service.cc service/executor.cc service/experiment.cc
+                    service/experiment_run.cc service/registry.cc store/sqlite_store.cc)
 list(TRANSFORM locking_sources PREPEND ${PROJECT_SOURCE_DIR}/api/)
-if(COEVO_CLANGXX)
+if(COEVO_SANITIZE)
+  # (the main build's check)
+elseif(COEVO_CLANGXX)
   set(thread_safety_check ${COEVO_CLANGXX} -fsyntax-only -std=c++17 -Wthread-safety -Werror=thread-safety
       "-I$<JOIN:$<REMOVE_DUPLICATES:$<TARGET_PROPERTY:coevo_service,INCLUDE_DIRECTORIES>>,$<SEMICOLON>-I>")
   add_test(NAME api_thread_safety COMMAND ${thread_safety_check} ${locking_sources} COMMAND_EXPAND_LISTS)
   add_test(NAME api_thread_safety_catches
-           COMMAND ${thread_safety_check} ${CMAKE_CURRENT_SOURCE_DIR}/thread_safety_violation.cc COMMAND_EXPAND_LISTS)
+           COMMAND ${thread_safety_check} ${CMAKE_CURRENT_SOURCE_DIR}/service/thread_safety_violation.cc COMMAND_EXPAND_LISTS)
   set_tests_properties(api_thread_safety_catches PROPERTIES
                        PASS_REGULAR_EXPRESSION "variable 'count_' requires holding mutex 'mu_'")
 else()

@@ -2,7 +2,7 @@
 // api::PrepareExperiment still applies, but small enough that one input runs in milliseconds.
 #pragma once
 
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 
 namespace coevo::fuzz {
 

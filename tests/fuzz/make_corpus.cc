@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "api/local_run.h"
-#include "api/registry.h"
-#include "api/server.h"
+#include "api/experiments/local_run.h"
+#include "api/service/registry.h"
+#include "api/service/server.h"
 #include "api/small_spec.h"
-#include "api/sqlite_store.h"
+#include "api/store/sqlite_store.h"
 #include "fuzz_limits.h"
 #include "fuzz_support.h"
 #include "io/message_file.h"

@@ -9,7 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 #include "fuzz_support.h"
 #include "model/robot.h"
 

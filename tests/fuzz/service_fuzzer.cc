@@ -31,11 +31,11 @@
 #include <google/protobuf/util/message_differencer.h>
 
 #include "absl/strings/numbers.h"
-#include "api/quote.h"
-#include "api/registry.h"
-#include "api/server.h"
-#include "api/service.h"
-#include "api/sqlite_store.h"
+#include "api/experiments/quote.h"
+#include "api/service/registry.h"
+#include "api/service/server.h"
+#include "api/service/service.h"
+#include "api/store/sqlite_store.h"
 #include "fuzz_limits.h"
 #include "fuzz_support.h"
 #include "service_input.h"

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 #include "fuzz_limits.h"
 #include "fuzz_support.h"
 #include "optimizers/coevolution.h"

@@ -19,7 +19,7 @@ prefix=$work/prefix
 cmake --install "$build" --prefix "$prefix" >"$work/install.log" 2>&1
 check "cmake --install installs the package, the headers, the protos and the CLI" \
   bash -c "[ -f '$prefix/lib/cmake/coevo/coevoConfig.cmake' ] && [ -f '$prefix/lib/cmake/coevo/coevoConfigVersion.cmake' ] &&
-           [ -f '$prefix/include/coevo/api/local_run.h' ] && [ -f '$prefix/include/coevo/coevo/v1/service.pb.h' ] &&
+           [ -f '$prefix/include/coevo/api/experiments/local_run.h' ] && [ -f '$prefix/include/coevo/coevo/v1/service.pb.h' ] &&
            [ -f '$prefix/share/coevo/proto/coevo/v1/service.proto' ] && [ -x '$prefix/bin/coevo' ]"
 cmake -S "$consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" >"$work/configure.log" 2>&1 &&

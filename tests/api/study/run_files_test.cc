@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "api/local_run.h"
+#include "api/experiments/local_run.h"
 #include "io/history_csv.h"
 
 namespace coevo::study {

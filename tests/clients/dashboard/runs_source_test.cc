@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "absl/strings/str_split.h"
-#include "api/local_run.h"
+#include "api/experiments/local_run.h"
 #include "api/small_spec.h"
 #include "io/message_file.h"
 

@@ -13,8 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "api/local_run.h"
-#include "api/service_test_support.h"
+#include "api/experiments/local_run.h"
+#include "api/service/service_test_support.h"
 #include "dashboard/service_source.h"
 #include "io/message_file.h"
 

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "api/service_test_support.h"
+#include "api/service/service_test_support.h"
 
 namespace coevo::dashboard {
 namespace {

@@ -1,7 +1,7 @@
 // An in-process ask/tell loop on worm5 with an installed coevo. Prints the best distance.
 #include <cstdio>
 
-#include "api/experiment_spec.h"
+#include "api/experiments/experiment_spec.h"
 #include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory()
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"

@@ -1,0 +1,69 @@
+// Runs an experiment in this process (`coevo run`, `coevo paper`, `coevo compare`) and keeps its
+// run directory consistent at every generation:
+//   spec.json     the resolved spec, every default filled in (written first)
+//   history.csv   a row per generation and population (rewritten after each generation)
+//   best.json     the best pair so far with its evaluation (RunBest); when the run ends, also
+//                 the pair re-simulated at the finer check physics and the share it keeps
+//   summary.json  stop reason, counts, best distance, timings (RunSummary)
+//   checkpoint.binpb  the co-evolution's whole state (CoevolutionState, binary) after every
+//                 generation, from which `resume` continues an interrupted run
+// Every file is replaced atomically, so a reader (or a Ctrl-C) never sees half a file. The same
+// spec and seed give the same spec.json, history.csv and best.json byte for byte, whatever the
+// thread count; only summary.json's timings differ.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "api/experiments/experiment_spec.h"
+#include "coevo/v1/experiment.pb.h"
+#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
+#include "eval/evaluator.h"
+#include "optimizers/coevolution.h"
+
+namespace coevo::api {
+
+struct LocalRunOptions {
+  std::string out_dir;  // empty: write nothing
+  int threads = 0;      // 0: all cores
+  // After every generation and population row, with the row and the run so far.
+  std::function<void(const opt::GenerationStats&, const v1::RunSummary&)> on_row;
+  const std::atomic<bool>* cancel = nullptr;  // checked between batches
+  eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
+  // Continue the run in out_dir from its checkpoint (from the start if it has none): the spec
+  // must be the one its spec.json holds, and the run ends with the files an uninterrupted run
+  // writes (summary.json's timings aside).
+  bool resume = false;
+};
+
+inline constexpr char kCheckpointFile[] = "checkpoint.binpb";
+
+struct LocalRunResult {
+  v1::ExperimentSpec spec;  // resolved
+  v1::RunSummary summary;
+  std::vector<opt::GenerationStats> history;
+  std::optional<opt::BestPair> best;
+};
+
+absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& spec, const LocalRunOptions& options);
+
+// The best pair's record for best.json, with the pair re-simulated at sim::CheckParams(physics)
+// (resolved) and the share of its distance it keeps there.
+absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::SimulationParams& physics,
+                                          const opt::BestPair& pair,
+                                          const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
+
+// One pair on `base` at `physics` (resolved and valid), on one thread: e.g. a run's best pair in a
+// second engine (sim::SecondEngineParams). INTERNAL when the evaluator returns no finite distance.
+absl::StatusOr<v1::Evaluation> EvaluateOnePair(const model::Robot& base, const v1::SimulationParams& physics,
+                                               const v1::EvaluationPair& pair,
+                                               const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
+
+// history.csv of these rows (io/history_csv.h).
+std::string HistoryCsv(const std::vector<opt::GenerationStats>& history);
+
+}  // namespace coevo::api

@@ -1,0 +1,119 @@
+// The physics convergence study on small inputs: the reference agrees with itself, a rung equal
+// to the reference scores as it, a best pair's kept share is its distance over the evolved one,
+// and bad rungs are refused naming the rung and the field.
+#include "api/experiments/physics_check.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "model/builtin_robots.h"
+#include "model/controller.h"
+#include "model/random.h"
+
+namespace coevo::api {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::vector<CheckedPair> RandomPairs(const std::string& robot_name, int count) {
+  auto robot = model::BuiltinRobot(robot_name);
+  EXPECT_TRUE(robot.ok());
+  std::vector<CheckedPair> pairs;
+  for (int i = 0; i < count; ++i) {
+    model::Rng rng(model::DeriveSeed({7, static_cast<std::uint64_t>(i)}));
+    CheckedPair p;
+    p.robot = robot_name;
+    p.source = "random";
+    p.index = i;
+    p.base = *robot;
+    *p.pair.mutable_motions() = model::RandomMotionSequence(rng, robot->module_count());
+    *p.pair.mutable_controller() = model::RandomController(rng, model::kDefaultHiddenSize);
+    p.base_params.set_control_steps(10);
+    pairs.push_back(std::move(p));
+  }
+  return pairs;
+}
+
+v1::PhysicsLadder SmallLadder() {
+  v1::PhysicsLadder ladder;
+  auto* coarse = ladder.add_rungs();
+  coarse->set_name("coarse");
+  coarse->mutable_params()->set_solver_iterations(3);
+  auto* same = ladder.add_rungs();
+  same->set_name("same as the reference");
+  same->mutable_params()->set_solver_iterations(20);
+  ladder.mutable_reference()->set_name("fine");
+  ladder.mutable_reference()->mutable_params()->set_solver_iterations(20);
+  return ladder;
+}
+
+TEST(PhysicsCheck, ARungEqualToTheReferenceCorrelatesPerfectlyWithNoError) {
+  PhysicsCheckOptions options;
+  options.pairs = RandomPairs("worm5", 6);
+  options.ladder = SmallLadder();
+  options.threads = 2;
+  auto result = RunPhysicsCheck(options);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->rungs.size(), 3u);  // two rungs and the reference
+  const RungSummary& same = result->rungs[1];
+  EXPECT_EQ(same.rung, "same as the reference");
+  EXPECT_DOUBLE_EQ(same.spearman, 1.0);
+  if (same.moving_pairs > 0) {
+    EXPECT_DOUBLE_EQ(same.median_relative_error, 0.0);
+  }
+  EXPECT_EQ(result->rungs[2].rung, "reference");
+  EXPECT_EQ(result->rungs[0].solver_iterations, 3);
+  EXPECT_GT(result->rungs[0].cpu_ms_per_evaluation, 0);
+  EXPECT_EQ(result->evaluations.size(), 18u);  // 6 pairs x 3
+}
+
+TEST(PhysicsCheck, ABestPairKeepsItsDistanceHereOverTheDistanceItWasEvolvedWith) {
+  PhysicsCheckOptions options;
+  options.pairs = RandomPairs("worm5", 1);
+  options.ladder = SmallLadder();
+  auto plain = RunPhysicsCheck(options);
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  const double at_coarse = plain->evaluations[0].distance_cm;
+  options.pairs[0].source = "runs/x";
+  options.pairs[0].evolved_distance_cm = 2 * at_coarse;
+  auto result = RunPhysicsCheck(options);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->rungs[0].kept.size(), 1u);
+  EXPECT_DOUBLE_EQ(result->rungs[0].kept[0], 0.5);
+  EXPECT_EQ(result->rungs[0].random_pairs, 0);
+  EXPECT_THAT(CheckedEvaluationsCsv(options, *result), HasSubstr("worm5,runs/x,0,\"coarse\","));
+  EXPECT_THAT(RungSummariesMarkdown(*result), HasSubstr("50%, 50% (1)"));
+}
+
+TEST(PhysicsCheck, RefusesABadRungNamingItAndTheField) {
+  PhysicsCheckOptions options;
+  options.pairs = RandomPairs("worm5", 1);
+  options.ladder = SmallLadder();
+  options.ladder.mutable_rungs(1)->mutable_params()->set_timestep_s(-1);
+  auto result = RunPhysicsCheck(options);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("ladder.rungs[1] (same as the reference)"));
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("params.timestep_s"));
+}
+
+TEST(PhysicsCheck, RefusesALadderWithoutReferenceOrWithAnUnnamedRung) {
+  PhysicsCheckOptions options;
+  options.pairs = RandomPairs("worm5", 1);
+  options.ladder = SmallLadder();
+  options.ladder.mutable_rungs(0)->clear_name();
+  EXPECT_THAT(std::string(RunPhysicsCheck(options).status().message()), HasSubstr("ladder.rungs[0].name"));
+  options.ladder.clear_reference();
+  EXPECT_THAT(std::string(RunPhysicsCheck(options).status().message()), HasSubstr("ladder.reference"));
+}
+
+TEST(PhysicsCheck, TheDefaultLadderRunsFromCoarseToItsFinerReference) {
+  const auto ladder = DefaultPhysicsLadder();
+  ASSERT_GE(ladder.rungs_size(), 3);
+  for (const auto& rung : ladder.rungs()) {
+    EXPECT_GT(rung.params().timestep_s(), ladder.reference().params().timestep_s()) << rung.name();
+    EXPECT_LT(rung.params().solver_iterations(), ladder.reference().params().solver_iterations()) << rung.name();
+  }
+}
+
+}  // namespace
+}  // namespace coevo::api
