@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_split.h"
 #include "api/service/auth.h"
@@ -34,10 +35,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::CheckError(table.status(), "TokenTable::Parse");
     fuzz::Check(table.status().code() == absl::StatusCode::kInvalidArgument && absl::StartsWith(table.status().message(), "tokens:"),
                 "a token file error that names no file: " + table.status().ToString());
-    // (A name is quoted: a token that is part of some name may show through it.)
+    // (A name is quoted, a byte outside A-Z a-z 0-9 . _ @ - escaped as \xNN: a token that is part
+    // of some name, or of the escaped name, may show through it. The target found a name whose
+    // escape "\xda" followed by its next characters spelled another line's token.)
     const auto in_a_name = [&entries](const std::string& token) {
       for (const auto& entry : entries) {
-        if (absl::StrContains(entry.first, token)) return true;
+        if (absl::StrContains(entry.first, token) || absl::StrContains(absl::CHexEscape(entry.first), token)) return true;
       }
       return false;
     };
