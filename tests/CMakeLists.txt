@@ -1,7 +1,12 @@
 # coevo_add_test(NAME SOURCES... LIBS ... [LABELS ...]): one GoogleTest binary, its tests discovered
 # by ctest (with LABELS, for `ctest -L`). Under ThreadSanitizer (COEVO_SANITIZE=thread) it also
 # carries sanitizers/tsan_absl_sync.cc, which tells TSan what Debian's abseil locks do, and
-# sanitizers/tsan_tbb_serial.cc, which keeps TBB's tasks on the thread that starts them.
+# sanitizers/tsan_tbb_serial.cc, which keeps TBB's tasks on the thread that starts them: the
+# objects of coevo_tsan_support, compiled once and linked into each test binary.
+if("thread" IN_LIST COEVO_SANITIZERS)
+  add_library(coevo_tsan_support OBJECT sanitizers/tsan_absl_sync.cc sanitizers/tsan_tbb_serial.cc)
+  target_link_libraries(coevo_tsan_support PUBLIC absl::synchronization absl::time TBB::tbb ${CMAKE_DL_LIBS})
+endif()
 function(coevo_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -10,9 +15,7 @@ function(coevo_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gmock_main)
   if("thread" IN_LIST COEVO_SANITIZERS)
-    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/sanitizers/tsan_absl_sync.cc
-                                   ${PROJECT_SOURCE_DIR}/tests/sanitizers/tsan_tbb_serial.cc)
-    target_link_libraries(${name} PRIVATE absl::synchronization absl::time TBB::tbb ${CMAKE_DL_LIBS})
+    target_link_libraries(${name} PRIVATE coevo_tsan_support)
   endif()
   if(COEVO_SANITIZE)
     # A sanitizer build runs each binary as one ctest test, its cases in one process (as a run by
