@@ -8,7 +8,10 @@
 #         and the sanitizer checks (-L sanitizers)
 #   fuzz  each libFuzzer target of build-asan for FUZZ_SECONDS (default 30) over its committed
 #         corpus (tests/fuzz/corpus/TARGET); new inputs go to build-asan/fuzz/TARGET, crashes to
-#         build-asan/fuzz/artifacts
+#         build-asan/fuzz/artifacts. The targets are laid in nproc lanes of equal time, so that no
+#         core idles while the last target runs alone: a target that crosses a lane's end is
+#         fuzzed in pieces, the first at the start of its lane, the next at the end of the next
+#         lane (from the inputs the first found, with the next seed)
 # Any sanitizer report, crash, leak or failing test fails the script.
 # Usage: scripts/sanitize.sh [asan] [tsan] [fuzz]   (none: all three). Needs scripts/setup.sh's
 # packages (clang and libclang-rt-14-dev among them). Uses ccache when there is one.
@@ -57,27 +60,63 @@ tsan() {
   ctest --test-dir build-tsan --output-on-failure --parallel "$jobs" --timeout 900 -L 'service|sanitizers'
 }
 
-fuzz_one() {  # fuzz_one TARGET: the target for fuzz_seconds; its log in build-asan/fuzz/TARGET.log
-  local target=$1 out=build-asan/fuzz
+fuzz_one() {  # fuzz_one TARGET SECONDS SEED PIECE: the target for SECONDS; its log build-asan/fuzz/TARGET[.PIECE].log
+  local target=$1 seconds=$2 seed=$3 piece=$4 out=build-asan/fuzz
+  local log=$out/$target.log name=$target
+  [ "$piece" = 0 ] || { log=$out/$target.$piece.log; name="$target (piece $piece, $seconds s)"; }
   mkdir -p "$out/$target" "$out/artifacts"
-  if build-asan/tests/fuzz/coevo_fuzz_"$target" -max_total_time="$fuzz_seconds" -seed="$fuzz_seed" -timeout=30 -rss_limit_mb=2048 \
+  if build-asan/tests/fuzz/coevo_fuzz_"$target" -max_total_time="$seconds" -seed="$seed" -timeout=30 -rss_limit_mb=2048 \
        -print_final_stats=1 -artifact_prefix="$out/artifacts/$target-" "$out/$target" "tests/fuzz/corpus/$target" \
-       >"$out/$target.log" 2>&1; then
-    echo "ok   fuzz $target: $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$out/$target.log" | grep -o '[0-9]*$') runs"
+       >"$log" 2>&1; then
+    echo "ok   fuzz $name: $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') runs"
   else
-    echo "FAIL fuzz $target (log build-asan/fuzz/$target.log, input in build-asan/fuzz/artifacts):"
-    tail -60 "$out/$target.log"
+    echo "FAIL fuzz $name (log $log, input in build-asan/fuzz/artifacts):"
+    tail -60 "$log"
     return 1
   fi
+}
+
+# The plan: a line "LANE TARGET SECONDS SEED PIECE" per run, the targets in order over $jobs lanes
+# of equal time (7 targets of 30 s on 2 cores: 105 s a lane, where 4 rounds took 120). PIECE is 0
+# for a target run whole, 1, 2, ... for the pieces of one split between lanes. A lane runs its
+# first pieces first and its later pieces last, so that on 2 cores a piece 2 starts after its
+# piece 1 has ended.
+fuzz_plan() {
+  local total=$(( ${#fuzz_targets[@]} * fuzz_seconds )) lane=0
+  local capacity=$(( (total + jobs - 1) / jobs ))
+  local left=$capacity target need part run seed
+  for target in "${fuzz_targets[@]}"; do
+    need=$fuzz_seconds part=0
+    [ "$need" -le "$left" ] || part=1
+    while [ "$need" -gt 0 ]; do
+      run=$(( need < left ? need : left ))
+      seed=$fuzz_seed
+      [ "$seed" = 0 ] || [ "$part" -le 1 ] || seed=$(( fuzz_seed + part - 1 ))
+      echo "$lane $target $run $seed $part"
+      need=$(( need - run )) left=$(( left - run ))
+      [ "$part" = 0 ] || part=$(( part + 1 ))
+      if [ "$left" -eq 0 ]; then lane=$(( lane + 1 )) left=$capacity; fi
+    done
+  done
 }
 
 fuzz() {
   [ -d build-asan/tests/fuzz ] || { echo "sanitize: fuzz needs build-asan (run the asan stage first)" >&2; exit 1; }
   cmake --build build-asan --parallel "$jobs" --target $(printf 'coevo_fuzz_%s ' "${fuzz_targets[@]}")
-  stage "fuzz: ${#fuzz_targets[@]} targets, ${fuzz_seconds} s each, $jobs at a time"
-  export -f fuzz_one
-  export fuzz_seconds fuzz_seed
-  printf '%s\n' "${fuzz_targets[@]}" | xargs -P "$jobs" -I{} bash -c 'fuzz_one {}'
+  stage "fuzz: ${#fuzz_targets[@]} targets, ${fuzz_seconds} s each, in $jobs lanes"
+  local plan lane pids=() failed=0
+  plan=$(fuzz_plan)
+  for (( lane = 0; lane < jobs; ++lane )); do
+    ( status=0
+      while read -r _ target seconds seed piece; do
+        fuzz_one "$target" "$seconds" "$seed" "$piece" || status=1
+      done < <(awk -v lane="$lane" '$1 == lane { print ($5 == 1 ? 0 : $5 == 0 ? 1 : 2), $0 }' <<<"$plan" |
+               sort -s -n -k1,1 | cut -d' ' -f2-)
+      exit "$status" ) &
+    pids+=($!)
+  done
+  for pid in "${pids[@]}"; do wait "$pid" || failed=1; done
+  return "$failed"
 }
 
 for s in "${stages[@]}"; do
