@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "api/service/executor.h"
 #include "api/experiments/experiment_spec.h"
+#include "api/service/executor.h"
 #include "coevo/v1/service.pb.h"
 #include "eval/evaluator.h"
 

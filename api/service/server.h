@@ -11,9 +11,9 @@
 #include "api/service/auth.h"
 #include "api/service/registry.h"
 #include "api/service/service.h"
+#include "api/service/tls.h"
 #include "api/store/sqlite_store.h"
 #include "api/store/store.h"
-#include "api/service/tls.h"
 #include "eval/bullet_evaluator.h"
 
 namespace coevo::api {

@@ -11,9 +11,9 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
-#include "api/service/auth.h"
 #include "api/experiments/experiment_spec.h"
 #include "api/experiments/local_run.h"
+#include "api/service/auth.h"
 #include "api/service/tls.h"
 #include "cli/commands.h"
 #include "cli/replay_page.h"

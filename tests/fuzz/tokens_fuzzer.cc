@@ -35,12 +35,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::CheckError(table.status(), "TokenTable::Parse");
     fuzz::Check(table.status().code() == absl::StatusCode::kInvalidArgument && absl::StartsWith(table.status().message(), "tokens:"),
                 "a token file error that names no file: " + table.status().ToString());
-    // (A name is quoted, a byte outside A-Z a-z 0-9 . _ @ - escaped as \xNN: a token that is part
-    // of some name, or of the escaped name, may show through it. The target found a name whose
-    // escape "\xda" followed by its next characters spelled another line's token.)
+    // (A name is quoted as CHexEscape writes it, a byte outside A-Z a-z 0-9 . _ @ - as \xNN: a
+    // token that is part of some name as quoted may show through it. The target found a name
+    // whose escape "\xda" followed by its next characters spelled another line's token. A token's
+    // characters are never escaped, so a token in the raw name is in the escaped one too.)
     const auto in_a_name = [&entries](const std::string& token) {
       for (const auto& entry : entries) {
-        if (absl::StrContains(entry.first, token) || absl::StrContains(absl::CHexEscape(entry.first), token)) return true;
+        if (absl::StrContains(absl::CHexEscape(entry.first), token)) return true;
       }
       return false;
     };

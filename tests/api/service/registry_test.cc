@@ -16,8 +16,8 @@
 
 #include <gtest/gtest.h>
 
-#include "api/service/clock.h"
 #include "api/experiments/experiment_cost.h"
+#include "api/service/clock.h"
 #include "api/service/faulty_store.h"
 #include "api/small_spec.h"
 

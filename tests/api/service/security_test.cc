@@ -13,8 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "absl/strings/str_cat.h"
-#include "api/store/experiment_id.h"
 #include "api/service/server.h"
+#include "api/store/experiment_id.h"
 #include "cpp/client.h"
 #include "service_test_support.h"
 

@@ -13,8 +13,8 @@
 
 #include <google/protobuf/util/message_differencer.h>
 
-#include "api/service/clock.h"
 #include "api/experiments/local_run.h"
+#include "api/service/clock.h"
 #include "api/service/service_test_support.h"
 #include "api/store/sqlite_store.h"
 #include "eval/bullet_evaluator.h"
