@@ -30,7 +30,11 @@ fuzz_targets=(spec robot motion params run_files tokens service)
 
 configure=(-G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DCOEVO_BUILD_TESTS=ON
            -DCOEVO_BUILD_BENCH=OFF)
-if command -v ccache >/dev/null; then configure+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+# ccache in depend mode, as scripts/setup.sh; the test sources here reuse a precompiled header
+# (tests/precompiled.h), which ccache caches only with these sloppiness settings.
+if command -v ccache >/dev/null; then
+  configure+=("-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DEPEND=1;CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime;ccache")
+fi
 
 # Reports stop the program (UBSan too: -fno-sanitize-recover), with a stack.
 export ASAN_OPTIONS=detect_leaks=1:strict_init_order=1:check_initialization_order=1

@@ -46,7 +46,10 @@ if ! cmp -s clients/viz/package-lock.json clients/viz/node_modules/.coevo-packag
   cp clients/viz/package-lock.json clients/viz/node_modules/.coevo-package-lock.json
 fi
 
+# ccache in its depend mode: it keys a compile by the compiler's own list of headers (-MD) instead
+# of running the preprocessor first, which on a cold cache (CI's fresh machine) cost 0.4-0.6 s a
+# file, about 12% of the build, for nothing (docs/TESTING.md "Build time").
 launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+if command -v ccache >/dev/null; then launcher=("-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DEPEND=1;ccache"); fi
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@" >/dev/null
 cmake --build build --parallel "$(nproc)"

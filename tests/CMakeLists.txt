@@ -7,6 +7,23 @@ if("thread" IN_LIST COEVO_SANITIZERS)
   add_library(coevo_tsan_support OBJECT sanitizers/tsan_absl_sync.cc sanitizers/tsan_tbb_serial.cc)
   target_link_libraries(coevo_tsan_support PUBLIC absl::synchronization absl::time TBB::tbb ${CMAKE_DL_LIBS})
 endif()
+# Under clang (the sanitizer builds) every test binary reuses one precompiled header of the
+# third-party headers most tests parse (precompiled.h): coevo_test_pch compiles it once, with the
+# flags of a test source (-pthread among them, which clang checks), without a timestamp in it, so
+# that ccache can key the sources that use it. The ASan build's 48 test sources took 244 s of
+# compile time without it, 127 s with it (docs/TESTING.md "Build time"). With GCC it is left out:
+# GCC's image of the same headers is 269 MB and loads about as slowly as it parses (no gain).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # CMake precompiles a target's header only beside a source of its own: an empty one.
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/precompiled.cc "// tests/precompiled.h, precompiled\n")
+  add_library(coevo_test_pch OBJECT ${CMAKE_CURRENT_BINARY_DIR}/precompiled.cc)
+  coevo_optimize_for_compile_time(coevo_test_pch)
+  target_compile_options(coevo_test_pch PRIVATE -pthread "SHELL:-Xclang -fno-pch-timestamp")
+  target_link_libraries(coevo_test_pch PRIVATE coevo_service_proto GTest::gmock absl::statusor
+                                               absl::synchronization absl::time Eigen3::Eigen)
+  target_precompile_headers(coevo_test_pch PRIVATE precompiled.h)
+endif()
+
 function(coevo_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -14,6 +31,10 @@ function(coevo_add_test name)
   coevo_optimize_for_compile_time(${name})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gmock_main)
+  if(TARGET coevo_test_pch)
+    target_compile_options(${name} PRIVATE -pthread)
+    target_precompile_headers(${name} REUSE_FROM coevo_test_pch)
+  endif()
   if("thread" IN_LIST COEVO_SANITIZERS)
     target_link_libraries(${name} PRIVATE coevo_tsan_support)
   endif()
