@@ -11,7 +11,7 @@ add_library(coevo_optimizers
   configuration_ga.cc
   external_optimizer.cc
   controller_optimizers.cc
-  coevolution.cc coevolution_options.cc coevolution_state.cc)
+  coevolution.cc coevolution_external.cc coevolution_options.cc coevolution_run.cc coevolution_state.cc)
 
 # The controller optimizers, a row each of ControllerOptimizers() in this order (a row's `resolve`
 # may read the rows' before it): the function that gives its row, then its own files.

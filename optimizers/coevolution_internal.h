@@ -1,6 +1,7 @@
 // What the files of opt::Coevolution share (coevolution.cc: generations, pairs and credit;
 // coevolution_options.cc: its options, their names and checks; coevolution_state.cc: its
-// checkpoints). Not for use outside them.
+// checkpoints; coevolution_run.cc: its run against an evaluator; coevolution_external.cc: the
+// proposals of external populations). Not for use outside them.
 #pragma once
 
 #include "optimizers/coevolution.h"

@@ -23,18 +23,18 @@
 #include <utility>
 #include <vector>
 
-#include "absl/time/time.h"
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
-#include "api/service/clock.h"
-#include "api/service/commit_log.h"
+#include "absl/time/time.h"
 #include "api/experiments/experiment_cost.h"
 #include "api/experiments/experiment_spec.h"
+#include "api/service/clock.h"
+#include "api/service/commit_log.h"
 #include "api/service/lease_pool.h"
-#include "api/store/store.h"
 #include "api/service/tell_ledger.h"
+#include "api/store/store.h"
 #include "coevo/v1/service.pb.h"
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"

@@ -170,4 +170,16 @@ absl::Status Experiment::Watch(const std::function<bool(const v1::Progress&)>& s
   }
 }
 
+absl::StatusOr<eval::Evaluator*> Experiment::EvaluatorLocked() {
+  if (!evaluator_) {
+    eval::EvaluatorOptions options;
+    options.max_threads = context_->threads;
+    options.stop = context_->shutting_down;  // a server-driven batch stops at shutdown (never acknowledged)
+    auto evaluator = eval::MakeEvaluator(context_->evaluators, prepared_.robot, prepared_.spec.physics(), options);
+    if (!evaluator.ok()) return evaluator.status();
+    evaluator_ = *std::move(evaluator);
+  }
+  return evaluator_.get();
+}
+
 }  // namespace coevo::api

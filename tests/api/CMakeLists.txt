@@ -50,13 +50,19 @@ coevo_add_test(api_physics_check_test SOURCES experiments/physics_check_test.cc 
 # the sources that lock, syntax only (a few seconds), with coevo_service's own include directories:
 # a lock violation fails api_thread_safety. api_thread_safety_catches runs the same command on a
 # violation and passes only if clang reports it, so that a check that stopped checking fails too.
-# A source of api/ that takes a lock is listed here. Skipped where there is no clang++
-# (scripts/setup.sh installs it). A check of the sources, not of a build: the main build runs it,
-# a sanitizer build (the same sources) does not run it again.
+# The sources are found, not listed: every source of api/ that names an absl mutex or a lock
+# annotation, so that one added later is checked with no change here. Skipped where there is no
+# clang++ (scripts/setup.sh installs it). A check of the sources, not of a build: the main build
+# runs it, a sanitizer build (the same sources) does not run it again.
 find_program(COEVO_CLANGXX NAMES clang++ clang++-14 DOC "clang++ for the thread-safety check of api/")
-set(locking_sources service/commit_log.cc service/evaluation_service.cc service/executor.cc service/experiment.cc
-                    service/experiment_run.cc service/registry.cc store/sqlite_store.cc)
-list(TRANSFORM locking_sources PREPEND ${PROJECT_SOURCE_DIR}/api/)
+file(GLOB_RECURSE _api_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/*.cc)
+set(locking_sources "")
+foreach(_source ${_api_sources})
+  file(STRINGS ${_source} _locks REGEX "absl::[A-Za-z]*Mutex|ABSL_[A-Z_]*(GUARDED_BY|LOCKS_REQUIRED|LOCKS_EXCLUDED)")
+  if(_locks)
+    list(APPEND locking_sources ${_source})
+  endif()
+endforeach()
 if(COEVO_SANITIZE)
   # (the main build's check)
 elseif(COEVO_CLANGXX)
