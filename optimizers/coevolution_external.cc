@@ -1,6 +1,6 @@
 // opt::Coevolution's external populations: the genomes a client proposes for a generation
 // (ProposeGenomes), the proposals it awaits, and what became of them (ResultsOf). The rest:
-// coevolution.cc.
+// coevolution.cc (and the files it names).
 #include <cstddef>
 #include <string>
 #include <vector>

@@ -1,5 +1,5 @@
 // opt::Coevolution's options: their names (mode, collaborators, credit), parsed and printed, and
-// their checks. The rest of the class: coevolution.cc, coevolution_state.cc.
+// their checks. The rest of the class: coevolution.cc (and the files it names).
 #include <string>
 
 #include "absl/strings/str_cat.h"

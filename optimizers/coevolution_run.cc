@@ -1,17 +1,17 @@
 // opt::Coevolution run against an evaluator in this process (Run, and EvaluateCandidates, which
-// turns what an evaluator returns into results a tell accepts). The rest: coevolution.cc.
+// turns what an evaluator returns into results a tell accepts). The rest: coevolution.cc (and the
+// files it names).
 #include <cmath>
+#include <cstddef>
 #include <exception>
+#include <limits>
 #include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "optimizers/coevolution.h"
-#include "optimizers/coevolution_internal.h"
 
 namespace coevo::opt {
-
-using namespace coevolution_internal;  // what the files of Coevolution share
 
 absl::StatusOr<std::vector<PairResult>> EvaluateCandidates(eval::Evaluator& evaluator,
                                                            absl::Span<const PairCandidate> batch) {

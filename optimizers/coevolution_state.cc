@@ -1,5 +1,5 @@
 // opt::Coevolution's checkpoints: SaveState and RestoreState (docs/SERVICE.md, "Durability"). The
-// rest of the class: coevolution.cc, coevolution_options.cc.
+// rest of the class: coevolution.cc (and the files it names).
 #include <string>
 
 #include "absl/strings/str_cat.h"

@@ -30,8 +30,8 @@ fuzz_targets=(spec robot motion params run_files tokens service)
 
 configure=(-G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DCOEVO_BUILD_TESTS=ON
            -DCOEVO_BUILD_BENCH=OFF)
-# ccache in depend mode, as scripts/setup.sh; the test sources here reuse a precompiled header
-# (tests/precompiled.h), which ccache caches only with these sloppiness settings.
+# ccache as scripts/setup.sh runs it: in depend mode, with the sloppiness that lets it cache the
+# test sources here, which reuse a precompiled header (tests/precompiled.h).
 if command -v ccache >/dev/null; then
   configure+=("-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DEPEND=1;CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime;ccache")
 fi

@@ -48,8 +48,11 @@ fi
 
 # ccache in its depend mode: it keys a compile by the compiler's own list of headers (-MD) instead
 # of running the preprocessor first, which on a cold cache (CI's fresh machine) cost 0.4-0.6 s a
-# file, about 12% of the build, for nothing (docs/TESTING.md "Build time").
+# file, about 12% of the build, for nothing (docs/TESTING.md "Build time"). The sloppiness lets it
+# cache a test source of a clang build, which reuses a precompiled header (tests/precompiled.h).
 launcher=()
-if command -v ccache >/dev/null; then launcher=("-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DEPEND=1;ccache"); fi
+if command -v ccache >/dev/null; then
+  launcher=("-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DEPEND=1;CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime;ccache")
+fi
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@" >/dev/null
 cmake --build build --parallel "$(nproc)"

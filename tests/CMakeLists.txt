@@ -1,5 +1,7 @@
 # coevo_add_test(NAME SOURCES... LIBS ... [LABELS ...]): one GoogleTest binary, its tests discovered
-# by ctest (with LABELS, for `ctest -L`). Under ThreadSanitizer (COEVO_SANITIZE=thread) it also
+# by ctest (with LABELS, for `ctest -L`), its sources compiled for compile time
+# (coevo_optimize_for_compile_time) and, under clang, over the precompiled header
+# (coevo_use_test_pch, below). Under ThreadSanitizer (COEVO_SANITIZE=thread) it also
 # carries sanitizers/tsan_absl_sync.cc, which tells TSan what Debian's abseil locks do, and
 # sanitizers/tsan_tbb_serial.cc, which keeps TBB's tasks on the thread that starts them: the
 # objects of coevo_tsan_support, compiled once and linked into each test binary.
@@ -8,14 +10,15 @@ if("thread" IN_LIST COEVO_SANITIZERS)
   target_link_libraries(coevo_tsan_support PUBLIC absl::synchronization absl::time TBB::tbb ${CMAKE_DL_LIBS})
 endif()
 # Under clang (the sanitizer builds) every test binary reuses one precompiled header of the
-# third-party headers most tests parse (precompiled.h): coevo_test_pch compiles it once, with the
-# flags of a test source (-pthread among them, which clang checks), without a timestamp in it, so
-# that ccache can key the sources that use it. The ASan build's 48 test sources took 244 s of
-# compile time without it, 127 s with it (docs/TESTING.md "Build time"). With GCC it is left out:
+# third-party headers most tests parse and of the generated messages (precompiled.h):
+# coevo_test_pch compiles it once, with the flags of a test source, without a timestamp in it, so
+# that ccache can key the sources that use it. The ASan build's 48 test sources took 209 s of
+# compile time without it, 117 s with it (docs/TESTING.md "Build time"). With GCC it is left out:
 # GCC's image of the same headers is 269 MB and loads about as slowly as it parses (no gain).
+# `-DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON` turns it off.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   # CMake precompiles a target's header only beside a source of its own: an empty one.
-  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/precompiled.cc "// tests/precompiled.h, precompiled\n")
+  file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/precompiled.cc CONTENT "// tests/precompiled.h, precompiled\n")
   add_library(coevo_test_pch OBJECT ${CMAKE_CURRENT_BINARY_DIR}/precompiled.cc)
   coevo_optimize_for_compile_time(coevo_test_pch)
   target_compile_options(coevo_test_pch PRIVATE -pthread "SHELL:-Xclang -fno-pch-timestamp")
@@ -24,6 +27,18 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   target_precompile_headers(coevo_test_pch PRIVATE precompiled.h)
 endif()
 
+# coevo_use_test_pch(TARGET): TARGET's sources (a test's, compiled as coevo_optimize_for_compile_time
+# says) take the precompiled header where there is one. clang refuses a precompiled header whose
+# language options differ from the source's: -pthread (which only the targets that link gRPC get
+# otherwise) is given to both. A test that needs other such options (another -O, -std, -fopenmp,
+# sanitizer flags of its own) does not call it.
+function(coevo_use_test_pch target)
+  if(TARGET coevo_test_pch)
+    target_compile_options(${target} PRIVATE -pthread)
+    target_precompile_headers(${target} REUSE_FROM coevo_test_pch)
+  endif()
+endfunction()
+
 function(coevo_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -31,10 +46,7 @@ function(coevo_add_test name)
   coevo_optimize_for_compile_time(${name})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gmock_main)
-  if(TARGET coevo_test_pch)
-    target_compile_options(${name} PRIVATE -pthread)
-    target_precompile_headers(${name} REUSE_FROM coevo_test_pch)
-  endif()
+  coevo_use_test_pch(${name})
   if("thread" IN_LIST COEVO_SANITIZERS)
     target_link_libraries(${name} PRIVATE coevo_tsan_support)
   endif()

@@ -1,9 +1,11 @@
 // The third-party headers that most test sources parse (GoogleTest, gRPC, protobuf, abseil,
-// Eigen, the generated messages and the standard library), precompiled once for every test binary
-// of a clang build: the sanitizer builds (tests/CMakeLists.txt coevo_test_pch). Parsing them took
-// about half of a test source's compile time there (tests/api/service/service_test.cc: 7.1 s, of
-// which 4.3 s in its headers; 3.9 s with them precompiled). Nothing of coevo's own is here, so a
-// change to coevo rebuilds none of it, and a test compiles the same without it (the GCC build).
+// Eigen, the standard library) and the messages generated from proto/, precompiled once for every
+// test binary of a clang build: the sanitizer builds (tests/CMakeLists.txt coevo_test_pch).
+// Parsing them took about half of a test source's compile time there
+// (tests/api/service/service_test.cc: 7.1 s, of which 4.3 s in its headers; 3.9 s with them
+// precompiled). Of coevo's own code only the generated messages are here: a change to a .proto
+// rebuilds every test source of such a build, a change to any other file of coevo none of it.
+// Each test includes what it uses, and compiles the same without it (the GCC build).
 #pragma once
 
 #include <algorithm>

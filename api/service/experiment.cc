@@ -16,7 +16,6 @@ using experiment_internal::kServerClient;
 using experiment_internal::StateName;
 using experiment_internal::Terminal;
 
-
 Experiment::Experiment(Replayed replayed, const ExperimentContext* context)
     : Journal(replayed.stored.id),
       context_(context),

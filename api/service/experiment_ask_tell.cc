@@ -14,7 +14,6 @@
 
 namespace coevo::api {
 
-using experiment_internal::kAll;
 using experiment_internal::Lease;
 using experiment_internal::StateName;
 using experiment_internal::Terminal;

@@ -1,5 +1,6 @@
-// api::Experiment, its server-driven run (StartRun and the driver thread that takes every free
-// pair, simulates and tells) and its watchers (Watch). The rest of the class: experiment.cc.
+// api::Experiment, its server-driven run (StartRun, the driver thread that takes every free pair,
+// simulates and tells, and the evaluator it simulates with) and its watchers (Watch). The rest of
+// the class: experiment.cc and experiment_ask_tell.cc.
 #include <algorithm>
 #include <chrono>
 #include <thread>

@@ -17,6 +17,7 @@ coevo_add_test(api_auth_test SOURCES service/auth_test.cc LIBS coevo_api LABELS 
 # of the unit tier alone, coevo_unit_tier).
 add_executable(api_crash_recovery_test service/crash_recovery_test.cc)
 coevo_optimize_for_compile_time(api_crash_recovery_test)
+coevo_use_test_pch(api_crash_recovery_test)
 target_include_directories(api_crash_recovery_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(api_crash_recovery_test PRIVATE coevo_api coevo_client GTest::gmock_main)
 add_dependencies(api_crash_recovery_test coevo)
@@ -50,17 +51,23 @@ coevo_add_test(api_physics_check_test SOURCES experiments/physics_check_test.cc 
 # the sources that lock, syntax only (a few seconds), with coevo_service's own include directories:
 # a lock violation fails api_thread_safety. api_thread_safety_catches runs the same command on a
 # violation and passes only if clang reports it, so that a check that stopped checking fails too.
-# The sources are found, not listed: every source of api/ that names an absl mutex or a lock
-# annotation, so that one added later is checked with no change here. Skipped where there is no
-# clang++ (scripts/setup.sh installs it). A check of the sources, not of a build: the main build
-# runs it, a sanitizer build (the same sources) does not run it again.
+# The sources are found, not listed: every source of api/service and api/store, the layers that
+# lock (a source that takes no lock can still read a guarded member or call a ...Locked function
+# without the lock, which is what the check is for), so that one added later is checked with no
+# change here; a source elsewhere in api/ that names an absl mutex fails the configure until its
+# folder joins them. Skipped where there is no clang++ (scripts/setup.sh installs it). A check of
+# the sources, not of a build: the main build runs it, a sanitizer build (the same sources) does not
+# run it again.
 find_program(COEVO_CLANGXX NAMES clang++ clang++-14 DOC "clang++ for the thread-safety check of api/")
+file(GLOB locking_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/service/*.cc ${PROJECT_SOURCE_DIR}/api/store/*.cc)
 file(GLOB_RECURSE _api_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/*.cc)
-set(locking_sources "")
 foreach(_source ${_api_sources})
-  file(STRINGS ${_source} _locks REGEX "absl::[A-Za-z]*Mutex|ABSL_[A-Z_]*(GUARDED_BY|LOCKS_REQUIRED|LOCKS_EXCLUDED)")
-  if(_locks)
-    list(APPEND locking_sources ${_source})
+  if(NOT _source IN_LIST locking_sources)
+    file(STRINGS ${_source} _locks REGEX "absl::[A-Za-z]*Mutex|ABSL_[A-Z_]*(GUARDED_BY|LOCKS_REQUIRED|LOCKS_EXCLUDED)")
+    if(_locks)
+      message(FATAL_ERROR "${_source} locks, but api_thread_safety checks api/service and api/store only: "
+                          "add its folder to locking_sources in tests/api/CMakeLists.txt")
+    endif()
   endif()
 endforeach()
 if(COEVO_SANITIZE)
