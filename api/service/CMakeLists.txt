@@ -5,7 +5,7 @@
 find_package(OpenSSL REQUIRED)
 add_library(coevo_service admission.cc auth.cc clock.cc commit_log.cc executor.cc evaluation_service.cc experiment.cc
                           experiment_ask_tell.cc experiment_run.cc lease_pool.cc registry.cc service.cc
-                          tell_ledger.cc tls.cc undecodable_request.cc)
+                          tell_ledger.cc threads.cc tls.cc undecodable_request.cc)
 target_include_directories(coevo_service PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(coevo_service PUBLIC coevo_spec coevo_evaluator coevo_store coevo_service_proto gRPC::grpc++
                                            absl::synchronization

@@ -30,7 +30,8 @@ std::uint64_t Journal::Enqueue(Change change) {
   return ticket;
 }
 
-CommitLog::CommitLog(ExperimentStore* store) : store_(store), thread_(&CommitLog::Loop, this) {}
+CommitLog::CommitLog(ExperimentStore* store, const ThreadSource* threads)
+    : store_(store), thread_(threads->Start("coevo-commit", [this] { Loop(); })) {}
 
 CommitLog::~CommitLog() {
   {
@@ -38,7 +39,7 @@ CommitLog::~CommitLog() {
     stop_ = true;
   }
   cv_.SignalAll();
-  thread_.join();
+  thread_->Join();
 }
 
 void CommitLog::Request(Journal& journal) {

@@ -15,12 +15,12 @@
 #include <optional>
 #include <set>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/synchronization/mutex.h"
+#include "api/service/threads.h"
 #include "api/store/store.h"
 
 namespace coevo::api {
@@ -80,7 +80,8 @@ class Journal : public std::enable_shared_from_this<Journal> {
 
 class CommitLog {
  public:
-  explicit CommitLog(ExperimentStore* store);  // starts the committer
+  // Starts the committer, a thread of `threads` (api/service/threads.h).
+  explicit CommitLog(ExperimentStore* store, const ThreadSource* threads = StdThreads());
   ~CommitLog();  // commits what is still queued, then stops
   CommitLog(const CommitLog&) = delete;
   CommitLog& operator=(const CommitLog&) = delete;
@@ -104,7 +105,7 @@ class CommitLog {
   absl::CondVar cv_;
   std::deque<std::shared_ptr<Journal>> requests_ ABSL_GUARDED_BY(mu_);
   bool stop_ ABSL_GUARDED_BY(mu_) = false;
-  std::thread thread_;  // last member: started once the rest is constructed
+  std::unique_ptr<ThreadSource::Thread> thread_;  // last member: started once the rest is constructed
 };
 
 }  // namespace coevo::api

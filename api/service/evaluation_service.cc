@@ -15,7 +15,7 @@ constexpr auto kPoll = std::chrono::milliseconds(20);
 }  // namespace
 
 EvaluationService::EvaluationService(const EvaluationServiceOptions& options)
-    : options_(options), executor_(options.workers) {}
+    : options_(options), executor_(options.workers, options.thread_source) {}
 
 absl::Status EvaluationService::CheckCount(const v1::EvaluateRequest& request) const {
   if (request.pairs_size() == 0) return absl::InvalidArgumentError("pairs: at least one pair is needed");

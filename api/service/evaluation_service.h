@@ -23,6 +23,7 @@ struct EvaluationServiceOptions {
   int max_pairs_per_request = 4096;
   SpecLimits limits;                 // modules and control steps of a request
   eval::EvaluatorFactory evaluators;  // the back end (the registry passes its own)
+  const ThreadSource* thread_source = StdThreads();  // where its workers run (api/service/threads.h)
 };
 
 class EvaluationService {

@@ -4,8 +4,8 @@
 
 namespace coevo::api {
 
-Executor::Executor(int workers) {
-  for (int i = 0; i < std::max(1, workers); ++i) threads_.emplace_back([this] { Work(); });
+Executor::Executor(int workers, const ThreadSource* threads) {
+  for (int i = 0; i < std::max(1, workers); ++i) threads_.push_back(threads->Start("coevo-engine", [this] { Work(); }));
 }
 
 Executor::~Executor() {
@@ -14,7 +14,7 @@ Executor::~Executor() {
     stopping_ = true;
   }
   ready_.SignalAll();
-  for (auto& t : threads_) t.join();
+  for (auto& t : threads_) t->Join();
 }
 
 void Executor::Work() {

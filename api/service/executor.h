@@ -5,17 +5,19 @@
 #include <deque>
 #include <functional>
 #include <future>
-#include <thread>
+#include <memory>
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
 #include "absl/synchronization/mutex.h"
+#include "api/service/threads.h"
 
 namespace coevo::api {
 
 class Executor {
  public:
-  explicit Executor(int workers);
+  // `workers` threads of `threads` (api/service/threads.h), at least one.
+  explicit Executor(int workers, const ThreadSource* threads = StdThreads());
   ~Executor();  // finishes the queued jobs, then joins
   Executor(const Executor&) = delete;
   Executor& operator=(const Executor&) = delete;
@@ -38,7 +40,7 @@ class Executor {
   absl::CondVar ready_;
   std::deque<std::function<void()>> jobs_ ABSL_GUARDED_BY(mutex_);
   bool stopping_ ABSL_GUARDED_BY(mutex_) = false;
-  std::vector<std::thread> threads_;
+  std::vector<std::unique_ptr<ThreadSource::Thread>> threads_;
 };
 
 }  // namespace coevo::api

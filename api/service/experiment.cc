@@ -270,12 +270,12 @@ absl::Status Experiment::Delete() {
 }
 
 void Experiment::JoinDriver() {
-  std::thread driver;
+  std::unique_ptr<ThreadSource::Thread> driver;
   {
     absl::MutexLock lock(&mu);
     driver.swap(driver_);
   }
-  if (driver.joinable()) driver.join();
+  if (driver != nullptr) driver->Join();
 }
 
 }  // namespace coevo::api

@@ -18,7 +18,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -34,6 +33,7 @@
 #include "api/service/commit_log.h"
 #include "api/service/lease_pool.h"
 #include "api/service/tell_ledger.h"
+#include "api/service/threads.h"
 #include "api/store/store.h"
 #include "coevo/v1/service.pb.h"
 #include "eval/evaluator.h"
@@ -47,6 +47,7 @@ struct ExperimentContext {
   CommitLog* commit_log = nullptr;
   double lease_s = 60;  // an asked pair not told within this is offered again
   const Clock* clock = SteadyClock();  // what leases run out by
+  const ThreadSource* thread_source = StdThreads();  // where a server-driven run's driver runs
   int threads = 0;      // evaluation threads of a server-driven run; 0 = all cores
   SpecLimits limits;
   eval::EvaluatorFactory evaluators;
@@ -207,7 +208,7 @@ class Experiment final : public Journal {
   bool stale_ ABSL_GUARDED_BY(mu) = false;  // a failed commit could not be undone yet: refuse everything until it is
   bool deleted_ ABSL_GUARDED_BY(mu) = false;
   bool driving_ ABSL_GUARDED_BY(mu) = false;
-  std::thread driver_ ABSL_GUARDED_BY(mu);
+  std::unique_ptr<ThreadSource::Thread> driver_ ABSL_GUARDED_BY(mu);
 };
 
 }  // namespace coevo::api

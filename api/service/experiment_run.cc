@@ -29,7 +29,7 @@ absl::Status Experiment::StartRun() {
   if (auto s = FreshLocked(); !s.ok()) return s;
   if (shutting_down()) return absl::UnavailableError("the server is shutting down");
   if (driving_ || Terminal(stored_.state)) return absl::OkStatus();
-  if (driver_.joinable()) driver_.join();  // a driver that ended: it let go of the lock for good
+  if (driver_ != nullptr) driver_->Join();  // a driver that ended: it let go of the lock for good
   StartDriverLocked();
   return absl::OkStatus();
 }
@@ -42,7 +42,7 @@ void Experiment::ResumeRun() {
 void Experiment::StartDriverLocked() {
   driving_ = true;
   std::shared_ptr<Experiment> self = std::static_pointer_cast<Experiment>(shared_from_this());
-  driver_ = std::thread([self] { self->Drive(); });
+  driver_ = context_->thread_source->Start("coevo-driver", [self] { self->Drive(); });
 }
 
 void Experiment::FailLocked(const std::string& message) {

@@ -17,11 +17,11 @@ namespace coevo::api {
 Registry::Registry(ExperimentStore* store, const ServerOptions& options)
     : store_(store),
       options_(options),
-      context_{store, &commit_log_, options.lease_s, options.clock, options.threads, options.limits, options.evaluators,
-               &shutting_down_},
+      context_{store, &commit_log_, options.lease_s, options.clock, options.thread_source, options.threads,
+               options.limits, options.evaluators, &shutting_down_},
       evaluations_({options.threads, options.engine_workers, options.max_pairs_per_request, options.limits,
-                    options.evaluators}),
-      commit_log_(store) {}
+                    options.evaluators, options.thread_source}),
+      commit_log_(store, options.thread_source) {}
 
 Registry::~Registry() {
   Shutdown();
@@ -47,6 +47,9 @@ void Registry::Shutdown() {
 absl::StatusOr<std::unique_ptr<Registry>> Registry::Open(ExperimentStore* store, const ServerOptions& options) {
   if (!options.evaluators) return absl::InvalidArgumentError("evaluators: no evaluator factory given");
   if (options.clock == nullptr) return absl::InvalidArgumentError("clock: no clock given (SteadyClock() in a server)");
+  if (options.thread_source == nullptr) {
+    return absl::InvalidArgumentError("thread_source: no thread source given (StdThreads() in a server)");
+  }
   std::unique_ptr<Registry> registry(new Registry(store, options));
   auto stored = store->LoadAll();
   if (!stored.ok()) return stored.status();

@@ -42,6 +42,8 @@ namespace coevo::api {
 struct ServerOptions {
   double lease_s = 60;             // an asked pair not told within this is offered again
   const Clock* clock = SteadyClock();  // what leases run out by (api/service/clock.h); outlives the server
+  // Where the committer, the engine workers and the drivers run (api/service/threads.h); outlives it.
+  const ThreadSource* thread_source = StdThreads();
   int max_experiments = 16;        // concurrently CREATED or RUNNING
   int max_pairs_per_request = 4096;  // Ask count and Evaluate pairs
   // What all the experiments held may take together: their estimated memory (every stored

@@ -31,6 +31,7 @@ coevo_add_test(api_tell_ledger_test SOURCES service/tell_ledger_test.cc LIBS coe
 coevo_add_test(api_admission_test SOURCES service/admission_test.cc LIBS coevo_service)
 coevo_add_test(api_registry_test SOURCES service/registry_test.cc LIBS coevo_api LABELS service)
 coevo_add_test(api_commit_log_test SOURCES service/commit_log_test.cc LIBS coevo_api LABELS service)
+coevo_add_test(api_threads_test SOURCES service/threads_test.cc LIBS coevo_api LABELS service)
 # The store contract (store/store_conformance.cc), once per store: a new store adds its INSTANTIATE line.
 # SQLite itself too, to write a database as an earlier version did.
 find_package(SQLite3 REQUIRED)
@@ -40,7 +41,7 @@ coevo_add_test(api_store_conformance_test SOURCES store/store_conformance_test.c
 # ThreadSanitizer (`--target coevo_service_tests`) and runs them (`ctest -L service`).
 add_custom_target(coevo_service_tests DEPENDS api_service_test api_service_limits_test api_hostile_corpus_test
                                               api_service_external_test api_security_test api_auth_test
-                                              api_lease_pool_test api_registry_test api_commit_log_test
+                                              api_lease_pool_test api_registry_test api_commit_log_test api_threads_test
                                               api_store_conformance_test)
 coevo_add_test(api_statistics_test SOURCES experiments/statistics_test.cc LIBS coevo_experiment)
 coevo_add_test(api_quote_test SOURCES experiments/quote_test.cc LIBS coevo_experiment)
