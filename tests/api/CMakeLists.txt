@@ -77,6 +77,9 @@ elseif(COEVO_CLANGXX)
   set(thread_safety_check ${COEVO_CLANGXX} -fsyntax-only -std=c++17 -Wthread-safety -Werror=thread-safety
       "-I$<JOIN:$<REMOVE_DUPLICATES:$<TARGET_PROPERTY:coevo_service,INCLUDE_DIRECTORIES>>,$<SEMICOLON>-I>")
   add_test(NAME api_thread_safety COMMAND ${thread_safety_check} ${locking_sources} COMMAND_EXPAND_LISTS)
+  # About 28 s on 2 cores, the unit tier's longest test: its COST starts it first on a clean clone
+  # (no timings of an earlier run), instead of last, alone, after the tier's other 700 tests.
+  set_tests_properties(api_thread_safety PROPERTIES COST 30)
   add_test(NAME api_thread_safety_catches
            COMMAND ${thread_safety_check} ${CMAKE_CURRENT_SOURCE_DIR}/service/thread_safety_violation.cc COMMAND_EXPAND_LISTS)
   set_tests_properties(api_thread_safety_catches PROPERTIES
