@@ -69,11 +69,7 @@ absl::Status ConfigurationGaOptions::Validate() const {
     return absl::InvalidArgumentError(
         "configuration_ga.initial: code weights must be >= 0 and not all 0");
   }
-  if (!seed.has_value()) return absl::InvalidArgumentError("configuration_ga.seed: required");
-  if (population == v1::POPULATION_UNSPECIFIED) {
-    return absl::InvalidArgumentError("configuration_ga.population: unset");
-  }
-  return budget.Validate();
+  return ValidateRunShape("configuration_ga");
 }
 
 int EliteCount(int population_size, double elite_fraction) {

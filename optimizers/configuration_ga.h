@@ -33,7 +33,8 @@
 
 namespace coevo::opt {
 
-struct ConfigurationGaOptions {
+struct ConfigurationGaOptions : RunShape {
+  ConfigurationGaOptions() { population = v1::POPULATION_CONFIGURATION; }
   int population_size = 60;      // Table I
   double mutation_rate = 0.15;   // Table I
   double elite_fraction = 0.40;  // Table I: 24 of 60 kept unchanged
@@ -43,9 +44,6 @@ struct ConfigurationGaOptions {
   model::RandomMotionOptions initial;  // lengths and code weights of random actions
   int min_length = 1;
   int max_length = 32;
-  Budget budget;
-  std::optional<std::uint64_t> seed;  // required: Validate() refuses nullopt
-  v1::Population population = v1::POPULATION_CONFIGURATION;  // part of every seed tuple
   // Every generation drawn anew as generation 0 is, whatever the one before scored: random
   // configurations (CONFIGURATION_OPTIMIZER_RANDOM). Its state's kind is "configuration_random".
   bool draw_anew = false;

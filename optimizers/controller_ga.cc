@@ -29,11 +29,7 @@ absl::Status ControllerGaOptions::Validate() const {
     return absl::InvalidArgumentError(
         "controller_ga.elite_count: must be in [0, population_size)");
   }
-  if (!seed.has_value()) return absl::InvalidArgumentError("controller_ga.seed: required");
-  if (population == v1::POPULATION_UNSPECIFIED) {
-    return absl::InvalidArgumentError("controller_ga.population: unset");
-  }
-  return budget.Validate();
+  return ValidateRunShape("controller_ga");
 }
 
 int ControllerGaOptions::genome_length() const {

@@ -37,7 +37,7 @@ namespace coevo::opt {
 
 enum class SamplingCentre { kBest, kMean };
 
-struct ControllerGaOptions {
+struct ControllerGaOptions : RunShape {
   int population_size = 60;  // Table II
   int hidden_size = model::kDefaultHiddenSize;  // the paper's hidden layer (5)
   double mutation_rate = 0;  // 0 means 1 / genome length (Table II)
@@ -45,9 +45,6 @@ struct ControllerGaOptions {
   SamplingCentre centre = SamplingCentre::kBest;
   double min_stddev = 0.01;  // floor on sigma_j, so that sampling never collapses to copies
   int elite_count = 1;
-  Budget budget;
-  std::optional<std::uint64_t> seed;  // required: Validate() refuses nullopt
-  v1::Population population = v1::POPULATION_CONTROLLERS;  // part of every seed tuple
   absl::Status Validate() const;
   int genome_length() const;
   double effective_mutation_rate() const;

@@ -47,8 +47,7 @@ absl::Status ExternalOptions::Validate() const {
           f, ".min_length/max_length: need 0 <= min_length <= max_length, 1 <= max_length <= 256"));
     }
   }
-  if (!seed.has_value()) return absl::InvalidArgumentError(absl::StrCat(f, ".seed: required"));
-  return budget.Validate();
+  return ValidateRunShape(f);
 }
 
 absl::StatusOr<std::unique_ptr<ExternalOptimizer>> ExternalOptimizer::Create(const ExternalOptions& options) {

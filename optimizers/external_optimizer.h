@@ -38,8 +38,8 @@
 
 namespace coevo::opt {
 
-struct ExternalOptions {
-  v1::Population population = v1::POPULATION_CONTROLLERS;  // which genomes it takes
+// Its RunShape's population is which genomes it takes (controllers or configurations).
+struct ExternalOptions : RunShape {
   int population_size = 60;  // genomes per generation (the GAs' Table I and II population)
   // Controllers: genomes of hidden_size's weights (model::ControllerGenomeLength), each finite
   // and within [-weight_bound, weight_bound].
@@ -50,8 +50,6 @@ struct ExternalOptions {
   int module_count = 0;
   int min_length = 1;
   int max_length = 32;
-  Budget budget;
-  std::optional<std::uint64_t> seed;  // required (part of the saved state, as for every optimizer)
   // The spec message its fields are named after: "external_controllers", "external_configurations".
   std::string field() const;
   int genome_length() const;  // controllers: weights per genome; configurations: 0

@@ -359,11 +359,7 @@ absl::Status NloptOptions::Validate() const {
   if (!std::isfinite(failure_fitness)) {
     return absl::InvalidArgumentError("nlopt.failure_fitness: must be finite");
   }
-  if (!seed.has_value()) return absl::InvalidArgumentError("nlopt.seed: required");
-  if (population == v1::POPULATION_UNSPECIFIED) {
-    return absl::InvalidArgumentError("nlopt.population: unset");
-  }
-  return budget.Validate();
+  return ValidateRunShape("nlopt");
 }
 
 int NloptOptions::dimension() const { return model::ControllerGenomeLength(hidden_size); }

@@ -42,7 +42,7 @@
 
 namespace coevo::opt {
 
-struct NloptOptions {
+struct NloptOptions : RunShape {
   std::string algorithm = "GN_CRS2_LM";  // any derivative-free name of ListNloptAlgorithms()
   // The local optimizer of the algorithms that need one (MLSL, AUGLAG variants).
   std::string local_algorithm = "LN_COBYLA";
@@ -57,9 +57,6 @@ struct NloptOptions {
   bool restart = false;          // restart a run that stopped on NLopt's own criteria
   // Told to NLopt for a failed evaluation: a robot that did not move.
   double failure_fitness = 0.0;
-  Budget budget;
-  std::optional<std::uint64_t> seed;  // required: Validate() refuses nullopt
-  v1::Population population = v1::POPULATION_CONTROLLERS;  // part of every seed tuple
   absl::Status Validate() const;  // also checks the algorithm names
   int dimension() const;
 };

@@ -22,6 +22,12 @@ absl::Status Budget::Validate() const {
   return absl::OkStatus();
 }
 
+absl::Status RunShape::ValidateRunShape(const std::string& field) const {
+  if (!seed.has_value()) return absl::InvalidArgumentError(field + ".seed: required");
+  if (population == v1::POPULATION_UNSPECIFIED) return absl::InvalidArgumentError(field + ".population: unset");
+  return budget.Validate();
+}
+
 void Summarize(const std::vector<double>& fitness, const std::vector<bool>& failed,
                GenerationStats* stats, double* best_so_far, bool* has_best_so_far) {
   stats->individuals = static_cast<int>(fitness.size());

@@ -60,6 +60,18 @@ struct Budget {
   absl::Status Validate() const;
 };
 
+// What the options of every optimizer hold besides its own knobs: when its run ends, its seed,
+// and the population it serves (part of every seed tuple it draws). The co-evolution sets all
+// three for the optimizers it coordinates.
+struct RunShape {
+  Budget budget;
+  std::optional<std::uint64_t> seed;  // required: ValidateRunShape refuses none
+  v1::Population population = v1::POPULATION_CONTROLLERS;
+  // The end of every optimizer's Validate(), its messages naming the spec field FIELD:
+  // "FIELD.seed: required", "FIELD.population: unset", then the budget's own checks.
+  absl::Status ValidateRunShape(const std::string& field) const;
+};
+
 // One row per generation and population: what `coevo run` writes to its CSV.
 struct GenerationStats {
   v1::Population population = v1::POPULATION_UNSPECIFIED;

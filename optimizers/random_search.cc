@@ -15,9 +15,7 @@ absl::Status RandomSearchOptions::Validate() const {
   if (!(weight_bound > 0 && std::isfinite(weight_bound))) {
     return absl::InvalidArgumentError("random_search.weight_bound: must be finite and > 0");
   }
-  if (!seed.has_value()) return absl::InvalidArgumentError("random_search.seed: required");
-  if (population == v1::POPULATION_UNSPECIFIED) return absl::InvalidArgumentError("random_search.population: unset");
-  return budget.Validate();
+  return ValidateRunShape("random_search");
 }
 
 absl::StatusOr<std::unique_ptr<RandomSearch>> RandomSearch::Create(const RandomSearchOptions& options) {

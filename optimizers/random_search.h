@@ -20,13 +20,10 @@
 
 namespace coevo::opt {
 
-struct RandomSearchOptions {
+struct RandomSearchOptions : RunShape {
   int population_size = 60;  // genomes per generation, the controller GA's (Table II)
   int hidden_size = model::kDefaultHiddenSize;
   double weight_bound = 2.0;  // the controller GA's initial box
-  Budget budget;
-  std::optional<std::uint64_t> seed;  // required
-  v1::Population population = v1::POPULATION_CONTROLLERS;  // part of every seed tuple
   absl::Status Validate() const;  // messages name the spec fields (random_search.population_size)
 };
 
