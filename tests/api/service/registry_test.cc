@@ -427,13 +427,24 @@ TEST(Registry, LeasesRunOutByTheRegistrysClockForClientsAndForItsOwnRun) {
   EXPECT_EQ(registry->Get(e.id(), false)->evaluations(), 24u);
 }
 
-TEST(Registry, RefusesToOpenWithoutAClock) {
+// Open with `options` must be INVALID_ARGUMENT, naming `field`.
+void ExpectOpenRefused(const ServerOptions& options, const std::string& field) {
   FaultyStore store;
-  ServerOptions options = DefaultServerOptions();
-  options.clock = nullptr;
   const auto opened = Registry::Open(&store, options);
   ASSERT_EQ(opened.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_NE(opened.status().message().find("clock"), std::string::npos) << opened.status();
+  EXPECT_NE(opened.status().message().find(field), std::string::npos) << opened.status();
+}
+
+TEST(Registry, RefusesToOpenWithoutAClock) {
+  ServerOptions options = DefaultServerOptions();
+  options.clock = nullptr;
+  ExpectOpenRefused(options, "clock");
+}
+
+TEST(Registry, RefusesToOpenWithoutAThreadSource) {
+  ServerOptions options = DefaultServerOptions();
+  options.thread_source = nullptr;
+  ExpectOpenRefused(options, "thread_source");
 }
 
 }  // namespace coevo::api

@@ -120,14 +120,5 @@ TEST(Registry, ARunStartedOnADeletedExperimentStartsNoDriverThread) {
   EXPECT_EQ(threads.started("coevo-driver"), 0);
 }
 
-TEST(Registry, RefusesToOpenWithoutAThreadSource) {
-  FaultyStore store;
-  ServerOptions options = DefaultServerOptions();
-  options.thread_source = nullptr;
-  const auto opened = Registry::Open(&store, options);
-  ASSERT_EQ(opened.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_NE(opened.status().message().find("thread_source"), std::string::npos) << opened.status();
-}
-
 }  // namespace
 }  // namespace coevo::api
