@@ -11,6 +11,7 @@ add_library(coevo_optimizers
   configuration_ga.cc
   external_optimizer.cc
   controller_optimizers.cc
+  joint_ga.cc
   coevolution.cc coevolution_external.cc coevolution_options.cc coevolution_run.cc coevolution_state.cc)
 
 # The controller optimizers, a row each of ControllerOptimizers() in this order (a row's `resolve`

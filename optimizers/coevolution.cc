@@ -19,6 +19,20 @@ absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
     const CoevolutionOptions& options) {
   if (absl::Status status = options.Validate(); !status.ok()) return status;
   std::unique_ptr<Coevolution> c(new Coevolution(options));
+  if (options.mode == CoevolutionMode::kJoint) {
+    for (int p : {kConfiguration, kControllers}) {
+      absl::StatusOr<std::unique_ptr<ExternalOptimizer>> part =
+          ExternalOptimizer::Create(JointPartOptions(options, PopulationOf(p)));
+      if (!part.ok()) return part.status();
+      c->external_[p] = part->get();
+      c->optimizers_[p] = *std::move(part);
+    }
+    if (absl::Status status = c->ProposeJoint(0, JointFirstGeneration(JointGaOptionsOf(options))); !status.ok()) {
+      return status;
+    }
+    c->StartGeneration(0);
+    return c;
+  }
   if (options.mode == CoevolutionMode::kCoevolution) {
     if (options.configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL) {
       absl::StatusOr<std::unique_ptr<ExternalOptimizer>> external =
@@ -44,8 +58,49 @@ absl::StatusOr<std::unique_ptr<Coevolution>> Coevolution::Create(
 
 Coevolution::Coevolution(const CoevolutionOptions& options) : options_(options), ledger_(options.budget) {}
 
+absl::Status Coevolution::ProposeJoint(int generation, const std::vector<JointIndividual>& pairs) {
+  std::vector<v1::Genome> parts[2];
+  for (const JointIndividual& pair : pairs) {
+    *parts[kConfiguration].emplace_back().mutable_motions() = pair.motions;
+    *parts[kControllers].emplace_back().mutable_controller() = pair.controller;
+  }
+  for (int p : {kConfiguration, kControllers}) {
+    absl::StatusOr<ProposeOutcome> outcome = external_[p]->Propose(generation, 0, parts[p]);
+    if (!outcome.ok()) {
+      return absl::InternalError(absl::StrCat("joint GA: its ", PopulationName(PopulationOf(p)),
+                                              " parts were refused: ", outcome.status().message()));
+    }
+    pull_needed_[p] = true;
+  }
+  return absl::OkStatus();
+}
+
+void Coevolution::BreedJointGeneration(int next_generation) {
+  const std::optional<CompletedGeneration>& motions = external_[kConfiguration]->completed();
+  const std::optional<CompletedGeneration>& controllers = external_[kControllers]->completed();
+  // Both parts were told the pairs' credits just now (FinishGeneration), the same for both.
+  std::vector<JointIndividual> completed(controllers->genomes.size());
+  std::vector<double> fitness(completed.size());
+  std::vector<bool> failed(completed.size());
+  for (std::size_t i = 0; i < completed.size(); ++i) {
+    completed[i].motions = motions->genomes[i].motions();
+    completed[i].controller = controllers->genomes[i].controller();
+    failed[i] = controllers->results[i].failed;
+    fitness[i] = failed[i] ? 0.0 : controllers->results[i].fitness;
+  }
+  const std::vector<JointIndividual> next =
+      JointBreed(JointGaOptionsOf(options_), completed, fitness, failed, next_generation);
+  if (absl::Status status = ProposeJoint(next_generation, next); !status.ok()) {
+    Stop(v1::STOP_REASON_ERROR, std::string(status.message()));
+  }
+}
+
+bool Coevolution::CreditsPartner(const Task& task) {
+  return task.partner == v1::CoevolutionTask::PARTNER_RANDOM || task.partner == v1::CoevolutionTask::PARTNER_SAME_INDEX;
+}
+
 int Coevolution::collaborators_per_individual() const {
-  if (options_.mode == CoevolutionMode::kControllers) return 1;
+  if (options_.mode != CoevolutionMode::kCoevolution) return 1;
   return options_.collaborators == CollaboratorPolicy::kBestAndRandom ? 2 : 1;
 }
 
@@ -62,6 +117,7 @@ void Coevolution::StartGeneration(int generation) {
     if (!present(p)) continue;
     const int size = optimizers_[p]->generation_size();
     members_[p].assign(size, Member{});
+    if (joint() && p == kConfiguration) continue;  // pair i is asked once, as controller i's
     for (int i = 0; i < size; ++i) {
       for (int k = 0; k < c; ++k) {
         Task task;
@@ -71,6 +127,9 @@ void Coevolution::StartGeneration(int generation) {
         task.k = k;
         if (options_.mode == CoevolutionMode::kControllers) {
           task.partner = v1::CoevolutionTask::PARTNER_NONE;
+        } else if (joint()) {
+          task.partner = v1::CoevolutionTask::PARTNER_SAME_INDEX;
+          task.partner_index = i;
         } else {
           const bool wants_best =
               options_.collaborators == CollaboratorPolicy::kBest ||
@@ -132,6 +191,12 @@ bool Coevolution::Resolve(Task& task) {
     case v1::CoevolutionTask::PARTNER_PREVIOUS_BEST:
       partner = &*previous_best_[other];
       break;
+    case v1::CoevolutionTask::PARTNER_SAME_INDEX: {
+      const Member& same = members_[other][task.index];
+      if (!same.candidate.has_value()) return false;
+      partner = &same.candidate->genome;
+      break;
+    }
     case v1::CoevolutionTask::PARTNER_RANDOM: {
       if (!PoolComplete(other)) return false;
       const std::vector<int> pool = Pool(other);
@@ -235,7 +300,7 @@ std::vector<std::optional<double>> Coevolution::Credits(int population, bool own
     int index = -1;
     if (task.population == population) {
       index = task.index;
-    } else if (!own_pairs_only && task.partner == v1::CoevolutionTask::PARTNER_RANDOM) {
+    } else if (!own_pairs_only && CreditsPartner(task)) {
       index = task.partner_index;
     }
     if (index < 0 || index >= static_cast<int>(acc.size())) continue;
@@ -306,6 +371,9 @@ void Coevolution::MarkSkipped() {
     if (task.asked || task.skipped) continue;
     if (MemberSkipped(task.population, task.index)) {
       task.skipped = true;
+    } else if (task.partner == v1::CoevolutionTask::PARTNER_SAME_INDEX &&
+               MemberSkipped(1 - task.population, task.index)) {
+      task.skipped = true;
     } else if (task.partner == v1::CoevolutionTask::PARTNER_RANDOM &&
                PoolComplete(1 - task.population) && Pool(1 - task.population).empty()) {
       task.skipped = true;
@@ -370,6 +438,10 @@ void Coevolution::FinishGeneration() {
       return;
     }
   }
+  if (joint()) {
+    BreedJointGeneration(ledger_.generation() + 1);
+    if (!running()) return;
+  }
   StartGeneration(ledger_.generation() + 1);
 }
 
@@ -382,8 +454,7 @@ void Coevolution::CloseGeneration() {
     for (const Task& task : tasks_) {
       if (!task.told) continue;
       if (task.population == p) evaluated[task.index] = true;
-      if (!own_pairs_only && task.population != p &&
-          task.partner == v1::CoevolutionTask::PARTNER_RANDOM) {
+      if (!own_pairs_only && task.population != p && CreditsPartner(task)) {
         evaluated[task.partner_index] = true;
       }
     }

@@ -5,7 +5,10 @@
 //
 // Modes. `controllers`: no configuration population; every pair is (empty motion sequence,
 // controller), i.e. the fixed base configuration (the paper's first test). `coevolution`: both
-// populations (its second test).
+// populations (its second test). `joint`: an ablation, one GA over the joint genome (joint_ga.h):
+// pair i of a generation is motion sequence i with controller i, evaluated once and credited to
+// both; the two populations are bred together by JointBreed (held as two internal external
+// populations, which no client can propose to), so no collaborator is drawn.
 //
 // A generation g. Both populations' generation g is asked from their optimizers. Every
 // individual is evaluated with `c` collaborators from the other population (c = 1, or 2 for
@@ -69,16 +72,17 @@
 #include "optimizers/controller_optimizers.h"
 #include "optimizers/external_optimizer.h"
 #include "optimizers/generation_ledger.h"
+#include "optimizers/joint_ga.h"
 #include "optimizers/nlopt_optimizer.h"
 #include "optimizers/optimizer.h"
 
 namespace coevo::opt {
 
-enum class CoevolutionMode { kControllers, kCoevolution };
+enum class CoevolutionMode { kControllers, kCoevolution, kJoint };
 enum class CollaboratorPolicy { kRandom, kBest, kBestAndRandom };
 enum class CreditPolicy { kMax, kMean };
 
-// "controllers"/"coevolution", "random"/"best"/"best_and_random", "max"/"mean"; the controller
+// "controllers"/"coevolution"/"joint", "random"/"best"/"best_and_random", "max"/"mean"; the controller
 // optimizer's name is its row's (controller_optimizers.h).
 std::string ModeName(CoevolutionMode mode);
 std::string CollaboratorPolicyName(CollaboratorPolicy policy);
@@ -254,6 +258,11 @@ class Coevolution {
 
   explicit Coevolution(const CoevolutionOptions& options);
   bool present(int population) const { return optimizers_[population] != nullptr; }
+  bool joint() const { return options_.mode == CoevolutionMode::kJoint; }
+  // Joint mode: the two populations' genomes of `generation`, pair i's parts at slot i of each.
+  absl::Status ProposeJoint(int generation, const std::vector<JointIndividual>& pairs);
+  // Joint mode: breeds the next generation from the one both populations were just told.
+  void BreedJointGeneration(int next_generation);
   int collaborators_per_individual() const;
   void StartGeneration(int generation);
   // The pairs of a saved generation, as RestoreState reads them back.
@@ -275,6 +284,9 @@ class Coevolution {
   // Credit of every member of `population` in one pass over the tasks (Credit member by member
   // would rescan the generation for each: quadratic in the population).
   std::vector<std::optional<double>> Credits(int population, bool own_pairs_only) const;
+  // Whether `task`'s evaluation is credited to its partner too (a random collaborator's, or in
+  // joint mode the same index's).
+  static bool CreditsPartner(const Task& task);
   PairCandidate MakePairCandidate(const Task& task) const;
   absl::Status ValidateTell(absl::Span<const PairResult> results) const;
 

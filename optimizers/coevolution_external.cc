@@ -15,7 +15,7 @@ using namespace coevolution_internal;  // what the files of Coevolution share
 
 bool Coevolution::external(v1::Population population) const {
   if (population != v1::POPULATION_CONFIGURATION && population != v1::POPULATION_CONTROLLERS) return false;
-  return external_[PopulationIndex(population)] != nullptr;
+  return !joint() && external_[PopulationIndex(population)] != nullptr;  // the joint GA's parts are its own
 }
 
 absl::StatusOr<ProposeOutcome> Coevolution::ProposeGenomes(v1::Population population, int generation,
@@ -38,6 +38,7 @@ std::vector<AwaitedProposal> Coevolution::AwaitedProposals() const {
   std::vector<AwaitedProposal> out;
   if (!running()) return out;
   for (int p : {kConfiguration, kControllers}) {
+    if (!external(PopulationOf(p))) continue;
     const ExternalOptimizer* e = external_[p];
     if (e == nullptr || e->generation() != ledger_.generation() || e->missing() == 0) continue;
     out.push_back(AwaitedProposal{PopulationOf(p), e->generation(), e->generation_size(), e->missing(),
@@ -67,7 +68,7 @@ absl::StatusOr<ProposalResults> Coevolution::ResultsOf(v1::Population population
     for (const Task& task : tasks_) {
       if (!task.told) continue;
       if (task.population == p) evaluated[task.index] = true;
-      if (task.population != p && task.partner == v1::CoevolutionTask::PARTNER_RANDOM && task.partner_index >= 0) {
+      if (task.population != p && CreditsPartner(task) && task.partner_index >= 0) {
         evaluated[task.partner_index] = true;
       }
     }

@@ -24,5 +24,9 @@ inline int PopulationIndex(v1::Population population) {
 // CoordinatedBudget(); the external one's likewise.
 ConfigurationGaOptions ConfigurationGaOptionsOf(const CoevolutionOptions& options);
 ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options);
+// Joint mode: the joint GA's options (the two GAs', the coordinator's seed) and the options of
+// the internal external population that holds `population`'s parts of its pairs.
+JointGaOptions JointGaOptionsOf(const CoevolutionOptions& options);
+ExternalOptions JointPartOptions(const CoevolutionOptions& options, v1::Population population);
 
 }  // namespace coevo::opt::coevolution_internal

@@ -25,6 +25,29 @@ ExternalOptions ExternalConfigurationOptions(const CoevolutionOptions& options) 
   o.population = v1::POPULATION_CONFIGURATION;
   return o;
 }
+JointGaOptions JointGaOptionsOf(const CoevolutionOptions& options) {
+  JointGaOptions o;
+  o.configuration = ConfigurationGaOptionsOf(options);
+  o.controllers = options.controller_ga;
+  o.controllers.seed = options.seed;
+  o.controllers.budget = CoordinatedBudget();
+  o.controllers.population = v1::POPULATION_CONTROLLERS;
+  return o;
+}
+ExternalOptions JointPartOptions(const CoevolutionOptions& options, v1::Population population) {
+  const JointGaOptions joint = JointGaOptionsOf(options);
+  ExternalOptions o;
+  o.seed = options.seed;
+  o.budget = CoordinatedBudget();
+  o.population = population;
+  o.population_size = joint.configuration.population_size;
+  o.hidden_size = joint.controllers.hidden_size;
+  o.weight_bound = joint.controllers.weight_bound;
+  o.module_count = joint.configuration.module_count;
+  o.min_length = joint.configuration.min_length;
+  o.max_length = joint.configuration.max_length;
+  return o;
+}
 
 }  // namespace coevolution_internal
 
@@ -32,6 +55,7 @@ namespace {
 
 using coevolution_internal::ConfigurationGaOptionsOf;
 using coevolution_internal::ExternalConfigurationOptions;
+using coevolution_internal::JointGaOptionsOf;
 
 template <typename Enum>
 absl::StatusOr<Enum> ParseName(const std::string& field, const std::string& name,
@@ -57,10 +81,36 @@ absl::Status ValidateConfigurationOptimizer(const CoevolutionOptions& options) {
   }
 }
 
+// The joint GA breeds both parts itself: the two GAs' options are its operators', and nothing that
+// only a co-evolution has (another optimizer, collaborators) may be asked of it.
+absl::Status ValidateJoint(const CoevolutionOptions& options) {
+  if (options.configuration_optimizer != v1::CONFIGURATION_OPTIMIZER_GA) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "configuration_optimizer: ", v1::ConfigurationOptimizer_Name(options.configuration_optimizer),
+        " is not for MODE_JOINT (one GA breeds both parts; its motion operators are configuration_ga's)"));
+  }
+  if (options.controller_optimizer != v1::CONTROLLER_OPTIMIZER_GA) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "controller_optimizer: ", v1::ControllerOptimizer_Name(options.controller_optimizer),
+        " is not for MODE_JOINT (one GA breeds both parts; its weight operators are controller_ga's)"));
+  }
+  if (options.collaborators != CollaboratorPolicy::kRandom) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "collaborators: ", CollaboratorPolicyName(options.collaborators),
+        " is not for MODE_JOINT (pair i is motion sequence i with controller i; leave it unset)"));
+  }
+  return JointGaOptionsOf(options).Validate();
+}
+
 }  // namespace
 
 std::string ModeName(CoevolutionMode mode) {
-  return mode == CoevolutionMode::kControllers ? "controllers" : "coevolution";
+  switch (mode) {
+    case CoevolutionMode::kControllers: return "controllers";
+    case CoevolutionMode::kCoevolution: return "coevolution";
+    case CoevolutionMode::kJoint: return "joint";
+  }
+  return "?";
 }
 std::string CollaboratorPolicyName(CollaboratorPolicy policy) {
   switch (policy) {
@@ -75,7 +125,8 @@ std::string CreditPolicyName(CreditPolicy credit) {
 }
 absl::StatusOr<CoevolutionMode> ParseMode(const std::string& name) {
   return ParseName<CoevolutionMode>(
-      "mode", name, {CoevolutionMode::kControllers, CoevolutionMode::kCoevolution}, &ModeName);
+      "mode", name, {CoevolutionMode::kControllers, CoevolutionMode::kCoevolution, CoevolutionMode::kJoint},
+      &ModeName);
 }
 absl::StatusOr<CollaboratorPolicy> ParseCollaboratorPolicy(const std::string& name) {
   return ParseName<CollaboratorPolicy>(
@@ -91,6 +142,7 @@ absl::StatusOr<CreditPolicy> ParseCreditPolicy(const std::string& name) {
 absl::Status CoevolutionOptions::Validate() const {
   if (!seed.has_value()) return absl::InvalidArgumentError("seed: required");
   if (absl::Status status = budget.Validate(); !status.ok()) return status;
+  if (mode == CoevolutionMode::kJoint) return ValidateJoint(*this);
   if (mode == CoevolutionMode::kCoevolution) {
     if (absl::Status status = ValidateConfigurationOptimizer(*this); !status.ok()) return status;
   } else if (configuration_optimizer == v1::CONFIGURATION_OPTIMIZER_EXTERNAL ||

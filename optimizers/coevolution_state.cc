@@ -117,9 +117,10 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
   const int sizes[2] = {
       present(kConfiguration) ? optimizers_[kConfiguration]->generation_size() : 0,
       optimizers_[kControllers]->generation_size()};
+  // Joint mode asks pair i once, as controller i's.
+  const int pairs = joint() ? sizes[kControllers] : (sizes[0] + sizes[1]) * collaborators_per_individual();
   if (state.configuration_members_size() != sizes[kConfiguration] ||
-      state.controller_members_size() != sizes[kControllers] ||
-      state.tasks_size() != (sizes[0] + sizes[1]) * collaborators_per_individual() ||
+      state.controller_members_size() != sizes[kControllers] || state.tasks_size() != pairs ||
       state.best_so_far_size() != 2 || state.has_best_so_far_size() != 2) {
     return absl::InvalidArgumentError(
         "state: population sizes or pair counts differ from this run's options");

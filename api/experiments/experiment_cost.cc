@@ -61,7 +61,9 @@ ExperimentCost EstimateExperimentCost(const v1::ExperimentSpec& s) {
   const std::string controllers_field = by_row ? (*row)->population_field : "controller_ga.population_size";
   const std::uint64_t per_individual =
       coevolution && s.collaborators() == v1::COLLABORATORS_BEST_AND_RANDOM ? 2 : 1;
-  cost.pairs_per_generation = (configurations + controllers) * per_individual;
+  // The joint GA evaluates pair i (motion sequence i, controller i) once: one pair an index.
+  cost.pairs_per_generation =
+      s.mode() == v1::MODE_JOINT ? controllers : (configurations + controllers) * per_individual;
   cost.genome_length = static_cast<std::uint64_t>(model::ControllerGenomeLength(static_cast<int>(s.hidden_size())));
   const std::uint64_t controller_bytes = cost.genome_length * kWeightBytes;
   const std::uint64_t max_length =

@@ -35,7 +35,11 @@ absl::Status SizeLimit(const char* field, std::size_t bytes, int limit) {
 }  // namespace
 
 std::string ModeName(v1::ExperimentMode mode) {
-  return mode == v1::MODE_CONTROLLERS ? "controllers" : "coevolution";
+  switch (mode) {
+    case v1::MODE_CONTROLLERS: return "controllers";
+    case v1::MODE_JOINT: return "joint";
+    default: return "coevolution";
+  }
 }
 
 absl::StatusOr<model::Robot> ResolveRobot(const std::string& robot, const v1::Configuration* configuration,
@@ -204,6 +208,7 @@ absl::Status CheckLimits(const v1::ExperimentSpec& s, const SpecLimits& limits) 
 opt::CoevolutionOptions CoevolutionOptionsOf(const v1::ExperimentSpec& s, const model::Robot& robot) {
   opt::CoevolutionOptions o;
   o.mode = s.mode() == v1::MODE_CONTROLLERS ? opt::CoevolutionMode::kControllers
+           : s.mode() == v1::MODE_JOINT     ? opt::CoevolutionMode::kJoint
                                             : opt::CoevolutionMode::kCoevolution;
   switch (s.collaborators()) {
     case v1::COLLABORATORS_BEST: o.collaborators = opt::CollaboratorPolicy::kBest; break;

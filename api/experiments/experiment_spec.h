@@ -56,6 +56,6 @@ struct PreparedExperiment {
 absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& spec,
                                                      const SpecLimits& limits = {});
 
-std::string ModeName(v1::ExperimentMode mode);  // "controllers", "coevolution"
+std::string ModeName(v1::ExperimentMode mode);  // "controllers", "coevolution", "joint"
 
 }  // namespace coevo::api

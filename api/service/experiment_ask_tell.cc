@@ -55,6 +55,11 @@ absl::StatusOr<v1::AskResponse> Experiment::Ask(v1::Population population, int c
     return absl::FailedPreconditionError(
         "population: a controllers-mode experiment has no configuration population");
   }
+  if (population == v1::POPULATION_CONFIGURATION && prepared_.spec.mode() == v1::MODE_JOINT) {
+    return absl::FailedPreconditionError(
+        "population: a joint-mode experiment asks every pair as POPULATION_CONTROLLERS (pair i is motion "
+        "sequence i with controller i)");
+  }
   v1::AskResponse response;
   if (Terminal(stored_.state)) {  // nothing more to hand out
     response.set_state(stored_.state);

@@ -56,7 +56,9 @@ struct Arm {
 // says any pose change helps. The third ablation co-evolves the controllers against configurations
 // that learn nothing (CONFIGURATION_OPTIMIZER_RANDOM: motion sequences drawn anew every
 // generation): co-evolution that beats it gains from evolving the configuration, not from
-// varying it.
+// varying it. The fourth searches the same two parts as one genome (MODE_JOINT: one GA breeds
+// each pair as one individual, at the co-evolution's evaluations): co-evolution that beats it
+// gains from being cooperative, not merely from searching the pose as well.
 inline constexpr Arm kArms[] = {
     {"controllers", "controllers", v1::MODE_CONTROLLERS, 1},
     {"coevolution", "co-evolution", v1::MODE_COEVOLUTION, 1},
@@ -65,6 +67,7 @@ inline constexpr Arm kArms[] = {
     {"controllers-random-pose", "controllers from a random pose, equal evaluations", v1::MODE_CONTROLLERS, 2},
     {"coevolution-random-configurations", "co-evolution against random configurations", v1::MODE_COEVOLUTION, 1,
      v1::CONFIGURATION_OPTIMIZER_RANDOM},
+    {"joint", "one GA over the joint genome, equal evaluations", v1::MODE_JOINT, 2},
 };
 inline constexpr size_t kArmCount = std::size(kArms);
 enum ArmIndex : size_t {
@@ -73,7 +76,8 @@ enum ArmIndex : size_t {
   kControllersEqual = 2,
   kCoevolvedPose = 3,
   kRandomPose = 4,
-  kRandomConfigurations = 5
+  kRandomConfigurations = 5,
+  kJoint = 6
 };
 inline constexpr size_t kPaperArmCount = 3;  // the arms before the ablations
 
@@ -101,6 +105,7 @@ inline constexpr Comparison kComparisons[] = {
      "ablation: controllers from the co-evolved pose against controllers from the base"},
     {kRandomPose, kControllersEqual, kRandomPose, "ablation: controllers from a random pose against controllers from the base"},
     {kCoevolution, kRandomConfigurations, kCoevolution, "ablation: co-evolution against co-evolution with random configurations"},
+    {kCoevolution, kJoint, kCoevolution, "ablation: co-evolution against one GA over the joint genome"},
 };
 inline constexpr size_t kComparisonCount = std::size(kComparisons);
 

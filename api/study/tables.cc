@@ -193,12 +193,15 @@ std::string ArmsParagraph(const StudyOptions& f) {
                                  ArmBudget(f, kArms[kRandomPose]), ";\n",
                                  "- **co-evolution against random configurations** (ablation): the configurations ",
                                  "drawn anew every generation (they learn nothing), the controllers co-evolved against ",
-                                 "them: ", ArmBudget(f, kArms[kRandomConfigurations]), ".\n\n")
+                                 "them: ", ArmBudget(f, kArms[kRandomConfigurations]), ";\n",
+                                 "- **one GA over the joint genome** (ablation): each individual a (motion sequence, ",
+                                 "controller) pair, bred as one by the two GAs' operators (MODE_JOINT), at the ",
+                                 "co-evolution's number of evaluations: ", ArmBudget(f, kArms[kJoint]), ".\n\n")
                   : std::string(),
       "Seeds ", ArmSeed(kControllers, 1), "..", ArmSeed(kControllers, f.seeds), ", ", ArmSeed(kCoevolution, 1), "..",
       ArmSeed(kCoevolution, f.seeds), " and ", ArmSeed(kControllersEqual, 1), "..", ArmSeed(kControllersEqual, f.seeds),
-      f.ablations ? absl::StrCat(" (the ablations: ", ArmSeed(kCoevolvedPose, 1), "..,  ", ArmSeed(kRandomPose, 1), ".. and ",
-                                 ArmSeed(kRandomConfigurations, 1), "..)")
+      f.ablations ? absl::StrCat(" (the ablations: ", ArmSeed(kCoevolvedPose, 1), ".., ", ArmSeed(kRandomPose, 1), ".., ",
+                                 ArmSeed(kRandomConfigurations, 1), ".. and ", ArmSeed(kJoint, 1), "..)")
                   : std::string(),
       " respectively: disjoint, so that the arms are independent samples (a shared seed would make the controllers at ",
       "equal evaluations repeat the protocol's run for its first generations). ");

@@ -85,7 +85,8 @@ int RunRun(const RunFlags& flags) {
   if (!flags.mode.empty()) {
     if (flags.mode == "controllers") spec.set_mode(v1::MODE_CONTROLLERS);
     else if (flags.mode == "coevolution") spec.set_mode(v1::MODE_COEVOLUTION);
-    else return ReportError(absl::InvalidArgumentError("--mode: must be controllers or coevolution"));
+    else if (flags.mode == "joint") spec.set_mode(v1::MODE_JOINT);
+    else return ReportError(absl::InvalidArgumentError("--mode: must be controllers, coevolution or joint"));
   }
   if (!flags.algorithm.empty()) {
     if (auto s = opt::ChooseControllerOptimizer(flags.algorithm, &spec); !s.ok()) {
@@ -148,7 +149,7 @@ void RegisterRun(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand("run", "Run an experiment locally and write its run directory");
   cmd->add_option("--spec", flags->spec_file, "ExperimentSpec file (.json or text format); flags override it");
   cmd->add_option("--robot", flags->robot, "Built-in robot (default worm5)");
-  cmd->add_option("--mode", flags->mode, "controllers or coevolution (default)");
+  cmd->add_option("--mode", flags->mode, "controllers, coevolution (default) or joint (one GA over the joint genome, an ablation)");
   // The rows' names, then the families' (NLopt's algorithms): "ga (default), external, ...".
   std::string names;
   for (const auto& row : opt::ControllerOptimizers()) {

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "api/experiments/experiment_spec.h"
 #include "api/service/server.h"
 #include "cli/commands.h"
 #include "cpp/client.h"
@@ -44,7 +45,7 @@ void PrintExperiment(const v1::Experiment& e) {
   std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s%s%s\n", e.id().c_str(),
               StateLabel(e.state()).c_str(), e.spec().robot().empty() ? e.spec().configuration().name().c_str()
                                                                       : e.spec().robot().c_str(),
-              e.spec().mode() == v1::MODE_CONTROLLERS ? "controllers" : "coevolution", e.generation(),
+              api::ModeName(e.spec().mode()).c_str(), e.generation(),
               static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), owner.c_str(),
               e.status_message().c_str(), AwaitedText(e).c_str());
 }

@@ -9,3 +9,4 @@ coevo_add_test(nlopt_optimizer_test SOURCES nlopt_optimizer_test.cc
 coevo_add_test(coevolution_test SOURCES coevolution_test.cc LIBS coevo_optimizers)
 coevo_add_test(external_optimizer_test SOURCES external_optimizer_test.cc LIBS coevo_optimizers)
 coevo_add_test(random_search_test SOURCES random_search_test.cc LIBS coevo_optimizers)
+coevo_add_test(joint_ga_test SOURCES joint_ga_test.cc LIBS coevo_optimizers)

@@ -31,7 +31,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--server", default="127.0.0.1:50051")
     parser.add_argument("--robot", default="worm5")
-    parser.add_argument("--mode", choices=["coevolution", "controllers"], default="coevolution")
+    parser.add_argument("--mode", choices=["coevolution", "controllers", "joint"], default="coevolution")
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--population", type=int, default=6, help="size of both populations")
     parser.add_argument("--steps", type=int, default=20, help="control steps per evaluation")
@@ -43,7 +43,7 @@ def main() -> int:
     spec = {
         "name": "coevolve.py",
         "robot": args.robot,
-        "mode": "MODE_CONTROLLERS" if args.mode == "controllers" else "MODE_COEVOLUTION",
+        "mode": {"controllers": "MODE_CONTROLLERS", "joint": "MODE_JOINT"}.get(args.mode, "MODE_COEVOLUTION"),
         "generations": args.generations,
         "seed": args.seed,
         "physics": {"control_steps": args.steps},

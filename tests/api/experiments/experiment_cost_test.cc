@@ -35,6 +35,17 @@ TEST(ExperimentCost, ARandomSearchIsCostedByItsOwnPopulationNotTheGas) {
   EXPECT_GT(big.stored_bytes, small.stored_bytes);
 }
 
+TEST(ExperimentCost, AJointModeGenerationIsOnePairAnIndexNotOneAPopulation) {
+  v1::ExperimentSpec spec = ControllersOnly(v1::CONTROLLER_OPTIMIZER_GA);
+  spec.mutable_configuration_ga()->set_population_size(60);
+  spec.set_mode(v1::MODE_COEVOLUTION);
+  EXPECT_EQ(EstimateExperimentCost(ResolveSpec(spec)).pairs_per_generation, 120u);
+  spec.set_mode(v1::MODE_JOINT);
+  const ExperimentCost joint = EstimateExperimentCost(ResolveSpec(spec));
+  EXPECT_EQ(joint.pairs_per_generation, 60u);
+  EXPECT_EQ(joint.evaluations, 600u);
+}
+
 TEST(ExperimentCost, EveryControllerOptimizerNamesTheFieldOfItsPopulation) {
   const struct {
     v1::ControllerOptimizer optimizer;

@@ -105,6 +105,17 @@ TEST(PrepareExperiment, TranslatesTheSpecIntoTheCoevolutionsOptions) {
   EXPECT_EQ(p->options.budget.max_generations, 100);
 }
 
+TEST(PrepareExperiment, ReadsTheJointModeIntoTheCoevolutionsOptions) {
+  v1::ExperimentSpec in;
+  in.set_mode(v1::MODE_JOINT);
+  in.set_seed(9);
+  auto p = PrepareExperiment(in);
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ(p->options.mode, opt::CoevolutionMode::kJoint);
+  EXPECT_EQ(ModeName(p->spec.mode()), "joint");
+  EXPECT_EQ(p->options.configuration_optimizer, v1::CONFIGURATION_OPTIMIZER_GA);
+}
+
 TEST(PrepareExperiment, AcceptsAnInlineConfiguration) {
   v1::ExperimentSpec in;
   auto* c = in.mutable_configuration();
@@ -142,6 +153,14 @@ TEST_P(RefusedSpec, IsRefusedNamingTheField) {
 INSTANTIATE_TEST_SUITE_P(
     Specs, RefusedSpec,
     ::testing::Values(
+        Refusal{"joint mode with populations of two sizes", [](v1::ExperimentSpec& s) {
+                  s.set_mode(v1::MODE_JOINT);
+                  s.mutable_controller_ga()->set_population_size(30);
+                }, absl::StatusCode::kInvalidArgument, "controller_ga.population_size: the joint GA pairs individual i"},
+        Refusal{"joint mode with NLopt controllers", [](v1::ExperimentSpec& s) {
+                  s.set_mode(v1::MODE_JOINT);
+                  s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
+                }, absl::StatusCode::kInvalidArgument, "controller_optimizer: CONTROLLER_OPTIMIZER_NLOPT is not for MODE_JOINT"},
         Refusal{"unknown robot", [](v1::ExperimentSpec& s) { s.set_robot("worm6"); },
                 absl::StatusCode::kInvalidArgument, "spec.robot: unknown built-in robot 'worm6'"},
         Refusal{"robot and configuration", [](v1::ExperimentSpec& s) {

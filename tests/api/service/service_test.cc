@@ -30,9 +30,11 @@ std::vector<std::string> HistoryRows(const v1::Experiment& e) {
   return rows;
 }
 
-TEST(Service, AskTellWithServerEvaluationsGivesTheHistoryOfALocalRun) {
+// Asks every pair of experiment `id`, has the server evaluate them and tells them, to the end;
+// then its history is the local run's of the same spec, row for row.
+void ExpectAskTellGivesTheHistoryOfALocalRun(const v1::ExperimentSpec& spec) {
   TestServer t;
-  auto created = t.client->CreateExperiment(SmallSpec());
+  auto created = t.client->CreateExperiment(spec);
   ASSERT_TRUE(created.ok()) << created.status();
   for (;;) {
     auto tasks = t.client->AskPairs(created->id(), 5, "worker");
@@ -56,12 +58,31 @@ TEST(Service, AskTellWithServerEvaluationsGivesTheHistoryOfALocalRun) {
   auto done = t.client->GetExperiment(created->id(), /*include_history=*/true);
   ASSERT_TRUE(done.ok());
   EXPECT_EQ(done->state(), v1::COMPLETED);
-  auto local = RunLocally(SmallSpec(), {});
+  auto local = RunLocally(spec, {});
   ASSERT_TRUE(local.ok()) << local.status();
   ASSERT_EQ(done->history_size(), static_cast<int>(local->history.size()));
   for (int i = 0; i < done->history_size(); ++i) {
     EXPECT_EQ(done->history(i).SerializeAsString(), opt::ToProto(local->history[i]).SerializeAsString()) << "row " << i;
   }
+}
+
+TEST(Service, AskTellWithServerEvaluationsGivesTheHistoryOfALocalRun) {
+  ExpectAskTellGivesTheHistoryOfALocalRun(SmallSpec());
+}
+
+TEST(Service, AJointModeExperimentAsksEveryPairAsAControllerAndGivesTheHistoryOfALocalRun) {
+  v1::ExperimentSpec spec = SmallSpec();
+  spec.set_mode(v1::MODE_JOINT);
+  ExpectAskTellGivesTheHistoryOfALocalRun(spec);
+  TestServer t;
+  auto e = t.client->CreateExperiment(spec);
+  ASSERT_TRUE(e.ok()) << e.status();
+  auto controllers = t.client->Ask(e->id(), v1::POPULATION_CONTROLLERS, 100, "k");
+  ASSERT_TRUE(controllers.ok());
+  EXPECT_EQ(controllers->size(), 4u) << "one pair an index";
+  const auto configurations = t.client->Ask(e->id(), v1::POPULATION_CONFIGURATION, 100, "k");
+  EXPECT_EQ(configurations.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(configurations.status().message()), HasSubstr("joint-mode experiment asks every pair"));
 }
 
 TEST(Service, ConcurrentClientsTellingAtOnceCountExactlyAndChangeNothing) {

@@ -1,0 +1,95 @@
+#include "optimizers/joint_ga.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "model/random.h"
+#include "optimizers/generational_optimizer.h"
+
+namespace coevo::opt {
+namespace {
+
+model::Rng DrawRng(std::uint64_t seed, std::uint64_t population, int generation, int index) {
+  return model::Rng(model::DeriveSeed(
+      {seed, population, static_cast<std::uint64_t>(generation), static_cast<std::uint64_t>(index), kStreamBreed}));
+}
+
+}  // namespace
+
+absl::Status JointGaOptions::Validate() const {
+  if (absl::Status status = configuration.Validate(); !status.ok()) return status;
+  if (absl::Status status = controllers.Validate(); !status.ok()) return status;
+  if (controllers.population_size != configuration.population_size) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "controller_ga.population_size: the joint GA pairs individual i of both parts, so it must equal "
+        "configuration_ga.population_size (",
+        configuration.population_size, "), got ", controllers.population_size));
+  }
+  if (controllers.seed != configuration.seed) {
+    return absl::InvalidArgumentError("controller_ga.seed: the joint GA's two parts share one seed");
+  }
+  return absl::OkStatus();
+}
+
+std::vector<JointIndividual> JointFirstGeneration(const JointGaOptions& options) {
+  const std::uint64_t seed = *options.configuration.seed;
+  std::vector<JointIndividual> first(options.configuration.population_size);
+  for (int i = 0; i < static_cast<int>(first.size()); ++i) {
+    model::Rng motions_rng = DrawRng(seed, v1::POPULATION_CONFIGURATION, 0, i);
+    first[i].motions =
+        model::RandomMotionSequence(motions_rng, options.configuration.module_count, options.configuration.initial);
+    model::Rng controller_rng = DrawRng(seed, v1::POPULATION_CONTROLLERS, 0, i);
+    first[i].controller =
+        model::RandomController(controller_rng, options.controllers.hidden_size, options.controllers.weight_bound);
+  }
+  return first;
+}
+
+std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std::vector<JointIndividual>& completed,
+                                        const std::vector<double>& fitness, const std::vector<bool>& failed,
+                                        int next_generation) {
+  const int n = static_cast<int>(completed.size());
+  // Selection reads failed pairs as -infinity, as the configuration GA does.
+  std::vector<double> selectable(n);
+  for (int i = 0; i < n; ++i) selectable[i] = failed[i] ? -std::numeric_limits<double>::infinity() : fitness[i];
+  const std::vector<int> ranked = RankSlots(fitness, failed);
+
+  const ControllerGaOptions& weights = options.controllers;
+  std::vector<std::vector<double>> valid;  // weights of the pairs that did not fail, in index order
+  for (int i = 0; i < n; ++i) {
+    if (failed[i]) continue;
+    const auto& w = completed[i].controller.weights();
+    valid.emplace_back(w.begin(), w.end());
+  }
+  std::vector<double> stddev = valid.size() >= 2 ? PerGeneStddev(valid)
+                                                 : std::vector<double>(weights.genome_length(),
+                                                                       weights.weight_bound / std::sqrt(3.0));
+  for (double& s : stddev) s = std::max(s, weights.min_stddev);
+  const double rate = weights.effective_mutation_rate();
+  const int elites = EliteCount(n, options.configuration.elite_fraction);
+
+  std::vector<JointIndividual> next(n);
+  for (int i = 0; i < n; ++i) {
+    if (i < elites) {
+      next[i] = completed[ranked[i]];
+      continue;
+    }
+    model::Rng rng = DrawRng(*options.configuration.seed, kJointPopulationTag, next_generation, i);
+    const int a = TournamentSelect(selectable, options.configuration.tournament_size, rng);
+    const int b = TournamentSelect(selectable, options.configuration.tournament_size, rng);
+    next[i].motions = CrossoverMotions(completed[a].motions, completed[b].motions, options.configuration, rng);
+    MutateMotions(&next[i].motions, options.configuration, rng);
+    const auto& parent = completed[a].controller.weights();
+    std::vector<double> x =
+        SampleAround(std::vector<double>(parent.begin(), parent.end()), stddev, weights.weight_bound, rng);
+    MutateUniform(&x, rate, weights.weight_bound, rng);
+    next[i].controller.set_hidden_size(static_cast<std::uint32_t>(weights.hidden_size));
+    for (double w : x) next[i].controller.add_weights(w);
+  }
+  return next;
+}
+
+}  // namespace coevo::opt

@@ -1,0 +1,357 @@
+// The joint GA (one GA over the (motion sequence, controller) genome): its breeding, and the
+// co-evolution coordinator's joint mode that runs it pair by pair.
+#include "optimizers/joint_ga.h"
+
+#include <memory>
+#include <set>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "model/motion.h"
+#include "optimizer_test_support.h"
+#include "optimizers/coevolution.h"
+
+namespace coevo::opt {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::ExpectSameHistory;
+using testing::FakeDistance;
+using testing::FakeEvaluator;
+
+constexpr int kModules = 5;
+constexpr int kPopulation = 12;
+
+std::string Bytes(const google::protobuf::Message& m) { return m.SerializeAsString(); }
+
+JointGaOptions SmallJoint() {
+  JointGaOptions o;
+  o.configuration.seed = 2014;
+  o.configuration.population = v1::POPULATION_CONFIGURATION;
+  o.configuration.population_size = kPopulation;
+  o.configuration.module_count = kModules;
+  o.controllers.seed = 2014;
+  o.controllers.population = v1::POPULATION_CONTROLLERS;
+  o.controllers.population_size = kPopulation;
+  return o;
+}
+
+CoevolutionOptions JointOptions(int generations = 5) {
+  CoevolutionOptions options;
+  options.mode = CoevolutionMode::kJoint;
+  options.seed = 2014;
+  options.budget.max_generations = generations;
+  options.configuration.module_count = kModules;
+  options.configuration.population_size = kPopulation;
+  options.controller_ga.population_size = kPopulation;
+  options.controller_ga.hidden_size = 1;
+  return options;
+}
+
+std::unique_ptr<Coevolution> Make(const CoevolutionOptions& options) {
+  absl::StatusOr<std::unique_ptr<Coevolution>> c = Coevolution::Create(options);
+  EXPECT_TRUE(c.ok()) << c.status();
+  return c.ok() ? *std::move(c) : nullptr;
+}
+
+std::vector<PairResult> Evaluate(const std::vector<PairCandidate>& pairs) {
+  std::vector<PairResult> results;
+  for (const PairCandidate& p : pairs) {
+    PairResult r;
+    r.id = p.id;
+    r.evaluation.set_distance_cm(FakeDistance(p.pair));
+    results.push_back(std::move(r));
+  }
+  return results;
+}
+
+// Asks everything available and tells it in the order `shuffle_seed` draws (0: in order), one
+// result at a time when `one_by_one`, for at most `max_rounds` asks.
+void DrivePairs(Coevolution& c, std::uint64_t shuffle_seed = 0, bool one_by_one = false, int max_rounds = 1 << 20) {
+  for (int round = 0; round < max_rounds && c.running(); ++round) {
+    std::vector<PairResult> results = Evaluate(c.AskPairs(1 << 20));
+    ASSERT_FALSE(results.empty());
+    if (shuffle_seed != 0) {
+      std::vector<PairResult> shuffled;
+      for (int i : testing::Shuffled(static_cast<int>(results.size()), shuffle_seed + round)) {
+        shuffled.push_back(results[i]);
+      }
+      results = shuffled;
+    }
+    if (!one_by_one) {
+      ASSERT_TRUE(c.TellPairs(results).ok());
+      continue;
+    }
+    for (const PairResult& r : results) ASSERT_TRUE(c.TellPairs({r}).ok());
+  }
+}
+
+double MeanWeight(const v1::ControllerGenome& controller) {
+  double sum = 0;
+  for (double w : controller.weights()) sum += w;
+  return sum / controller.weights_size();
+}
+
+// --- the breeding ---
+
+TEST(JointGa, GenerationZeroIsWhatTheTwoGasDrawFromTheSameSeed) {
+  const JointGaOptions options = SmallJoint();
+  const std::vector<JointIndividual> first = JointFirstGeneration(options);
+  auto configurations = ConfigurationGa::Create(options.configuration);
+  auto controllers = ControllerGa::Create(options.controllers);
+  ASSERT_TRUE(configurations.ok() && controllers.ok());
+  const std::vector<Candidate> motions = (*configurations)->Ask(kPopulation);
+  const std::vector<Candidate> weights = (*controllers)->Ask(kPopulation);
+  ASSERT_EQ(first.size(), static_cast<std::size_t>(kPopulation));
+  for (int i = 0; i < kPopulation; ++i) {
+    EXPECT_EQ(Bytes(first[i].motions), Bytes(motions[i].genome.motions())) << i;
+    EXPECT_EQ(Bytes(first[i].controller), Bytes(weights[i].genome.controller())) << i;
+  }
+}
+
+TEST(JointGa, TheElitePairsAreKeptWholeBestFirst) {
+  const JointGaOptions options = SmallJoint();
+  const std::vector<JointIndividual> first = JointFirstGeneration(options);
+  std::vector<double> fitness(kPopulation);
+  std::vector<bool> failed(kPopulation, false);
+  for (int i = 0; i < kPopulation; ++i) fitness[i] = i;  // the last is the best
+  const std::vector<JointIndividual> next = JointBreed(options, first, fitness, failed, 1);
+  const int elites = EliteCount(kPopulation, options.configuration.elite_fraction);
+  ASSERT_EQ(elites, 5);  // round(0.4 * 12)
+  for (int r = 0; r < elites; ++r) {
+    const JointIndividual& parent = first[kPopulation - 1 - r];
+    EXPECT_EQ(Bytes(next[r].motions), Bytes(parent.motions)) << "elite " << r;
+    EXPECT_EQ(Bytes(next[r].controller), Bytes(parent.controller)) << "elite " << r << ": its own controller";
+  }
+}
+
+TEST(JointGa, AChildsControllerIsDrawnAroundItsFirstParentsAndItsMotionsFromItsParents) {
+  // A tournament as large as the generation always picks the best pair, so every child's parents
+  // are that pair: its motion sequence (no mutation) is made of the best pair's actions, and its
+  // controller lies around the best pair's weights (all +1.9) rather than the others' (all -1.9).
+  JointGaOptions options = SmallJoint();
+  options.configuration.tournament_size = 200;  // misses the best with probability (11/12)^200
+  options.configuration.mutation_rate = 0;
+  std::vector<JointIndividual> generation = JointFirstGeneration(options);
+  std::vector<double> fitness(kPopulation, 1.0);
+  const int best = 7;
+  fitness[best] = 50;
+  for (int i = 0; i < kPopulation; ++i) {
+    for (double& w : *generation[i].controller.mutable_weights()) w = i == best ? 1.9 : -1.9;
+  }
+  std::set<std::string> best_actions;
+  for (const v1::Action& a : generation[best].motions.actions()) best_actions.insert(Bytes(a));
+  const std::vector<JointIndividual> next = JointBreed(options, generation, fitness, std::vector<bool>(kPopulation), 1);
+  const int elites = EliteCount(kPopulation, options.configuration.elite_fraction);
+  for (int i = elites; i < kPopulation; ++i) {
+    EXPECT_GT(MeanWeight(next[i].controller), 0.9) << "child " << i;
+    for (const v1::Action& a : next[i].motions.actions()) {
+      EXPECT_TRUE(best_actions.count(Bytes(a)) == 1 || next[i].motions.actions_size() <= options.configuration.min_length)
+          << "child " << i << " has an action of neither parent";
+    }
+  }
+}
+
+TEST(JointGa, ChildrenAreValidOnTheRobotAndInsideTheBox) {
+  const JointGaOptions options = SmallJoint();
+  std::vector<JointIndividual> generation = JointFirstGeneration(options);
+  model::Rng rng(5);
+  for (int g = 1; g <= 30; ++g) {
+    std::vector<double> fitness(kPopulation);
+    for (double& f : fitness) f = rng.Uniform(0, 10);
+    std::vector<bool> failed(kPopulation, false);
+    failed[g % kPopulation] = true;
+    generation = JointBreed(options, generation, fitness, failed, g);
+    for (const JointIndividual& pair : generation) {
+      ASSERT_TRUE(model::ValidateMotionSequence(pair.motions, kModules).ok()) << "generation " << g;
+      ASSERT_GE(pair.motions.actions_size(), options.configuration.min_length);
+      ASSERT_LE(pair.motions.actions_size(), options.configuration.max_length);
+      ASSERT_EQ(pair.controller.weights_size(), options.controllers.genome_length());
+      for (double w : pair.controller.weights()) ASSERT_LE(std::abs(w), options.controllers.weight_bound);
+    }
+  }
+}
+
+TEST(JointGa, BreedingIsAFunctionOfTheSeedTheGenerationAndTheIndex) {
+  const JointGaOptions options = SmallJoint();
+  const std::vector<JointIndividual> first = JointFirstGeneration(options);
+  std::vector<double> fitness(kPopulation);
+  for (int i = 0; i < kPopulation; ++i) fitness[i] = (i * 7) % 5;
+  const std::vector<bool> failed(kPopulation, false);
+  const auto a = JointBreed(options, first, fitness, failed, 3);
+  const auto b = JointBreed(options, first, fitness, failed, 3);
+  const auto c = JointBreed(options, first, fitness, failed, 4);
+  int differ = 0;
+  for (int i = 0; i < kPopulation; ++i) {
+    EXPECT_EQ(Bytes(a[i].controller), Bytes(b[i].controller));
+    EXPECT_EQ(Bytes(a[i].motions), Bytes(b[i].motions));
+    differ += Bytes(a[i].controller) != Bytes(c[i].controller);
+  }
+  EXPECT_EQ(differ, kPopulation - EliteCount(kPopulation, options.configuration.elite_fraction));
+}
+
+TEST(JointGaOptions, AreRefusedNamingTheField) {
+  JointGaOptions options = SmallJoint();
+  options.controllers.population_size = kPopulation + 1;
+  EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("controller_ga.population_size"));
+  options = SmallJoint();
+  options.controllers.seed = 1;
+  EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("controller_ga.seed"));
+  options = SmallJoint();
+  options.configuration.elite_fraction = 1;
+  EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("configuration_ga.elite_fraction"));
+}
+
+// --- the coordinator's joint mode ---
+
+TEST(CoevolutionJointMode, PairIIsMotionSequenceIWithControllerIAskedOnce) {
+  auto c = Make(JointOptions());
+  const std::vector<PairCandidate> asked = c->AskPairs(1 << 20);
+  ASSERT_EQ(asked.size(), static_cast<std::size_t>(kPopulation)) << "one pair an index, not one per population";
+  JointGaOptions breeding = SmallJoint();
+  breeding.controllers.hidden_size = 1;
+  const std::vector<JointIndividual> first = JointFirstGeneration(breeding);
+  for (int i = 0; i < kPopulation; ++i) {
+    EXPECT_EQ(asked[i].population, v1::POPULATION_CONTROLLERS);
+    EXPECT_EQ(asked[i].index, i);
+    EXPECT_EQ(asked[i].id, static_cast<std::uint64_t>(i + 1));
+    EXPECT_EQ(Bytes(asked[i].pair.motions()), Bytes(first[i].motions)) << i;
+    EXPECT_EQ(Bytes(asked[i].pair.controller()), Bytes(first[i].controller)) << i;
+  }
+}
+
+TEST(CoevolutionJointMode, BothPartsOfAPairAreCreditedItsDistance) {
+  auto c = Make(JointOptions(3));
+  DrivePairs(*c);
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+  EXPECT_EQ(c->evaluations(), 3 * kPopulation);
+  ASSERT_EQ(c->history().size(), 6u);  // a row per generation and part
+  for (std::size_t g = 0; g < 3; ++g) {
+    const GenerationStats& motions = c->history()[2 * g];
+    const GenerationStats& weights = c->history()[2 * g + 1];
+    EXPECT_EQ(motions.population, v1::POPULATION_CONFIGURATION);
+    EXPECT_EQ(weights.population, v1::POPULATION_CONTROLLERS);
+    EXPECT_EQ(motions.individuals, kPopulation);
+    EXPECT_EQ(motions.best, weights.best);
+    EXPECT_EQ(motions.mean, weights.mean);
+  }
+}
+
+TEST(CoevolutionJointMode, TheNextGenerationIsWhatJointBreedMakesOfTheLast) {
+  auto c = Make(JointOptions(3));
+  const std::vector<PairCandidate> asked = c->AskPairs(1 << 20);
+  const std::vector<PairResult> results = Evaluate(asked);
+  ASSERT_TRUE(c->TellPairs(results).ok());
+  JointGaOptions breeding = SmallJoint();
+  breeding.controllers.hidden_size = 1;
+  std::vector<JointIndividual> first(kPopulation);
+  std::vector<double> fitness(kPopulation);
+  for (int i = 0; i < kPopulation; ++i) {
+    first[i].motions = asked[i].pair.motions();
+    first[i].controller = asked[i].pair.controller();
+    fitness[i] = results[i].evaluation.distance_cm();
+  }
+  const std::vector<JointIndividual> expected = JointBreed(breeding, first, fitness, std::vector<bool>(kPopulation), 1);
+  const std::vector<PairCandidate> next = c->AskPairs(1 << 20);
+  ASSERT_EQ(next.size(), static_cast<std::size_t>(kPopulation));
+  for (int i = 0; i < kPopulation; ++i) {
+    EXPECT_EQ(next[i].generation, 1);
+    EXPECT_EQ(Bytes(next[i].pair.motions()), Bytes(expected[i].motions)) << i;
+    EXPECT_EQ(Bytes(next[i].pair.controller()), Bytes(expected[i].controller)) << i;
+  }
+}
+
+TEST(CoevolutionJointMode, TheSameSeedGivesTheSameRunWhateverTheOrderAndBatchingOfTells) {
+  auto in_order = Make(JointOptions(6));
+  auto shuffled = Make(JointOptions(6));
+  auto one_by_one = Make(JointOptions(6));
+  DrivePairs(*in_order);
+  DrivePairs(*shuffled, /*shuffle_seed=*/31);
+  DrivePairs(*one_by_one, /*shuffle_seed=*/77, /*one_by_one=*/true);
+  ExpectSameHistory(in_order->history(), shuffled->history());
+  ExpectSameHistory(in_order->history(), one_by_one->history());
+  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(shuffled->SaveState()));
+  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(one_by_one->SaveState()));
+}
+
+TEST(CoevolutionJointMode, ARunSavedMidGenerationAndRestoredContinuesBitIdentically) {
+  const CoevolutionOptions options = JointOptions(6);
+  auto original = Make(options);
+  DrivePairs(*original, 0, false, 3);
+  const std::vector<PairResult> results = Evaluate(original->AskPairs(1 << 20));
+  ASSERT_FALSE(results.empty());
+  const std::size_t told = results.size() / 3;
+  ASSERT_TRUE(original->TellPairs(absl::MakeConstSpan(results).subspan(0, told)).ok());
+  v1::CoevolutionState state;
+  ASSERT_TRUE(state.ParseFromString(Bytes(original->SaveState())));
+  auto restored = Make(options);
+  const absl::Status status = restored->RestoreState(state);
+  ASSERT_TRUE(status.ok()) << status;
+  for (Coevolution* c : {original.get(), restored.get()}) {
+    ASSERT_TRUE(c->TellPairs(absl::MakeConstSpan(results).subspan(told)).ok());
+    FakeEvaluator evaluator;
+    ASSERT_TRUE(c->Run(evaluator).ok());
+  }
+  ExpectSameHistory(original->history(), restored->history());
+  EXPECT_EQ(Bytes(original->SaveState()), Bytes(restored->SaveState()));
+}
+
+TEST(CoevolutionJointMode, TheEvaluationBudgetStopsAfterExactlyThatManyPairs) {
+  CoevolutionOptions options = JointOptions(100);
+  options.budget.max_evaluations = 2 * kPopulation + 5;
+  auto c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_EVALUATION_BUDGET);
+  EXPECT_EQ(c->evaluations(), 2 * kPopulation + 5);
+}
+
+TEST(CoevolutionJointMode, ItsBestSoFarClimbsOnTheFakeLandscape) {
+  auto c = Make(JointOptions(30));
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  const GenerationStats& first = c->history()[1];
+  const GenerationStats& last = c->history().back();
+  // Measured: best 74.7 -> 78.2 cm, the generation's mean 59.4 -> 73.6 over 30 generations of 12.
+  EXPECT_GT(last.best_so_far, first.best + 2) << "first best " << first.best << ", last " << last.best_so_far;
+  EXPECT_GT(last.mean, first.mean + 10) << "selection lifts the whole generation";
+}
+
+TEST(CoevolutionJointMode, NoClientCanProposeToItsParts) {
+  auto c = Make(JointOptions());
+  EXPECT_FALSE(c->external(v1::POPULATION_CONFIGURATION));
+  EXPECT_FALSE(c->external(v1::POPULATION_CONTROLLERS));
+  EXPECT_TRUE(c->AwaitedProposals().empty());
+  v1::Genome genome;
+  genome.mutable_controller()->add_weights(0.5);
+  const auto outcome = c->ProposeGenomes(v1::POPULATION_CONTROLLERS, 0, 0, {genome});
+  EXPECT_EQ(outcome.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(outcome.status().message()), HasSubstr("not external"));
+  EXPECT_EQ(c->ResultsOf(v1::POPULATION_CONFIGURATION, 0).status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST(CoevolutionJointMode, AnythingOnlyACoevolutionHasIsRefusedNamingTheField) {
+  CoevolutionOptions options = JointOptions();
+  options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()), HasSubstr("controller_optimizer"));
+  options = JointOptions();
+  options.configuration_optimizer = v1::CONFIGURATION_OPTIMIZER_RANDOM;
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()), HasSubstr("configuration_optimizer"));
+  options = JointOptions();
+  options.collaborators = CollaboratorPolicy::kBest;
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()), HasSubstr("collaborators"));
+  options = JointOptions();
+  options.controller_ga.population_size = kPopulation - 2;
+  EXPECT_THAT(std::string(Coevolution::Create(options).status().message()), HasSubstr("controller_ga.population_size"));
+}
+
+TEST(CoevolutionJointMode, ItsModeNameRoundTrips) {
+  EXPECT_EQ(ModeName(CoevolutionMode::kJoint), "joint");
+  auto parsed = ParseMode("joint");
+  ASSERT_TRUE(parsed.ok());
+  EXPECT_EQ(*parsed, CoevolutionMode::kJoint);
+}
+
+}  // namespace
+}  // namespace coevo::opt
