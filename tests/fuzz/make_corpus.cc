@@ -86,6 +86,9 @@ std::vector<std::pair<std::string, v1::ExperimentSpec>> Specs() {
   random_search.mutable_random_search()->set_population_size(4);
   random_search.mutable_random_search()->set_weight_bound(1.5);
   specs.push_back({"random_search", random_search});
+  v1::ExperimentSpec joint = SmallSpec();
+  joint.set_mode(v1::MODE_JOINT);
+  specs.push_back({"joint", joint});
   return specs;
 }
 

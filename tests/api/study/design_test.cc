@@ -33,10 +33,20 @@ TEST(StudyDesign, TheArmsAtEqualEvaluationsMakeAsManyAsTheCoevolution) {
   const std::uint64_t coevolution = ArmEvaluations(o, kArms[kCoevolution]);
   EXPECT_EQ(coevolution, 2u * 20 * 20) << "both populations every generation";
   EXPECT_EQ(ArmEvaluations(o, kArms[kControllers]), 20u * 20) << "the paper's protocol: equal generations";
-  for (size_t a : {kControllersEqual, kCoevolvedPose, kRandomPose, kRandomConfigurations}) {
+  for (size_t a : {kControllersEqual, kCoevolvedPose, kRandomPose, kRandomConfigurations, kJoint}) {
     EXPECT_EQ(ArmEvaluations(o, kArms[a]), coevolution) << kArms[a].id;
   }
   EXPECT_EQ(ArmGenerations(o, kArms[kControllersEqual]), 40u);
+  EXPECT_EQ(ArmGenerations(o, kArms[kJoint]), 40u) << "the joint GA evaluates one pair an individual";
+}
+
+TEST(StudyDesign, TheJointArmRunsOneGaOverTheJointGenomeAtTheCoevolutionsEvaluations) {
+  const v1::ExperimentSpec spec = ArmSpec(Worm5(), "worm5", kArms[kJoint], ArmSeed(kJoint, 2));
+  EXPECT_EQ(spec.name(), "worm5-joint-seed6002");
+  EXPECT_EQ(spec.mode(), v1::MODE_JOINT);
+  EXPECT_EQ(spec.generations(), 40u);
+  EXPECT_EQ(spec.evaluations(), 800u);
+  EXPECT_EQ(spec.configuration_ga().population_size(), spec.controller_ga().population_size());
 }
 
 TEST(StudyDesign, ThePrimaryTheAAAndEveryAblationCompareAtEqualEvaluations) {
