@@ -65,7 +65,9 @@ v1::ExperimentSpec SpecOf(const std::string& text) {
     } else if (p.first == "hidden") {
       spec.set_hidden_size(v);
     } else if (p.first == "mode") {
-      spec.set_mode(p.second == "controllers" ? v1::MODE_CONTROLLERS : v1::MODE_COEVOLUTION);
+      spec.set_mode(p.second == "controllers" ? v1::MODE_CONTROLLERS
+                    : p.second == "joint"     ? v1::MODE_JOINT
+                                              : v1::MODE_COEVOLUTION);
     } else if (p.first == "nlopt") {
       if (v) spec.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_NLOPT);
     } else if (p.first == "instances") {

@@ -79,6 +79,12 @@ void Coevolution::BreedJointGeneration(int next_generation) {
   const std::optional<CompletedGeneration>& motions = external_[kConfiguration]->completed();
   const std::optional<CompletedGeneration>& controllers = external_[kControllers]->completed();
   // Both parts were told the pairs' credits just now (FinishGeneration), the same for both.
+  const int generation = next_generation - 1;
+  if (!motions || !controllers || motions->generation != generation || controllers->generation != generation ||
+      motions->genomes.size() != controllers->genomes.size() || controllers->results.size() != controllers->genomes.size()) {
+    Stop(v1::STOP_REASON_ERROR, absl::StrCat("joint GA: generation ", generation, " was not told whole to both parts"));
+    return;
+  }
   std::vector<JointIndividual> completed(controllers->genomes.size());
   std::vector<double> fitness(completed.size());
   std::vector<bool> failed(completed.size());

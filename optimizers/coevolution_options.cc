@@ -1,5 +1,6 @@
 // opt::Coevolution's options: their names (mode, collaborators, credit), parsed and printed, and
 // their checks. The rest of the class: coevolution.cc (and the files it names).
+#include <algorithm>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -44,8 +45,11 @@ ExternalOptions JointPartOptions(const CoevolutionOptions& options, v1::Populati
   o.hidden_size = joint.controllers.hidden_size;
   o.weight_bound = joint.controllers.weight_bound;
   o.module_count = joint.configuration.module_count;
-  o.min_length = joint.configuration.min_length;
-  o.max_length = joint.configuration.max_length;
+  // The part checks what the joint GA proposes, which no client can: generation 0 is drawn with
+  // initial.min_actions..initial.max_actions actions, as the configuration GA's is, and only
+  // children are cut and padded to min_length..max_length.
+  o.min_length = std::min(joint.configuration.min_length, joint.configuration.initial.min_actions);
+  o.max_length = std::max(joint.configuration.max_length, joint.configuration.initial.max_actions);
   return o;
 }
 

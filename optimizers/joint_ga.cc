@@ -34,19 +34,26 @@ absl::Status JointGaOptions::Validate() const {
   return absl::OkStatus();
 }
 
-std::vector<JointIndividual> JointFirstGeneration(const JointGaOptions& options) {
+namespace {
+
+// Generation `generation` drawn as the two GAs draw their generation 0.
+std::vector<JointIndividual> DrawGeneration(const JointGaOptions& options, int generation) {
   const std::uint64_t seed = *options.configuration.seed;
-  std::vector<JointIndividual> first(options.configuration.population_size);
-  for (int i = 0; i < static_cast<int>(first.size()); ++i) {
-    model::Rng motions_rng = DrawRng(seed, v1::POPULATION_CONFIGURATION, 0, i);
-    first[i].motions =
+  std::vector<JointIndividual> drawn(options.configuration.population_size);
+  for (int i = 0; i < static_cast<int>(drawn.size()); ++i) {
+    model::Rng motions_rng = DrawRng(seed, v1::POPULATION_CONFIGURATION, generation, i);
+    drawn[i].motions =
         model::RandomMotionSequence(motions_rng, options.configuration.module_count, options.configuration.initial);
-    model::Rng controller_rng = DrawRng(seed, v1::POPULATION_CONTROLLERS, 0, i);
-    first[i].controller =
+    model::Rng controller_rng = DrawRng(seed, v1::POPULATION_CONTROLLERS, generation, i);
+    drawn[i].controller =
         model::RandomController(controller_rng, options.controllers.hidden_size, options.controllers.weight_bound);
   }
-  return first;
+  return drawn;
 }
+
+}  // namespace
+
+std::vector<JointIndividual> JointFirstGeneration(const JointGaOptions& options) { return DrawGeneration(options, 0); }
 
 std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std::vector<JointIndividual>& completed,
                                         const std::vector<double>& fitness, const std::vector<bool>& failed,
@@ -64,12 +71,13 @@ std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std
     const auto& w = completed[i].controller.weights();
     valid.emplace_back(w.begin(), w.end());
   }
+  if (valid.empty()) return DrawGeneration(options, next_generation);
   std::vector<double> stddev = valid.size() >= 2 ? PerGeneStddev(valid)
                                                  : std::vector<double>(weights.genome_length(),
                                                                        weights.weight_bound / std::sqrt(3.0));
   for (double& s : stddev) s = std::max(s, weights.min_stddev);
   const double rate = weights.effective_mutation_rate();
-  const int elites = EliteCount(n, options.configuration.elite_fraction);
+  const int elites = std::min(EliteCount(n, options.configuration.elite_fraction), static_cast<int>(valid.size()));
 
   std::vector<JointIndividual> next(n);
   for (int i = 0; i < n; ++i) {

@@ -24,7 +24,10 @@
 //         uniform mutation at controllers' rate (1 / genome length by default).
 //     The controller follows the first parent, as the motion sequence's head does, so a child
 //     keeps the pairing that made its parent fit.
-// With fewer than two pairs that did not fail, sigma_j is the initial spread w / sqrt(3).
+// With fewer than two pairs that did not fail, sigma_j is the initial spread w / sqrt(3). With
+// fewer than E that did not fail, only those are kept (a failed pair copied unchanged would fail
+// again); with none, generation g+1 is drawn as generation 0 is, from its own generation's seeds.
+// The controller GA's elite_count and centre do not apply.
 #pragma once
 
 #include <cstdint>

@@ -346,7 +346,8 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_flag("--no-run", flags->no_run, "Run nothing: tabulate the completed runs already under --out");
   cmd->add_flag("--ablations", flags->study.ablations,
                 "Also the ablation arms: the controllers alone at equal evaluations from the co-evolved pose of the "
-                "same seed index, and from a random pose");
+                "same seed index and from a random pose, co-evolution against random configurations, and one GA over "
+                "the joint genome at equal evaluations");
   AddThreadsFlag(cmd, &flags->threads);
   AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });

@@ -94,6 +94,13 @@ check "run gives the same best pair with 1 and 2 threads" cmp -s "$work/run1/bes
 "$coevo" "${run_flags[@]}" --mode controllers --out "$work/run3" >/dev/null
 check "run in controllers mode has only the controller population" \
   bash -c "! grep -q '^configuration' '$work/run3/history.csv' && grep -q '^controllers,2,' '$work/run3/history.csv'"
+"$coevo" "${run_flags[@]}" --mode joint --out "$work/run_joint" >/dev/null
+check "run in joint mode evaluates one pair an index, a row per part over the same credits" \
+  bash -c "grep -q '\"mode\": \"MODE_JOINT\"' '$work/run_joint/spec.json' && \
+           [ \"\$(grep '^configuration,2,' '$work/run_joint/history.csv' | cut -d, -f3-)\" = \
+             \"\$(grep '^controllers,2,' '$work/run_joint/history.csv' | cut -d, -f3-)\" ] && \
+           grep -q '\"evaluations\": \"18\"' '$work/run_joint/summary.json'"
+refuses "a joint run with NLopt controllers" "is not for MODE_JOINT" "${run_flags[@]}" --mode joint --algorithm LN_SBPLX --out "$work/run_joint_nlopt"
 "$coevo" run --robot worm5 --generations 200 --population 16 --steps 30 --quiet --out "$work/run4" >/dev/null &
 pid=$!
 for _ in $(seq 50); do [ -s "$work/run4/history.csv" ] && break; sleep 0.2; done
@@ -262,8 +269,8 @@ posed_is_coevolved() {
 }
 check "paper --ablations starts controllers from the co-evolved pose of the same seed index: the same robot, bit for bit" \
   posed_is_coevolved
-check "paper --ablations tests co-evolution against the posed controllers, and the poses against the base" \
-  bash -c "[ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$ablations/paper.md' | grep -cE '^\| worm5 \| ablation: [^|]+ \| 2 / 2 \| ') -eq 5 ] && \
+check "paper --ablations tests co-evolution against the posed controllers, random configurations and the joint GA, and the poses against the base" \
+  bash -c "[ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$ablations/paper.md' | grep -cE '^\| worm5 \| ablation: [^|]+ \| 2 / 2 \| ') -eq 6 ] && \
            grep -qE '^\| worm5 \| controllers from a random pose, equal evaluations \| 2 x 4 = 8 \| 2 \| ' '$ablations/paper.md' && \
            ! grep -q 'ablation' '$study/paper.md'"
 paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")

@@ -126,10 +126,41 @@ TEST(JointGa, TheElitePairsAreKeptWholeBestFirst) {
   }
 }
 
-TEST(JointGa, AChildsControllerIsDrawnAroundItsFirstParentsAndItsMotionsFromItsParents) {
-  // A tournament as large as the generation always picks the best pair, so every child's parents
-  // are that pair: its motion sequence (no mutation) is made of the best pair's actions, and its
-  // controller lies around the best pair's weights (all +1.9) rather than the others' (all -1.9).
+TEST(JointGa, AChildIsItsParentsMotionsCrossedAndMutatedWithItsFirstParentsControllerSampledAround) {
+  // The child's draws replayed from its seed, operator by operator, as joint_ga.h specifies them.
+  const JointGaOptions options = SmallJoint();
+  const std::vector<JointIndividual> first = JointFirstGeneration(options);
+  std::vector<double> fitness(kPopulation);
+  for (int i = 0; i < kPopulation; ++i) fitness[i] = (i * 5) % 7;
+  const std::vector<bool> failed(kPopulation, false);
+  const std::vector<JointIndividual> next = JointBreed(options, first, fitness, failed, 1);
+  std::vector<std::vector<double>> rows;
+  for (const JointIndividual& pair : first) rows.emplace_back(pair.controller.weights().begin(), pair.controller.weights().end());
+  std::vector<double> stddev = PerGeneStddev(rows);
+  for (double& sd : stddev) sd = std::max(sd, options.controllers.min_stddev);
+  int first_parent_not_best = 0;
+  for (int i = EliteCount(kPopulation, options.configuration.elite_fraction); i < kPopulation; ++i) {
+    model::Rng rng(model::DeriveSeed({2014, kJointPopulationTag, 1, static_cast<std::uint64_t>(i), kStreamBreed}));
+    const int a = TournamentSelect(fitness, options.configuration.tournament_size, rng);
+    const int b = TournamentSelect(fitness, options.configuration.tournament_size, rng);
+    v1::MotionSequence motions = CrossoverMotions(first[a].motions, first[b].motions, options.configuration, rng);
+    MutateMotions(&motions, options.configuration, rng);
+    const auto& parent = first[a].controller.weights();
+    std::vector<double> x = SampleAround({parent.begin(), parent.end()}, stddev, options.controllers.weight_bound, rng);
+    MutateUniform(&x, options.controllers.effective_mutation_rate(), options.controllers.weight_bound, rng);
+    EXPECT_EQ(Bytes(next[i].motions), Bytes(motions)) << "child " << i;
+    ASSERT_EQ(next[i].controller.weights_size(), static_cast<int>(x.size()));
+    for (std::size_t j = 0; j < x.size(); ++j) EXPECT_EQ(next[i].controller.weights(j), x[j]) << "child " << i;
+    first_parent_not_best += fitness[a] < 6;
+  }
+  EXPECT_GT(first_parent_not_best, 0) << "some child's first parent is not the best pair, so the centre is told apart";
+}
+
+TEST(JointGa, UnderAllOutSelectionEveryChildIsBredFromTheBestPair) {
+  // A tournament far larger than the generation always picks the best pair, so every child's
+  // parents are that pair: its motion sequence (no mutation) is made of the best pair's actions,
+  // and its controller lies around the best pair's weights (all +1.9) rather than the others'
+  // (all -1.9).
   JointGaOptions options = SmallJoint();
   options.configuration.tournament_size = 200;  // misses the best with probability (11/12)^200
   options.configuration.mutation_rate = 0;
@@ -182,13 +213,44 @@ TEST(JointGa, BreedingIsAFunctionOfTheSeedTheGenerationAndTheIndex) {
   const auto a = JointBreed(options, first, fitness, failed, 3);
   const auto b = JointBreed(options, first, fitness, failed, 3);
   const auto c = JointBreed(options, first, fitness, failed, 4);
-  int differ = 0;
+  JointGaOptions reseeded = options;
+  reseeded.configuration.seed = reseeded.controllers.seed = 2015;
+  const auto d = JointBreed(reseeded, first, fitness, failed, 3);
+  int other_generation = 0, other_seed = 0;
+  std::set<std::string> children;
+  const int elites = EliteCount(kPopulation, options.configuration.elite_fraction);
   for (int i = 0; i < kPopulation; ++i) {
     EXPECT_EQ(Bytes(a[i].controller), Bytes(b[i].controller));
     EXPECT_EQ(Bytes(a[i].motions), Bytes(b[i].motions));
-    differ += Bytes(a[i].controller) != Bytes(c[i].controller);
+    other_generation += Bytes(a[i].controller) != Bytes(c[i].controller);
+    other_seed += Bytes(a[i].controller) != Bytes(d[i].controller);
+    if (i >= elites) children.insert(Bytes(a[i].controller));
   }
-  EXPECT_EQ(differ, kPopulation - EliteCount(kPopulation, options.configuration.elite_fraction));
+  EXPECT_EQ(other_generation, kPopulation - elites) << "every child differs, no elite does";
+  EXPECT_EQ(other_seed, kPopulation - elites);
+  EXPECT_EQ(children.size(), static_cast<std::size_t>(kPopulation - elites)) << "each index draws its own child";
+}
+
+TEST(JointGa, FailedPairsAreNeverKeptAndAllFailedDrawsTheGenerationAnew) {
+  const JointGaOptions options = SmallJoint();
+  const std::vector<JointIndividual> first = JointFirstGeneration(options);
+  std::vector<double> fitness(kPopulation, 0.0);
+  std::vector<bool> failed(kPopulation, true);
+  fitness[4] = 3;
+  failed[4] = false;  // one pair alone did not fail
+  const auto one = JointBreed(options, first, fitness, failed, 1);
+  EXPECT_EQ(Bytes(one[0].controller), Bytes(first[4].controller)) << "the one that did not fail is kept";
+  std::set<std::string> parents;
+  for (const JointIndividual& pair : first) parents.insert(Bytes(pair.controller));
+  for (int i = 1; i < kPopulation; ++i) {
+    EXPECT_EQ(parents.count(Bytes(one[i].controller)), 0u) << "slot " << i << " copies a pair unchanged";
+  }
+  const auto none = JointBreed(options, first, fitness, std::vector<bool>(kPopulation, true), 2);
+  for (int i = 0; i < kPopulation; ++i) {
+    model::Rng motions(model::DeriveSeed({2014, v1::POPULATION_CONFIGURATION, 2, static_cast<std::uint64_t>(i), kStreamBreed}));
+    EXPECT_EQ(Bytes(none[i].motions), Bytes(model::RandomMotionSequence(motions, kModules, options.configuration.initial)))
+        << "drawn as generation 0 is, from generation 2's seeds: " << i;
+  }
 }
 
 TEST(JointGaOptions, AreRefusedNamingTheField) {
@@ -316,6 +378,30 @@ TEST(CoevolutionJointMode, ItsBestSoFarClimbsOnTheFakeLandscape) {
   // Measured: best 74.7 -> 78.2 cm, the generation's mean 59.4 -> 73.6 over 30 generations of 12.
   EXPECT_GT(last.best_so_far, first.best + 2) << "first best " << first.best << ", last " << last.best_so_far;
   EXPECT_GT(last.mean, first.mean + 10) << "selection lifts the whole generation";
+}
+
+TEST(CoevolutionJointMode, AMinimumLengthAboveTheFirstGenerationsShortestStillStarts) {
+  // Generation 0 is drawn with 1..initial_max_actions actions, as the configuration GA's is; only
+  // children are padded to min_length.
+  CoevolutionOptions options = JointOptions(3);
+  options.configuration.min_length = 4;
+  auto c = Make(options);
+  ASSERT_NE(c, nullptr);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
+}
+
+TEST(CoevolutionJointMode, ABudgetThatEndsPartWayRecordsBothPartsOverThePairsTold) {
+  CoevolutionOptions options = JointOptions(100);
+  options.budget.max_evaluations = kPopulation + 5;
+  auto c = Make(options);
+  FakeEvaluator evaluator;
+  ASSERT_TRUE(c->Run(evaluator).ok());
+  ASSERT_EQ(c->history().size(), 4u);
+  EXPECT_EQ(c->history()[2].individuals, 5);
+  EXPECT_EQ(c->history()[3].individuals, 5);
+  EXPECT_EQ(c->history()[2].mean, c->history()[3].mean);
 }
 
 TEST(CoevolutionJointMode, NoClientCanProposeToItsParts) {

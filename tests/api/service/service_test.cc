@@ -67,13 +67,13 @@ void ExpectAskTellGivesTheHistoryOfALocalRun(const v1::ExperimentSpec& spec) {
 }
 
 TEST(Service, AskTellWithServerEvaluationsGivesTheHistoryOfALocalRun) {
-  ExpectAskTellGivesTheHistoryOfALocalRun(SmallSpec());
+  ASSERT_NO_FATAL_FAILURE(ExpectAskTellGivesTheHistoryOfALocalRun(SmallSpec()));
 }
 
 TEST(Service, AJointModeExperimentAsksEveryPairAsAControllerAndGivesTheHistoryOfALocalRun) {
   v1::ExperimentSpec spec = SmallSpec();
   spec.set_mode(v1::MODE_JOINT);
-  ExpectAskTellGivesTheHistoryOfALocalRun(spec);
+  ASSERT_NO_FATAL_FAILURE(ExpectAskTellGivesTheHistoryOfALocalRun(spec));
   TestServer t;
   auto e = t.client->CreateExperiment(spec);
   ASSERT_TRUE(e.ok()) << e.status();
