@@ -14,6 +14,7 @@
 #include "absl/strings/str_split.h"
 #include "api/study/text.h"
 #include "io/message_file.h"
+#include "sim/params.h"
 
 namespace coevo::study {
 namespace {
@@ -143,6 +144,14 @@ TEST_F(StudyMarkdown, ASectionIsWrittenBetweenItsMarkersAndReplacedThereLeavingT
   ASSERT_TRUE(WriteMarkdownSection(path, "g3-p6", "third\n").ok());
   EXPECT_TRUE(absl::StrContains(Read(path), "second\n<!-- coevo paper g2-p10: end -->"));
   EXPECT_TRUE(absl::StrContains(Read(path), "third\n<!-- coevo paper g3-p6: end -->\n"));
+}
+
+TEST(StudyText, ThePhysicsLineNamesTheFitnessWhenItIsNotThePapers) {
+  v1::SimulationParams physics = sim::ResolveParams({});
+  EXPECT_FALSE(absl::StrContains(PhysicsLine(physics), "fitness")) << "the paper's goes unsaid";
+  physics.set_distance_from_step(50);
+  EXPECT_TRUE(absl::StrContains(PhysicsLine(physics), "fitness: the distance from the end of control step 50 to the end"))
+      << PhysicsLine(physics);
 }
 
 }  // namespace
