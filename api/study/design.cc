@@ -19,6 +19,31 @@ size_t ArmCount(const StudyOptions& f) { return f.ablations ? kArmCount : kPaper
 
 size_t ComparisonCount(const StudyOptions& f) { return f.ablations ? kComparisonCount : kFirstAblation; }
 
+bool RunsArm(const StudyOptions& f, size_t a) {
+  return f.run_arms.empty() ||
+         std::find(f.run_arms.begin(), f.run_arms.end(), std::string(kArms[a].id)) != f.run_arms.end();
+}
+
+absl::Status ValidateRunArms(const StudyOptions& f, const std::string& flag) {
+  std::vector<std::string> known;
+  for (size_t a = 0; a < ArmCount(f); ++a) known.push_back(kArms[a].id);
+  for (size_t i = 0; i < f.run_arms.size(); ++i) {
+    const std::string& id = f.run_arms[i];
+    if (std::find(f.run_arms.begin(), f.run_arms.begin() + i, id) != f.run_arms.begin() + i) {
+      return absl::InvalidArgumentError(absl::StrCat(flag, ": ", id, " named twice"));
+    }
+    if (std::find(known.begin(), known.end(), id) != known.end()) continue;
+    for (size_t a = ArmCount(f); a < kArmCount; ++a) {
+      if (id == kArms[a].id) {
+        return absl::InvalidArgumentError(absl::StrCat(flag, ": ", id, " is an ablation arm: add --ablations"));
+      }
+    }
+    return absl::InvalidArgumentError(
+        absl::StrCat(flag, ": unknown arm \"", id, "\"; the arms are ", absl::StrJoin(known, ", ")));
+  }
+  return absl::OkStatus();
+}
+
 int ArmSeed(size_t arm, int k) { return static_cast<int>(arm) * kSeedsPerArm + k; }
 
 const PaperFigure* PaperFigureOf(const std::string& robot) {

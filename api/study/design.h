@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "coevo/v1/experiment.pb.h"
 #include "coevo/v1/sim.pb.h"
 
@@ -25,6 +26,10 @@ struct StudyOptions {
   std::map<std::string, v1::SimulationParams> robot_physics;  // a robot's own
   std::vector<std::string> robots = {"worm5", "linear7", "quadruped16", "spider17"};
   bool ablations = false;  // also the arms that separate the search space from the method
+  // The arms whose missing runs are run (Arm::id); empty: every arm of the design. The others'
+  // completed runs are read and tabulated all the same, so a study can be run arm by arm (or on
+  // several machines, an arm each) into one directory.
+  std::vector<std::string> run_arms;
 };
 
 struct PaperFigure {
@@ -110,6 +115,11 @@ inline constexpr Comparison kComparisons[] = {
 inline constexpr size_t kComparisonCount = std::size(kComparisons);
 
 size_t ArmCount(const StudyOptions& f);
+// Whether arm `a`'s missing runs are run (StudyOptions::run_arms).
+bool RunsArm(const StudyOptions& f, size_t a);
+// run_arms checked: each an arm of the design (an ablation's needs `ablations`), named once.
+// INVALID_ARGUMENT names `flag` and lists the arms.
+absl::Status ValidateRunArms(const StudyOptions& f, const std::string& flag);
 size_t ComparisonCount(const StudyOptions& f);
 inline constexpr double kAlpha = 0.05;
 

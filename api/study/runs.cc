@@ -192,13 +192,15 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
     // in every arm, so that the arms can be compared before the study is complete.
     for (int seed = 1; seed <= f.seeds; ++seed) {
       for (size_t a = 0; a < ArmCount(f); ++a) {
+        // An arm that is not run has its completed runs read, as --no-run reads every arm's.
+        const bool read_only = no_run || !RunsArm(f, a);
         v1::ExperimentSpec spec = ArmSpec(f, robot, kArms[a], ArmSeed(a, seed));
         if (a == kCoevolvedPose || a == kRandomPose) {
           const std::string coevolution_dir =
               absl::StrCat(result.dir, "/", ArmSpec(f, robot, kArms[kCoevolution], ArmSeed(kCoevolution, seed)).name());
           auto pose = a == kCoevolvedPose ? CoevolvedPose(prepared->robot, coevolution_dir)
                                           : RandomPose(prepared->robot, spec.seed());
-          if (!pose.ok() && absl::IsNotFound(pose.status()) && no_run) {
+          if (!pose.ok() && absl::IsNotFound(pose.status()) && read_only) {
             ++result.arms[a].missing;  // the co-evolution run it starts from is not there yet
             continue;
           }
@@ -208,7 +210,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
         }
         const std::string dir = absl::StrCat(result.dir, "/", spec.name());
         absl::StatusOr<RunCurve> curve = absl::NotFoundError("not run");
-        if (no_run) {
+        if (read_only) {
           if (!Completed(dir)) {
             ++result.arms[a].missing;
             continue;
@@ -223,7 +225,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
         // An ablation run's base is its posed configuration.
         auto run_base = api::PrepareExperiment(spec);
         if (!run_base.ok()) return run_base.status();
-        auto measures = ReadRunMeasures(dir, run_base->robot, result.physics, !no_run, runner.evaluators);
+        auto measures = ReadRunMeasures(dir, run_base->robot, result.physics, !read_only, runner.evaluators);
         if (!measures.ok()) return measures.status();
         result.arms[a].runs.push_back(*std::move(curve));
         result.arms[a].measures.push_back(*measures);

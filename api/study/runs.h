@@ -61,7 +61,8 @@ absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model:
 // `no_run` and no robot's directory is there.
 absl::Status PrepareStudyDirectories(const StudyOptions& f, const std::string& out, bool no_run);
 // Every run of the study under `out`, robot by robot, seed by seed (the arms of each seed in turn,
-// so that a study stopped part way has as many runs in every arm): run or reused, or with
+// so that a study stopped part way has as many runs in every arm; an arm RunsArm leaves out is
+// read as with `no_run`): run or reused, or with
 // `no_run` only those completed (the others counted missing).
 absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, const std::string& out, bool no_run,
                                                       const Runner& runner);

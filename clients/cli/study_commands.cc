@@ -210,6 +210,7 @@ int RunPaper(const PaperFlags& given) {
   }
   if (flags.study.generations < 1) return ReportError(absl::InvalidArgumentError("--generations: must be at least 1"));
   if (flags.study.population < 1) return ReportError(absl::InvalidArgumentError("--population: must be at least 1"));
+  if (auto s = study::ValidateRunArms(flags.study, "--arms"); !s.ok()) return ReportError(s);
   const std::string study_dir = absl::StrCat(flags.out, "/", StudyKey(flags.study));
   if (auto s = study::PrepareStudyDirectories(flags.study, flags.out, flags.no_run); !s.ok()) return ReportError(s);
   InterruptGuard interrupts;
@@ -348,6 +349,11 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
                 "Also the ablation arms: the controllers alone at equal evaluations from the co-evolved pose of the "
                 "same seed index and from a random pose, co-evolution against random configurations, and one GA over "
                 "the joint genome at equal evaluations");
+  cmd->add_option("--arms", flags->study.run_arms,
+                  "Run only these arms' missing runs (ids as in the run directories' names: controllers, coevolution, "
+                  "controllers-equal, and with --ablations controllers-coevolved-pose, controllers-random-pose, "
+                  "coevolution-random-configurations, joint); the other arms' completed runs are tabulated all the same")
+      ->delimiter(',');
   AddThreadsFlag(cmd, &flags->threads);
   AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });

@@ -240,6 +240,14 @@ d = json.load(open(p)); d['physics']['friction'] = 0.5; json.dump(d, open(p, 'w'
 check "paper refuses a completed run of another spec under its name" \
   bash -c "! '$coevo' paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-copy' >/dev/null 2>'$work/other.err' && \
            grep -q 'worm5-coevolution-seed1002 holds a completed run of another spec (modified: physics.friction' '$work/other.err'"
+"$coevo" paper --seeds 2 --generations 1 --population 4 --steps 8 --robots worm5 --ablations --arms coevolution,joint \
+  --out "$work/paper-ablations" >/dev/null 2>&1
+check "paper --arms runs only the arms it names" \
+  bash -c "[ \"\$(cd '$work/paper-ablations/g1-p4-s8' && ls -d worm5-*-seed* | tr '\n' ' ')\" = \
+             'worm5-coevolution-seed1001 worm5-coevolution-seed1002 worm5-joint-seed6001 worm5-joint-seed6002 ' ] && \
+           grep -q '^| worm5 | one GA over the joint genome, equal evaluations | 2 x 4 = 8 | 2 |' '$work/paper-ablations/g1-p4-s8/paper.md'"
+refuses "paper --arms with an arm not in the design" "--arms: unknown arm" paper --seeds 1 --generations 1 --population 4 --steps 8 \
+  --robots worm5 --arms coevolutoin --out "$work/paper-ablations"
 "$coevo" paper --seeds 2 --generations 1 --population 4 --steps 8 --robots worm5 --ablations --out "$work/paper-ablations" \
   >/dev/null 2>&1
 ablations="$work/paper-ablations/g1-p4-s8"

@@ -128,5 +128,24 @@ TEST(StudyDesign, RobotsAtOnePhysicsShareTheirDirectoryAndOthersGetAStudyKeyOfTh
   EXPECT_EQ(key.size(), std::string("g20-p20-per-robot-x").size() + 8);
 }
 
+TEST(StudyDesign, ARunOfSomeArmsRunsOnlyThoseAndRefusesAnArmNotInTheDesign) {
+  StudyOptions o = Worm5();
+  for (size_t a = 0; a < kArmCount; ++a) EXPECT_TRUE(RunsArm(o, a)) << "none named: every arm";
+  o.run_arms = {"joint", "coevolution"};
+  EXPECT_TRUE(ValidateRunArms(o, "--arms").ok());
+  EXPECT_TRUE(RunsArm(o, kJoint));
+  EXPECT_TRUE(RunsArm(o, kCoevolution));
+  EXPECT_FALSE(RunsArm(o, kControllers));
+  EXPECT_FALSE(RunsArm(o, kRandomPose));
+  o.run_arms = {"joint"};
+  o.ablations = false;
+  EXPECT_EQ(ValidateRunArms(o, "--arms").message(), "--arms: joint is an ablation arm: add --ablations");
+  o.run_arms = {"coevolution", "coevolution"};
+  EXPECT_EQ(ValidateRunArms(o, "--arms").message(), "--arms: coevolution named twice");
+  o.run_arms = {"coevolutoin"};
+  EXPECT_EQ(ValidateRunArms(o, "--arms").message(),
+            "--arms: unknown arm \"coevolutoin\"; the arms are controllers, coevolution, controllers-equal");
+}
+
 }  // namespace
 }  // namespace coevo::study
