@@ -94,9 +94,18 @@ void Coevolution::BreedJointGeneration(int next_generation) {
     failed[i] = controllers->results[i].failed;
     fitness[i] = failed[i] ? 0.0 : controllers->results[i].fitness;
   }
-  const std::vector<JointIndividual> next =
-      JointBreed(JointGaOptionsOf(options_), completed, fitness, failed, next_generation);
-  if (absl::Status status = ProposeJoint(next_generation, next); !status.ok()) {
+  const JointGeneration next = JointBreed(JointGaOptionsOf(options_), completed, fitness, failed, next_generation);
+  // The kept pairs' evaluations, from this generation's tasks (one a pair, by index).
+  std::vector<const Task*> by_index(completed.size(), nullptr);
+  for (const Task& task : tasks_) by_index[task.index] = &task;
+  carried_.clear();
+  for (std::size_t i = 0; i < next.kept_from.size(); ++i) {
+    const int from = next.kept_from[i];
+    if (from < 0) continue;
+    const Task* kept = by_index[from];
+    carried_.push_back(Carried{static_cast<int>(i), kept->pair, kept->evaluation});
+  }
+  if (absl::Status status = ProposeJoint(next_generation, next.pairs); !status.ok()) {
     Stop(v1::STOP_REASON_ERROR, std::string(status.message()));
   }
 }
@@ -124,7 +133,10 @@ void Coevolution::StartGeneration(int generation) {
     const int size = optimizers_[p]->generation_size();
     members_[p].assign(size, Member{});
     if (joint() && p == kConfiguration) continue;  // pair i is asked once, as controller i's
+    std::vector<bool> carried(size, false);
+    for (const Carried& kept : carried_) carried[kept.slot] = true;
     for (int i = 0; i < size; ++i) {
+      if (carried[i]) continue;  // after the children, below
       for (int k = 0; k < c; ++k) {
         Task task;
         task.id = ledger_.first_id() + tasks_.size();
@@ -148,6 +160,21 @@ void Coevolution::StartGeneration(int generation) {
       }
     }
   }
+  // Joint mode's kept elites last, so that an evaluation budget's askable prefix holds only pairs
+  // to evaluate.
+  for (Carried& kept : carried_) {
+    Task task;
+    task.id = ledger_.first_id() + tasks_.size();
+    task.population = kControllers;
+    task.index = kept.slot;
+    task.partner = v1::CoevolutionTask::PARTNER_SAME_INDEX;
+    task.partner_index = kept.slot;
+    task.asked = task.told = task.carried = true;
+    task.pair = std::move(kept.pair);
+    task.evaluation = std::move(kept.evaluation);
+    tasks_.push_back(std::move(task));
+  }
+  carried_.clear();
 }
 
 void Coevolution::PullMembers() {

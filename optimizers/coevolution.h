@@ -8,7 +8,9 @@
 // populations (its second test). `joint`: an ablation, one GA over the joint genome (joint_ga.h):
 // pair i of a generation is motion sequence i with controller i, evaluated once and credited to
 // both; the two populations are bred together by JointBreed (held as two internal external
-// populations, which no client can propose to), so no collaborator is drawn.
+// populations, which no client can propose to), so no collaborator is drawn. An elite pair kept
+// unchanged carries its evaluation into the new generation (the physics is deterministic): its
+// task is told already, after the children's, and counts no evaluation.
 //
 // A generation g. Both populations' generation g is asked from their optimizers. Every
 // individual is evaluated with `c` collaborators from the other population (c = 1, or 2 for
@@ -252,6 +254,7 @@ class Coevolution {
     bool asked = false;
     bool told = false;
     bool skipped = false;
+    bool carried = false;  // joint mode: an elite's evaluation carried, never asked (v1::CoevolutionTask)
     v1::EvaluationPair pair;
     v1::Evaluation evaluation;
   };
@@ -308,6 +311,14 @@ class Coevolution {
   bool skips_stale_ = true;
   std::vector<Member> members_[2];
   std::vector<Task> tasks_;
+  // Joint mode: the elites of the generation being started, by slot, with the pair and evaluation
+  // they carry from the generation before (BreedJointGeneration fills it, StartGeneration uses it).
+  struct Carried {
+    int slot = 0;
+    v1::EvaluationPair pair;
+    v1::Evaluation evaluation;
+  };
+  std::vector<Carried> carried_;
   std::optional<v1::Genome> previous_best_[2];
   std::optional<BestPair> best_pair_;
 };

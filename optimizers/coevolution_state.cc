@@ -39,6 +39,7 @@ v1::CoevolutionState Coevolution::SaveState(std::size_t history_from) const {
     t->set_asked(task.asked);
     t->set_told(task.told);
     t->set_skipped(task.skipped);
+    t->set_carried(task.carried);
     if (task.asked) *t->mutable_pair() = task.pair;
     if (task.told) *t->mutable_evaluation() = task.evaluation;
   }
@@ -107,6 +108,7 @@ void Coevolution::RestoreTasks(const v1::CoevolutionState& state) {
     task.asked = s.asked();
     task.told = s.told();
     task.skipped = s.skipped();
+    task.carried = s.carried();
     task.pair = s.pair();
     task.evaluation = s.evaluation();
   }

@@ -55,9 +55,8 @@ std::vector<JointIndividual> DrawGeneration(const JointGaOptions& options, int g
 
 std::vector<JointIndividual> JointFirstGeneration(const JointGaOptions& options) { return DrawGeneration(options, 0); }
 
-std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std::vector<JointIndividual>& completed,
-                                        const std::vector<double>& fitness, const std::vector<bool>& failed,
-                                        int next_generation) {
+JointGeneration JointBreed(const JointGaOptions& options, const std::vector<JointIndividual>& completed,
+                           const std::vector<double>& fitness, const std::vector<bool>& failed, int next_generation) {
   const int n = static_cast<int>(completed.size());
   // Selection reads failed pairs as -infinity, as the configuration GA does.
   std::vector<double> selectable(n);
@@ -71,7 +70,7 @@ std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std
     const auto& w = completed[i].controller.weights();
     valid.emplace_back(w.begin(), w.end());
   }
-  if (valid.empty()) return DrawGeneration(options, next_generation);
+  if (valid.empty()) return {DrawGeneration(options, next_generation), std::vector<int>(n, -1)};
   std::vector<double> stddev = valid.size() >= 2 ? PerGeneStddev(valid)
                                                  : std::vector<double>(weights.genome_length(),
                                                                        weights.weight_bound / std::sqrt(3.0));
@@ -80,9 +79,11 @@ std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std
   const int elites = std::min(EliteCount(n, options.configuration.elite_fraction), static_cast<int>(valid.size()));
 
   std::vector<JointIndividual> next(n);
+  std::vector<int> kept_from(n, -1);
   for (int i = 0; i < n; ++i) {
     if (i < elites) {
       next[i] = completed[ranked[i]];
+      kept_from[i] = ranked[i];
       continue;
     }
     model::Rng rng = DrawRng(*options.configuration.seed, kJointPopulationTag, next_generation, i);
@@ -97,7 +98,7 @@ std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std
     next[i].controller.set_hidden_size(static_cast<std::uint32_t>(weights.hidden_size));
     for (double w : x) next[i].controller.add_weights(w);
   }
-  return next;
+  return {std::move(next), std::move(kept_from)};
 }
 
 }  // namespace coevo::opt

@@ -58,10 +58,17 @@ struct JointIndividual {
 // Pair i of generation 0.
 std::vector<JointIndividual> JointFirstGeneration(const JointGaOptions& options);
 
+struct JointGeneration {
+  std::vector<JointIndividual> pairs;
+  // kept_from[i]: the index in the generation bred from of the pair that slot i keeps unchanged
+  // (an elite), else -1. The physics is deterministic, so a kept pair's distance is known: the
+  // coordinator carries it instead of evaluating the pair again.
+  std::vector<int> kept_from;
+};
+
 // Generation `next_generation` from the complete generation before it: `fitness[i]` and
 // `failed[i]` are pair i's.
-std::vector<JointIndividual> JointBreed(const JointGaOptions& options, const std::vector<JointIndividual>& completed,
-                                        const std::vector<double>& fitness, const std::vector<bool>& failed,
-                                        int next_generation);
+JointGeneration JointBreed(const JointGaOptions& options, const std::vector<JointIndividual>& completed,
+                           const std::vector<double>& fitness, const std::vector<bool>& failed, int next_generation);
 
 }  // namespace coevo::opt

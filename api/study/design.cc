@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "api/study/text.h"
+#include "optimizers/configuration_ga.h"
 #include "sim/engines.h"
 #include "sim/params.h"
 
@@ -53,12 +54,25 @@ const PaperFigure* PaperFigureOf(const std::string& robot) {
   return nullptr;
 }
 
-std::uint64_t ArmGenerations(const StudyOptions& f, const Arm& arm) { return std::uint64_t{f.generations} * arm.generation_factor; }
-
 std::uint64_t ArmEvaluations(const StudyOptions& f, const Arm& arm) {
   const std::uint64_t per_generation =
       arm.mode == v1::MODE_COEVOLUTION ? 2 * std::uint64_t{f.population} : std::uint64_t{f.population};
-  return ArmGenerations(f, arm) * per_generation;
+  return std::uint64_t{f.generations} * arm.generation_factor * per_generation;
+}
+
+std::uint64_t ArmGenerations(const StudyOptions& f, const Arm& arm) {
+  const std::uint64_t generations = std::uint64_t{f.generations} * arm.generation_factor;
+  if (arm.mode != v1::MODE_JOINT) return generations;
+  // The joint GA evaluates its whole generation 0, then only the children of each generation (its
+  // kept elites carry their distance): as many generations as its evaluations then allow, the last
+  // one cut by the evaluation budget where they do not divide.
+  const std::uint64_t population = f.population;
+  const std::uint64_t children =
+      population - static_cast<std::uint64_t>(opt::EliteCount(static_cast<int>(f.population),
+                                                              opt::ConfigurationGaOptions().elite_fraction));
+  const std::uint64_t evaluations = ArmEvaluations(f, arm);
+  if (children == 0 || evaluations <= population) return generations;
+  return 1 + (evaluations - population + children - 1) / children;
 }
 
 std::string ArmBudget(const StudyOptions& f, const Arm& arm) {

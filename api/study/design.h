@@ -133,6 +133,8 @@ inline constexpr std::uint64_t kBootstrapSeed = 1;
 
 const PaperFigure* PaperFigureOf(const std::string& robot);
 
+// An arm's generations: its factor times --generations; the joint arm's, as many as its
+// evaluations allow (its kept elites are not evaluated again: 66 of 20 pairs at 800 evaluations).
 std::uint64_t ArmGenerations(const StudyOptions& f, const Arm& arm);
 
 std::uint64_t ArmEvaluations(const StudyOptions& f, const Arm& arm);

@@ -195,8 +195,9 @@ std::string ArmsParagraph(const StudyOptions& f) {
                                  "drawn anew every generation (they learn nothing), the controllers co-evolved against ",
                                  "them: ", ArmBudget(f, kArms[kRandomConfigurations]), ";\n",
                                  "- **one GA over the joint genome** (ablation): each individual a (motion sequence, ",
-                                 "controller) pair, bred as one by the two GAs' operators (MODE_JOINT), at the ",
-                                 "co-evolution's number of evaluations: ", ArmBudget(f, kArms[kJoint]), ".\n\n")
+                                 "controller) pair, bred as one by the two GAs' operators (MODE_JOINT), its kept elites ",
+                                 "not evaluated again, at the co-evolution's number of evaluations: ",
+                                 ArmBudget(f, kArms[kJoint]), ".\n\n")
                   : std::string(),
       "Seeds ", ArmSeed(kControllers, 1), "..", ArmSeed(kControllers, f.seeds), ", ", ArmSeed(kCoevolution, 1), "..",
       ArmSeed(kCoevolution, f.seeds), " and ", ArmSeed(kControllersEqual, 1), "..", ArmSeed(kControllersEqual, f.seeds),

@@ -95,11 +95,11 @@ check "run gives the same best pair with 1 and 2 threads" cmp -s "$work/run1/bes
 check "run in controllers mode has only the controller population" \
   bash -c "! grep -q '^configuration' '$work/run3/history.csv' && grep -q '^controllers,2,' '$work/run3/history.csv'"
 "$coevo" "${run_flags[@]}" --mode joint --out "$work/run_joint" >/dev/null
-check "run in joint mode evaluates one pair an index, a row per part over the same credits" \
+check "run in joint mode evaluates one pair an index (6, then 4 children a generation), a row per part over the same credits" \
   bash -c "grep -q '\"mode\": \"MODE_JOINT\"' '$work/run_joint/spec.json' && \
            [ \"\$(grep '^configuration,2,' '$work/run_joint/history.csv' | cut -d, -f3-)\" = \
              \"\$(grep '^controllers,2,' '$work/run_joint/history.csv' | cut -d, -f3-)\" ] && \
-           grep -q '\"evaluations\": \"18\"' '$work/run_joint/summary.json'"
+           grep -q '\"evaluations\": \"14\"' '$work/run_joint/summary.json'"
 refuses "a joint run with NLopt controllers" "is not for MODE_JOINT" "${run_flags[@]}" --mode joint --algorithm LN_SBPLX --out "$work/run_joint_nlopt"
 "$coevo" run --robot worm5 --generations 200 --population 16 --steps 30 --quiet --out "$work/run4" >/dev/null &
 pid=$!
@@ -245,7 +245,7 @@ check "paper refuses a completed run of another spec under its name" \
 check "paper --arms runs only the arms it names" \
   bash -c "[ \"\$(cd '$work/paper-ablations/g1-p4-s8' && ls -d worm5-*-seed* | tr '\n' ' ')\" = \
              'worm5-coevolution-seed1001 worm5-coevolution-seed1002 worm5-joint-seed6001 worm5-joint-seed6002 ' ] && \
-           grep -q '^| worm5 | one GA over the joint genome, equal evaluations | 2 x 4 = 8 | 2 |' '$work/paper-ablations/g1-p4-s8/paper.md'"
+           grep -q '^| worm5 | one GA over the joint genome, equal evaluations | 3 x 4 = 8 | 2 |' '$work/paper-ablations/g1-p4-s8/paper.md'"
 refuses "paper --arms with an arm not in the design" "--arms: unknown arm" paper --seeds 1 --generations 1 --population 4 --steps 8 \
   --robots worm5 --arms coevolutoin --out "$work/paper-ablations"
 "$coevo" paper --seeds 2 --generations 1 --population 4 --steps 8 --robots worm5 --ablations --out "$work/paper-ablations" \

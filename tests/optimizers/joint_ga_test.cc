@@ -116,7 +116,7 @@ TEST(JointGa, TheElitePairsAreKeptWholeBestFirst) {
   std::vector<double> fitness(kPopulation);
   std::vector<bool> failed(kPopulation, false);
   for (int i = 0; i < kPopulation; ++i) fitness[i] = i;  // the last is the best
-  const std::vector<JointIndividual> next = JointBreed(options, first, fitness, failed, 1);
+  const std::vector<JointIndividual> next = JointBreed(options, first, fitness, failed, 1).pairs;
   const int elites = EliteCount(kPopulation, options.configuration.elite_fraction);
   ASSERT_EQ(elites, 5);  // round(0.4 * 12)
   for (int r = 0; r < elites; ++r) {
@@ -133,7 +133,7 @@ TEST(JointGa, AChildIsItsParentsMotionsCrossedAndMutatedWithItsFirstParentsContr
   std::vector<double> fitness(kPopulation);
   for (int i = 0; i < kPopulation; ++i) fitness[i] = (i * 5) % 7;
   const std::vector<bool> failed(kPopulation, false);
-  const std::vector<JointIndividual> next = JointBreed(options, first, fitness, failed, 1);
+  const std::vector<JointIndividual> next = JointBreed(options, first, fitness, failed, 1).pairs;
   std::vector<std::vector<double>> rows;
   for (const JointIndividual& pair : first) rows.emplace_back(pair.controller.weights().begin(), pair.controller.weights().end());
   std::vector<double> stddev = PerGeneStddev(rows);
@@ -173,7 +173,7 @@ TEST(JointGa, UnderAllOutSelectionEveryChildIsBredFromTheBestPair) {
   }
   std::set<std::string> best_actions;
   for (const v1::Action& a : generation[best].motions.actions()) best_actions.insert(Bytes(a));
-  const std::vector<JointIndividual> next = JointBreed(options, generation, fitness, std::vector<bool>(kPopulation), 1);
+  const std::vector<JointIndividual> next = JointBreed(options, generation, fitness, std::vector<bool>(kPopulation), 1).pairs;
   const int elites = EliteCount(kPopulation, options.configuration.elite_fraction);
   for (int i = elites; i < kPopulation; ++i) {
     EXPECT_GT(MeanWeight(next[i].controller), 0.9) << "child " << i;
@@ -193,7 +193,7 @@ TEST(JointGa, ChildrenAreValidOnTheRobotAndInsideTheBox) {
     for (double& f : fitness) f = rng.Uniform(0, 10);
     std::vector<bool> failed(kPopulation, false);
     failed[g % kPopulation] = true;
-    generation = JointBreed(options, generation, fitness, failed, g);
+    generation = JointBreed(options, generation, fitness, failed, g).pairs;
     for (const JointIndividual& pair : generation) {
       ASSERT_TRUE(model::ValidateMotionSequence(pair.motions, kModules).ok()) << "generation " << g;
       ASSERT_GE(pair.motions.actions_size(), options.configuration.min_length);
@@ -210,12 +210,12 @@ TEST(JointGa, BreedingIsAFunctionOfTheSeedTheGenerationAndTheIndex) {
   std::vector<double> fitness(kPopulation);
   for (int i = 0; i < kPopulation; ++i) fitness[i] = (i * 7) % 5;
   const std::vector<bool> failed(kPopulation, false);
-  const auto a = JointBreed(options, first, fitness, failed, 3);
-  const auto b = JointBreed(options, first, fitness, failed, 3);
-  const auto c = JointBreed(options, first, fitness, failed, 4);
+  const auto a = JointBreed(options, first, fitness, failed, 3).pairs;
+  const auto b = JointBreed(options, first, fitness, failed, 3).pairs;
+  const auto c = JointBreed(options, first, fitness, failed, 4).pairs;
   JointGaOptions reseeded = options;
   reseeded.configuration.seed = reseeded.controllers.seed = 2015;
-  const auto d = JointBreed(reseeded, first, fitness, failed, 3);
+  const auto d = JointBreed(reseeded, first, fitness, failed, 3).pairs;
   int other_generation = 0, other_seed = 0;
   std::set<std::string> children;
   const int elites = EliteCount(kPopulation, options.configuration.elite_fraction);
@@ -238,14 +238,14 @@ TEST(JointGa, FailedPairsAreNeverKeptAndAllFailedDrawsTheGenerationAnew) {
   std::vector<bool> failed(kPopulation, true);
   fitness[4] = 3;
   failed[4] = false;  // one pair alone did not fail
-  const auto one = JointBreed(options, first, fitness, failed, 1);
+  const auto one = JointBreed(options, first, fitness, failed, 1).pairs;
   EXPECT_EQ(Bytes(one[0].controller), Bytes(first[4].controller)) << "the one that did not fail is kept";
   std::set<std::string> parents;
   for (const JointIndividual& pair : first) parents.insert(Bytes(pair.controller));
   for (int i = 1; i < kPopulation; ++i) {
     EXPECT_EQ(parents.count(Bytes(one[i].controller)), 0u) << "slot " << i << " copies a pair unchanged";
   }
-  const auto none = JointBreed(options, first, fitness, std::vector<bool>(kPopulation, true), 2);
+  const auto none = JointBreed(options, first, fitness, std::vector<bool>(kPopulation, true), 2).pairs;
   for (int i = 0; i < kPopulation; ++i) {
     model::Rng motions(model::DeriveSeed({2014, v1::POPULATION_CONFIGURATION, 2, static_cast<std::uint64_t>(i), kStreamBreed}));
     EXPECT_EQ(Bytes(none[i].motions), Bytes(model::RandomMotionSequence(motions, kModules, options.configuration.initial)))
@@ -287,7 +287,8 @@ TEST(CoevolutionJointMode, BothPartsOfAPairAreCreditedItsDistance) {
   auto c = Make(JointOptions(3));
   DrivePairs(*c);
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
-  EXPECT_EQ(c->evaluations(), 3 * kPopulation);
+  const int elites = EliteCount(kPopulation, 0.4);
+  EXPECT_EQ(c->evaluations(), kPopulation + 2 * (kPopulation - elites)) << "kept elites are not evaluated again";
   ASSERT_EQ(c->history().size(), 6u);  // a row per generation and part
   for (std::size_t g = 0; g < 3; ++g) {
     const GenerationStats& motions = c->history()[2 * g];
@@ -314,14 +315,27 @@ TEST(CoevolutionJointMode, TheNextGenerationIsWhatJointBreedMakesOfTheLast) {
     first[i].controller = asked[i].pair.controller();
     fitness[i] = results[i].evaluation.distance_cm();
   }
-  const std::vector<JointIndividual> expected = JointBreed(breeding, first, fitness, std::vector<bool>(kPopulation), 1);
+  const JointGeneration expected = JointBreed(breeding, first, fitness, std::vector<bool>(kPopulation), 1);
+  const int elites = EliteCount(kPopulation, 0.4);
+  // Only the children are asked; each kept elite is credited the distance its pair made before.
   const std::vector<PairCandidate> next = c->AskPairs(1 << 20);
-  ASSERT_EQ(next.size(), static_cast<std::size_t>(kPopulation));
-  for (int i = 0; i < kPopulation; ++i) {
-    EXPECT_EQ(next[i].generation, 1);
-    EXPECT_EQ(Bytes(next[i].pair.motions()), Bytes(expected[i].motions)) << i;
-    EXPECT_EQ(Bytes(next[i].pair.controller()), Bytes(expected[i].controller)) << i;
+  ASSERT_EQ(next.size(), static_cast<std::size_t>(kPopulation - elites));
+  for (int k = 0; k < kPopulation - elites; ++k) {
+    const int i = elites + k;
+    EXPECT_EQ(next[k].generation, 1);
+    EXPECT_EQ(next[k].index, i);
+    EXPECT_EQ(Bytes(next[k].pair.motions()), Bytes(expected.pairs[i].motions)) << i;
+    EXPECT_EQ(Bytes(next[k].pair.controller()), Bytes(expected.pairs[i].controller)) << i;
   }
+  for (int i = 0; i < elites; ++i) {
+    ASSERT_GE(expected.kept_from[i], 0);
+    const std::optional<double> credit = c->CreditOf(v1::POPULATION_CONTROLLERS, i);
+    ASSERT_TRUE(credit.has_value()) << "elite " << i << " is credited before any tell";
+    EXPECT_EQ(*credit, fitness[expected.kept_from[i]]);
+    EXPECT_EQ(c->CreditOf(v1::POPULATION_CONFIGURATION, i), credit);
+  }
+  EXPECT_EQ(c->evaluations(), kPopulation);
+  EXPECT_EQ(c->PendingPairs().size(), static_cast<std::size_t>(kPopulation - elites));
 }
 
 TEST(CoevolutionJointMode, TheSameSeedGivesTheSameRunWhateverTheOrderAndBatchingOfTells) {
@@ -399,8 +413,10 @@ TEST(CoevolutionJointMode, ABudgetThatEndsPartWayRecordsBothPartsOverThePairsTol
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   ASSERT_EQ(c->history().size(), 4u);
-  EXPECT_EQ(c->history()[2].individuals, 5);
-  EXPECT_EQ(c->history()[3].individuals, 5);
+  const int elites = EliteCount(kPopulation, 0.4);
+  EXPECT_EQ(c->evaluations(), kPopulation + 5);
+  EXPECT_EQ(c->history()[2].individuals, 5 + elites) << "the children told and the elites kept";
+  EXPECT_EQ(c->history()[3].individuals, 5 + elites);
   EXPECT_EQ(c->history()[2].mean, c->history()[3].mean);
 }
 

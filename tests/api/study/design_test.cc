@@ -37,14 +37,15 @@ TEST(StudyDesign, TheArmsAtEqualEvaluationsMakeAsManyAsTheCoevolution) {
     EXPECT_EQ(ArmEvaluations(o, kArms[a]), coevolution) << kArms[a].id;
   }
   EXPECT_EQ(ArmGenerations(o, kArms[kControllersEqual]), 40u);
-  EXPECT_EQ(ArmGenerations(o, kArms[kJoint]), 40u) << "the joint GA evaluates one pair an individual";
+  // The joint GA: 20 pairs in generation 0, then 12 children a generation (8 elites kept).
+  EXPECT_EQ(ArmGenerations(o, kArms[kJoint]), 66u) << "20 + 65 x 12 = 800";
 }
 
 TEST(StudyDesign, TheJointArmRunsOneGaOverTheJointGenomeAtTheCoevolutionsEvaluations) {
   const v1::ExperimentSpec spec = ArmSpec(Worm5(), "worm5", kArms[kJoint], ArmSeed(kJoint, 2));
   EXPECT_EQ(spec.name(), "worm5-joint-seed6002");
   EXPECT_EQ(spec.mode(), v1::MODE_JOINT);
-  EXPECT_EQ(spec.generations(), 40u);
+  EXPECT_EQ(spec.generations(), 66u);
   EXPECT_EQ(spec.evaluations(), 800u);
   EXPECT_EQ(spec.configuration_ga().population_size(), spec.controller_ga().population_size());
 }
