@@ -28,6 +28,12 @@ absl::Status JointGaOptions::Validate() const {
         "configuration_ga.population_size (",
         configuration.population_size, "), got ", controllers.population_size));
   }
+  if (EliteCount(configuration.population_size, configuration.elite_fraction) >= configuration.population_size) {
+    // Kept elites are not evaluated again: a generation with no child would make no evaluation.
+    return absl::InvalidArgumentError(absl::StrCat("configuration_ga.elite_fraction: ", configuration.elite_fraction,
+                                                   " keeps every pair of ", configuration.population_size,
+                                                   ", so the joint GA would breed no child"));
+  }
   if (controllers.seed != configuration.seed) {
     return absl::InvalidArgumentError("controller_ga.seed: the joint GA's two parts share one seed");
   }

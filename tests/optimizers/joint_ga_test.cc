@@ -263,6 +263,9 @@ TEST(JointGaOptions, AreRefusedNamingTheField) {
   options = SmallJoint();
   options.configuration.elite_fraction = 1;
   EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("configuration_ga.elite_fraction"));
+  options = SmallJoint();
+  options.configuration.elite_fraction = 0.99;  // valid for the configuration GA: 12 of 12 kept
+  EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("would breed no child"));
 }
 
 // --- the coordinator's joint mode ---
