@@ -163,6 +163,10 @@ std::string RemainingWork(const StudyOptions& f, const std::vector<RobotResult>&
 
 namespace {
 
+// Whether `r`'s runs had the paper's fitness (the net distance from the settled start), so that
+// the paper's figures can stand beside them.
+bool PapersFitness(const RobotResult& r) { return r.physics.distance_from_step() == 0; }
+
 // The engines of the robots' runs, "mujoco newton at 960 Hz" (each once, in the robots' order).
 std::string EngineLabelsOf(const std::vector<RobotResult>& results) {
   std::vector<std::string> labels;
@@ -248,7 +252,7 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
       "wall time (s) | evaluations/s |\n",
       "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
-    const PaperFigure* paper = PaperFigureOf(r.robot);
+    const PaperFigure* paper = PapersFitness(r) ? PaperFigureOf(r.robot) : nullptr;
     for (size_t a = 0; a < ArmCount(f); ++a) {
       const ArmRuns& arm = r.arms[a];
       std::vector<double> impulse, kept;
@@ -341,7 +345,7 @@ std::string PaperBesideOurs(const StudyOptions& f, const std::vector<RobotResult
       "| robot | the paper: controllers / co-evolution (cm) | here: controllers (cm) | here: co-evolution (cm) | ",
       "here, the paper's protocol | the primary endpoint: in one engine or in two |\n|---|---|---|---|---|---|\n");
   for (size_t i = 0; i < results.size(); ++i) {
-    const PaperFigure* paper = PaperFigureOf(results[i].robot);
+    const PaperFigure* paper = PapersFitness(results[i]) ? PaperFigureOf(results[i].robot) : nullptr;
     const std::string v = Verdict(tests[kBestDistance][kProtocol][i]);
     std::string paper_cell = "-";
     if (paper) {
@@ -358,7 +362,10 @@ std::string PaperBesideOurs(const StudyOptions& f, const std::vector<RobotResult
                     " | ", MedianIqr(results[i].arms[kCoevolution].Finals()), " | ", v,
                     paper && v != "-" ? (v == "better" ? ": agrees" : ": differs") : "", " | ", engines, " |\n");
   }
-
+  if (std::any_of(results.begin(), results.end(), [](const RobotResult& r) { return !PapersFitness(r); })) {
+    absl::StrAppend(&s, "\nThe paper's figures are net distances over the whole run; a robot whose runs had another ",
+                    "fitness (distance_from_step) is not set beside them.\n");
+  }
   return s;
 }
 
@@ -389,8 +396,10 @@ std::string PaperSection(const StudyOptions& f, const std::vector<RobotResult>& 
                          const StudyTests& tests, const std::string& study_dir, const std::string& link_dir) {
   std::string s = ArmsParagraph(f);
   absl::StrAppend(&s, PhysicsParagraph(f, results));
+  const bool papers = std::all_of(results.begin(), results.end(), [](const RobotResult& r) { return PapersFitness(r); });
   absl::StrAppend(
-      &s, "**The primary endpoint**, declared before the runs: the final best distance (the paper's fitness) of ",
+      &s, "**The primary endpoint**, declared before the runs: the final best distance (",
+      papers ? "the paper's fitness" : "the runs' own fitness, named with their physics above", ") of ",
       "co-evolution against controllers at equal evaluations, at the runs' physics. Every other row is secondary. ",
       "Holm's correction runs over every comparison and robot of a table (", ComparisonCount(f),
       " comparisons, among them the A/A row: two samples of the same search, which must show no difference).\n\n");

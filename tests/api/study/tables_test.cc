@@ -154,5 +154,19 @@ TEST(StudyText, ThePhysicsLineNamesTheFitnessWhenItIsNotThePapers) {
       << PhysicsLine(physics);
 }
 
+TEST(StudyTables, AStudyUnderAnotherFitnessIsNotSetBesideThePapersDistances) {
+  const StudyOptions o = Worm5();
+  std::vector<RobotResult> results = {Robot(o, 20, 10, 8)};
+  results[0].physics = sim::ResolveParams({});
+  const std::string papers = PaperSection(o, results, RunTests(o, results), "study/g2-p10", "study");
+  EXPECT_TRUE(absl::StrContains(papers, "| 20.96 / 54.48: co-evolution better |"));
+  EXPECT_TRUE(absl::StrContains(papers, "the final best distance (the paper's fitness)"));
+  results[0].physics.set_distance_from_step(50);
+  const std::string other = PaperSection(o, results, RunTests(o, results), "study/g2-p10", "study");
+  EXPECT_FALSE(absl::StrContains(other, "20.96")) << "neither in the final bests nor beside the verdicts";
+  EXPECT_TRUE(absl::StrContains(other, "the final best distance (the runs' own fitness"));
+  EXPECT_TRUE(absl::StrContains(other, "is not set beside them"));
+}
+
 }  // namespace
 }  // namespace coevo::study
