@@ -11,15 +11,19 @@
 #include <gtest/gtest.h>
 
 #include "model/controller.h"
+#include "coevolution_test_support.h"
 #include "optimizer_test_support.h"
 
 namespace coevo::opt {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::DrivePairs;
 using testing::ExpectSameHistory;
 using testing::FakeDistance;
 using testing::FakeEvaluator;
+using testing::EvaluatePairs;
+using testing::MakeCoevolution;
 
 constexpr int kModules = 5;
 
@@ -36,46 +40,6 @@ CoevolutionOptions SmallOptions(CoevolutionMode mode = CoevolutionMode::kCoevolu
   options.nlopt.hidden_size = 1;
   options.nlopt.generation_size = 10;
   return options;
-}
-
-std::unique_ptr<Coevolution> Make(const CoevolutionOptions& options) {
-  absl::StatusOr<std::unique_ptr<Coevolution>> c = Coevolution::Create(options);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return c.ok() ? *std::move(c) : nullptr;
-}
-
-std::vector<PairResult> Evaluate(const std::vector<PairCandidate>& pairs) {
-  std::vector<PairResult> results;
-  for (const PairCandidate& p : pairs) {
-    PairResult r;
-    r.id = p.id;
-    r.evaluation.set_distance_cm(FakeDistance(p.pair));
-    results.push_back(std::move(r));
-  }
-  return results;
-}
-
-// Asks everything available, then tells it in an order drawn from `shuffle_seed` (0: in order),
-// in batches of `batch`; `max_rounds` bounds the number of asks.
-void DrivePairs(Coevolution& c, std::uint64_t shuffle_seed = 0, int batch = 0,
-                int max_rounds = 1 << 20) {
-  for (int round = 0; round < max_rounds && c.running(); ++round) {
-    const std::vector<PairCandidate> asked = c.AskPairs(1 << 20);
-    ASSERT_FALSE(asked.empty());
-    std::vector<PairResult> results = Evaluate(asked);
-    if (shuffle_seed != 0) {
-      std::vector<PairResult> shuffled;
-      for (int i : testing::Shuffled(static_cast<int>(results.size()), shuffle_seed + round)) {
-        shuffled.push_back(results[i]);
-      }
-      results = shuffled;
-    }
-    const std::size_t step = batch > 0 ? static_cast<std::size_t>(batch) : results.size();
-    for (std::size_t i = 0; i < results.size(); i += step) {
-      const std::size_t end = std::min(results.size(), i + step);
-      ASSERT_TRUE(c.TellPairs(absl::MakeConstSpan(results.data() + i, end - i)).ok());
-    }
-  }
 }
 
 std::string Bytes(const google::protobuf::Message& m) { return m.SerializeAsString(); }
@@ -190,7 +154,7 @@ TEST(CoevolutionOptions, PolicyNamesRoundTrip) {
 }
 
 TEST(Coevolution, ControllersModePairsEveryControllerWithTheEmptyMotionSequence) {
-  auto c = Make(SmallOptions(CoevolutionMode::kControllers));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kControllers));
   EXPECT_EQ(c->configuration_optimizer(), nullptr);
   const std::vector<PairCandidate> pairs = c->AskPairs(1000);
   ASSERT_EQ(pairs.size(), 10u);
@@ -204,7 +168,7 @@ TEST(Coevolution, ControllersModePairsEveryControllerWithTheEmptyMotionSequence)
 }
 
 TEST(Coevolution, RandomCollaboratorsComeFromTheOtherPopulationsCurrentGeneration) {
-  auto c = Make(SmallOptions());
+  auto c = MakeCoevolution(SmallOptions());
   const std::vector<PairCandidate> pairs = c->AskPairs(1000);
   ASSERT_EQ(pairs.size(), 22u) << "10 controllers and 12 configurations, one pair each";
   std::set<std::string> controllers, configurations;
@@ -248,9 +212,9 @@ std::map<std::pair<int, int>, std::vector<double>> Participations(
 }
 
 TEST(Coevolution, MaxCreditIsTheBestAnIndividualScoredAsPrimaryOrCollaborator) {
-  auto c = Make(SmallOptions());
+  auto c = MakeCoevolution(SmallOptions());
   const std::vector<PairCandidate> pairs = c->AskPairs(1000);
-  std::vector<PairResult> results = Evaluate(pairs);
+  std::vector<PairResult> results = EvaluatePairs(pairs);
   results.pop_back();  // keep the generation open to read the credits
   ASSERT_TRUE(c->TellPairs(results).ok());
   std::vector<PairCandidate> told(pairs.begin(), pairs.end() - 1);
@@ -267,9 +231,9 @@ TEST(Coevolution, MaxCreditIsTheBestAnIndividualScoredAsPrimaryOrCollaborator) {
 TEST(Coevolution, MeanCreditIsTheMeanOfAnIndividualsEvaluations) {
   CoevolutionOptions options = SmallOptions();
   options.credit = CreditPolicy::kMean;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   const std::vector<PairCandidate> pairs = c->AskPairs(1000);
-  std::vector<PairResult> results = Evaluate(pairs);
+  std::vector<PairResult> results = EvaluatePairs(pairs);
   results.pop_back();
   ASSERT_TRUE(c->TellPairs(results).ok());
   std::vector<PairCandidate> told(pairs.begin(), pairs.end() - 1);
@@ -282,10 +246,10 @@ TEST(Coevolution, MeanCreditIsTheMeanOfAnIndividualsEvaluations) {
 }
 
 TEST(Coevolution, TheGaIsToldTheCreditsOfTheWholeGeneration) {
-  auto c = Make(SmallOptions());
+  auto c = MakeCoevolution(SmallOptions());
   const std::vector<PairCandidate> pairs = c->AskPairs(1000);
   const auto participations = Participations(pairs);
-  ASSERT_TRUE(c->TellPairs(Evaluate(pairs)).ok());
+  ASSERT_TRUE(c->TellPairs(EvaluatePairs(pairs)).ok());
   double best_controller = -1;
   for (const auto& [who, distances] : participations) {
     if (who.first != v1::POPULATION_CONTROLLERS) continue;
@@ -301,11 +265,11 @@ TEST(Coevolution, TheGaIsToldTheCreditsOfTheWholeGeneration) {
 TEST(Coevolution, BestPolicyPairsWithTheOtherPopulationsPreviousBest) {
   CoevolutionOptions options = SmallOptions();
   options.collaborators = CollaboratorPolicy::kBest;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   const std::vector<PairCandidate> first = c->AskPairs(1000);
   ASSERT_EQ(first.size(), 22u);
   const auto participations = Participations(first);
-  ASSERT_TRUE(c->TellPairs(Evaluate(first)).ok());
+  ASSERT_TRUE(c->TellPairs(EvaluatePairs(first)).ok());
   // In generation 0 there is no previous best: random collaborators, credited as such.
   int best_configuration = -1;
   double best = -1;
@@ -334,16 +298,16 @@ TEST(Coevolution, BestPolicyPairsWithTheOtherPopulationsPreviousBest) {
 TEST(Coevolution, BestAndRandomGivesTwoPairsPerIndividual) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 3);
   options.collaborators = CollaboratorPolicy::kBestAndRandom;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   EXPECT_EQ(c->AskPairs(1000).size(), 44u);
-  c = Make(options);
+  c = MakeCoevolution(options);
   DrivePairs(*c);
   EXPECT_EQ(c->evaluations(), 3 * 44);
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
 }
 
 TEST(Coevolution, RunRecordsARowPerGenerationAndPopulationUpToTheBudget) {
-  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 6));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kCoevolution, 6));
   FakeEvaluator evaluator;
   std::vector<GenerationStats> streamed;
   RunOptions run;
@@ -372,7 +336,7 @@ TEST(Coevolution, TheEvaluationBudgetStopsAfterExactlyThatManyEvaluations) {
   CoevolutionOptions options = SmallOptions();
   options.budget.max_generations = 0;
   options.budget.max_evaluations = 50;  // two generations of 22, then 6
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_EVALUATION_BUDGET);
@@ -393,12 +357,12 @@ TEST(Coevolution, TheEvaluationBudgetStopsAfterExactlyThatManyEvaluations) {
 }
 
 TEST(Coevolution, TheBestPairIsTheHighestDistanceEvaluatedWithItsEvaluation) {
-  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 4));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kCoevolution, 4));
   double best = -1;
   while (c->running()) {
     const std::vector<PairCandidate> asked = c->AskPairs(1000);
     for (const PairCandidate& p : asked) best = std::max(best, FakeDistance(p.pair));
-    ASSERT_TRUE(c->TellPairs(Evaluate(asked)).ok());
+    ASSERT_TRUE(c->TellPairs(EvaluatePairs(asked)).ok());
   }
   ASSERT_TRUE(c->best_pair().has_value());
   EXPECT_EQ(c->best_pair()->evaluation.distance_cm(), best);
@@ -408,7 +372,7 @@ TEST(Coevolution, TheBestPairIsTheHighestDistanceEvaluatedWithItsEvaluation) {
 }
 
 TEST(Coevolution, FailingEvaluationsDoNotStopARun) {
-  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 5));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kCoevolution, 5));
   FakeEvaluator evaluator;
   evaluator.fail_one_in = 3;
   ASSERT_TRUE(c->Run(evaluator).ok());
@@ -419,7 +383,7 @@ TEST(Coevolution, FailingEvaluationsDoNotStopARun) {
 }
 
 TEST(Coevolution, ARunWhereEveryEvaluationFailsStillEnds) {
-  auto c = Make(SmallOptions(CoevolutionMode::kControllers, 3));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kControllers, 3));
   FakeEvaluator evaluator;
   evaluator.fail_everything = true;
   ASSERT_TRUE(c->Run(evaluator).ok());
@@ -430,7 +394,7 @@ TEST(Coevolution, ARunWhereEveryEvaluationFailsStillEnds) {
 }
 
 TEST(Coevolution, ANanDistanceFromTheEvaluatorIsToldAsFailed) {
-  auto c = Make(SmallOptions(CoevolutionMode::kControllers, 3));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kControllers, 3));
   FakeEvaluator evaluator;
   evaluator.nan_one_in = 2;
   ASSERT_TRUE(c->Run(evaluator).ok());
@@ -444,7 +408,7 @@ TEST(Coevolution, ANanDistanceFromTheEvaluatorIsToldAsFailed) {
 }
 
 TEST(Coevolution, ADistanceBeyondTenKilometresFromTheEvaluatorIsToldAsFailed) {
-  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 3));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kCoevolution, 3));
   FakeEvaluator evaluator;
   evaluator.huge_one_in = 3;
   ASSERT_TRUE(c->Run(evaluator).ok());
@@ -461,11 +425,11 @@ TEST(Coevolution, ADistanceBeyondTenKilometresFromTheEvaluatorIsToldAsFailed) {
 
 TEST(Coevolution, AThrowingEvaluatorIsReportedAndTheRunResumesWhereItWas) {
   const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 4);
-  auto reference = Make(options);
+  auto reference = MakeCoevolution(options);
   FakeEvaluator good;
   ASSERT_TRUE(reference->Run(good).ok());
 
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator flaky;
   flaky.throw_on_call = 2;
   const absl::Status thrown = c->Run(flaky);
@@ -483,12 +447,12 @@ TEST(Coevolution, AThrowingEvaluatorIsReportedAndTheRunResumesWhereItWas) {
 }
 
 TEST(Coevolution, TellPairsRefusesUnknownRepeatedAndNonFiniteResults) {
-  auto c = Make(SmallOptions());
+  auto c = MakeCoevolution(SmallOptions());
   PairResult early;
   early.id = 1;
   EXPECT_EQ(c->TellPairs({early}).code(), absl::StatusCode::kFailedPrecondition);
   const std::vector<PairCandidate> asked = c->AskPairs(3);
-  std::vector<PairResult> results = Evaluate(asked);
+  std::vector<PairResult> results = EvaluatePairs(asked);
   PairResult unknown = results[0];
   unknown.id = 999;
   EXPECT_EQ(c->TellPairs({unknown}).code(), absl::StatusCode::kInvalidArgument);
@@ -504,23 +468,13 @@ TEST(Coevolution, TellPairsRefusesUnknownRepeatedAndNonFiniteResults) {
 }
 
 TEST(Coevolution, TheSameSeedGivesTheSameRunWhateverTheOrderAndBatchingOfTells) {
-  const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 6);
-  auto in_order = Make(options);
-  auto shuffled = Make(options);
-  auto one_by_one = Make(options);
-  DrivePairs(*in_order);
-  DrivePairs(*shuffled, /*shuffle_seed=*/31);
-  DrivePairs(*one_by_one, /*shuffle_seed=*/77, /*batch=*/1);
-  ExpectSameHistory(in_order->history(), shuffled->history());
-  ExpectSameHistory(in_order->history(), one_by_one->history());
-  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(shuffled->SaveState()));
-  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(one_by_one->SaveState()));
+  testing::ExpectTheSameRunWhateverTheOrderAndBatchingOfTells(SmallOptions(CoevolutionMode::kCoevolution, 6));
 }
 
 TEST(Coevolution, TheSameSeedGivesTheSameRunWhateverTheEvaluatorsBatchSize) {
   const CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 5);
-  auto whole = Make(options);
-  auto small = Make(options);
+  auto whole = MakeCoevolution(options);
+  auto small = MakeCoevolution(options);
   FakeEvaluator e1, e2;
   ASSERT_TRUE(whole->Run(e1).ok());
   RunOptions run;
@@ -533,9 +487,9 @@ TEST(Coevolution, TheSameSeedGivesTheSameRunWhateverTheEvaluatorsBatchSize) {
 
 TEST(Coevolution, ADifferentSeedGivesADifferentRun) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 3);
-  auto a = Make(options);
+  auto a = MakeCoevolution(options);
   options.seed = 2015;
-  auto b = Make(options);
+  auto b = MakeCoevolution(options);
   DrivePairs(*a);
   DrivePairs(*b);
   EXPECT_NE(ToProto(a->history().back()).SerializeAsString(),
@@ -544,12 +498,12 @@ TEST(Coevolution, ADifferentSeedGivesADifferentRun) {
 
 void ExpectRestoredRunContinuesBitIdentically(const CoevolutionOptions& options,
                                               int rounds_before_save) {
-  auto original = Make(options);
+  auto original = MakeCoevolution(options);
   // Some generations, then half of one more generation's pairs asked and a third told.
   DrivePairs(*original, 0, 0, rounds_before_save);
   const std::vector<PairCandidate> asked = original->AskPairs(1 << 20);
   ASSERT_FALSE(asked.empty());
-  const std::vector<PairResult> results = Evaluate(asked);
+  const std::vector<PairResult> results = EvaluatePairs(asked);
   const std::size_t told = results.size() / 3;
   ASSERT_TRUE(original->TellPairs(absl::MakeConstSpan(results).subspan(0, told)).ok());
 
@@ -557,7 +511,7 @@ void ExpectRestoredRunContinuesBitIdentically(const CoevolutionOptions& options,
   ASSERT_TRUE(original->SaveState().SerializeToString(&bytes));
   v1::CoevolutionState state;
   ASSERT_TRUE(state.ParseFromString(bytes));
-  auto restored = Make(options);
+  auto restored = MakeCoevolution(options);
   const absl::Status status = restored->RestoreState(state);
   ASSERT_TRUE(status.ok()) << status;
   EXPECT_EQ(restored->PendingPairs().size(), original->PendingPairs().size());
@@ -594,10 +548,10 @@ TEST(Coevolution, AnNloptRunSavedMidGenerationAndRestoredContinuesBitIdentically
 }
 
 TEST(Coevolution, RestoreRefusesAStateFromOtherOptions) {
-  auto c = Make(SmallOptions());
+  auto c = MakeCoevolution(SmallOptions());
   CoevolutionOptions other = SmallOptions();
   other.credit = CreditPolicy::kMean;
-  auto d = Make(other);
+  auto d = MakeCoevolution(other);
   const absl::Status status = d->RestoreState(c->SaveState());
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(status.message()), HasSubstr("state.credit"));
@@ -607,10 +561,10 @@ TEST(Coevolution, ControllersCanUseAnNloptAlgorithm) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kControllers, 8);
   options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "LN_SBPLX";
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   EXPECT_TRUE(c->controller_optimizer()->sequential());
   EXPECT_EQ(c->AskPairs(100).size(), 1u) << "one NLopt instance, one point at a time";
-  c = Make(options);
+  c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET) << c->stop_message();
@@ -624,8 +578,8 @@ TEST(Coevolution, CoevolutionWithNloptControllersIsOrderIndependent) {
   options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "GN_ISRES";
   options.nlopt.instances = 3;
-  auto in_order = Make(options);
-  auto shuffled = Make(options);
+  auto in_order = MakeCoevolution(options);
+  auto shuffled = MakeCoevolution(options);
   DrivePairs(*in_order);
   DrivePairs(*shuffled, /*shuffle_seed=*/5, /*batch=*/2);
   EXPECT_EQ(in_order->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
@@ -638,7 +592,7 @@ TEST(Coevolution, AConvergedNloptRunEndsTheRunConverged) {
   CoevolutionOptions options = SmallOptions(CoevolutionMode::kControllers, 1000);
   options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "LN_BOBYQA";
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_CONVERGED) << c->stop_message();
@@ -647,7 +601,7 @@ TEST(Coevolution, AConvergedNloptRunEndsTheRunConverged) {
 }
 
 TEST(Coevolution, ACancelFlagStopsTheRunBetweenBatches) {
-  auto c = Make(SmallOptions(CoevolutionMode::kCoevolution, 50));
+  auto c = MakeCoevolution(SmallOptions(CoevolutionMode::kCoevolution, 50));
   FakeEvaluator evaluator;
   std::atomic<bool> cancel{false};
   RunOptions run;
@@ -672,7 +626,7 @@ TEST(Coevolution, ThePapersFullSizeRunCompletesWithTheDefaults) {
   CoevolutionOptions options;
   options.seed = 1;
   options.configuration.module_count = kModules;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
@@ -686,7 +640,7 @@ TEST(Coevolution, AFullSizeNloptControllersRunCompletes) {
   options.mode = CoevolutionMode::kControllers;
   options.controller_optimizer = v1::CONTROLLER_OPTIMIZER_NLOPT;
   options.nlopt.algorithm = "GN_CRS2_LM";
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET) << c->stop_message();

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "model/random.h"
+#include "coevolution_test_support.h"
 #include "optimizer_test_support.h"
 #include "optimizers/coevolution.h"
 
@@ -301,23 +302,6 @@ CoevolutionOptions WithExternalControllers(int generations = 3) {
   return o;
 }
 
-std::unique_ptr<Coevolution> MakeCoevolution(const CoevolutionOptions& options) {
-  auto c = Coevolution::Create(options);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return c.ok() ? *std::move(c) : nullptr;
-}
-
-std::vector<PairResult> Evaluate(const std::vector<PairCandidate>& pairs) {
-  std::vector<PairResult> results;
-  for (const PairCandidate& p : pairs) {
-    PairResult r;
-    r.id = p.id;
-    r.evaluation.set_distance_cm(testing::FakeDistance(p.pair));
-    results.push_back(std::move(r));
-  }
-  return results;
-}
-
 // A client's optimizer: generation g + 1 sampled around the best individual of generation g's
 // read-back (its credits), so that the proposals depend on the results as an ask/tell loop's do.
 std::vector<v1::Genome> NextGeneration(int generation, const std::vector<v1::Genome>& last,
@@ -362,7 +346,7 @@ std::vector<ProposalResults> DriveExternal(Coevolution& c, int pieces, std::uint
       const std::vector<PairCandidate> asked = c.AskPairs(1 << 20);
       EXPECT_FALSE(asked.empty());
       if (asked.empty()) return read_back;
-      std::vector<PairResult> results = Evaluate(asked);
+      std::vector<PairResult> results = testing::EvaluatePairs(asked);
       if (shuffle_seed != 0) {
         std::vector<PairResult> shuffled;
         for (int i : testing::Shuffled(static_cast<int>(results.size()), shuffle_seed + round)) shuffled.push_back(results[i]);
@@ -384,7 +368,7 @@ std::vector<ProposalResults> DriveExternal(Coevolution& c, int pieces, std::uint
 }
 
 TEST(CoevolutionWithExternalControllers, APopulationWaitsForItsGenomesThenPairsAndCreditsThemLikeAnyOther) {
-  auto c = MakeCoevolution(WithExternalControllers());
+  auto c = testing::MakeCoevolution(WithExternalControllers());
   // Random collaborators: no pair of either population before the controllers are proposed.
   EXPECT_TRUE(c->AskPairs(100).empty());
   ASSERT_EQ(c->AwaitedProposals().size(), 1u);
@@ -412,7 +396,7 @@ TEST(CoevolutionWithExternalControllers, APopulationWaitsForItsGenomesThenPairsA
   ASSERT_TRUE(partial.ok());
   EXPECT_FALSE(partial->complete);
   EXPECT_FALSE(partial->individuals[0].evaluated);
-  const std::vector<PairResult> results = Evaluate(asked);
+  const std::vector<PairResult> results = testing::EvaluatePairs(asked);
   ASSERT_TRUE(c->TellPairs(results).ok());
   EXPECT_EQ(c->generation(), 1);
   // The credit (max, the paper's) of controller i: the best distance of every pair it was in,
@@ -442,8 +426,8 @@ TEST(CoevolutionWithExternalControllers, APopulationWaitsForItsGenomesThenPairsA
 }
 
 TEST(CoevolutionWithExternalControllers, TheSameProposalsGiveTheSameRunWhateverTheirPiecesAndTheOrderOfTells) {
-  auto a = MakeCoevolution(WithExternalControllers(4));
-  auto b = MakeCoevolution(WithExternalControllers(4));
+  auto a = testing::MakeCoevolution(WithExternalControllers(4));
+  auto b = testing::MakeCoevolution(WithExternalControllers(4));
   const auto read_a = DriveExternal(*a, /*pieces=*/1, /*shuffle_seed=*/0, /*batch=*/0);
   const auto read_b = DriveExternal(*b, /*pieces=*/3, /*shuffle_seed=*/17, /*batch=*/3);
   EXPECT_EQ(a->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
@@ -468,13 +452,13 @@ TEST(CoevolutionWithExternalControllers, TheSameProposalsGiveTheSameRunWhateverT
 }
 
 TEST(CoevolutionWithExternalControllers, AStateSavedMidGenerationRestoresTheProposalsAndGoesOnTheSame) {
-  auto a = MakeCoevolution(WithExternalControllers(3));
+  auto a = testing::MakeCoevolution(WithExternalControllers(3));
   ASSERT_TRUE(a->ProposeGenomes(v1::POPULATION_CONTROLLERS, 0, 0, ClientGeneration(0, 4)).ok());
   std::vector<PairCandidate> asked = a->AskPairs(100);
   ASSERT_EQ(asked.size(), 8u);
-  std::vector<PairResult> results = Evaluate(asked);
+  std::vector<PairResult> results = testing::EvaluatePairs(asked);
   ASSERT_TRUE(a->TellPairs(absl::MakeConstSpan(results.data(), 3)).ok());
-  auto b = MakeCoevolution(WithExternalControllers(3));
+  auto b = testing::MakeCoevolution(WithExternalControllers(3));
   ASSERT_TRUE(b->RestoreState(a->SaveState()).ok());
   EXPECT_EQ(b->SaveState().SerializeAsString(), a->SaveState().SerializeAsString());
   EXPECT_EQ(b->ProposeGenomes(v1::POPULATION_CONTROLLERS, 0, 0, ClientGeneration(0, 4))->duplicates, 4);
@@ -484,7 +468,7 @@ TEST(CoevolutionWithExternalControllers, AStateSavedMidGenerationRestoresTheProp
   for (Coevolution* c : {a.get(), b.get()}) {
     ASSERT_TRUE(c->ProposeGenomes(v1::POPULATION_CONTROLLERS, 1, 0, {ClientGenome(1, 0)}).ok());
   }
-  auto d = MakeCoevolution(WithExternalControllers(3));
+  auto d = testing::MakeCoevolution(WithExternalControllers(3));
   ASSERT_TRUE(d->RestoreState(b->SaveState()).ok());
   ASSERT_EQ(d->AwaitedProposals().size(), 1u);
   EXPECT_EQ(d->AwaitedProposals()[0].missing, 3);
@@ -497,16 +481,16 @@ TEST(CoevolutionWithExternalControllers, AStateSavedMidGenerationRestoresTheProp
 TEST(CoevolutionWithExternalControllers, ABestCollaboratorLetsTheOtherPopulationGoOnBeforeTheGenomesArrive) {
   CoevolutionOptions o = WithExternalControllers(3);
   o.collaborators = CollaboratorPolicy::kBest;
-  auto c = MakeCoevolution(o);
+  auto c = testing::MakeCoevolution(o);
   ASSERT_TRUE(c->ProposeGenomes(v1::POPULATION_CONTROLLERS, 0, 0, ClientGeneration(0, 4)).ok());
-  ASSERT_TRUE(c->TellPairs(Evaluate(c->AskPairs(100))).ok());
+  ASSERT_TRUE(c->TellPairs(testing::EvaluatePairs(c->AskPairs(100))).ok());
   ASSERT_EQ(c->generation(), 1);
   // Generation 1: the configurations' pairs take the controllers' best of generation 0, so they
   // need no new genome; the controllers' own pairs wait for theirs.
   const std::vector<PairCandidate> early = c->AskPairs(100);
   ASSERT_EQ(early.size(), 4u);
   for (const PairCandidate& p : early) EXPECT_EQ(p.population, v1::POPULATION_CONFIGURATION);
-  ASSERT_TRUE(c->TellPairs(Evaluate(early)).ok());
+  ASSERT_TRUE(c->TellPairs(testing::EvaluatePairs(early)).ok());
   EXPECT_EQ(c->generation(), 1);
   ASSERT_TRUE(c->ProposeGenomes(v1::POPULATION_CONTROLLERS, 1, 0, ClientGeneration(1, 4)).ok());
   const std::vector<PairCandidate> rest = c->AskPairs(100);
@@ -519,7 +503,7 @@ TEST(CoevolutionWithExternalControllers, BothPopulationsMayBeExternal) {
   o.configuration_optimizer = v1::CONFIGURATION_OPTIMIZER_EXTERNAL;
   o.external_configurations.population_size = 2;
   o.external_configurations.module_count = kModules;
-  auto c = MakeCoevolution(o);
+  auto c = testing::MakeCoevolution(o);
   ASSERT_EQ(c->AwaitedProposals().size(), 2u);
   EXPECT_EQ(c->AwaitedProposals()[0].population, v1::POPULATION_CONFIGURATION);
   EXPECT_EQ(c->AwaitedProposals()[0].genome_length, 0);
@@ -533,14 +517,14 @@ TEST(CoevolutionWithExternalControllers, BothPopulationsMayBeExternal) {
     EXPECT_TRUE(motions == Motions({0}).motions().SerializeAsString() ||
                 motions == Motions({1, 2}).motions().SerializeAsString());
   }
-  ASSERT_TRUE(c->TellPairs(Evaluate(asked)).ok());
+  ASSERT_TRUE(c->TellPairs(testing::EvaluatePairs(asked)).ok());
   EXPECT_TRUE(c->ResultsOf(v1::POPULATION_CONFIGURATION, 0)->complete);
   EXPECT_TRUE(c->ResultsOf(v1::POPULATION_CONTROLLERS, 0)->complete);
   EXPECT_EQ(c->AwaitedProposals().size(), 2u);
 }
 
 TEST(CoevolutionWithExternalControllers, APopulationThatIsNotExternalTakesNoGenomes) {
-  auto c = MakeCoevolution(WithExternalControllers());
+  auto c = testing::MakeCoevolution(WithExternalControllers());
   EXPECT_FALSE(c->external(v1::POPULATION_CONFIGURATION));
   EXPECT_TRUE(c->external(v1::POPULATION_CONTROLLERS));
   auto refused = c->ProposeGenomes(v1::POPULATION_CONFIGURATION, 0, 0, {Motions({0})});
@@ -553,7 +537,7 @@ TEST(CoevolutionWithExternalControllers, APopulationThatIsNotExternalTakesNoGeno
 }
 
 TEST(CoevolutionWithExternalControllers, RunInProcessRefusesToWaitForAClient) {
-  auto c = MakeCoevolution(WithExternalControllers());
+  auto c = testing::MakeCoevolution(WithExternalControllers());
   testing::FakeEvaluator evaluator;
   const absl::Status run = c->Run(evaluator);
   EXPECT_EQ(run.code(), absl::StatusCode::kFailedPrecondition);
@@ -563,11 +547,11 @@ TEST(CoevolutionWithExternalControllers, RunInProcessRefusesToWaitForAClient) {
 TEST(CoevolutionWithExternalControllers, AnEvaluationBudgetThatCutsAGenerationLeavesItsCreditsSoFar) {
   CoevolutionOptions o = WithExternalControllers(3);
   o.budget.max_evaluations = 3;
-  auto c = MakeCoevolution(o);
+  auto c = testing::MakeCoevolution(o);
   ASSERT_TRUE(c->ProposeGenomes(v1::POPULATION_CONTROLLERS, 0, 0, ClientGeneration(0, 4)).ok());
   const std::vector<PairCandidate> asked = c->AskPairs(100);
   ASSERT_EQ(asked.size(), 3u);  // controllers 0..2's own pairs
-  ASSERT_TRUE(c->TellPairs(Evaluate(asked)).ok());
+  ASSERT_TRUE(c->TellPairs(testing::EvaluatePairs(asked)).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_EVALUATION_BUDGET);
   auto read = c->ResultsOf(v1::POPULATION_CONTROLLERS, 0);
   ASSERT_TRUE(read.ok()) << read.status();

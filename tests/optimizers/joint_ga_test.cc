@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "model/motion.h"
+#include "coevolution_test_support.h"
 #include "optimizer_test_support.h"
 #include "optimizers/coevolution.h"
 
@@ -18,7 +19,10 @@ namespace {
 using ::testing::HasSubstr;
 using testing::ExpectSameHistory;
 using testing::FakeDistance;
+using testing::DrivePairs;
+using testing::EvaluatePairs;
 using testing::FakeEvaluator;
+using testing::MakeCoevolution;
 
 constexpr int kModules = 5;
 constexpr int kPopulation = 12;
@@ -47,44 +51,6 @@ CoevolutionOptions JointOptions(int generations = 5) {
   options.controller_ga.population_size = kPopulation;
   options.controller_ga.hidden_size = 1;
   return options;
-}
-
-std::unique_ptr<Coevolution> Make(const CoevolutionOptions& options) {
-  absl::StatusOr<std::unique_ptr<Coevolution>> c = Coevolution::Create(options);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return c.ok() ? *std::move(c) : nullptr;
-}
-
-std::vector<PairResult> Evaluate(const std::vector<PairCandidate>& pairs) {
-  std::vector<PairResult> results;
-  for (const PairCandidate& p : pairs) {
-    PairResult r;
-    r.id = p.id;
-    r.evaluation.set_distance_cm(FakeDistance(p.pair));
-    results.push_back(std::move(r));
-  }
-  return results;
-}
-
-// Asks everything available and tells it in the order `shuffle_seed` draws (0: in order), one
-// result at a time when `one_by_one`, for at most `max_rounds` asks.
-void DrivePairs(Coevolution& c, std::uint64_t shuffle_seed = 0, bool one_by_one = false, int max_rounds = 1 << 20) {
-  for (int round = 0; round < max_rounds && c.running(); ++round) {
-    std::vector<PairResult> results = Evaluate(c.AskPairs(1 << 20));
-    ASSERT_FALSE(results.empty());
-    if (shuffle_seed != 0) {
-      std::vector<PairResult> shuffled;
-      for (int i : testing::Shuffled(static_cast<int>(results.size()), shuffle_seed + round)) {
-        shuffled.push_back(results[i]);
-      }
-      results = shuffled;
-    }
-    if (!one_by_one) {
-      ASSERT_TRUE(c.TellPairs(results).ok());
-      continue;
-    }
-    for (const PairResult& r : results) ASSERT_TRUE(c.TellPairs({r}).ok());
-  }
 }
 
 double MeanWeight(const v1::ControllerGenome& controller) {
@@ -271,7 +237,7 @@ TEST(JointGaOptions, AreRefusedNamingTheField) {
 // --- the coordinator's joint mode ---
 
 TEST(CoevolutionJointMode, PairIIsMotionSequenceIWithControllerIAskedOnce) {
-  auto c = Make(JointOptions());
+  auto c = MakeCoevolution(JointOptions());
   const std::vector<PairCandidate> asked = c->AskPairs(1 << 20);
   ASSERT_EQ(asked.size(), static_cast<std::size_t>(kPopulation)) << "one pair an index, not one per population";
   JointGaOptions breeding = SmallJoint();
@@ -287,7 +253,7 @@ TEST(CoevolutionJointMode, PairIIsMotionSequenceIWithControllerIAskedOnce) {
 }
 
 TEST(CoevolutionJointMode, BothPartsOfAPairAreCreditedItsDistance) {
-  auto c = Make(JointOptions(3));
+  auto c = MakeCoevolution(JointOptions(3));
   DrivePairs(*c);
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_GENERATION_BUDGET);
   const int elites = EliteCount(kPopulation, 0.4);
@@ -305,9 +271,9 @@ TEST(CoevolutionJointMode, BothPartsOfAPairAreCreditedItsDistance) {
 }
 
 TEST(CoevolutionJointMode, TheNextGenerationIsWhatJointBreedMakesOfTheLast) {
-  auto c = Make(JointOptions(3));
+  auto c = MakeCoevolution(JointOptions(3));
   const std::vector<PairCandidate> asked = c->AskPairs(1 << 20);
-  const std::vector<PairResult> results = Evaluate(asked);
+  const std::vector<PairResult> results = EvaluatePairs(asked);
   ASSERT_TRUE(c->TellPairs(results).ok());
   JointGaOptions breeding = SmallJoint();
   breeding.controllers.hidden_size = 1;
@@ -342,29 +308,20 @@ TEST(CoevolutionJointMode, TheNextGenerationIsWhatJointBreedMakesOfTheLast) {
 }
 
 TEST(CoevolutionJointMode, TheSameSeedGivesTheSameRunWhateverTheOrderAndBatchingOfTells) {
-  auto in_order = Make(JointOptions(6));
-  auto shuffled = Make(JointOptions(6));
-  auto one_by_one = Make(JointOptions(6));
-  DrivePairs(*in_order);
-  DrivePairs(*shuffled, /*shuffle_seed=*/31);
-  DrivePairs(*one_by_one, /*shuffle_seed=*/77, /*one_by_one=*/true);
-  ExpectSameHistory(in_order->history(), shuffled->history());
-  ExpectSameHistory(in_order->history(), one_by_one->history());
-  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(shuffled->SaveState()));
-  EXPECT_EQ(Bytes(in_order->SaveState()), Bytes(one_by_one->SaveState()));
+  testing::ExpectTheSameRunWhateverTheOrderAndBatchingOfTells(JointOptions(6));
 }
 
 TEST(CoevolutionJointMode, ARunSavedMidGenerationAndRestoredContinuesBitIdentically) {
   const CoevolutionOptions options = JointOptions(6);
-  auto original = Make(options);
-  DrivePairs(*original, 0, false, 3);
-  const std::vector<PairResult> results = Evaluate(original->AskPairs(1 << 20));
+  auto original = MakeCoevolution(options);
+  DrivePairs(*original, 0, 0, 3);
+  const std::vector<PairResult> results = EvaluatePairs(original->AskPairs(1 << 20));
   ASSERT_FALSE(results.empty());
   const std::size_t told = results.size() / 3;
   ASSERT_TRUE(original->TellPairs(absl::MakeConstSpan(results).subspan(0, told)).ok());
   v1::CoevolutionState state;
   ASSERT_TRUE(state.ParseFromString(Bytes(original->SaveState())));
-  auto restored = Make(options);
+  auto restored = MakeCoevolution(options);
   const absl::Status status = restored->RestoreState(state);
   ASSERT_TRUE(status.ok()) << status;
   for (Coevolution* c : {original.get(), restored.get()}) {
@@ -379,7 +336,7 @@ TEST(CoevolutionJointMode, ARunSavedMidGenerationAndRestoredContinuesBitIdentica
 TEST(CoevolutionJointMode, TheEvaluationBudgetStopsAfterExactlyThatManyPairs) {
   CoevolutionOptions options = JointOptions(100);
   options.budget.max_evaluations = 2 * kPopulation + 5;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   EXPECT_EQ(c->stop_reason(), v1::STOP_REASON_EVALUATION_BUDGET);
@@ -387,7 +344,7 @@ TEST(CoevolutionJointMode, TheEvaluationBudgetStopsAfterExactlyThatManyPairs) {
 }
 
 TEST(CoevolutionJointMode, ItsBestSoFarClimbsOnTheFakeLandscape) {
-  auto c = Make(JointOptions(30));
+  auto c = MakeCoevolution(JointOptions(30));
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   const GenerationStats& first = c->history()[1];
@@ -402,7 +359,7 @@ TEST(CoevolutionJointMode, AMinimumLengthAboveTheFirstGenerationsShortestStillSt
   // children are padded to min_length.
   CoevolutionOptions options = JointOptions(3);
   options.configuration.min_length = 4;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   ASSERT_NE(c, nullptr);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
@@ -412,7 +369,7 @@ TEST(CoevolutionJointMode, AMinimumLengthAboveTheFirstGenerationsShortestStillSt
 TEST(CoevolutionJointMode, ABudgetThatEndsPartWayRecordsBothPartsOverThePairsTold) {
   CoevolutionOptions options = JointOptions(100);
   options.budget.max_evaluations = kPopulation + 5;
-  auto c = Make(options);
+  auto c = MakeCoevolution(options);
   FakeEvaluator evaluator;
   ASSERT_TRUE(c->Run(evaluator).ok());
   ASSERT_EQ(c->history().size(), 4u);
@@ -424,7 +381,7 @@ TEST(CoevolutionJointMode, ABudgetThatEndsPartWayRecordsBothPartsOverThePairsTol
 }
 
 TEST(CoevolutionJointMode, NoClientCanProposeToItsParts) {
-  auto c = Make(JointOptions());
+  auto c = MakeCoevolution(JointOptions());
   EXPECT_FALSE(c->external(v1::POPULATION_CONFIGURATION));
   EXPECT_FALSE(c->external(v1::POPULATION_CONTROLLERS));
   EXPECT_TRUE(c->AwaitedProposals().empty());
