@@ -77,6 +77,14 @@ void MutateUniform(std::vector<double>* genes, double rate, double bound, model:
   }
 }
 
+std::vector<double> SamplingStddev(const std::vector<std::vector<double>>& valid, const ControllerGaOptions& options) {
+  std::vector<double> stddev = valid.size() >= 2 ? PerGeneStddev(valid)
+                                                 : std::vector<double>(options.genome_length(),
+                                                                       options.weight_bound / std::sqrt(3.0));
+  for (double& s : stddev) s = std::max(s, options.min_stddev);
+  return stddev;
+}
+
 absl::StatusOr<std::unique_ptr<ControllerGa>> ControllerGa::Create(
     const ControllerGaOptions& options) {
   if (absl::Status status = options.Validate(); !status.ok()) return status;
@@ -135,12 +143,7 @@ std::vector<v1::Genome> ControllerGa::Breed(const std::vector<Slot>& completed,
     for (int i = 0; i < n; ++i) next[i] = RandomIndividual(next_generation, i);
     return next;
   }
-  const int length = options_.genome_length();
-  std::vector<double> stddev = valid.size() >= 2
-                                   ? PerGeneStddev(valid)
-                                   : std::vector<double>(length, options_.weight_bound /
-                                                                     std::sqrt(3.0));
-  for (double& s : stddev) s = std::max(s, options_.min_stddev);
+  const std::vector<double> stddev = SamplingStddev(valid, options_);
   const auto& best = completed[ranked[0]].genome->controller().weights();
   const std::vector<double> centre = options_.centre == SamplingCentre::kBest
                                          ? std::vector<double>(best.begin(), best.end())

@@ -57,6 +57,10 @@ std::vector<double> SampleAround(const std::vector<double>& centre,
                                  const std::vector<double>& stddev, double bound,
                                  model::Rng& rng);
 void MutateUniform(std::vector<double>* genes, double rate, double bound, model::Rng& rng);
+// The per-gene sigma that offspring are sampled with: PerGeneStddev of `valid` (the weights of the
+// individuals that did not fail), the initial spread weight_bound / sqrt(3) when fewer than two,
+// at least min_stddev. The joint GA samples with it too.
+std::vector<double> SamplingStddev(const std::vector<std::vector<double>>& valid, const ControllerGaOptions& options);
 
 class ControllerGa final : public GenerationalOptimizer {
  public:

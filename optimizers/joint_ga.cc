@@ -1,7 +1,6 @@
 #include "optimizers/joint_ga.h"
 
 #include <algorithm>
-#include <cmath>
 #include <limits>
 #include <utility>
 
@@ -77,10 +76,7 @@ JointGeneration JointBreed(const JointGaOptions& options, const std::vector<Join
     valid.emplace_back(w.begin(), w.end());
   }
   if (valid.empty()) return {DrawGeneration(options, next_generation), std::vector<int>(n, -1)};
-  std::vector<double> stddev = valid.size() >= 2 ? PerGeneStddev(valid)
-                                                 : std::vector<double>(weights.genome_length(),
-                                                                       weights.weight_bound / std::sqrt(3.0));
-  for (double& s : stddev) s = std::max(s, weights.min_stddev);
+  const std::vector<double> stddev = SamplingStddev(valid, weights);
   const double rate = weights.effective_mutation_rate();
   const int elites = std::min(EliteCount(n, options.configuration.elite_fraction), static_cast<int>(valid.size()));
 
