@@ -18,11 +18,18 @@ namespace {
 constexpr double kMovingCm = 1.0;  // a pair that moves less is left out of the relative error
 constexpr char kReference[] = "reference";
 
-v1::PhysicsRung Rung(const std::string& name, double hz, int iterations) {
+// A rung of `engine` at `hz` ("960 Hz", "480 Hz, 60 it"; the tables name its engine beside it);
+// `iterations` only for Bullet's iterative solver (MuJoCo's Newton solves each step to its
+// tolerance, so its timestep is its one numerical knob).
+v1::PhysicsRung Rung(v1::Engine engine, double hz, int iterations) {
   v1::PhysicsRung rung;
-  rung.set_name(name);
+  rung.mutable_params()->set_engine(engine);
   rung.mutable_params()->set_timestep_s(1.0 / hz);
-  rung.mutable_params()->set_solver_iterations(iterations);
+  rung.set_name(absl::StrCat(hz, " Hz"));
+  if (iterations > 0) {
+    rung.mutable_params()->set_solver_iterations(iterations);
+    absl::StrAppend(rung.mutable_name(), ", ", iterations, " it");
+  }
   return rung;
 }
 
@@ -51,17 +58,22 @@ std::string Number(double x) {
 
 }  // namespace
 
-v1::PhysicsLadder DefaultPhysicsLadder() {
+v1::PhysicsLadder DefaultPhysicsLadder(v1::Engine engine) {
   v1::PhysicsLadder ladder;
+  if (engine == v1::ENGINE_UNSPECIFIED || engine == v1::ENGINE_MUJOCO) {
+    // The engines study's ladder (docs/PHYSICS.md, "The engines side by side").
+    for (double hz : {240, 480, 960, 1920}) *ladder.add_rungs() = Rung(v1::ENGINE_MUJOCO, hz, 0);
+    *ladder.mutable_reference() = Rung(v1::ENGINE_MUJOCO, 3840, 0);
+    return ladder;
+  }
+  // Bullet's sequential-impulse solver: timestep and iterations both.
   const struct {
     double hz;
     int iterations;
   } rungs[] = {{240, 10}, {240, 30}, {240, 100}, {480, 10}, {480, 30}, {480, 60},
                {960, 20}, {960, 50}, {960, 100}};
-  for (const auto& r : rungs) {
-    *ladder.add_rungs() = Rung(absl::StrCat(r.hz, " Hz, ", r.iterations, " it"), r.hz, r.iterations);
-  }
-  *ladder.mutable_reference() = Rung("1920 Hz, 200 it", 1920, 200);
+  for (const auto& r : rungs) *ladder.add_rungs() = Rung(engine, r.hz, r.iterations);
+  *ladder.mutable_reference() = Rung(engine, 1920, 200);
   return ladder;
 }
 
@@ -168,6 +180,7 @@ void SummarizeRobot(const PhysicsCheckOptions& options, const std::vector<v1::Ph
     s.robot = robot;
     s.rung = rungs[r].name();
     const v1::SimulationParams& p = sim.shown.at({r, robot});
+    s.engine = sim::EngineLabel(p);
     s.timestep_s = p.timestep_s();
     s.solver_iterations = static_cast<int>(p.solver_iterations());
     s.cpu_ms_per_evaluation = 1000 * sim.cpu_s.at({r, robot}) / count;
@@ -224,21 +237,21 @@ std::string CheckedEvaluationsCsv(const PhysicsCheckOptions& options, const Phys
 std::string RungSummariesCsv(const PhysicsCheckResult& result) {
   std::string out =
       "robot,rung,timestep_s,solver_iterations,cpu_ms_per_evaluation,random_pairs,failed,spearman,moving_pairs,"
-      "median_relative_error,best_pairs,kept_median,kept_min\n";
+      "median_relative_error,best_pairs,kept_median,kept_min,engine\n";
   for (const auto& s : result.rungs) {
     const KeptShares kept = Kept(s.kept);
     absl::StrAppend(&out, s.robot, ",\"", s.rung, "\",", Number(s.timestep_s), ",", s.solver_iterations, ",",
                     Number(s.cpu_ms_per_evaluation), ",", s.random_pairs, ",", s.failed, ",", Number(s.spearman), ",",
                     s.moving_pairs, ",", Number(s.median_relative_error), ",", s.kept.size(), ",",
-                    Number(kept.median), ",", Number(kept.min), "\n");
+                    Number(kept.median), ",", Number(kept.min), ",\"", s.engine, "\"\n");
   }
   return out;
 }
 
 std::string RungSummariesMarkdown(const PhysicsCheckResult& result) {
   std::string out =
-      "| robot | rung | CPU ms / evaluation | Spearman vs reference | median relative error | failed | best pairs "
-      "keep (median, min) |\n|---|---|---:|---:|---:|---:|---|\n";
+      "| robot | rung | physics | CPU ms / evaluation | Spearman vs reference | median relative error | failed | "
+      "best pairs keep (median, min) |\n|---|---|---|---:|---:|---:|---:|---|\n";
   for (const auto& s : result.rungs) {
     std::string kept = "";
     if (!s.kept.empty()) {
@@ -247,9 +260,10 @@ std::string RungSummariesMarkdown(const PhysicsCheckResult& result) {
       std::snprintf(buf, sizeof buf, "%.0f%%, %.0f%% (%zu)", 100 * shares.median, 100 * shares.min, s.kept.size());
       kept = buf;
     }
-    char row[256];
-    std::snprintf(row, sizeof row, "| %s | %s | %.1f | %s | %s | %d/%d | %s |\n", s.robot.c_str(), s.rung.c_str(),
-                  s.cpu_ms_per_evaluation, std::isnan(s.spearman) ? "-" : Number(s.spearman).c_str(),
+    const std::string physics = absl::StrCat(s.engine, ", ", Number(1 / s.timestep_s), " Hz");
+    char row[384];
+    std::snprintf(row, sizeof row, "| %s | %s | %s | %.1f | %s | %s | %d/%d | %s |\n", s.robot.c_str(), s.rung.c_str(),
+                  physics.c_str(), s.cpu_ms_per_evaluation, std::isnan(s.spearman) ? "-" : Number(s.spearman).c_str(),
                   std::isnan(s.median_relative_error) ? "-" : Number(s.median_relative_error).c_str(), s.failed,
                   s.random_pairs, kept.c_str());
     out += row;

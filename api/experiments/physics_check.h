@@ -51,6 +51,7 @@ struct CheckedEvaluation {
 struct RungSummary {
   std::string robot;
   std::string rung;
+  std::string engine;  // sim::EngineLabel of the rung's resolved physics: "mujoco newton", "bullet_hinge 60it"
   double timestep_s = 0;
   int solver_iterations = 0;
   double cpu_ms_per_evaluation = 0;  // CPU time of the process per evaluation (all threads)
@@ -67,9 +68,11 @@ struct PhysicsCheckResult {
   std::vector<RungSummary> rungs;
 };
 
-// The ladder `coevo physics-check` uses unless given one: timesteps 1/240 to 1/960 s and 10 to 100
-// solver iterations, against 1/1920 s with 200 iterations.
-v1::PhysicsLadder DefaultPhysicsLadder();
+// The ladder `coevo physics-check` uses unless given one, in `engine` (every rung names it, so the
+// ladder never switches a base to another engine): MuJoCo (the default, and for
+// ENGINE_UNSPECIFIED) at 240 to 1920 Hz against 3840 Hz; a Bullet world at 240 to 960 Hz with 10 to
+// 100 solver iterations against 1920 Hz with 200 iterations.
+v1::PhysicsLadder DefaultPhysicsLadder(v1::Engine engine = v1::ENGINE_MUJOCO);
 
 // INVALID_ARGUMENT names the rung and the field of a bad setting; CANCELLED when cancelled.
 absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& options);
@@ -77,7 +80,7 @@ absl::StatusOr<PhysicsCheckResult> RunPhysicsCheck(const PhysicsCheckOptions& op
 // robot,source,index,rung,distance_cm,failed,peak_contact_impulse
 std::string CheckedEvaluationsCsv(const PhysicsCheckOptions& options, const PhysicsCheckResult& result);
 // robot,rung,timestep_s,solver_iterations,cpu_ms_per_evaluation,random_pairs,failed,spearman,
-// moving_pairs,median_relative_error,best_pairs,kept_median,kept_min
+// moving_pairs,median_relative_error,best_pairs,kept_median,kept_min,engine
 std::string RungSummariesCsv(const PhysicsCheckResult& result);
 std::string RungSummariesMarkdown(const PhysicsCheckResult& result);
 

@@ -20,6 +20,7 @@
 #include "model/builtin_robots.h"
 #include "model/controller.h"
 #include "model/random.h"
+#include "sim/params.h"
 
 namespace coevo::cli {
 namespace {
@@ -120,9 +121,7 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
   }
   api::PhysicsCheckOptions options;
   options.threads = flags.threads;
-  options.ladder = api::DefaultPhysicsLadder();
   if (!flags.ladder_file.empty()) {
-    options.ladder.Clear();
     if (auto s = io::ReadMessageFile(flags.ladder_file, &options.ladder); !s.ok()) return ReportError(s);
   }
   v1::SimulationParams base;
@@ -136,6 +135,14 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
     auto pair = BestPairOf(dir);
     if (!pair.ok()) return ReportError(pair.status());
     options.pairs.push_back(std::move(*pair));
+  }
+  if (flags.ladder_file.empty() && !options.pairs.empty()) {
+    // The built-in ladder in the engine of the physics checked: --base's, else the first run's.
+    const v1::Engine engine = sim::ResolveParams(options.pairs.front().base_params).engine();
+    options.ladder = api::DefaultPhysicsLadder(engine);
+    std::fprintf(stderr, "the built-in ladder of %s, against its reference: %s\n",
+                 sim::EngineLabel(sim::ResolveParams(options.ladder.reference().params())).c_str(),
+                 options.ladder.reference().name().c_str());
   }
   if (::mkdir(flags.out.c_str(), 0755) != 0 && errno != EEXIST) {
     return ReportError(absl::PermissionDeniedError(absl::StrCat("--out ", flags.out, ": cannot create")));
@@ -167,7 +174,7 @@ void RegisterPhysicsCheck(CLI::App& app, int* exit_code) {
   cmd->add_option("--random-pairs", flags->random_pairs, "Seeded random pairs per robot")->capture_default_str();
   cmd->add_option("--seed", flags->seed, "Seed of the random pairs")->capture_default_str();
   cmd->add_option("--hidden", flags->hidden, "Hidden neurons of random controllers")->capture_default_str();
-  cmd->add_option("--ladder", flags->ladder_file, "PhysicsLadder file (rungs and reference); default: built in");
+  cmd->add_option("--ladder", flags->ladder_file, "PhysicsLadder file (rungs and reference); default: built in, in the engine of the physics checked (--base's, else the first --run's)");
   cmd->add_option("--base", flags->base_file, "SimulationParams under every rung of the random pairs");
   AddThreadsFlag(cmd, &flags->threads);
   cmd->add_option("--out", flags->out, "Directory for evaluations.csv, rungs.csv, rungs.md and rungs.png")->required();

@@ -104,9 +104,11 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
         absl::StrAppend(&text, "\n");
       }
       status = io::WriteFileAtomically(data, text);
-      // gnuplot cycles 8 colours: later series get a dash pattern of their own.
+      // gnuplot cycles 8 colours: later series get a dash pattern of their own. A series of one
+      // point (a run of one generation) has no line to draw: its point is drawn instead.
+      const bool points = labels.points || std::min(s.x.size(), s.y.size()) == 1;
       absl::StrAppend(&lines, lines.empty() ? "" : ", ", Quote(data), " using 1:2 with ",
-                      labels.points ? "linespoints pointtype 7" : "lines", " linewidth 2 linecolor ", i % 8 + 1,
+                      points ? "linespoints pointtype 7" : "lines", " linewidth 2 linecolor ", i % 8 + 1,
                       " dashtype ", i / 8 + 1, " title ", Quote(s.label));
       // Bands first, so that every line is drawn over them.
       if (band) {

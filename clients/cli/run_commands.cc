@@ -69,7 +69,8 @@ int RunRun(const RunFlags& flags) {
         flags.generations || flags.population || flags.evaluations || flags.seed || flags.steps ||
         !flags.out.empty()) {
       return ReportError(absl::InvalidArgumentError(
-          "--resume: the run's spec and directory are DIR's; give no --spec, --out or spec flags with it"));
+          absl::StrCat("--resume: the run's spec and directory are those of ", flags.resume,
+                       "; give no --spec, --out or spec flags with it")));
     }
     if (auto s = io::ReadMessageFile(flags.resume + "/spec.json", &spec); !s.ok()) {
       return ReportError(absl::Status(s.code(), absl::StrCat("--resume ", flags.resume, ": ", s.message())));
@@ -135,9 +136,9 @@ int RunRun(const RunFlags& flags) {
   // Which engine and timestep made the distance is part of it.
   const auto& physics = result->spec.physics();
   const std::string engine = absl::StrFormat("%s at %.4g Hz", sim::EngineLabel(physics), 1.0 / physics.timestep_s());
-  std::printf("%s %s on %s in %s: %s after %u generations, %llu evaluations; best %.3f cm%s; %.1f s (%.1f eval/s)%s%s\n",
+  std::printf("%s %s on %s in %s: %s after %u generation%s, %llu evaluations; best %.3f cm%s; %.1f s (%.1f eval/s)%s%s\n",
               s.mode().c_str(), s.controller_optimizer().c_str(), s.robot().c_str(), engine.c_str(), s.stop_reason().c_str(),
-              s.generations(), static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), check.c_str(),
+              s.generations(), s.generations() == 1 ? "" : "s", static_cast<unsigned long long>(s.evaluations()), s.best_distance_cm(), check.c_str(),
               s.wall_s(), s.evaluations_per_s(), options.out_dir.empty() ? "" : "; results in ", options.out_dir.c_str());
   return g_interrupted.load() ? kExitInterrupted : kExitOk;
 }

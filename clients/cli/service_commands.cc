@@ -11,7 +11,9 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "api/experiments/experiment_spec.h"
+#include "api/experiments/local_run.h"
 #include "api/service/server.h"
 #include "cli/commands.h"
 #include "cpp/client.h"
@@ -40,13 +42,22 @@ std::string AwaitedText(const v1::Experiment& e) {
   return out;
 }
 
+// "gen 3/20": the generations done (the one being asked is not; once completed, it is too, as the
+// dashboard counts them) of the spec's; "gen 3" under an evaluation budget.
+std::string GenerationsText(const v1::Experiment& e) {
+  const unsigned done = e.generation() + (e.state() == v1::COMPLETED ? 1 : 0);
+  return e.spec().generations() > 0 ? absl::StrCat(done, "/", e.spec().generations()) : absl::StrCat(done);
+}
+
 void PrintExperiment(const v1::Experiment& e) {
   const std::string owner = e.owner().empty() ? "" : absl::StrCat("owner ", e.owner(), "  ");
-  std::printf("%-10s %-10s %-12s %-11s gen %4u  evals %7llu  best %8.3f cm  %s%s%s\n", e.id().c_str(),
+  // No evaluation told yet: no best to show (0 would read as a measured distance).
+  const std::string best = e.evaluations() == 0 ? "-" : absl::StrFormat("%.3f", e.best_distance_cm());
+  std::printf("%-10s %-10s %-12s %-11s gen %7s  evals %7llu  best %8s cm  %s%s%s\n", e.id().c_str(),
               StateLabel(e.state()).c_str(), e.spec().robot().empty() ? e.spec().configuration().name().c_str()
                                                                       : e.spec().robot().c_str(),
-              api::ModeName(e.spec().mode()).c_str(), e.generation(),
-              static_cast<unsigned long long>(e.evaluations()), e.best_distance_cm(), owner.c_str(),
+              api::ModeName(e.spec().mode()).c_str(), GenerationsText(e).c_str(),
+              static_cast<unsigned long long>(e.evaluations()), best.c_str(), owner.c_str(),
               e.status_message().c_str(), AwaitedText(e).c_str());
 }
 
@@ -156,6 +167,7 @@ struct ClientFlags {
   bool watch = false;
   bool no_run = false;
   bool history = false;
+  bool check = false;  // best: re-simulate the pair here, at the run's physics and at the check physics
 };
 
 absl::StatusOr<std::unique_ptr<client::Client>> Connect(const ClientFlags& flags) {
@@ -211,13 +223,43 @@ int RunWatch(const ClientFlags& flags) {
   return s.ok() ? kExitOk : ReportError(s);
 }
 
+// The best pair re-simulated on this machine: its whole evaluation at the experiment's physics (a
+// pair its workers told carries only a distance), the check physics' and the share kept there.
+absl::StatusOr<v1::RunBest> CheckedBest(const v1::ExperimentSpec& spec, const v1::RunBest& told) {
+  auto prepared = api::PrepareExperiment(spec);
+  if (!prepared.ok()) return prepared.status();
+  auto evaluation = api::EvaluateOnePair(prepared->robot, prepared->spec.physics(), told.pair());
+  if (!evaluation.ok()) return evaluation.status();
+  if (std::abs(evaluation->distance_cm() - told.evaluation().distance_cm()) > 1e-6) {
+    std::fprintf(stderr, "coevo: warning: the best pair re-simulated here goes %.6f cm; %.6f cm was told\n",
+                 evaluation->distance_cm(), told.evaluation().distance_cm());
+  }
+  opt::BestPair pair;
+  pair.id = told.id();
+  pair.generation = static_cast<int>(told.generation());
+  pair.pair = told.pair();
+  pair.evaluation = *std::move(evaluation);
+  return api::CheckBestPair(prepared->robot, prepared->spec.physics(), pair);
+}
+
 int RunBest(const ClientFlags& flags) {
   auto connected = Connect(flags);
   if (!connected.ok()) return ReportError(connected.status());
   client::Client& c = **connected;
   auto best = c.GetBest(flags.id);
   if (!best.ok()) return ReportError(best.status());
-  std::printf("%s\n", io::ToJson(best->best(), true).c_str());
+  if (!flags.check) {
+    std::printf("%s\n", io::ToJson(best->best(), true).c_str());
+    return kExitOk;
+  }
+  if (!best->has_best()) {
+    return ReportError(absl::FailedPreconditionError(absl::StrCat(flags.id, ": no pair has succeeded yet")));
+  }
+  auto experiment = c.GetExperiment(flags.id);
+  if (!experiment.ok()) return ReportError(experiment.status());
+  auto checked = CheckedBest(experiment->spec(), best->best());
+  if (!checked.ok()) return ReportError(checked.status());
+  std::printf("%s\n", io::ToJson(*checked, true).c_str());
   return kExitOk;
 }
 
@@ -311,6 +353,9 @@ void RegisterService(CLI::App& app, int* exit_code) {
   auto best = std::make_shared<ClientFlags>();
   cmd = ClientCommand(app, "best", "Print the best pair of an experiment and its evaluation", best);
   cmd->add_option("id", best->id, "Experiment id")->required();
+  cmd->add_flag("--check", best->check,
+                "Re-simulate the pair here: its whole evaluation at the experiment's physics (workers tell only a "
+                "distance), at the check physics (half the timestep) and the share of its distance kept there");
   cmd->callback([best, exit_code] { *exit_code = RunBest(*best); });
 
   auto cancel = std::make_shared<ClientFlags>();

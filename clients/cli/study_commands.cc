@@ -251,16 +251,49 @@ struct CompareFlags {
   std::string evaluator = DefaultEvaluatorBackend();
 };
 
+// The spec of one compare run; INVALID_ARGUMENT names the algorithm or the field it got wrong.
+absl::StatusOr<v1::ExperimentSpec> CompareSpec(const CompareFlags& flags, const v1::SimulationParams& physics,
+                                               const std::string& algorithm, int seed) {
+  v1::ExperimentSpec spec;
+  spec.set_name(absl::StrCat(flags.robot, "-", algorithm, "-seed", seed));
+  spec.set_robot(flags.robot);
+  spec.set_mode(v1::MODE_CONTROLLERS);
+  if (auto s = opt::ChooseControllerOptimizer(algorithm, &spec); !s.ok()) return s;
+  spec.set_generations(0);
+  spec.set_evaluations(flags.evaluations);
+  for (const auto& row : opt::ControllerOptimizers()) row.set_population(flags.population, &spec);
+  spec.set_seed(seed);
+  *spec.mutable_physics() = physics;
+  if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
+  if (auto prepared = api::PrepareExperiment(spec); !prepared.ok()) return prepared.status();
+  return spec;
+}
+
 int RunCompare(const CompareFlags& flags) {
   v1::SimulationParams given_physics;
   if (auto s = ReadPhysicsFlag(flags.params_file, &given_physics); !s.ok()) return ReportError(s);
   if (flags.seeds < 1) return ReportError(absl::InvalidArgumentError("--seeds: must be at least 1"));
   if (flags.evaluations < 1) return ReportError(absl::InvalidArgumentError("--evaluations: must be at least 1"));
-  if (auto s = study::MakeDirectory(flags.out); !s.ok()) return ReportError(s);
+  if (!std::isfinite(flags.target) || flags.target <= 0) {
+    return ReportError(absl::InvalidArgumentError(absl::StrCat("--target: ", flags.target, " must be a positive distance (cm)")));
+  }
   const std::vector<std::string> algorithms = absl::StrSplit(flags.algorithms, ',', absl::SkipEmpty());
-  InterruptGuard interrupts;
+  if (algorithms.empty()) return ReportError(absl::InvalidArgumentError("--algorithms: names no algorithm"));
+  // Every run's spec, checked before anything runs or is written: a misspelled robot or algorithm
+  // costs no run.
+  std::vector<std::vector<v1::ExperimentSpec>> specs;
+  for (const auto& algorithm : algorithms) {
+    specs.emplace_back();
+    for (int seed = 1; seed <= flags.seeds; ++seed) {
+      auto spec = CompareSpec(flags, given_physics, algorithm, seed);
+      if (!spec.ok()) return ReportError(spec.status());
+      specs.back().push_back(*std::move(spec));
+    }
+  }
   auto backend = EvaluatorBackend(flags.evaluator);
   if (!backend.ok()) return ReportError(backend.status());
+  if (auto s = study::MakeDirectory(flags.out); !s.ok()) return ReportError(s);
+  InterruptGuard interrupts;
   const study::Runner runner{*std::move(backend), flags.threads, &g_stop, [](const std::string& line) {
                                std::fprintf(stderr, "%s", line.c_str());
                              }};
@@ -268,24 +301,13 @@ int RunCompare(const CompareFlags& flags) {
       "| algorithm | final best, median [IQR] (cm) | runs reaching ", flags.target,
       " cm | evaluations to reach it, median |\n|---|---:|---:|---:|\n");
   std::vector<Series> lines;
-  v1::SimulationParams physics;
-  for (const auto& algorithm : algorithms) {
+  const v1::SimulationParams physics = api::ResolveSpec(specs.front().front()).physics();
+  for (size_t a = 0; a < algorithms.size(); ++a) {
+    const std::string& algorithm = algorithms[a];
     std::vector<double> finals, to_target;
     std::vector<std::vector<double>> curves;
     std::vector<double> x;
-    for (int seed = 1; seed <= flags.seeds; ++seed) {
-      v1::ExperimentSpec spec;
-      spec.set_name(absl::StrCat(flags.robot, "-", algorithm, "-seed", seed));
-      spec.set_robot(flags.robot);
-      spec.set_mode(v1::MODE_CONTROLLERS);
-      if (auto s = opt::ChooseControllerOptimizer(algorithm, &spec); !s.ok()) return StudyStopped(s);
-      spec.set_generations(0);
-      spec.set_evaluations(flags.evaluations);
-      for (const auto& row : opt::ControllerOptimizers()) row.set_population(flags.population, &spec);
-      spec.set_seed(seed);
-      *spec.mutable_physics() = given_physics;
-      if (flags.steps) spec.mutable_physics()->set_control_steps(*flags.steps);
-      physics = api::ResolveSpec(spec).physics();
+    for (const v1::ExperimentSpec& spec : specs[a]) {
       auto curve = study::RunOrReuse(spec, absl::StrCat(flags.out, "/", spec.name()), runner);
       if (!curve.ok()) return StudyStopped(curve.status());
       finals.push_back(curve->summary.best_distance_cm());

@@ -119,6 +119,11 @@ absl::Status Client::Explained(const grpc::Status& status) const {
   if (!tls_ && absl::StrContains(message, "Socket closed")) {
     return absl::UnavailableError(absl::StrCat(message, " (if the server serves TLS, connect with --tls-ca)"));
   }
+  if (absl::StrContains(message, "failed to connect") || absl::StrContains(message, "Connection refused")) {
+    return absl::UnavailableError(absl::StrCat(message, " (no coevo server answers at ", target_,
+                                               ": start one, coevo serve --listen ", target_,
+                                               ", or name its address with --server)"));
+  }
   return s;
 }
 
@@ -127,7 +132,8 @@ Client::Client(const std::string& target, const Connection& connection, double t
       stub_(v1::CoevoService::NewStub(channel_)),
       timeout_s_(timeout_s),
       authorization_(connection.token.empty() ? "" : absl::StrCat("Bearer ", connection.token)),
-      tls_(connection.tls) {}
+      tls_(connection.tls),
+      target_(target) {}
 
 std::unique_ptr<grpc::ClientContext> Client::Context(bool streaming) const {
   auto context = std::make_unique<grpc::ClientContext>();

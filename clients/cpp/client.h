@@ -125,6 +125,7 @@ class Client {
   double timeout_s_;
   std::string authorization_;  // "Bearer TOKEN", or empty
   bool tls_ = false;
+  std::string target_;  // the server's address, for the messages
 };
 
 absl::Status FromGrpc(const grpc::Status& status);

@@ -112,8 +112,10 @@ absl::Status ValidateParams(const v1::SimulationParams& p) {
             p.robust_mass_spread(), "must be in [0, 1)"),
       CheckParam(p.robust_timestep_spread() >= 0 && p.robust_timestep_spread() < 1, "robust_timestep_spread",
             p.robust_timestep_spread(), "must be in [0, 1)"),
-      CheckParam(p.distance_from_step() < p.control_steps(), "distance_from_step", p.distance_from_step(),
-            "must be less than control_steps (0: from the settled start)"),
+      // control_steps 0 is a settle only (replay's pose before the motions): its distance is from
+      // the settled start, the default.
+      CheckParam(p.distance_from_step() == 0 || p.distance_from_step() < p.control_steps(), "distance_from_step",
+            p.distance_from_step(), "must be less than control_steps (0: from the settled start)"),
       CheckParam(p.friction() >= 0, "friction", p.friction(), "must not be negative"),
       CheckParam(p.module_mass_kg() > 0, "module_mass_kg", p.module_mass_kg(), "must be positive"),
       CheckParam(p.gravity_cm_s2() >= 0, "gravity_cm_s2", p.gravity_cm_s2(), "must not be negative"),

@@ -126,7 +126,7 @@ kill -KILL $pid; wait $pid 2>/dev/null
 check "run --resume after SIGKILL ends with the files of an uninterrupted run" \
   bash -c "cmp -s '$work/killed/history.csv' '$work/whole/history.csv' && cmp -s '$work/killed/best.json' '$work/whole/best.json' && \
            cmp -s '$work/killed/checkpoint.binpb' '$work/whole/checkpoint.binpb' && ! ls '$work/killed/'*.tmp 2>/dev/null"
-refuses "--resume with spec flags" "--resume: the run's spec and directory are DIR's" run --resume "$work/cut" --seed 9
+refuses "--resume with spec flags" "--resume: the run's spec and directory are those of $work/cut; give no" run --resume "$work/cut" --seed 9
 refuses "a run directory that already holds a run" "already holds a run" "${run_flags[@]}" --out "$work/run1"
 echo '{"configurationGa": {"mutationRate": 1.5}}' >"$work/bad_spec.json"
 refuses "a spec with a mutation rate above 1" "spec.configuration_ga.mutation_rate" run --spec "$work/bad_spec.json"
@@ -298,6 +298,13 @@ check "compare writes final distances, evaluations to the target and convergence
   bash -c "grep -qE '^\| ga \| [0-9.]+ \[' '$work/compare/compare.md' && grep -qE '^\| LN_COBYLA \| ' '$work/compare/compare.md' && \
            [ -s '$work/compare/compare.png' ]"
 refuses "compare with an unknown algorithm" "nlopt.algorithm" compare --algorithms GN_NOPE --evaluations 4 --out "$work/cmp2"
+refuses "compare checks every algorithm before it runs any" "nlopt.algorithm" \
+  compare --algorithms ga,GN_NOPE --evaluations 4 --population 4 --seeds 1 --steps 4 --out "$work/cmp3"
+check "so a misspelled algorithm leaves no run and no directory behind" bash -c "[ ! -e '$work/cmp3' ]"
+refuses "compare with a target that is not a positive distance" "--target: nan must be a positive distance" \
+  compare --algorithms ga --target nan --evaluations 4 --out "$work/cmp4"
+refuses "a misspelled flag, naming the command's nearest one" "--generation: did you mean --generations?" \
+  run --generation 2 --robot worm5 --out "$work/misspelled"
 
 # Studies at other physics than the defaults: --params, and a study directory named by the physics.
 echo '{"timestepS": 0.0010416666666666667, "solverIterations": 20}' >"$work/finer.json"
@@ -388,11 +395,17 @@ echo '{"controlSteps": 8}' >"$work/short_physics.json"
 "$coevo" physics-check --robot worm5 --random-pairs 4 --ladder "$work/ladder.json" --base "$work/short_physics.json" \
   --run "$work/run1" --out "$work/physics" >/dev/null 2>&1
 check "physics-check writes its tables and plot, with the run's best pair" \
-  bash -c "grep -qE '^\| worm5 \| coarse \| [0-9.]+ \|' '$work/physics/rungs.md' && [ -s '$work/physics/rungs.png' ] && \
+  bash -c "grep -qE '^\| worm5 \| coarse \| bullet_hinge 5it, 480 Hz \| [0-9.]+ \|' '$work/physics/rungs.md' && [ -s '$work/physics/rungs.png' ] && \
            grep -q '^worm5,$work/run1,0,\"coarse\",' '$work/physics/evaluations.csv' && \
            [ \$(grep -c '^worm5,random,' '$work/physics/evaluations.csv') -eq 8 ]"
 check "a run's best.json holds the check at the finer physics" \
   bash -c "grep -q '\"check\"' '$work/run1/best.json' && grep -q best_check_distance_cm '$work/run1/summary.json'"
+"$coevo" physics-check --robot worm5 --random-pairs 2 --base "$work/short_physics.json" --out "$work/physics-default" \
+  >/dev/null 2>"$work/physics-default.err"
+check "physics-check's built-in ladder stays in the default engine, MuJoCo, and names it in every row" \
+  bash -c "grep -q 'built-in ladder of mujoco newton' '$work/physics-default.err' && \
+           [ \$(grep -c '^| worm5 |' '$work/physics-default/rungs.md') -eq \$(grep -c '^| worm5 | [^|]* | mujoco newton, [0-9]* Hz |' '$work/physics-default/rungs.md') ] && \
+           grep -q '| reference | mujoco newton, 3840 Hz |' '$work/physics-default/rungs.md'"
 echo '{"rungs": [{"name": "bad", "params": {"solverIterations": 0}}], "reference": {"name": "r"}}' >"$work/bad_ladder.json"
 refuses "a ladder rung with no solver iterations" "ladder.rungs[0] (bad): params.solver_iterations" \
   physics-check --robot worm5 --random-pairs 1 --ladder "$work/bad_ladder.json" --out "$work/physics2"

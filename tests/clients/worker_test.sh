@@ -17,7 +17,7 @@ server=127.0.0.1:$port
 serve() {  # a server on $port over $work/serve.db, pairs leased for 2 s (the same address when restarted)
   start_server "$work/serve.err" "127.0.0.1:$port" --db "$work/serve.db" --threads 1 --lease-s 2
 }
-generation() { "$coevo" status "$1" --server "$server" 2>/dev/null | sed -n 's/.* gen *\([0-9]*\) .*/\1/p'; }
+generation() { "$coevo" status "$1" --server "$server" 2>/dev/null | sed -n 's/.* gen *\([0-9]*\)[/ ].*/\1/p'; }
 
 cat >"$work/spec.json" <<'SPEC'
 {"robot": "worm5", "generations": 4, "seed": 4, "configurationGa": {"populationSize": 6},
@@ -47,6 +47,13 @@ check "it reports what it evaluated" grep -q "coevo worker: [0-9]* evaluations" 
 "$coevo" status "$id" --history --server "$server" >"$work/workers.json"
 check "the experiment completed" grep -q '"COMPLETED"' "$work/workers.json"
 
+"$coevo" best "$id" --server "$server" >"$work/told.json"
+"$coevo" best "$id" --check --server "$server" >"$work/checked.json" 2>"$work/checked.err"
+check "best --check re-simulates the workers' best pair here: its whole evaluation, the check physics, no warning" \
+  bash -c "grep -q '\"module_count\": 0' '$work/told.json' && grep -q '\"module_count\": 5' '$work/checked.json' && \
+           grep -q '\"kept_fraction\"' '$work/checked.json' && grep -q '\"check\"' '$work/checked.json' && \
+           [ ! -s '$work/checked.err' ] && \
+           [ \"\$(grep -m1 '\"distance_cm\"' '$work/told.json')\" = \"\$(grep -m1 '\"distance_cm\"' '$work/checked.json')\" ]"
 driven=$("$coevo" submit "$work/spec.json" --server "$server" --watch | tail -1)
 "$coevo" status "$driven" --history --server "$server" >"$work/driven.json"
 check "its history is that of a server-driven run of the same spec" \

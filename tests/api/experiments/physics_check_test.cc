@@ -3,12 +3,15 @@
 // and bad rungs are refused naming the rung and the field.
 #include "api/experiments/physics_check.h"
 
+#include <algorithm>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "model/builtin_robots.h"
 #include "model/controller.h"
 #include "model/random.h"
+#include "sim/params.h"
 
 namespace coevo::api {
 namespace {
@@ -106,13 +109,48 @@ TEST(PhysicsCheck, RefusesALadderWithoutReferenceOrWithAnUnnamedRung) {
   EXPECT_THAT(std::string(RunPhysicsCheck(options).status().message()), HasSubstr("ladder.reference"));
 }
 
-TEST(PhysicsCheck, TheDefaultLadderRunsFromCoarseToItsFinerReference) {
+TEST(PhysicsCheck, TheDefaultLadderIsMujocosTimestepsFromCoarseToItsFinerReference) {
   const auto ladder = DefaultPhysicsLadder();
   ASSERT_GE(ladder.rungs_size(), 3);
+  EXPECT_EQ(ladder.reference().params().engine(), v1::ENGINE_MUJOCO);
   for (const auto& rung : ladder.rungs()) {
+    EXPECT_EQ(rung.params().engine(), v1::ENGINE_MUJOCO) << rung.name();
+    EXPECT_FALSE(rung.params().has_solver_iterations()) << rung.name();  // a Bullet knob would switch engines
     EXPECT_GT(rung.params().timestep_s(), ladder.reference().params().timestep_s()) << rung.name();
-    EXPECT_LT(rung.params().solver_iterations(), ladder.reference().params().solver_iterations()) << rung.name();
   }
+  // The default physics, 960 Hz, is one of its rungs.
+  EXPECT_TRUE(std::any_of(ladder.rungs().begin(), ladder.rungs().end(), [](const v1::PhysicsRung& rung) {
+    return rung.params().timestep_s() == sim::ResolveParams(v1::SimulationParams()).timestep_s();
+  }));
+}
+
+TEST(PhysicsCheck, ABulletLadderVariesTimestepAndIterationsInThatEngine) {
+  for (v1::Engine engine : {v1::ENGINE_BULLET_HINGE, v1::ENGINE_BULLET_MULTIBODY}) {
+    const auto ladder = DefaultPhysicsLadder(engine);
+    ASSERT_GE(ladder.rungs_size(), 3);
+    EXPECT_EQ(ladder.reference().params().engine(), engine);
+    for (const auto& rung : ladder.rungs()) {
+      EXPECT_EQ(rung.params().engine(), engine) << rung.name();
+      EXPECT_GE(rung.params().timestep_s(), ladder.reference().params().timestep_s()) << rung.name();
+      EXPECT_LT(rung.params().solver_iterations(), ladder.reference().params().solver_iterations()) << rung.name();
+    }
+  }
+}
+
+TEST(PhysicsCheck, EveryRungSummaryNamesTheEngineItRanIn) {
+  PhysicsCheckOptions options;
+  options.pairs = RandomPairs("worm5", 2);
+  options.pairs[0].base_params.set_control_steps(3);
+  options.pairs[1].base_params.set_control_steps(3);
+  options.ladder = SmallLadder();  // Bullet knobs only: a Bullet ladder over a MuJoCo base
+  options.ladder.mutable_rungs(1)->mutable_params()->set_engine(v1::ENGINE_MUJOCO);
+  options.ladder.mutable_rungs(1)->mutable_params()->clear_solver_iterations();
+  auto result = RunPhysicsCheck(options);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->rungs[0].engine, "bullet_hinge 3it");
+  EXPECT_EQ(result->rungs[1].engine, "mujoco newton");
+  EXPECT_THAT(RungSummariesMarkdown(*result), HasSubstr("| coarse | bullet_hinge 3it, 480 Hz |"));
+  EXPECT_THAT(RungSummariesCsv(*result), HasSubstr(",\"mujoco newton\"\n"));
 }
 
 }  // namespace

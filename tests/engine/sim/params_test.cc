@@ -178,6 +178,15 @@ TEST(SimulationParams, RobustSamplesPerturbWithinTheirSpreadsTheSameWayEveryTime
   EXPECT_NE(RobustSampleParams(ResolveParams(in), 1).friction(), RobustSampleParams(p, 1).friction());
 }
 
+TEST(SimulationParams, NoControlStepsIsASettleOnlyWhoseDistanceRunsFromTheSettledStart) {
+  v1::SimulationParams p;
+  p.set_control_steps(0);
+  EXPECT_TRUE(ValidateParams(ResolveParams(p)).ok());
+  p.set_distance_from_step(1);
+  const absl::Status refused = ValidateParams(ResolveParams(p));
+  EXPECT_THAT(std::string(refused.message()), HasSubstr("params.distance_from_step: 1 must be less than control_steps"));
+}
+
 TEST(SimulationParams, SetFieldsAreKeptWhenResolving) {
   v1::SimulationParams in;
   in.set_friction(0.3);
