@@ -9,11 +9,12 @@
 #include <string>
 #include <vector>
 
+#include <google/protobuf/message.h>
+
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "api/store/store.h"
 #include "eval/evaluator.h"
-
-#include "absl/status/status.h"
 
 namespace coevo::client {
 struct ConnectionFiles;
@@ -31,7 +32,7 @@ inline constexpr int kExitInterrupted = 130;  // stopped by Ctrl-C, files consis
 int ReportError(const absl::Status& status);
 
 // The evaluation back ends an --evaluator flag names, a row each, generated from the
-// coevo_evaluator_backend calls (cmake/CoevoTables.cmake) in their order: "bullet" (this process)
+// coevo_evaluator_backend calls (cmake/CoevoTables.cmake) in their order: "local" (this process)
 // and "mpi" (the worker ranks of the MPI job this process is rank 0 of; docs/CLUSTER.md).
 const std::vector<eval::EvaluatorBackendInfo>& EvaluatorBackends();
 // The back end of that name; INVALID_ARGUMENT naming --evaluator and the names it takes.
@@ -53,7 +54,7 @@ std::string StoreFlagHelp();
 void AddThreadsFlag(CLI::App* cmd, int* threads, const std::string& whose = "Worker");
 // --evaluator: a row of EvaluatorBackends(), its default shown.
 void AddEvaluatorFlag(CLI::App* cmd, std::string* evaluator);
-// The back end an --evaluator that is not given names: the table's first row ("bullet").
+// The back end an --evaluator that is not given names: the table's first row ("local").
 std::string DefaultEvaluatorBackend();
 // --steps: control steps per evaluation, over the physics' default (unset: not given; a negative
 // number is refused by the parser, naming the flag).
@@ -64,5 +65,9 @@ void AddStepsFlag(CLI::App* cmd, std::optional<unsigned>* steps,
 // certificate and key are --client-cert and --client-key (a command that serves with --tls-cert
 // and --tls-key of its own).
 void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool client_cert_flags = false);
+
+// io::ReadMessageFile of the file a flag names, its error prefixed by the flag ("--spec: x.json:
+// cannot open file").
+absl::Status ReadFlagFile(const std::string& flag, const std::string& path, google::protobuf::Message* message);
 
 }  // namespace coevo::cli

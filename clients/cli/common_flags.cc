@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cpp/client.h"
+#include "io/message_file.h"
 
 namespace coevo::cli {
 
@@ -32,6 +33,13 @@ void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool clie
   cmd->add_option(files->key_flag, files->tls_key, "Its private key (PEM)");
   cmd->add_option("--token-file", files->token_file, "A file holding this client's token, sent with every call")
       ->envname("COEVO_TOKEN_FILE");
+}
+
+absl::Status ReadFlagFile(const std::string& flag, const std::string& path, google::protobuf::Message* message) {
+  if (absl::Status s = io::ReadMessageFile(path, message); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat(flag, ": ", s.message()));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace coevo::cli

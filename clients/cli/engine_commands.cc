@@ -46,7 +46,7 @@ absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::strin
   }
   if (!file.empty()) {
     v1::Configuration config;
-    if (auto s = io::ReadMessageFile(file, &config); !s.ok()) return s;
+    if (auto s = ReadFlagFile("--robot-file", file, &config); !s.ok()) return s;
     return api::ResolveRobot("", &config, {}, absl::StrCat(file, ": "));
   }
   if (name.empty()) return absl::InvalidArgumentError("--robot NAME or --robot-file FILE is required");
@@ -60,11 +60,11 @@ absl::StatusOr<std::vector<v1::EvaluationPair>> EvaluatedPairs(const EvaluateFla
   std::optional<v1::ControllerGenome> controller;
   if (!flags.motions_file.empty()) {
     motions.emplace();
-    if (auto s = io::ReadMessageFile(flags.motions_file, &*motions); !s.ok()) return s;
+    if (auto s = ReadFlagFile("--motions", flags.motions_file, &*motions); !s.ok()) return s;
   }
   if (!flags.controller_file.empty()) {
     controller.emplace();
-    if (auto s = io::ReadMessageFile(flags.controller_file, &*controller); !s.ok()) return s;
+    if (auto s = ReadFlagFile("--controller", flags.controller_file, &*controller); !s.ok()) return s;
   }
   std::vector<v1::EvaluationPair> pairs(flags.count);
   for (int i = 0; i < flags.count; ++i) {
@@ -123,7 +123,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (!robot.ok()) return Report(robot.status());
   v1::SimulationParams params;
   if (!flags.params_file.empty()) {
-    if (auto s = io::ReadMessageFile(flags.params_file, &params); !s.ok()) return Report(s);
+    if (auto s = ReadFlagFile("--params", flags.params_file, &params); !s.ok()) return Report(s);
   }
   if (flags.steps) params.set_control_steps(*flags.steps);
   if (flags.count < 1) return Report(absl::InvalidArgumentError("--count: must be at least 1"));

@@ -42,7 +42,7 @@ int RunPlot(const PlotFlags& flags) {
 void RegisterPlot(CLI::App& app, int* exit_code) {
   auto flags = std::make_shared<PlotFlags>();
   auto* cmd = app.add_subcommand("plot", "Plot the best distance per generation of run directories (PNG)");
-  cmd->add_option("runs", flags->runs, "Run directories (from `coevo run --out`)")->required();
+  cmd->add_option("RUN_DIR", flags->runs, "Run directories (from `coevo run --out`), one or more")->required();
   cmd->add_option("--out", flags->out, "PNG to write (default RUN_DIR/fitness.png of the first run)");
   cmd->add_option("--title", flags->title, "Plot title");
   cmd->add_flag("--so-far", flags->so_far, "Plot the best so far instead of each generation's best");

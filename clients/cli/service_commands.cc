@@ -178,7 +178,7 @@ absl::StatusOr<std::unique_ptr<client::Client>> Connect(const ClientFlags& flags
 
 int RunSubmit(const ClientFlags& flags) {
   v1::ExperimentSpec spec;
-  if (auto s = io::ReadMessageFile(flags.spec_file, &spec); !s.ok()) return ReportError(s);
+  if (auto s = ReadFlagFile("spec", flags.spec_file, &spec); !s.ok()) return ReportError(s);
   auto connected = Connect(flags);
   if (!connected.ok()) return ReportError(connected.status());
   client::Client& c = **connected;

@@ -139,7 +139,7 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
 
 
 EvaluatorBackendInfo BulletBackend() {
-  return {"bullet", "this process, --threads, in the engine params.engine names", &DefaultEvaluatorFactory};
+  return {"local", "this process, on --threads threads, in the engine params.engine names", &DefaultEvaluatorFactory};
 }
 
 EvaluatorFactory DefaultEvaluatorFactory() {

@@ -59,7 +59,7 @@ check "evaluate --timing adds wall-clock figures" \
   bash -c "'$coevo' evaluate --robot worm5 --steps 3 --timing 2>/dev/null | grep -q wall_s"
 
 refuses "an unknown robot" "unknown built-in robot 'worm6'" evaluate --robot worm6
-refuses "a missing robot file" "cannot open file" evaluate --robot-file "$work/nope.json"
+refuses "a missing robot file, naming its flag" "--robot-file: $work/nope.json: cannot open file" evaluate --robot-file "$work/nope.json"
 echo '{"modules": [{"id": 0}], "connections": [{"module_a": 0, "face_a": 1, "module_b": 3, "face_b": 4}]}' >"$work/bad_module.json"
 refuses "an unknown module in a configuration" "connections[0].module_b: unknown module 3" evaluate --robot-file "$work/bad_module.json"
 echo '{"modules": [{"id": 0}, {"id": 1}], "connections": [{"module_a": 0, "face_a": 9, "module_b": 1, "face_b": 4}]}' >"$work/bad_face.json"

@@ -90,7 +90,7 @@ serve_and_run() {  # serve_and_run NAME EVALUATOR [LAUNCHER...]: a server, the s
   return $rc
 }
 serve_both() {
-  serve_and_run one bullet &&
+  serve_and_run one local &&
     serve_and_run mpi mpi "${mpirun[@]}" &&
     grep -q '"COMPLETED"' "$work/mpi.history" &&
     cmp -s <(grep -v '^ *"id": "exp-\|^ *"created_unix_s"' "$work/one.history") \
@@ -105,7 +105,7 @@ check "--evaluator mpi outside mpirun is refused, naming the flag, and leaves no
 "$coevo" run --robot worm5 --generations 1 --population 2 --evaluator gpu --quiet >"$work/out" 2>"$work/err"
 rc=$?
 check "an unknown --evaluator is refused with the choices" \
-  bash -c "[ $rc -eq 2 ] && grep -qF -- '--evaluator: unknown back end \"gpu\"; expected bullet or mpi' '$work/err'"
+  bash -c "[ $rc -eq 2 ] && grep -qF -- '--evaluator: unknown back end \"gpu\"; expected local or mpi' '$work/err'"
 
 echo "$failures failed"
 [ "$failures" -eq 0 ]
