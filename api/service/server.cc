@@ -6,6 +6,8 @@
 
 #include <grpcpp/health_check_service_interface.h>
 
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "api/service/undecodable_request.h"
 
@@ -13,8 +15,22 @@ namespace coevo::api {
 
 namespace {
 
+// HOST:PORT (a name, an IPv4 address or a bracketed IPv6 one; any host, ":PORT") with a port in
+// 0..65535; gRPC's other schemes ("unix:PATH") pass as they are.
+absl::Status CheckListenShape(const std::string& listen) {
+  if (absl::StartsWith(listen, "unix:") || absl::StartsWith(listen, "unix-abstract:")) return absl::OkStatus();
+  const std::size_t colon = listen.rfind(':');
+  int port = -1;
+  if (colon == std::string::npos || !absl::SimpleAtoi(listen.substr(colon + 1), &port) || port < 0 || port > 65535) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--listen ", listen, ": not HOST:PORT with a port in 0..65535 (e.g. 127.0.0.1:50051)"));
+  }
+  return absl::OkStatus();
+}
+
 // TLS when its files are given (checked), else plaintext on a loopback address only.
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const ServeOptions& options) {
+  if (absl::Status shape = CheckListenShape(options.listen); !shape.ok()) return shape;
   if (!options.tls.enabled()) {
     if (!IsLoopbackListen(options.listen)) {
       return absl::InvalidArgumentError(absl::StrCat(

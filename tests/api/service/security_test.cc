@@ -119,6 +119,19 @@ TEST(Security, PlaintextOnANetworkAddressIsRefusedBeforeTheStoreIsOpened) {
   EXPECT_NE(Start(TlsServe("0.0.0.0:0")), nullptr);
 }
 
+TEST(Security, AListenAddressThatIsNotHostAndPortIsRefusedAsSuch) {
+  for (const char* listen : {"garbage", "127.0.0.1", "127.0.0.1:http", "127.0.0.1:70000", "localhost:-1"}) {
+    SCOPED_TRACE(listen);
+    ServeOptions o = Options(listen);
+    auto s = Server::Start(o);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(std::string(s.status().message()),
+                HasSubstr(absl::StrCat("--listen ", listen, ": not HOST:PORT with a port in 0..65535")));
+    EXPECT_FALSE(std::ifstream(o.db).good()) << "the store was opened";
+  }
+}
+
 TEST(Security, ATlsServerAnswersAClientThatTrustsItsCa) {
   auto server = Start(TlsServe());
   ASSERT_NE(server, nullptr);
