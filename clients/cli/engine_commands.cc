@@ -58,13 +58,26 @@ absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::strin
 absl::StatusOr<std::vector<v1::EvaluationPair>> EvaluatedPairs(const EvaluateFlags& flags, const model::Robot& robot) {
   std::optional<v1::MotionSequence> motions;
   std::optional<v1::ControllerGenome> controller;
+  // A genome from a file is checked as it is read, so that its error names the file.
+  auto check = [&](const std::string& flag, const std::string& file, const v1::EvaluationPair& probe) {
+    absl::Status s = eval::ValidatePair(robot, probe);
+    return s.ok() ? s : absl::Status(s.code(), absl::StrCat(flag, " ", file, ": ", s.message()));
+  };
   if (!flags.motions_file.empty()) {
     motions.emplace();
     if (auto s = ReadFlagFile("--motions", flags.motions_file, &*motions); !s.ok()) return s;
+    v1::EvaluationPair probe;  // the file's motions with a well-formed controller
+    model::Rng rng(0);
+    *probe.mutable_motions() = *motions;
+    *probe.mutable_controller() = model::RandomController(rng, flags.hidden);
+    if (auto s = check("--motions", flags.motions_file, probe); !s.ok()) return s;
   }
   if (!flags.controller_file.empty()) {
     controller.emplace();
     if (auto s = ReadFlagFile("--controller", flags.controller_file, &*controller); !s.ok()) return s;
+    v1::EvaluationPair probe;  // the file's controller, no motions
+    *probe.mutable_controller() = *controller;
+    if (auto s = check("--controller", flags.controller_file, probe); !s.ok()) return s;
   }
   std::vector<v1::EvaluationPair> pairs(flags.count);
   for (int i = 0; i < flags.count; ++i) {

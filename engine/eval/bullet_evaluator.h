@@ -30,7 +30,7 @@ absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pa
 // default back end of the programs and of local runs.
 EvaluatorFactory DefaultEvaluatorFactory();
 
-// `--evaluator bullet`: DefaultEvaluatorFactory(), in this process on --threads.
+// `--evaluator local`: DefaultEvaluatorFactory(), in this process on --threads.
 EvaluatorBackendInfo BulletBackend();
 
 class BulletEvaluator : public Evaluator {

@@ -60,6 +60,9 @@ check "evaluate --timing adds wall-clock figures" \
 
 refuses "an unknown robot" "unknown built-in robot 'worm6'" evaluate --robot worm6
 refuses "a missing robot file, naming its flag" "--robot-file: $work/nope.json: cannot open file" evaluate --robot-file "$work/nope.json"
+echo '{"actions": [{"code": "ROTATE", "module": 0, "angleDeg": "NaN"}]}' >"$work/bad_motions.json"
+refuses "a motions file with a bad angle, naming the file and the field" \
+  "--motions $work/bad_motions.json: motions.actions[0].angle_deg: nan is outside" evaluate --robot worm5 --motions "$work/bad_motions.json"
 echo '{"modules": [{"id": 0}], "connections": [{"module_a": 0, "face_a": 1, "module_b": 3, "face_b": 4}]}' >"$work/bad_module.json"
 refuses "an unknown module in a configuration" "connections[0].module_b: unknown module 3" evaluate --robot-file "$work/bad_module.json"
 echo '{"modules": [{"id": 0}, {"id": 1}], "connections": [{"module_a": 0, "face_a": 9, "module_b": 1, "face_b": 4}]}' >"$work/bad_face.json"

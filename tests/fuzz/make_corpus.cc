@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,10 @@ std::vector<std::pair<std::string, v1::ExperimentSpec>> Specs() {
   v1::ExperimentSpec joint = SmallSpec();
   joint.set_mode(v1::MODE_JOINT);
   specs.push_back({"joint", joint});
+  // What the spec target found: a NaN in a section the spec's optimizer does not read was stored.
+  v1::ExperimentSpec nan_elsewhere = SmallSpec();
+  nan_elsewhere.mutable_random_search()->set_weight_bound(std::numeric_limits<double>::quiet_NaN());
+  specs.push_back({"regression_nan_in_an_unused_section", nan_elsewhere});
   return specs;
 }
 

@@ -133,15 +133,16 @@ struct Flags {
   coevo::client::ConnectionFiles connection;  // --tls, --tls-ca, --tls-cert, --tls-key, --token-file
 };
 
+// The usage on stderr after `error` (exit 2), or alone on stdout for --help (exit 0).
 int Usage(const std::string& error) {
-  std::fprintf(stderr,
-               "coevo_nlopt_population: %s\n"
+  std::fprintf(error.empty() ? stdout : stderr,
+               "%s%s"
                "usage: coevo_nlopt_population [--server HOST:PORT] [--robot worm5] [--generations 3]\n"
                "       [--population 4] [--steps 20] [--seed 1] [--start-seed 1] [--algorithm LN_COBYLA]\n"
                "       [--history-out FILE] [--tls] [--tls-ca FILE] [--tls-cert FILE --tls-key FILE]\n"
                "       [--token-file FILE]\n",
-               error.c_str());
-  return 2;
+               error.empty() ? "" : "coevo_nlopt_population: ", error.empty() ? "" : (error + "\n").c_str());
+  return error.empty() ? 0 : 2;
 }
 
 int Fail(const absl::Status& status) {
@@ -155,6 +156,7 @@ int main(int argc, char** argv) {
   Flags flags;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") return Usage("");
     if (arg == "--tls") {  // the one flag without a value
       flags.connection.tls = true;
       continue;

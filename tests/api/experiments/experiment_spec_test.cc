@@ -1,6 +1,8 @@
 // Experiment specs: every default is the paper's value, and a bad spec is refused naming the field.
 #include "api/experiments/experiment_spec.h"
 
+#include <limits>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -191,6 +193,13 @@ INSTANTIATE_TEST_SUITE_P(
         Refusal{"unknown configuration optimizer", [](v1::ExperimentSpec& s) {
                   s.set_configuration_optimizer(static_cast<v1::ConfigurationOptimizer>(9));
                 }, absl::StatusCode::kInvalidArgument, "spec.configuration_optimizer: unknown value 9"},
+        // A section the spec's optimizer does not read is stored with it: a NaN there is refused too.
+        Refusal{"a NaN in the section of an optimizer the spec does not use", [](v1::ExperimentSpec& s) {
+                  s.mutable_random_search()->set_weight_bound(std::numeric_limits<double>::quiet_NaN());
+                }, absl::StatusCode::kInvalidArgument, "spec.random_search.weight_bound: nan is not a finite number"},
+        Refusal{"an infinite mutation rate", [](v1::ExperimentSpec& s) {
+                  s.mutable_controller_ga()->set_mutation_rate(std::numeric_limits<double>::infinity());
+                }, absl::StatusCode::kInvalidArgument, "spec.controller_ga.mutation_rate: inf is not a finite number"},
         Refusal{"external weight bound not positive", [](v1::ExperimentSpec& s) {
                   s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
                   s.mutable_external_controllers()->set_weight_bound(0);
