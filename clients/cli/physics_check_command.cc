@@ -140,9 +140,9 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
     // The built-in ladder in the engine of the physics checked: --base's, else the first run's.
     const v1::Engine engine = sim::ResolveParams(options.pairs.front().base_params).engine();
     options.ladder = api::DefaultPhysicsLadder(engine);
-    std::fprintf(stderr, "the built-in ladder of %s, against its reference: %s\n",
-                 sim::EngineLabel(sim::ResolveParams(options.ladder.reference().params())).c_str(),
-                 options.ladder.reference().name().c_str());
+    const v1::SimulationParams reference = sim::ResolveParams(options.ladder.reference().params());
+    std::fprintf(stderr, "the built-in ladder, in the engine of the physics checked, against the reference %s at %.0f Hz\n",
+                 sim::EngineLabel(reference).c_str(), 1 / reference.timestep_s());
   }
   if (::mkdir(flags.out.c_str(), 0755) != 0 && errno != EEXIST) {
     return ReportError(absl::PermissionDeniedError(absl::StrCat("--out ", flags.out, ": cannot create")));

@@ -406,7 +406,7 @@ check "a run's best.json holds the check at the finer physics" \
 "$coevo" physics-check --robot worm5 --random-pairs 2 --base "$work/short_physics.json" --out "$work/physics-default" \
   >/dev/null 2>"$work/physics-default.err"
 check "physics-check's built-in ladder stays in the default engine, MuJoCo, and names it in every row" \
-  bash -c "grep -q 'built-in ladder of mujoco newton' '$work/physics-default.err' && \
+  bash -c "grep -q 'built-in ladder, in the engine of the physics checked, against the reference mujoco newton at 3840 Hz' '$work/physics-default.err' && \
            [ \$(grep -c '^| worm5 |' '$work/physics-default/rungs.md') -eq \$(grep -c '^| worm5 | [^|]* | mujoco newton, [0-9]* Hz |' '$work/physics-default/rungs.md') ] && \
            grep -q '| reference | mujoco newton, 3840 Hz |' '$work/physics-default/rungs.md'"
 echo '{"rungs": [{"name": "bad", "params": {"solverIterations": 0}}], "reference": {"name": "r"}}' >"$work/bad_ladder.json"
