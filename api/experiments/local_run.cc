@@ -92,6 +92,23 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
   return best;
 }
 
+absl::StatusOr<v1::RunBest> CheckRunBest(const v1::ExperimentSpec& spec, const v1::RunBest& best, bool simulate_again,
+                                         const eval::EvaluatorFactory& evaluators) {
+  auto prepared = PrepareExperiment(spec);
+  if (!prepared.ok()) return prepared.status();
+  opt::BestPair pair;
+  pair.id = best.id();
+  pair.generation = static_cast<int>(best.generation());
+  pair.pair = best.pair();
+  pair.evaluation = best.evaluation();
+  if (simulate_again) {
+    auto evaluation = EvaluateOnePair(prepared->robot, prepared->spec.physics(), pair.pair, evaluators);
+    if (!evaluation.ok()) return evaluation.status();
+    pair.evaluation = *std::move(evaluation);
+  }
+  return CheckBestPair(prepared->robot, prepared->spec.physics(), pair, evaluators);
+}
+
 std::string HistoryCsv(const std::vector<opt::GenerationStats>& history) {
   std::vector<v1::GenerationStats> rows;
   rows.reserve(history.size());

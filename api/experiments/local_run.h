@@ -57,6 +57,12 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
                                           const opt::BestPair& pair,
                                           const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
+// CheckBestPair of the best pair of an experiment of `spec` (validated here), on its robot and
+// physics. With `simulate_again`, its evaluation is first replaced by one simulated here at the
+// spec's physics (a pair a client told carries only its distance).
+absl::StatusOr<v1::RunBest> CheckRunBest(const v1::ExperimentSpec& spec, const v1::RunBest& best, bool simulate_again,
+                                         const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
+
 // One pair on `base` at `physics` (resolved and valid), on one thread: e.g. a run's best pair in a
 // second engine (sim::SecondEngineParams). INTERNAL when the evaluator returns no finite distance.
 absl::StatusOr<v1::Evaluation> EvaluateOnePair(const model::Robot& base, const v1::SimulationParams& physics,

@@ -68,6 +68,6 @@ void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool clie
 
 // io::ReadMessageFile of the file a flag names, its error prefixed by the flag ("--spec: x.json:
 // cannot open file").
-absl::Status ReadFlagFile(const std::string& flag, const std::string& path, google::protobuf::Message* message);
+absl::Status ReadMessageFlag(const std::string& flag, const std::string& path, google::protobuf::Message* message);
 
 }  // namespace coevo::cli

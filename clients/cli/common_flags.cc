@@ -35,7 +35,7 @@ void AddConnectionFlags(CLI::App* cmd, client::ConnectionFiles* files, bool clie
       ->envname("COEVO_TOKEN_FILE");
 }
 
-absl::Status ReadFlagFile(const std::string& flag, const std::string& path, google::protobuf::Message* message) {
+absl::Status ReadMessageFlag(const std::string& flag, const std::string& path, google::protobuf::Message* message) {
   if (absl::Status s = io::ReadMessageFile(path, message); !s.ok()) {
     return absl::Status(s.code(), absl::StrCat(flag, ": ", s.message()));
   }

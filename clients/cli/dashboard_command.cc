@@ -64,14 +64,7 @@ absl::StatusOr<std::string> ReplayOf(const dashboard::BestPairToReplay& best) {
 }
 
 absl::StatusOr<v1::RunBest> CheckOf(const v1::ExperimentSpec& spec, const v1::RunBest& best) {
-  auto prepared = api::PrepareExperiment(spec);
-  if (!prepared.ok()) return prepared.status();
-  opt::BestPair pair;
-  pair.id = best.id();
-  pair.generation = static_cast<int>(best.generation());
-  pair.pair = best.pair();
-  pair.evaluation = best.evaluation();
-  return api::CheckBestPair(prepared->robot, prepared->spec.physics(), pair);
+  return api::CheckRunBest(spec, best, /*simulate_again=*/false);
 }
 
 int RunDashboard(const DashboardFlags& flags) {

@@ -16,6 +16,7 @@
 #include "io/message_file.h"
 #include "model/builtin_robots.h"
 #include "model/controller.h"
+#include "model/motion.h"
 #include "model/random.h"
 #include "sim/params.h"
 
@@ -46,7 +47,7 @@ absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::strin
   }
   if (!file.empty()) {
     v1::Configuration config;
-    if (auto s = ReadFlagFile("--robot-file", file, &config); !s.ok()) return s;
+    if (auto s = ReadMessageFlag("--robot-file", file, &config); !s.ok()) return s;
     return api::ResolveRobot("", &config, {}, absl::StrCat(file, ": "));
   }
   if (name.empty()) return absl::InvalidArgumentError("--robot NAME or --robot-file FILE is required");
@@ -58,26 +59,21 @@ absl::StatusOr<model::Robot> LoadRobot(const std::string& name, const std::strin
 absl::StatusOr<std::vector<v1::EvaluationPair>> EvaluatedPairs(const EvaluateFlags& flags, const model::Robot& robot) {
   std::optional<v1::MotionSequence> motions;
   std::optional<v1::ControllerGenome> controller;
-  // A genome from a file is checked as it is read, so that its error names the file.
-  auto check = [&](const std::string& flag, const std::string& file, const v1::EvaluationPair& probe) {
-    absl::Status s = eval::ValidatePair(robot, probe);
-    return s.ok() ? s : absl::Status(s.code(), absl::StrCat(flag, " ", file, ": ", s.message()));
-  };
+  // A genome from a file is checked as it is read, with eval::ValidatePair's checks and field
+  // names, so that its error names the file too.
   if (!flags.motions_file.empty()) {
     motions.emplace();
-    if (auto s = ReadFlagFile("--motions", flags.motions_file, &*motions); !s.ok()) return s;
-    v1::EvaluationPair probe;  // the file's motions with a well-formed controller
-    model::Rng rng(0);
-    *probe.mutable_motions() = *motions;
-    *probe.mutable_controller() = model::RandomController(rng, flags.hidden);
-    if (auto s = check("--motions", flags.motions_file, probe); !s.ok()) return s;
+    if (auto s = ReadMessageFlag("--motions", flags.motions_file, &*motions); !s.ok()) return s;
+    if (auto s = model::ValidateMotionSequence(*motions, robot.module_count()); !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat("--motions ", flags.motions_file, ": motions.", s.message()));
+    }
   }
   if (!flags.controller_file.empty()) {
     controller.emplace();
-    if (auto s = ReadFlagFile("--controller", flags.controller_file, &*controller); !s.ok()) return s;
-    v1::EvaluationPair probe;  // the file's controller, no motions
-    *probe.mutable_controller() = *controller;
-    if (auto s = check("--controller", flags.controller_file, probe); !s.ok()) return s;
+    if (auto s = ReadMessageFlag("--controller", flags.controller_file, &*controller); !s.ok()) return s;
+    if (auto s = model::Controller::Create(*controller).status(); !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat("--controller ", flags.controller_file, ": ", s.message()));
+    }
   }
   std::vector<v1::EvaluationPair> pairs(flags.count);
   for (int i = 0; i < flags.count; ++i) {
@@ -136,7 +132,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (!robot.ok()) return Report(robot.status());
   v1::SimulationParams params;
   if (!flags.params_file.empty()) {
-    if (auto s = ReadFlagFile("--params", flags.params_file, &params); !s.ok()) return Report(s);
+    if (auto s = ReadMessageFlag("--params", flags.params_file, &params); !s.ok()) return Report(s);
   }
   if (flags.steps) params.set_control_steps(*flags.steps);
   if (flags.count < 1) return Report(absl::InvalidArgumentError("--count: must be at least 1"));

@@ -122,11 +122,11 @@ int RunPhysicsCheck(const PhysicsCheckFlags& flags) {
   api::PhysicsCheckOptions options;
   options.threads = flags.threads;
   if (!flags.ladder_file.empty()) {
-    if (auto s = ReadFlagFile("--ladder", flags.ladder_file, &options.ladder); !s.ok()) return ReportError(s);
+    if (auto s = ReadMessageFlag("--ladder", flags.ladder_file, &options.ladder); !s.ok()) return ReportError(s);
   }
   v1::SimulationParams base;
   if (!flags.base_file.empty()) {
-    if (auto s = ReadFlagFile("--base", flags.base_file, &base); !s.ok()) return ReportError(s);
+    if (auto s = ReadMessageFlag("--base", flags.base_file, &base); !s.ok()) return ReportError(s);
   }
   std::vector<std::string> robots = flags.robots;
   if (robots.empty() && flags.runs.empty()) robots = {"worm5", "linear7", "quadruped16", "spider17"};

@@ -77,7 +77,7 @@ int RunRun(const RunFlags& flags) {
     }
   }
   if (!flags.spec_file.empty()) {
-    if (auto s = ReadFlagFile("--spec", flags.spec_file, &spec); !s.ok()) return ReportError(s);
+    if (auto s = ReadMessageFlag("--spec", flags.spec_file, &spec); !s.ok()) return ReportError(s);
   }
   if (!flags.robot.empty()) {
     spec.clear_configuration();

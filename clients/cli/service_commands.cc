@@ -42,10 +42,10 @@ std::string AwaitedText(const v1::Experiment& e) {
   return out;
 }
 
-// "gen 3/20": the generations done (the one being asked is not; once completed, it is too, as the
-// dashboard counts them) of the spec's; "gen 3" under an evaluation budget.
+// "gen 3/20": the generations done (client::GenerationsDone, as the dashboard counts them) of the
+// spec's; "gen 3" under an evaluation budget.
 std::string GenerationsText(const v1::Experiment& e) {
-  const unsigned done = e.generation() + (e.state() == v1::COMPLETED ? 1 : 0);
+  const std::uint32_t done = client::GenerationsDone(e);
   return e.spec().generations() > 0 ? absl::StrCat(done, "/", e.spec().generations()) : absl::StrCat(done);
 }
 
@@ -178,7 +178,7 @@ absl::StatusOr<std::unique_ptr<client::Client>> Connect(const ClientFlags& flags
 
 int RunSubmit(const ClientFlags& flags) {
   v1::ExperimentSpec spec;
-  if (auto s = ReadFlagFile("spec", flags.spec_file, &spec); !s.ok()) return ReportError(s);
+  if (auto s = ReadMessageFlag("spec", flags.spec_file, &spec); !s.ok()) return ReportError(s);
   auto connected = Connect(flags);
   if (!connected.ok()) return ReportError(connected.status());
   client::Client& c = **connected;
@@ -223,25 +223,6 @@ int RunWatch(const ClientFlags& flags) {
   return s.ok() ? kExitOk : ReportError(s);
 }
 
-// The best pair re-simulated on this machine: its whole evaluation at the experiment's physics (a
-// pair its workers told carries only a distance), the check physics' and the share kept there.
-absl::StatusOr<v1::RunBest> CheckedBest(const v1::ExperimentSpec& spec, const v1::RunBest& told) {
-  auto prepared = api::PrepareExperiment(spec);
-  if (!prepared.ok()) return prepared.status();
-  auto evaluation = api::EvaluateOnePair(prepared->robot, prepared->spec.physics(), told.pair());
-  if (!evaluation.ok()) return evaluation.status();
-  if (std::abs(evaluation->distance_cm() - told.evaluation().distance_cm()) > 1e-6) {
-    std::fprintf(stderr, "coevo: warning: the best pair re-simulated here goes %.6f cm; %.6f cm was told\n",
-                 evaluation->distance_cm(), told.evaluation().distance_cm());
-  }
-  opt::BestPair pair;
-  pair.id = told.id();
-  pair.generation = static_cast<int>(told.generation());
-  pair.pair = told.pair();
-  pair.evaluation = *std::move(evaluation);
-  return api::CheckBestPair(prepared->robot, prepared->spec.physics(), pair);
-}
-
 int RunBest(const ClientFlags& flags) {
   auto connected = Connect(flags);
   if (!connected.ok()) return ReportError(connected.status());
@@ -257,8 +238,15 @@ int RunBest(const ClientFlags& flags) {
   }
   auto experiment = c.GetExperiment(flags.id);
   if (!experiment.ok()) return ReportError(experiment.status());
-  auto checked = CheckedBest(experiment->spec(), best->best());
+  // Re-simulated on this machine: its whole evaluation at the experiment's physics (a pair its
+  // workers told carries only a distance), the check physics' and the share kept there.
+  auto checked = api::CheckRunBest(experiment->spec(), best->best(), /*simulate_again=*/true);
   if (!checked.ok()) return ReportError(checked.status());
+  const double told = best->best().evaluation().distance_cm();
+  if (std::abs(checked->evaluation().distance_cm() - told) > 1e-6) {
+    std::fprintf(stderr, "coevo: warning: the best pair re-simulated here goes %.6f cm; %.6f cm was told\n",
+                 checked->evaluation().distance_cm(), told);
+  }
   std::printf("%s\n", io::ToJson(*checked, true).c_str());
   return kExitOk;
 }

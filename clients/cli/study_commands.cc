@@ -113,9 +113,7 @@ struct PaperFlags {
 // they resolve to valid physics; errors name the flag, the file and the field.
 absl::Status ReadPhysicsFlag(const std::string& path, v1::SimulationParams* physics) {
   if (path.empty()) return absl::OkStatus();
-  if (auto s = io::ReadMessageFile(path, physics); !s.ok()) {
-    return absl::Status(s.code(), absl::StrCat("--params: ", s.message()));
-  }
+  if (auto s = ReadMessageFlag("--params", path, physics); !s.ok()) return s;
   if (auto s = sim::ValidateParams(sim::ResolveParams(*physics)); !s.ok()) {
     return absl::Status(s.code(), absl::StrCat("--params ", path, ": ", s.message()));
   }

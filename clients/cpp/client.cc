@@ -52,6 +52,10 @@ grpc::Status Await(Start start) {
 
 }  // namespace
 
+std::uint32_t GenerationsDone(const v1::Experiment& e) {
+  return e.generation() + (e.state() == v1::COMPLETED ? 1 : 0);
+}
+
 absl::Status FromGrpc(const grpc::Status& status) {
   if (status.ok()) return absl::OkStatus();
   return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());

@@ -4,6 +4,7 @@
 // call when given one (docs/SERVICE.md, "Security").
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -129,5 +130,9 @@ class Client {
 };
 
 absl::Status FromGrpc(const grpc::Status& status);
+
+// The generations an experiment has done: those before the one being asked, and once it has
+// completed, that one too (Experiment.generation is the one being asked and told).
+std::uint32_t GenerationsDone(const v1::Experiment& e);
 
 }  // namespace coevo::client

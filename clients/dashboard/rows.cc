@@ -9,6 +9,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
+#include "cpp/client.h"
 #include "google/protobuf/descriptor.h"
 #include "optimizers/controller_optimizers.h"
 
@@ -101,8 +102,7 @@ ExperimentRow RowFromExperiment(const v1::Experiment& e, const ExperimentRow& sp
   if (e.created_unix_s() > 0) row.set_started_unix_s(e.created_unix_s());
   row.set_state(StateLabel(e.state()));
   row.set_status_message(e.status_message());
-  // The generation being asked: those before it are done, and once the budget is spent, it too.
-  row.set_generation(e.generation() + (e.state() == v1::COMPLETED ? 1 : 0));
+  row.set_generation(client::GenerationsDone(e));
   row.set_evaluations(static_cast<double>(e.evaluations()));
   row.set_best_distance_cm(e.best_distance_cm());
   return row;

@@ -103,17 +103,24 @@ client::Connection WithToken(const char* token, client::Connection c = {}) {
 
 // --- Transport ---------------------------------------------------------------------------------
 
+// A plaintext server on `listen` does not start: INVALID_ARGUMENT, its message the flag and
+// value followed by `reason`, and the store never opened. Returns the message.
+std::string ExpectRefusedBeforeTheStoreIsOpened(const std::string& listen, const std::string& reason) {
+  SCOPED_TRACE(listen);
+  ServeOptions o = Options(listen);
+  auto s = Server::Start(o);
+  EXPECT_FALSE(s.ok());
+  if (s.ok()) return "";
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(s.status().message()), HasSubstr(absl::StrCat("--listen ", listen, ": ", reason)));
+  EXPECT_FALSE(std::ifstream(o.db).good()) << "the store was opened";
+  return std::string(s.status().message());
+}
+
 TEST(Security, PlaintextOnANetworkAddressIsRefusedBeforeTheStoreIsOpened) {
   for (const char* listen : {"0.0.0.0:0", "[::]:0", ":0"}) {
-    SCOPED_TRACE(listen);
-    ServeOptions o = Options(listen);
-    auto s = Server::Start(o);
-    ASSERT_FALSE(s.ok());
-    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
-    EXPECT_THAT(std::string(s.status().message()),
-                HasSubstr(absl::StrCat("--listen ", listen, ": plaintext is served on a loopback address only")));
-    EXPECT_THAT(std::string(s.status().message()), HasSubstr("--tls-cert and --tls-key"));
-    EXPECT_FALSE(std::ifstream(o.db).good()) << "the store was opened";
+    EXPECT_THAT(ExpectRefusedBeforeTheStoreIsOpened(listen, "plaintext is served on a loopback address only"),
+                HasSubstr("--tls-cert and --tls-key"));
   }
   // The same address with TLS is served.
   EXPECT_NE(Start(TlsServe("0.0.0.0:0")), nullptr);
@@ -121,14 +128,7 @@ TEST(Security, PlaintextOnANetworkAddressIsRefusedBeforeTheStoreIsOpened) {
 
 TEST(Security, AListenAddressThatIsNotHostAndPortIsRefusedAsSuch) {
   for (const char* listen : {"garbage", "127.0.0.1", "127.0.0.1:http", "127.0.0.1:70000", "localhost:-1"}) {
-    SCOPED_TRACE(listen);
-    ServeOptions o = Options(listen);
-    auto s = Server::Start(o);
-    ASSERT_FALSE(s.ok());
-    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
-    EXPECT_THAT(std::string(s.status().message()),
-                HasSubstr(absl::StrCat("--listen ", listen, ": not HOST:PORT with a port in 0..65535")));
-    EXPECT_FALSE(std::ifstream(o.db).good()) << "the store was opened";
+    ExpectRefusedBeforeTheStoreIsOpened(listen, "not HOST:PORT with a port in 0..65535");
   }
 }
 
