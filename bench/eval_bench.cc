@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "model/builtin_robots.h"
 #include "model/controller.h"
 #include "model/random.h"
@@ -46,11 +46,11 @@ std::vector<v1::EvaluationPair> Pairs(const model::Robot& robot, int count) {
   return pairs;
 }
 
-std::unique_ptr<eval::BulletEvaluator> MakeEvaluator(const model::Robot& robot, const v1::SimulationParams& params,
+std::unique_ptr<eval::LocalEvaluator> MakeEvaluator(const model::Robot& robot, const v1::SimulationParams& params,
                                                      int threads) {
   eval::EvaluatorOptions options;
   options.max_threads = threads;
-  auto evaluator = eval::BulletEvaluator::Create(robot, params, options);
+  auto evaluator = eval::LocalEvaluator::Create(robot, params, options);
   if (!evaluator.ok()) {
     std::fprintf(stderr, "%s\n", std::string(evaluator.status().message()).c_str());
     std::exit(1);
@@ -58,7 +58,7 @@ std::unique_ptr<eval::BulletEvaluator> MakeEvaluator(const model::Robot& robot, 
   return *std::move(evaluator);
 }
 
-double TimeOnce(eval::BulletEvaluator& evaluator, const std::vector<v1::EvaluationPair>& pairs) {
+double TimeOnce(eval::LocalEvaluator& evaluator, const std::vector<v1::EvaluationPair>& pairs) {
   const auto start = Clock::now();
   auto results = evaluator.Evaluate(pairs);
   const double s = Seconds(start);

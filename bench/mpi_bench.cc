@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "eval/mpi_evaluator.h"
 #include "model/builtin_robots.h"
 #include "model/controller.h"

@@ -21,7 +21,7 @@
 #include "absl/status/statusor.h"
 #include "api/experiments/experiment_spec.h"
 #include "coevo/v1/experiment.pb.h"
-#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
+#include "eval/local_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
 

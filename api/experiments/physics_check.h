@@ -13,7 +13,7 @@
 
 #include "absl/status/statusor.h"
 #include "coevo/v1/sim.pb.h"
-#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
+#include "eval/local_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
 #include "eval/evaluator.h"
 #include "model/robot.h"
 

@@ -14,7 +14,7 @@
 #include "api/service/tls.h"
 #include "api/store/sqlite_store.h"
 #include "api/store/store.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 
 namespace coevo::api {
 

@@ -4,6 +4,7 @@
 
 #include <google/protobuf/util/message_differencer.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "api/experiments/experiment_spec.h"
 #include "api/experiments/local_run.h"
+#include "api/study/text.h"
 #include "io/message_file.h"
 #include "model/motion.h"
 #include "model/random.h"
@@ -177,8 +179,47 @@ absl::Status PrepareStudyDirectories(const StudyOptions& f, const std::string& o
   return MakeDirectory(absl::StrCat(out, "/", StudyKey(f)));
 }
 
+std::string StudyProgressLine(int done, int total, std::uint64_t evaluations_left, double seconds_so_far,
+                              std::uint64_t evaluations_so_far) {
+  std::string line = absl::StrCat("  ", done, " of ", total, total == 1 ? " run" : " runs", " done");
+  if (evaluations_left > 0) {
+    absl::StrAppend(&line, "; ", evaluations_left, " evaluations left");
+    if (seconds_so_far > 0 && evaluations_so_far > 0) {
+      const double rate = static_cast<double>(evaluations_so_far) / seconds_so_far;
+      absl::StrAppend(&line, ", about ", ApproximateDuration(static_cast<double>(evaluations_left) / rate), " at ",
+                      Format(rate, "%.2f"), " evaluations/s");
+    }
+  }
+  return line + "\n";
+}
+
+namespace {
+
+// The run directory of `robot`'s arm `a` at seed index `seed` (an ablation's pose changes its
+// configuration, never its name).
+std::string ArmRunDir(const StudyOptions& f, const std::string& out, const std::string& robot, size_t a, int seed) {
+  return absl::StrCat(out, "/", BudgetKey(f, robot), "/", ArmSpec(f, robot, kArms[a], ArmSeed(a, seed)).name());
+}
+
+}  // namespace
+
 absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, const std::string& out, bool no_run,
                                                       const Runner& runner) {
+  // What this invocation runs, for the progress lines: the runs not completed yet of the arms it runs.
+  int runs_total = 0, runs_done = 0;
+  std::uint64_t evaluations_left = 0, evaluations_done = 0;
+  double seconds_done = 0;
+  if (!no_run) {
+    for (const auto& robot : f.robots) {
+      for (int seed = 1; seed <= f.seeds; ++seed) {
+        for (size_t a = 0; a < ArmCount(f); ++a) {
+          if (!RunsArm(f, a) || Completed(ArmRunDir(f, out, robot, a, seed))) continue;
+          ++runs_total;
+          evaluations_left += ArmEvaluations(f, kArms[a]);
+        }
+      }
+    }
+  }
   std::vector<RobotResult> results;
   for (const auto& robot : f.robots) {
     RobotResult result;
@@ -219,8 +260,16 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
           curve = ReadRunCurve(dir);
           if (!curve.ok()) return curve.status();
         } else {
+          const bool to_run = !Completed(dir);
           curve = RunOrReuse(spec, dir, runner);
           if (!curve.ok()) return curve.status();
+          if (to_run) {
+            ++runs_done;
+            evaluations_left -= std::min(evaluations_left, ArmEvaluations(f, kArms[a]));
+            evaluations_done += curve->summary.evaluations();
+            seconds_done += curve->summary.wall_s();
+            runner.Log(StudyProgressLine(runs_done, runs_total, evaluations_left, seconds_done, evaluations_done));
+          }
         }
         // An ablation run's base is its posed configuration.
         auto run_base = api::PrepareExperiment(spec);

@@ -57,13 +57,21 @@ absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model:
                                             const v1::SimulationParams& physics, bool simulate,
                                             const eval::EvaluatorFactory& evaluators);
 
+// The line a study prints after each run it ran: `done` of the `total` runs this invocation runs,
+// and the time the `evaluations_left` take at the pace of the runs done so far (`seconds_so_far`
+// for `evaluations_so_far`): "  3 of 30 runs done; 54000 evaluations left, about 7.9 hours at
+// 1.90 evaluations/s".
+std::string StudyProgressLine(int done, int total, std::uint64_t evaluations_left, double seconds_so_far,
+                              std::uint64_t evaluations_so_far);
+
 // Makes `out`, each robot's directory under it and the study's own (unless `no_run`); NOT_FOUND when
 // `no_run` and no robot's directory is there.
 absl::Status PrepareStudyDirectories(const StudyOptions& f, const std::string& out, bool no_run);
 // Every run of the study under `out`, robot by robot, seed by seed (the arms of each seed in turn,
 // so that a study stopped part way has as many runs in every arm; an arm RunsArm leaves out is
 // read as with `no_run`): run or reused, or with
-// `no_run` only those completed (the others counted missing).
+// `no_run` only those completed (the others counted missing). After each run it runs, it logs
+// StudyProgressLine for the runs it has left.
 absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, const std::string& out, bool no_run,
                                                       const Runner& runner);
 

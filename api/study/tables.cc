@@ -147,10 +147,7 @@ std::string RemainingWork(const StudyOptions& f, const std::vector<RobotResult>&
   }
   std::string s = absl::StrCat("They would make ", Format(evaluations, "%.0f"), " evaluations more");
   if (seconds > 0) {
-    const std::string duration = seconds >= 3600 ? absl::StrCat(Format(seconds / 3600, "%.1f"), " hours")
-                                 : seconds >= 60  ? absl::StrCat(Format(seconds / 60, "%.0f"), " minutes")
-                                                  : absl::StrCat(Format(std::max(seconds, 1.0), "%.0f"), " seconds");
-    absl::StrAppend(&s, ": about ", duration,
+    absl::StrAppend(&s, ": about ", ApproximateDuration(seconds),
                     " at the evaluations per second that the completed runs of their arm (else of their robot) ",
                     "recorded, on the machine those ran on");
   }

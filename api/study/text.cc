@@ -1,5 +1,6 @@
 #include "api/study/text.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +20,14 @@ std::string MedianIqr(const std::vector<double>& v, const char* format) {
   char buf[128];
   std::snprintf(buf, sizeof buf, f.c_str(), Quantile(v, 0.5), Quantile(v, 0.25), Quantile(v, 0.75));
   return buf;
+}
+
+std::string ApproximateDuration(double seconds) {
+  // Each unit up to one and a half of the next, so that no estimate reads "1 minutes".
+  if (seconds >= 90 * 60) return Format(seconds / 3600, "%.1f") + " hours";
+  if (seconds >= 90) return Format(seconds / 60, "%.0f") + " minutes";
+  if (seconds < 1.5) return "1 second";
+  return Format(seconds, "%.0f") + " seconds";
 }
 
 std::string Format(double value, const char* format) {

@@ -21,7 +21,7 @@
 #include "dashboard/runs_source.h"
 #include "dashboard/server.h"
 #include "dashboard/service_source.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 
 namespace coevo::cli {
 namespace {

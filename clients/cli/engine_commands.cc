@@ -12,7 +12,7 @@
 #include "api/experiments/experiment_spec.h"
 #include "cli/commands.h"
 #include "coevo/v1/sim.pb.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "io/message_file.h"
 #include "model/builtin_robots.h"
 #include "model/controller.h"
@@ -143,7 +143,7 @@ int RunEvaluate(const EvaluateFlags& flags) {
   if (!pairs.ok()) return Report(pairs.status());
   eval::EvaluatorOptions options;
   options.max_threads = flags.threads;
-  auto evaluator = eval::BulletEvaluator::Create(*robot, params, options);
+  auto evaluator = eval::LocalEvaluator::Create(*robot, params, options);
   if (!evaluator.ok()) return Report(evaluator.status());
 
   const auto start = std::chrono::steady_clock::now();

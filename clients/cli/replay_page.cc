@@ -11,7 +11,7 @@
 #include "absl/strings/str_split.h"
 #include "api/experiments/experiment_spec.h"
 #include "cli/viz_assets.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "io/message_file.h"
 #include "model/geometry.h"
 

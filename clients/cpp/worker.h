@@ -14,7 +14,7 @@
 
 #include "absl/status/statusor.h"
 #include "cpp/client.h"
-#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
+#include "eval/local_evaluator.h"  // DefaultEvaluatorFactory(), the default back end
 #include "eval/evaluator.h"
 
 namespace coevo::client {

@@ -8,9 +8,9 @@ target_link_libraries(coevo_evaluator PUBLIC coevo_proto coevo_model absl::statu
 # cmake/CoevoTables.cmake). Adding one: its files, its library and its call.
 #
 # Bullet, in this process, oneTBB-parallel: the default.
-add_library(coevo_eval bullet_evaluator.cc)
+add_library(coevo_eval local_evaluator.cc)
 target_link_libraries(coevo_eval PUBLIC coevo_evaluator coevo_sim PRIVATE TBB::tbb absl::strings)
-coevo_evaluator_backend(coevo_eval eval/bullet_evaluator.h coevo::eval::BulletBackend)
+coevo_evaluator_backend(coevo_eval eval/local_evaluator.h coevo::eval::LocalBackend)
 
 # Its MPI back end: pairs evaluated on worker ranks (mpirun -np N coevo run --evaluator mpi).
 # The C API from C++ (MPI_CXX_SKIP_MPICXX: not the deprecated C++ bindings).

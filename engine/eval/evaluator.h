@@ -6,7 +6,7 @@
 // registry, local runs, the physics check, the CLI) takes in its options. This library links no
 // back end: the programs (the CLI, Server::Start, the worker) and the libraries that run physics
 // themselves (local runs, the physics check) default to DefaultEvaluatorFactory()
-// (eval/bullet_evaluator.h: in this process, in the engine the params name). A new back end is its own files (an Evaluator, its factory and its
+// (eval/local_evaluator.h: in this process, in the engine the params name). A new back end is its own files (an Evaluator, its factory and its
 // EvaluatorBackendInfo, below) and its coevo_evaluator_backend call in engine/eval/CMakeLists.txt.
 #pragma once
 
@@ -56,7 +56,7 @@ using EvaluatorFactory = std::function<absl::StatusOr<std::unique_ptr<Evaluator>
     const model::Robot& base, const v1::SimulationParams& params, const EvaluatorOptions& options)>;
 
 // A back end as `--evaluator NAME` offers it (clients/cli). Each back end's own files define the
-// function that gives its row (BulletBackend(), MpiBackend()); its library's
+// function that gives its row (LocalBackend(), MpiBackend()); its library's
 // `coevo_evaluator_backend(...)` call (cmake/CoevoTables.cmake) adds it to the programs' table.
 struct EvaluatorBackendInfo {
   const char* name;

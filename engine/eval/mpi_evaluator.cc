@@ -16,7 +16,7 @@
 #include <google/protobuf/util/delimited_message_util.h>
 
 #include "absl/strings/str_cat.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "sim/params.h"
 
 namespace coevo::eval {
@@ -97,7 +97,7 @@ std::string EvaluateBatch(const std::string& request) {
     if (!robot.ok()) {
       result = robot.status();
     } else {
-      auto evaluator = BulletEvaluator::Create(*std::move(robot), params);
+      auto evaluator = LocalEvaluator::Create(*std::move(robot), params);
       result = evaluator.ok() ? (*evaluator)->Evaluate(pairs) : evaluator.status();
     }
   }
@@ -126,7 +126,7 @@ class MpiEvaluator : public Evaluator {
   }
 
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(const std::vector<v1::EvaluationPair>& pairs) override {
-    // As BulletEvaluator: a bad genome fails the whole batch, named by its index, before any work.
+    // As LocalEvaluator: a bad genome fails the whole batch, named by its index, before any work.
     for (size_t i = 0; i < pairs.size(); ++i) {
       if (auto s = ValidatePair(base_, pairs[i], options_.reconfiguration); !s.ok()) {
         return absl::Status(s.code(), absl::StrCat("pairs[", i, "].", s.message()));

@@ -1,6 +1,6 @@
 // Evaluations on MPI ranks (`mpirun -np N coevo run --evaluator mpi ...`): rank 0 runs the
 // optimizers and hands pairs out; every other rank evaluates them with its own oneTBB threads
-// (a BulletEvaluator) and sends the evaluations back. A rank that finishes gets the next pairs
+// (a LocalEvaluator) and sends the evaluations back. A rank that finishes gets the next pairs
 // (costs differ by 3x between robots and pairs), and results are written back by index, so the
 // output is bit-identical to one process for any number of ranks and threads.
 //

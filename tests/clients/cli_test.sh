@@ -155,6 +155,10 @@ printf '# Results\n\nText before.\n\n<!-- coevo paper g1-p4-s8: begin (written b
   >"$work/doc/RESULTS.md"
 paper_toy=(paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out "$work/paper")
 "$coevo" "${paper_toy[@]}" --markdown "$work/doc/RESULTS.md" >/dev/null 2>"$work/paper.err"
+check "paper says after each run how many of its runs are done and how long the rest take at their pace" \
+  bash -c "[ \$(grep -cE '^  [0-9]+ of 18 runs done' '$work/paper.err') -eq 18 ] && \
+           grep -qE '^  1 of 18 runs done; [0-9]+ evaluations left, about [0-9.]+ (second|seconds|minutes|hours) at [0-9.]+ evaluations/s\$' '$work/paper.err' && \
+           grep -qx '  18 of 18 runs done' '$work/paper.err'"
 check "paper keeps a run directory with its small files per robot, arm and seed" \
   bash -c "[ \$(ls -d '$study'/*-seed* | wc -l) -eq 18 ] && \
            for r in worm5 linear7; do for d in controllers-seed{1,2,3} coevolution-seed100{1,2,3} controllers-equal-seed200{1,2,3}; do \

@@ -12,7 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "fuzz_support.h"
 #include "model/builtin_robots.h"
 #include "model/controller.h"

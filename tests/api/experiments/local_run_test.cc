@@ -10,7 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 #include "io/message_file.h"
 #include "model/builtin_robots.h"
 #include "sim/engines.h"

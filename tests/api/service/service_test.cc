@@ -17,7 +17,7 @@
 #include "api/service/clock.h"
 #include "api/service/service_test_support.h"
 #include "api/store/sqlite_store.h"
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 
 namespace coevo::api {
 namespace {

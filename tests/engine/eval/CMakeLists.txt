@@ -1,1 +1,1 @@
-coevo_add_test(eval_bullet_evaluator_test SOURCES bullet_evaluator_test.cc LIBS coevo_eval)
+coevo_add_test(eval_local_evaluator_test SOURCES local_evaluator_test.cc LIBS coevo_eval)

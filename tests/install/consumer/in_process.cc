@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "api/experiments/experiment_spec.h"
-#include "eval/bullet_evaluator.h"  // DefaultEvaluatorFactory()
+#include "eval/local_evaluator.h"  // DefaultEvaluatorFactory()
 #include "eval/evaluator.h"
 #include "optimizers/coevolution.h"
 #include "spec.h"

@@ -1,6 +1,6 @@
 // The parallel evaluator: results by index, bit-identical for any thread count, bad genomes
 // refused for the whole batch with the pair and field named.
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 
 #include <atomic>
 #include <chrono>
@@ -29,7 +29,7 @@ std::vector<v1::EvaluationPair> RandomPairs(const model::Robot& robot, int count
   return pairs;
 }
 
-std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps = 30, int robust_samples = 1,
+std::unique_ptr<LocalEvaluator> Make(const char* name, int threads, int steps = 30, int robust_samples = 1,
                                       v1::Engine engine = v1::ENGINE_BULLET_HINGE) {
   auto robot = model::BuiltinRobot(name);
   EXPECT_TRUE(robot.ok());
@@ -39,7 +39,7 @@ std::unique_ptr<BulletEvaluator> Make(const char* name, int threads, int steps =
   params.set_robust_samples(robust_samples);
   EvaluatorOptions options;
   options.max_threads = threads;
-  auto evaluator = BulletEvaluator::Create(*robot, params, options);
+  auto evaluator = LocalEvaluator::Create(*robot, params, options);
   EXPECT_TRUE(evaluator.ok()) << evaluator.status();
   return *std::move(evaluator);
 }
@@ -50,7 +50,7 @@ std::vector<std::string> Bits(const std::vector<v1::Evaluation>& evals) {
   return out;
 }
 
-TEST(BulletEvaluator, GivesIdenticalBitsWithOneAndTwoThreads) {
+TEST(LocalEvaluator, GivesIdenticalBitsWithOneAndTwoThreads) {
   auto one = Make("quadruped16", 1);
   auto two = Make("quadruped16", 2);
   const auto pairs = RandomPairs(one->base(), 6, 7);
@@ -61,7 +61,7 @@ TEST(BulletEvaluator, GivesIdenticalBitsWithOneAndTwoThreads) {
   EXPECT_EQ(Bits(*a), Bits(*b));
 }
 
-TEST(BulletEvaluator, GivesIdenticalMujocoBitsWithOneAndTwoThreadsAndRunAfterRun) {
+TEST(LocalEvaluator, GivesIdenticalMujocoBitsWithOneAndTwoThreadsAndRunAfterRun) {
   auto one = Make("spider17", 1, 30, 1, v1::ENGINE_MUJOCO);
   auto two = Make("spider17", 2, 30, 1, v1::ENGINE_MUJOCO);
   const auto pairs = RandomPairs(one->base(), 6, 7);
@@ -77,7 +77,7 @@ TEST(BulletEvaluator, GivesIdenticalMujocoBitsWithOneAndTwoThreadsAndRunAfterRun
   }
 }
 
-TEST(BulletEvaluator, TheTwoEnginesGiveDifferentDistancesForTheSamePairs) {
+TEST(LocalEvaluator, TheTwoEnginesGiveDifferentDistancesForTheSamePairs) {
   auto bullet = Make("worm5", 0, 30);
   auto mujoco = Make("worm5", 0, 30, 1, v1::ENGINE_MUJOCO);
   const auto pairs = RandomPairs(bullet->base(), 4, 11);
@@ -92,7 +92,7 @@ TEST(BulletEvaluator, TheTwoEnginesGiveDifferentDistancesForTheSamePairs) {
   EXPECT_GT(moving, 0);  // MuJoCo's robots move
 }
 
-TEST(BulletEvaluator, GivesIdenticalBitsRunAfterRun) {
+TEST(LocalEvaluator, GivesIdenticalBitsRunAfterRun) {
   auto evaluator = Make("worm5", 0);
   const auto pairs = RandomPairs(evaluator->base(), 4, 3);
   auto a = evaluator->Evaluate(pairs);
@@ -101,7 +101,7 @@ TEST(BulletEvaluator, GivesIdenticalBitsRunAfterRun) {
   EXPECT_EQ(Bits(*a), Bits(*b));
 }
 
-TEST(BulletEvaluator, ResultIBelongsToPairI) {
+TEST(LocalEvaluator, ResultIBelongsToPairI) {
   auto evaluator = Make("worm5", 2);
   const auto pairs = RandomPairs(evaluator->base(), 4, 11);
   auto batch = evaluator->Evaluate(pairs);
@@ -115,14 +115,14 @@ TEST(BulletEvaluator, ResultIBelongsToPairI) {
   }
 }
 
-TEST(BulletEvaluator, DifferentGenomesGiveDifferentDistances) {
+TEST(LocalEvaluator, DifferentGenomesGiveDifferentDistances) {
   auto evaluator = Make("worm5", 2);
   auto batch = evaluator->Evaluate(RandomPairs(evaluator->base(), 4, 5));
   ASSERT_TRUE(batch.ok());
   EXPECT_NE((*batch)[0].distance_cm(), (*batch)[1].distance_cm());
 }
 
-TEST(BulletEvaluator, RefusesAControllerOfTheWrongLengthNamingThePair) {
+TEST(LocalEvaluator, RefusesAControllerOfTheWrongLengthNamingThePair) {
   auto evaluator = Make("worm5", 1);
   auto pairs = RandomPairs(evaluator->base(), 3, 1);
   pairs[2].mutable_controller()->mutable_weights()->RemoveLast();
@@ -131,7 +131,7 @@ TEST(BulletEvaluator, RefusesAControllerOfTheWrongLengthNamingThePair) {
   EXPECT_THAT(std::string(result.status().message()), HasSubstr("pairs[2].controller.weights"));
 }
 
-TEST(BulletEvaluator, RefusesANaNWeight) {
+TEST(LocalEvaluator, RefusesANaNWeight) {
   auto evaluator = Make("worm5", 1);
   auto pairs = RandomPairs(evaluator->base(), 1, 1);
   pairs[0].mutable_controller()->set_weights(4, std::numeric_limits<double>::quiet_NaN());
@@ -140,7 +140,7 @@ TEST(BulletEvaluator, RefusesANaNWeight) {
   EXPECT_THAT(std::string(result.status().message()), HasSubstr("pairs[0].controller.weights[4]"));
 }
 
-TEST(BulletEvaluator, RefusesAnActionOnAnUnknownModule) {
+TEST(LocalEvaluator, RefusesAnActionOnAnUnknownModule) {
   auto evaluator = Make("worm5", 1);
   auto pairs = RandomPairs(evaluator->base(), 1, 1);
   auto* action = pairs[0].mutable_motions()->add_actions();
@@ -152,17 +152,17 @@ TEST(BulletEvaluator, RefusesAnActionOnAnUnknownModule) {
   EXPECT_THAT(std::string(result.status().message()), HasSubstr("unknown module 5"));
 }
 
-TEST(BulletEvaluator, RefusesANonPositiveTimestepAtCreation) {
+TEST(LocalEvaluator, RefusesANonPositiveTimestepAtCreation) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   v1::SimulationParams params;
   params.set_timestep_s(0);
-  auto evaluator = BulletEvaluator::Create(*robot, params);
+  auto evaluator = LocalEvaluator::Create(*robot, params);
   EXPECT_EQ(evaluator.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(evaluator.status().message()), HasSubstr("params.timestep_s"));
 }
 
-TEST(BulletEvaluator, EchoesTheResolvedParametersWithEveryResult) {
+TEST(LocalEvaluator, EchoesTheResolvedParametersWithEveryResult) {
   auto evaluator = Make("worm5", 1, 5);
   auto batch = evaluator->Evaluate(RandomPairs(evaluator->base(), 2, 1));
   ASSERT_TRUE(batch.ok());
@@ -173,7 +173,7 @@ TEST(BulletEvaluator, EchoesTheResolvedParametersWithEveryResult) {
 }
 
 
-TEST(BulletEvaluator, ARobustFitnessIsTheMeanOverSamplesTheFirstBeingTheNominalPhysics) {
+TEST(LocalEvaluator, ARobustFitnessIsTheMeanOverSamplesTheFirstBeingTheNominalPhysics) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   const auto pairs = RandomPairs(*robot, 3, 21);
@@ -194,7 +194,7 @@ TEST(BulletEvaluator, ARobustFitnessIsTheMeanOverSamplesTheFirstBeingTheNominalP
   }
 }
 
-TEST(BulletEvaluator, GivesIdenticalRobustBitsWithOneAndTwoThreads) {
+TEST(LocalEvaluator, GivesIdenticalRobustBitsWithOneAndTwoThreads) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   const auto pairs = RandomPairs(*robot, 4, 22);
@@ -206,7 +206,7 @@ TEST(BulletEvaluator, GivesIdenticalRobustBitsWithOneAndTwoThreads) {
   }
 }
 
-TEST(BulletEvaluator, AStopFlagEndsABatchOfLongPairsWithinAPhysicsStep) {
+TEST(LocalEvaluator, AStopFlagEndsABatchOfLongPairsWithinAPhysicsStep) {
   auto robot = model::BuiltinRobot("worm5");
   ASSERT_TRUE(robot.ok());
   v1::SimulationParams params;
@@ -215,7 +215,7 @@ TEST(BulletEvaluator, AStopFlagEndsABatchOfLongPairsWithinAPhysicsStep) {
   EvaluatorOptions options;
   options.max_threads = 1;
   options.stop = &stop;
-  auto evaluator = BulletEvaluator::Create(*robot, params, options);
+  auto evaluator = LocalEvaluator::Create(*robot, params, options);
   ASSERT_TRUE(evaluator.ok()) << evaluator.status();
   const auto start = std::chrono::steady_clock::now();
   std::thread stopper([&] {

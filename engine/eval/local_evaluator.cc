@@ -1,4 +1,4 @@
-#include "eval/bullet_evaluator.h"
+#include "eval/local_evaluator.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -82,7 +82,7 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
   return eval;
 }
 
-absl::StatusOr<std::unique_ptr<BulletEvaluator>> BulletEvaluator::Create(
+absl::StatusOr<std::unique_ptr<LocalEvaluator>> LocalEvaluator::Create(
     model::Robot base, const v1::SimulationParams& params, EvaluatorOptions options) {
   v1::SimulationParams resolved = sim::ResolveParams(params);
   if (auto s = sim::ValidateParams(resolved); !s.ok()) return s;
@@ -90,14 +90,14 @@ absl::StatusOr<std::unique_ptr<BulletEvaluator>> BulletEvaluator::Create(
   if (options.max_threads < 0) {
     return absl::InvalidArgumentError(absl::StrCat("threads: ", options.max_threads, " must not be negative"));
   }
-  return std::unique_ptr<BulletEvaluator>(
-      new BulletEvaluator(std::move(base), std::move(resolved), options));
+  return std::unique_ptr<LocalEvaluator>(
+      new LocalEvaluator(std::move(base), std::move(resolved), options));
 }
 
-BulletEvaluator::BulletEvaluator(model::Robot base, v1::SimulationParams params, EvaluatorOptions options)
+LocalEvaluator::LocalEvaluator(model::Robot base, v1::SimulationParams params, EvaluatorOptions options)
     : base_(std::move(base)), params_(std::move(params)), options_(options) {}
 
-absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
+absl::StatusOr<std::vector<v1::Evaluation>> LocalEvaluator::Evaluate(
     const std::vector<v1::EvaluationPair>& pairs) {
   // Validate everything first so that a bad genome costs no simulation and fails the batch whole.
   for (size_t i = 0; i < pairs.size(); ++i) {
@@ -138,14 +138,14 @@ absl::StatusOr<std::vector<v1::Evaluation>> BulletEvaluator::Evaluate(
 }
 
 
-EvaluatorBackendInfo BulletBackend() {
+EvaluatorBackendInfo LocalBackend() {
   return {"local", "this process, on --threads threads, in the engine params.engine names", &DefaultEvaluatorFactory};
 }
 
 EvaluatorFactory DefaultEvaluatorFactory() {
   return [](const model::Robot& base, const v1::SimulationParams& params,
             const EvaluatorOptions& options) -> absl::StatusOr<std::unique_ptr<Evaluator>> {
-    auto evaluator = BulletEvaluator::Create(base, params, options);
+    auto evaluator = LocalEvaluator::Create(base, params, options);
     if (!evaluator.ok()) return evaluator.status();
     return std::unique_ptr<Evaluator>(*std::move(evaluator));
   };

@@ -1,5 +1,6 @@
-// Evaluates pairs in Bullet, in parallel with oneTBB: one task and one fresh world per pair,
-// results written by index, so that the output is bit-identical for any thread count.
+// Evaluates pairs in this process, in the engine the params name, in parallel with oneTBB: one
+// task and one fresh world per pair, results written by index, so that the output is
+// bit-identical for any thread count.
 #pragma once
 
 #include <memory>
@@ -26,17 +27,17 @@ absl::StatusOr<v1::Evaluation> EvaluatePair(const model::Robot& base, const v1::
 absl::Status ValidatePair(const model::Robot& base, const v1::EvaluationPair& pair,
                           const model::ReconfigurationOptions& reconfiguration = {});
 
-// In this process, oneTBB-parallel (BulletEvaluator), in whichever engine params.engine names: the
+// In this process, oneTBB-parallel (LocalEvaluator), in whichever engine params.engine names: the
 // default back end of the programs and of local runs.
 EvaluatorFactory DefaultEvaluatorFactory();
 
 // `--evaluator local`: DefaultEvaluatorFactory(), in this process on --threads.
-EvaluatorBackendInfo BulletBackend();
+EvaluatorBackendInfo LocalBackend();
 
-class BulletEvaluator : public Evaluator {
+class LocalEvaluator : public Evaluator {
  public:
   // Resolves and validates `params`; INVALID_ARGUMENT names the field.
-  static absl::StatusOr<std::unique_ptr<BulletEvaluator>> Create(model::Robot base,
+  static absl::StatusOr<std::unique_ptr<LocalEvaluator>> Create(model::Robot base,
                                                                  const v1::SimulationParams& params,
                                                                  EvaluatorOptions options = {});
   absl::StatusOr<std::vector<v1::Evaluation>> Evaluate(
@@ -45,7 +46,7 @@ class BulletEvaluator : public Evaluator {
   const model::Robot& base() const { return base_; }
 
  private:
-  BulletEvaluator(model::Robot base, v1::SimulationParams params, EvaluatorOptions options);
+  LocalEvaluator(model::Robot base, v1::SimulationParams params, EvaluatorOptions options);
   model::Robot base_;
   v1::SimulationParams params_;
   EvaluatorOptions options_;
