@@ -80,9 +80,17 @@ std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& re
   std::string s =
       "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] "
       "(cm) | verdict |\n|---|---|---:|---:|---:|---|---:|---:|---:|---|\n";
+  // A comparison one of whose arms has no run yet (an arm not run so far) is counted, not shown:
+  // a row of dashes per such comparison and measure would bury the rows that say something.
+  std::vector<int> not_run(results.size(), 0);
   for (size_t c = 0; c < ComparisonCount(f); ++c) {
     for (size_t i = 0; i < results.size(); ++i) {
       const TestResult& t = tests[c][i];
+      const Comparison& comparison = kComparisons[c];
+      if (results[i].arms[comparison.first].runs.empty() || results[i].arms[comparison.second].runs.empty()) {
+        ++not_run[i];
+        continue;
+      }
       absl::StrAppend(&s, "| ", results[i].robot, " | ", kComparisons[c].label, " | ");
       if (!t.testable) {
         absl::StrAppend(&s, "- | no best pair kept part way | - | - | - | - | - | - |\n");
@@ -99,6 +107,13 @@ std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& re
                       Format(t.ci.high, "%.2f"), "] | ", Verdict(t), " |\n");
     }
   }
+  std::string left_out;
+  for (size_t i = 0; i < results.size(); ++i) {
+    if (not_run[i] == 0) continue;
+    absl::StrAppend(&left_out, left_out.empty() ? "" : ", ", not_run[i], not_run[i] == 1 ? " comparison" : " comparisons",
+                    " of ", results[i].robot);
+  }
+  if (!left_out.empty()) absl::StrAppend(&s, "\nNot shown, for want of a run in one of their arms: ", left_out, ".\n");
   return s;
 }
 

@@ -145,7 +145,8 @@ std::string Verdict(const TestResult& t);
 // "verdict (p Holm, A12, difference [CI] cm)".
 std::string VerdictCell(const TestResult& t);
 
-// The tests of one measure: a row per comparison and robot.
+// The tests of one measure: a row per comparison and robot, but for the comparisons one of whose
+// arms has no run yet, which a line after the table counts per robot.
 std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& results,
                        const std::array<std::vector<TestResult>, kComparisonCount>& tests);
 // Per robot, how the two engines rank the same best pairs (every arm's): Spearman's rho of the

@@ -108,6 +108,21 @@ TEST(StudyTables, TheTestsTableHasARowPerComparisonOfTheStudyAndRobot) {
   EXPECT_EQ(lines.size(), 2 + static_cast<size_t>(kFirstAblation)) << table;  // header, rule, a row each
 }
 
+TEST(StudyTables, AComparisonWithNoRunInOneOfItsArmsIsCountedAfterTheTableNotShown) {
+  StudyOptions o = Worm5();
+  o.ablations = true;  // the ablation arms have no runs here
+  const std::vector<RobotResult> results = {Robot(o, 20, 10, 4)};
+  const std::string table = TestsTable(o, results, RunTests(o, results)[kBestDistance]);
+  std::vector<std::string> rows;
+  for (absl::string_view line : absl::StrSplit(table, '\n', absl::SkipEmpty())) {
+    if (absl::StartsWith(line, "| worm5 |")) rows.emplace_back(line);
+  }
+  EXPECT_EQ(rows.size(), static_cast<size_t>(kFirstAblation)) << table;
+  EXPECT_TRUE(absl::StrContains(table, absl::StrCat("\n\nNot shown, for want of a run in one of their arms: ",
+                                                    ComparisonCount(o) - kFirstAblation, " comparisons of worm5.\n")))
+      << table;
+}
+
 TEST(StudyTables, NumbersPrintAsTheTablesShowThem) {
   EXPECT_EQ(Format(-0.001, "%.2f"), "0.00") << "no minus zero";
   EXPECT_EQ(Format(std::nan(""), "%.2f"), "-");
