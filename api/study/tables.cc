@@ -75,6 +75,16 @@ std::string VerdictCell(const TestResult& t) {
                       Format(t.ci.high, "%.2f"), "])");
 }
 
+namespace {
+
+// False while one of the comparison's arms has no run (an arm not run so far): such a comparison
+// is left out of the tables, which count it instead.
+bool BothArmsHaveRuns(const RobotResult& r, const Comparison& c) {
+  return !r.arms[c.first].runs.empty() && !r.arms[c.second].runs.empty();
+}
+
+}  // namespace
+
 std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& results,
                        const std::array<std::vector<TestResult>, kComparisonCount>& tests) {
   std::string s =
@@ -86,8 +96,7 @@ std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& re
   for (size_t c = 0; c < ComparisonCount(f); ++c) {
     for (size_t i = 0; i < results.size(); ++i) {
       const TestResult& t = tests[c][i];
-      const Comparison& comparison = kComparisons[c];
-      if (results[i].arms[comparison.first].runs.empty() || results[i].arms[comparison.second].runs.empty()) {
+      if (!BothArmsHaveRuns(results[i], kComparisons[c])) {
         ++not_run[i];
         continue;
       }
@@ -329,7 +338,8 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
   return s;
 }
 
-// The verdicts of the primary, the protocol, the A/A and the ablation rows under every measure.
+// The verdicts of the primary, the protocol, the A/A and the ablation rows under every measure (those
+// whose arms both have runs).
 std::string VerdictsTable(const StudyOptions& f, const std::vector<RobotResult>& results, const StudyTests& tests) {
   std::string s;
   absl::StrAppend(&s, "\n#### Verdicts\n\n", "| robot | comparison");
@@ -339,6 +349,7 @@ std::string VerdictsTable(const StudyOptions& f, const std::vector<RobotResult>&
   for (size_t c = kFirstAblation; c < ComparisonCount(f); ++c) verdict_rows.push_back(c);
   for (size_t i = 0; i < results.size(); ++i) {
     for (const size_t c : verdict_rows) {
+      if (!BothArmsHaveRuns(results[i], kComparisons[c])) continue;  // counted after the tests tables
       absl::StrAppend(&s, "| ", results[i].robot, " | ", kComparisons[c].label);
       for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, " | ", VerdictCell(tests[m][c][i]));
       absl::StrAppend(&s, " |\n");
