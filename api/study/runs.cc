@@ -237,8 +237,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
         const bool read_only = no_run || !RunsArm(f, a);
         v1::ExperimentSpec spec = ArmSpec(f, robot, kArms[a], ArmSeed(a, seed));
         if (a == kCoevolvedPose || a == kRandomPose) {
-          const std::string coevolution_dir =
-              absl::StrCat(result.dir, "/", ArmSpec(f, robot, kArms[kCoevolution], ArmSeed(kCoevolution, seed)).name());
+          const std::string coevolution_dir = ArmRunDir(f, out, robot, kCoevolution, seed);
           auto pose = a == kCoevolvedPose ? CoevolvedPose(prepared->robot, coevolution_dir)
                                           : RandomPose(prepared->robot, spec.seed());
           if (!pose.ok() && absl::IsNotFound(pose.status()) && read_only) {
@@ -249,7 +248,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
           spec.clear_robot();
           *spec.mutable_configuration() = *std::move(pose);
         }
-        const std::string dir = absl::StrCat(result.dir, "/", spec.name());
+        const std::string dir = ArmRunDir(f, out, robot, a, seed);
         absl::StatusOr<RunCurve> curve = absl::NotFoundError("not run");
         if (read_only) {
           if (!Completed(dir)) {
