@@ -7,7 +7,7 @@ target_link_libraries(coevo_evaluator PUBLIC coevo_proto coevo_model absl::statu
 # The back ends, each a library and a row of `--evaluator` (coevo_evaluator_backend,
 # cmake/CoevoTables.cmake). Adding one: its files, its library and its call.
 #
-# Bullet, in this process, oneTBB-parallel: the default.
+# In this process, oneTBB-parallel, in whichever engine the physics names: the default.
 add_library(coevo_eval local_evaluator.cc)
 target_link_libraries(coevo_eval PUBLIC coevo_evaluator coevo_sim PRIVATE TBB::tbb absl::strings)
 coevo_evaluator_backend(coevo_eval eval/local_evaluator.h coevo::eval::LocalBackend)

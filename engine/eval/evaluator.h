@@ -46,7 +46,7 @@ struct EvaluatorOptions {
   model::ReconfigurationOptions reconfiguration;
   // Not owned; outlives the evaluator's calls. Once true, a batch in progress ends early with
   // CANCELLED: pairs not started are not simulated and running ones stop within a physics step
-  // (in-process Bullet). A back end that cannot stop a batch (MPI) finishes it.
+  // (the in-process evaluator). A back end that cannot stop a batch (MPI) finishes it.
   const std::atomic<bool>* stop = nullptr;
 };
 
