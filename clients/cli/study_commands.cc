@@ -354,7 +354,8 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
                   "SimulationParams FILE for every robot, or ROBOT=FILE for one robot's runs (repeat it; an entry "
                   "with no / or . before its first = is ROBOT=FILE: write ./a=b.json for such a file); unset "
                   "fields take defaults. Other physics than the defaults name the directory of the runs: "
-                  "gG-pP-RATEhz-ITERATIONSit[-xHASH]; robots at different physics put paper.md into "
+                  "gG-pP-RATEhz-ITERATIONSit[-xHASH] in the Bullet hinge world, gG-pP-RATEhz-ENGINE[-xHASH] in "
+                  "another; robots at different physics put paper.md into "
                   "gG-pP-per-robot-xHASH");
   cmd->add_option("--robots", flags->study.robots, "Robots")->delimiter(',')->capture_default_str();
   cmd->add_option("--out", flags->out,
