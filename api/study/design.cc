@@ -8,7 +8,9 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "api/study/text.h"
 #include "optimizers/configuration_ga.h"
 #include "sim/engines.h"
@@ -23,6 +25,26 @@ size_t ComparisonCount(const StudyOptions& f) { return f.ablations ? kComparison
 bool RunsArm(const StudyOptions& f, size_t a) {
   return f.run_arms.empty() ||
          std::find(f.run_arms.begin(), f.run_arms.end(), std::string(kArms[a].id)) != f.run_arms.end();
+}
+
+bool RunsSeed(const StudyOptions& f, int seed) { return (seed - 1) % f.shard_count == f.shard_index - 1; }
+
+absl::Status ParseShard(const std::string& text, const std::string& flag, StudyOptions* f) {
+  const std::vector<std::string> parts = absl::StrSplit(text, '/');
+  int index = 0, count = 0;
+  if (parts.size() != 2 || !absl::SimpleAtoi(parts[0], &index) || !absl::SimpleAtoi(parts[1], &count)) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": \"", text, "\" is not K/N (shard K of N, e.g. 2/3)"));
+  }
+  if (count < 1 || index < 1 || index > count) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": ", text, ": K must be in [1, N] and N at least 1"));
+  }
+  if (count > f->seeds) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": ", text, ": ", count, " shards of ", f->seeds,
+                                                   " seeds would leave a shard with no seed to run"));
+  }
+  f->shard_index = index;
+  f->shard_count = count;
+  return absl::OkStatus();
 }
 
 absl::Status ValidateRunArms(const StudyOptions& f, const std::string& flag) {

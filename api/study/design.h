@@ -30,6 +30,12 @@ struct StudyOptions {
   // completed runs are read and tabulated all the same, so a study can be run arm by arm (or on
   // several machines, an arm each) into one directory.
   std::vector<std::string> run_arms;
+  // The seeds whose missing runs are run: shard `shard_index` of `shard_count` (1-based) runs
+  // seeds shard_index, shard_index + shard_count, ... Whole seeds, so that the ablation from the
+  // co-evolved pose stays with the co-evolution it starts from and every machine of a study shared
+  // over `shard_count` of them fills all arms alike; the other seeds' completed runs are read.
+  int shard_index = 1;
+  int shard_count = 1;
 };
 
 struct PaperFigure {
@@ -117,6 +123,11 @@ inline constexpr size_t kComparisonCount = std::size(kComparisons);
 size_t ArmCount(const StudyOptions& f);
 // Whether arm `a`'s missing runs are run (StudyOptions::run_arms).
 bool RunsArm(const StudyOptions& f, size_t a);
+// Whether seed `seed`'s missing runs are run (StudyOptions::shard_index of shard_count).
+bool RunsSeed(const StudyOptions& f, int seed);
+// "K/N" read into shard_index and shard_count: 1 <= K <= N, and N at most the seeds (a shard with
+// no seed would run nothing). INVALID_ARGUMENT names `flag` and the reason.
+absl::Status ParseShard(const std::string& text, const std::string& flag, StudyOptions* f);
 // run_arms checked: each an arm of the design (an ablation's needs `ablations`), named once.
 // INVALID_ARGUMENT names `flag` and lists the arms.
 absl::Status ValidateRunArms(const StudyOptions& f, const std::string& flag);

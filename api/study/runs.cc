@@ -213,7 +213,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
     for (const auto& robot : f.robots) {
       for (int seed = 1; seed <= f.seeds; ++seed) {
         for (size_t a = 0; a < ArmCount(f); ++a) {
-          if (!RunsArm(f, a) || Completed(ArmRunDir(f, out, robot, a, seed))) continue;
+          if (!RunsArm(f, a) || !RunsSeed(f, seed) || Completed(ArmRunDir(f, out, robot, a, seed))) continue;
           ++runs_total;
           evaluations_left += ArmEvaluations(f, kArms[a]);
         }
@@ -233,8 +233,8 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
     // in every arm, so that the arms can be compared before the study is complete.
     for (int seed = 1; seed <= f.seeds; ++seed) {
       for (size_t a = 0; a < ArmCount(f); ++a) {
-        // An arm that is not run has its completed runs read, as --no-run reads every arm's.
-        const bool read_only = no_run || !RunsArm(f, a);
+        // An arm or a seed that is not run has its completed runs read, as --no-run reads every arm's.
+        const bool read_only = no_run || !RunsArm(f, a) || !RunsSeed(f, seed);
         v1::ExperimentSpec spec = ArmSpec(f, robot, kArms[a], ArmSeed(a, seed));
         if (a == kCoevolvedPose || a == kRandomPose) {
           const std::string coevolution_dir = ArmRunDir(f, out, robot, kCoevolution, seed);

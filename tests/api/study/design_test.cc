@@ -148,5 +148,32 @@ TEST(StudyDesign, ARunOfSomeArmsRunsOnlyThoseAndRefusesAnArmNotInTheDesign) {
             "--arms: unknown arm \"coevolutoin\"; the arms are controllers, coevolution, controllers-equal");
 }
 
+TEST(StudyDesign, AShardRunsEveryNthSeedFromItsIndexAndRefusesAShardWithNoSeed) {
+  StudyOptions o = Worm5();
+  o.seeds = 7;
+  for (int seed = 1; seed <= 7; ++seed) EXPECT_TRUE(RunsSeed(o, seed)) << "no shard: every seed";
+  ASSERT_TRUE(ParseShard("2/3", "--shard", &o).ok());
+  std::vector<int> runs;
+  for (int seed = 1; seed <= 7; ++seed) {
+    if (RunsSeed(o, seed)) runs.push_back(seed);
+  }
+  EXPECT_EQ(runs, (std::vector<int>{2, 5}));
+  // The three shards of a study cover every seed once.
+  std::vector<int> covered(8, 0);
+  for (const char* shard : {"1/3", "2/3", "3/3"}) {
+    ASSERT_TRUE(ParseShard(shard, "--shard", &o).ok()) << shard;
+    for (int seed = 1; seed <= 7; ++seed) covered[seed] += RunsSeed(o, seed);
+  }
+  for (int seed = 1; seed <= 7; ++seed) EXPECT_EQ(covered[seed], 1) << seed;
+  EXPECT_EQ(ParseShard("3", "--shard", &o).message(), "--shard: \"3\" is not K/N (shard K of N, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("a/3", "--shard", &o).message(), "--shard: \"a/3\" is not K/N (shard K of N, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("4/3", "--shard", &o).message(), "--shard: 4/3: K must be in [1, N] and N at least 1");
+  EXPECT_EQ(ParseShard("0/3", "--shard", &o).message(), "--shard: 0/3: K must be in [1, N] and N at least 1");
+  EXPECT_EQ(ParseShard("1/8", "--shard", &o).message(),
+            "--shard: 1/8: 8 shards of 7 seeds would leave a shard with no seed to run");
+  EXPECT_EQ(o.shard_index, 3) << "a refused shard leaves the options as they were";
+  EXPECT_EQ(o.shard_count, 3);
+}
+
 }  // namespace
 }  // namespace coevo::study
