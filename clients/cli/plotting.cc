@@ -26,7 +26,7 @@ std::string Quote(const std::string& s) {
 
 // A tick label as a gnuplot string, its words wrapped into lines of about `width` characters, so
 // that the long names of a study's arms do not run into each other under the boxes.
-std::string WrappedTickLabel(const std::string& label, std::size_t width = 16) {
+std::string WrappedTickLabel(const std::string& label, std::size_t width) {
   std::string out = "\"", line;
   auto escaped = [](const std::string& w) {
     std::string e;
@@ -127,8 +127,11 @@ absl::Status PlotBoxes(const std::vector<BoxGroup>& groups, const PlotLabels& la
     script << "set key off\nset grid noxtics\nset boxwidth 0.45\nset xrange [0.4:" << groups.size() + 0.6
            << "]\nset xtics (";
     int label_lines = 1;
+    // About 820 pixels of plot for the groups, at most 10 pixels a character of the 11-point font: a
+    // label's lines fit its group's share with room between neighbours (11 characters for 7 groups).
+    const std::size_t width = std::clamp<std::size_t>(820 / std::max<std::size_t>(groups.size(), 1) / 10, 8, 24);
     for (size_t i = 0; i < groups.size(); ++i) {
-      const std::string label = WrappedTickLabel(groups[i].label);
+      const std::string label = WrappedTickLabel(groups[i].label, width);
       int lines = 1;  // one more for each line break ("\\n" in the gnuplot string)
       for (std::size_t at = label.find("\\n"); at != std::string::npos; at = label.find("\\n", at + 2)) ++lines;
       label_lines = std::max(label_lines, lines);
@@ -141,13 +144,14 @@ absl::Status PlotBoxes(const std::vector<BoxGroup>& groups, const PlotLabels& la
     for (size_t i = 0; i < groups.size(); ++i) {
       const std::vector<double>& v = groups[i].values;
       if (v.empty()) continue;
+      const int colour = groups[i].colour > 0 ? groups[i].colour : static_cast<int>(i % 8 + 1);
       // x, first quartile, minimum, maximum, third quartile, median: candlesticks' columns.
       absl::StrAppend(&boxes, i + 1, " ", api::Quantile(v, 0.25), " ", *std::min_element(v.begin(), v.end()), " ",
                       *std::max_element(v.begin(), v.end()), " ", api::Quantile(v, 0.75), " ",
-                      api::Quantile(v, 0.5), " ", i % 8 + 1, "\n");
+                      api::Quantile(v, 0.5), " ", colour, "\n");
       for (size_t k = 0; k < v.size(); ++k) {
         const double spread = v.size() > 1 ? -0.12 + 0.24 * k / (v.size() - 1) : 0.0;
-        absl::StrAppend(&points, i + 1 + spread, " ", v[k], " ", i % 8 + 1, "\n");
+        absl::StrAppend(&points, i + 1 + spread, " ", v[k], " ", colour, "\n");
       }
     }
     const std::string box_data = tmp + "/boxes.dat", point_data = tmp + "/points.dat";

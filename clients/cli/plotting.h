@@ -37,6 +37,7 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
 struct BoxGroup {
   std::string label;
   std::vector<double> values;
+  int colour = 0;  // gnuplot's line colour 1..8, to match a curve's; 0: by the group's position
 };
 absl::Status PlotBoxes(const std::vector<BoxGroup>& groups, const PlotLabels& labels, const std::string& png);
 

@@ -154,7 +154,8 @@ absl::Status ReadPaperPhysics(PaperFlags* f) {
 }
 
 // Per robot with runs, its curves (median best so far and its interquartile band over the seeds,
-// the paper's Figs. 6c-9c) and its box plot of the final bests, in its directory.
+// the paper's Figs. 6c-9c) and its box plot of the final bests of the arms with runs (each in its
+// curve's colour), in its directory.
 absl::Status PlotStudy(const study::StudyOptions& f, const std::vector<RobotResult>& results) {
   for (const auto& r : results) {
     if (!r.HasRuns()) continue;
@@ -174,7 +175,8 @@ absl::Status PlotStudy(const study::StudyOptions& f, const std::vector<RobotResu
       lines.push_back(MedianSeries(absl::StrCat(kArms[a].short_label, " (", ArmGenerations(f, kArms[a]),
                                                 " generations, ", arm.runs.size(), " seeds)"),
                                    curves, x, /*band=*/true));
-      boxes.push_back({kArms[a].short_label, arm.Finals()});
+      // An arm with no run yet has no box: its column would be empty, its label crowd the others'.
+      if (!arm.runs.empty()) boxes.push_back({kArms[a].short_label, arm.Finals(), static_cast<int>(a % 8 + 1)});
     }
     PlotLabels labels;
     labels.title = absl::StrCat(r.robot, ": best distance so far, median and interquartile range over the seeds");
