@@ -27,13 +27,15 @@ bool RunsArm(const StudyOptions& f, size_t a) {
          std::find(f.run_arms.begin(), f.run_arms.end(), std::string(kArms[a].id)) != f.run_arms.end();
 }
 
-bool RunsSeed(const StudyOptions& f, int seed) { return (seed - 1) % f.shard_count == f.shard_index - 1; }
+bool RunsSeed(const StudyOptions& f, int seed) {
+  return f.shard_count <= 1 || (seed - 1) % f.shard_count == f.shard_index - 1;
+}
 
 absl::Status ParseShard(const std::string& text, const std::string& flag, StudyOptions* f) {
   const std::vector<std::string> parts = absl::StrSplit(text, '/');
   int index = 0, count = 0;
   if (parts.size() != 2 || !absl::SimpleAtoi(parts[0], &index) || !absl::SimpleAtoi(parts[1], &count)) {
-    return absl::InvalidArgumentError(absl::StrCat(flag, ": \"", text, "\" is not K/N (shard K of N, e.g. 2/3)"));
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": \"", text, "\" is not K/N (shard K of N, whole numbers, e.g. 2/3)"));
   }
   if (count < 1 || index < 1 || index > count) {
     return absl::InvalidArgumentError(absl::StrCat(flag, ": ", text, ": K must be in [1, N] and N at least 1"));

@@ -54,7 +54,7 @@ absl::Status RunGnuplot(const std::string& png,
   char tmpl[] = "/tmp/coevo-plot-XXXXXX";
   if (::mkdtemp(tmpl) == nullptr) return absl::InternalError("cannot create a temporary directory");
   const std::string tmp = tmpl;
-  const std::string partial = png + ".tmp";
+  const std::string partial = io::TemporaryPathBeside(png);
   std::ostringstream script;
   absl::Status status = write(tmp, partial, script);
   const std::string script_path = tmp + "/plot.gp";

@@ -105,7 +105,7 @@ struct PaperFlags {
   std::string out = "paper";
   std::string markdown;  // also write the study's section into this file
   bool no_run = false;   // only tabulate the completed runs already there
-  std::string shard;     // --shard K/N: run only every N-th seed from seed K
+  std::string shard = "1/1";  // --shard K/N: run only every N-th seed from seed K
   int threads = 0;
   std::string evaluator = DefaultEvaluatorBackend();
 };
@@ -212,9 +212,7 @@ int RunPaper(const PaperFlags& given) {
   if (flags.study.generations < 1) return ReportError(absl::InvalidArgumentError("--generations: must be at least 1"));
   if (flags.study.population < 1) return ReportError(absl::InvalidArgumentError("--population: must be at least 1"));
   if (auto s = study::ValidateRunArms(flags.study, "--arms"); !s.ok()) return ReportError(s);
-  if (!flags.shard.empty()) {
-    if (auto s = study::ParseShard(flags.shard, "--shard", &flags.study); !s.ok()) return ReportError(s);
-  }
+  if (auto s = study::ParseShard(flags.shard, "--shard", &flags.study); !s.ok()) return ReportError(s);
   const std::string study_dir = absl::StrCat(flags.out, "/", StudyKey(flags.study));
   if (auto s = study::PrepareStudyDirectories(flags.study, flags.out, flags.no_run); !s.ok()) return ReportError(s);
   InterruptGuard interrupts;
@@ -384,7 +382,8 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_option("--shard", flags->shard,
                   "K/N: run only the missing runs of seeds K, K+N, K+2N, ... (every arm of each), so that N "
                   "machines share a study without running a seed twice; the other seeds' completed runs are "
-                  "tabulated all the same (copy the run directories together, then --no-run)");
+                  "tabulated all the same (copy the run directories together, then --no-run)")
+      ->capture_default_str();
   AddThreadsFlag(cmd, &flags->threads);
   AddEvaluatorFlag(cmd, &flags->evaluator);
   cmd->callback([flags, exit_code] { *exit_code = RunPaper(*flags); });

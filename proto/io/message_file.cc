@@ -1,5 +1,9 @@
 #include "io/message_file.h"
 
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -87,8 +91,13 @@ std::string ToJson(const google::protobuf::Message& message, bool pretty) {
   return out;
 }
 
+std::string TemporaryPathBeside(const std::string& path) {
+  static std::atomic<std::uint64_t> calls{0};
+  return absl::StrCat(path, ".", ::getpid(), "-", calls.fetch_add(1, std::memory_order_relaxed), ".tmp");
+}
+
 absl::Status WriteFileAtomically(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = TemporaryPathBeside(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot create file"));

@@ -25,8 +25,12 @@ absl::Status ParseMessage(const std::string& text, FileFormat format, const std:
 std::string ToJson(const google::protobuf::Message& message, bool pretty = false);
 
 absl::Status WriteMessageFile(const std::string& path, const google::protobuf::Message& message);
-// Writes `contents` to `path` through a temporary file and a rename.
+// Writes `contents` to `path` through a temporary file beside it (TemporaryPathBeside) and a rename.
 absl::Status WriteFileAtomically(const std::string& path, const std::string& contents);
+// A name beside `path` for a file written, then renamed onto it: "PATH.PID-N.tmp", unique to this
+// process and call, so that processes replacing the same file (shards of a study sharing a
+// directory, each writing its paper.md) never write into each other's temporary file.
+std::string TemporaryPathBeside(const std::string& path);
 absl::Status ReadFile(const std::string& path, std::string* contents);
 
 }  // namespace coevo::io

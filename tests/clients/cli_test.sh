@@ -255,11 +255,11 @@ check "paper --arms runs only the arms it names" \
            grep -q '^| worm5 | one GA over the joint genome, equal evaluations | 3 x 4 = 8 | 2 |' '$work/paper-ablations/g1-p4-s8/paper.md'"
 refuses "paper --arms with an arm not in the design" "--arms: unknown arm" paper --seeds 1 --generations 1 --population 4 --steps 8 \
   --robots worm5 --arms coevolutoin --out "$work/paper-ablations"
-"$coevo" paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --shard 2/2 \
-  --out "$work/paper-shard" >/dev/null 2>&1
-check "paper --shard K/N runs only every N-th seed from K, every arm of each" \
-  bash -c "[ \"\$(cd '$work/paper-shard/g1-p4-s8' && ls -d worm5-*-seed* | tr '\n' ' ')\" = \
-             'worm5-coevolution-seed1002 worm5-controllers-equal-seed2002 worm5-controllers-seed2 ' ]"
+check "paper --shard K/N runs only every N-th seed from K, every arm of each, the ablations with their co-evolution" \
+  bash -c "'$coevo' paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5 --ablations --shard 2/2 \
+             --out '$work/paper-shard' >/dev/null 2>&1 && \
+           [ \"\$(cd '$work/paper-shard/g1-p4-s8' && LC_ALL=C ls -d worm5-*-seed* | tr '\n' ' ')\" = \
+             'worm5-coevolution-random-configurations-seed5002 worm5-coevolution-seed1002 worm5-controllers-coevolved-pose-seed3002 worm5-controllers-equal-seed2002 worm5-controllers-random-pose-seed4002 worm5-controllers-seed2 worm5-joint-seed6002 ' ]"
 refuses "paper --shard with more shards than seeds" "--shard: 1/4: 4 shards of 3 seeds" paper --seeds 3 --generations 1 \
   --population 4 --steps 8 --robots worm5 --shard 1/4 --out "$work/paper-shard"
 "$coevo" paper --seeds 2 --generations 1 --population 4 --steps 8 --robots worm5 --ablations --out "$work/paper-ablations" \

@@ -165,8 +165,13 @@ TEST(StudyDesign, AShardRunsEveryNthSeedFromItsIndexAndRefusesAShardWithNoSeed) 
     for (int seed = 1; seed <= 7; ++seed) covered[seed] += RunsSeed(o, seed);
   }
   for (int seed = 1; seed <= 7; ++seed) EXPECT_EQ(covered[seed], 1) << seed;
-  EXPECT_EQ(ParseShard("3", "--shard", &o).message(), "--shard: \"3\" is not K/N (shard K of N, e.g. 2/3)");
-  EXPECT_EQ(ParseShard("a/3", "--shard", &o).message(), "--shard: \"a/3\" is not K/N (shard K of N, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("3", "--shard", &o).message(), "--shard: \"3\" is not K/N (shard K of N, whole numbers, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("a/3", "--shard", &o).message(), "--shard: \"a/3\" is not K/N (shard K of N, whole numbers, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("", "--shard", &o).message(), "--shard: \"\" is not K/N (shard K of N, whole numbers, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("1/99999999999", "--shard", &o).message(),
+            "--shard: \"1/99999999999\" is not K/N (shard K of N, whole numbers, e.g. 2/3)");
+  EXPECT_EQ(ParseShard("1/0", "--shard", &o).message(), "--shard: 1/0: K must be in [1, N] and N at least 1");
+  EXPECT_EQ(ParseShard("-1/3", "--shard", &o).message(), "--shard: -1/3: K must be in [1, N] and N at least 1");
   EXPECT_EQ(ParseShard("4/3", "--shard", &o).message(), "--shard: 4/3: K must be in [1, N] and N at least 1");
   EXPECT_EQ(ParseShard("0/3", "--shard", &o).message(), "--shard: 0/3: K must be in [1, N] and N at least 1");
   EXPECT_EQ(ParseShard("1/8", "--shard", &o).message(),

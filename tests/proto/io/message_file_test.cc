@@ -1,0 +1,71 @@
+#include "io/message_file.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace coevo::io {
+namespace {
+
+std::string FreshDirectory() {
+  char tmpl[] = "/tmp/coevo-message-file-XXXXXX";
+  EXPECT_NE(::mkdtemp(tmpl), nullptr);
+  return tmpl;
+}
+
+std::vector<std::string> Entries(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  return names;
+}
+
+TEST(WriteFileAtomically, ReplacesTheFileAndLeavesNoTemporaryFileBehind) {
+  const std::string dir = FreshDirectory();
+  const std::string path = dir + "/paper.md";
+  ASSERT_TRUE(WriteFileAtomically(path, "first").ok());
+  ASSERT_TRUE(WriteFileAtomically(path, "second").ok());
+  std::string text;
+  ASSERT_TRUE(ReadFile(path, &text).ok());
+  EXPECT_EQ(text, "second");
+  EXPECT_EQ(Entries(dir), std::vector<std::string>{"paper.md"});
+  std::filesystem::remove_all(dir);
+}
+
+TEST(WriteFileAtomically, ATemporaryNameIsNeverHandedOutTwiceSoConcurrentWritersDoNotShareOne) {
+  std::set<std::string> names;
+  for (int i = 0; i < 1000; ++i) names.insert(TemporaryPathBeside("/x/paper.md"));
+  EXPECT_EQ(names.size(), 1000u);
+  for (const auto& name : names) {
+    EXPECT_EQ(name.rfind("/x/paper.md.", 0), 0u) << name << ": beside the file, so that the rename stays on its disk";
+    EXPECT_EQ(name.substr(name.size() - 4), ".tmp") << name;
+  }
+}
+
+TEST(WriteFileAtomically, WritersReplacingOneFileAtOnceAllSucceedAndItHoldsOneWholeVersion) {
+  const std::string dir = FreshDirectory();
+  const std::string path = dir + "/paper.md";
+  std::vector<std::string> versions;
+  for (int t = 0; t < 4; ++t) versions.push_back(std::string(200000, static_cast<char>('a' + t)));
+  std::vector<std::thread> writers;
+  std::vector<int> failures(versions.size(), 0);
+  for (size_t t = 0; t < versions.size(); ++t) {
+    writers.emplace_back([&, t] {
+      for (int i = 0; i < 20; ++i) failures[t] += !WriteFileAtomically(path, versions[t]).ok();
+    });
+  }
+  for (auto& w : writers) w.join();
+  for (size_t t = 0; t < versions.size(); ++t) EXPECT_EQ(failures[t], 0) << "writer " << t;
+  std::string text;
+  ASSERT_TRUE(ReadFile(path, &text).ok());
+  EXPECT_NE(std::find(versions.begin(), versions.end(), text), versions.end()) << "a mixture of versions";
+  EXPECT_EQ(Entries(dir), std::vector<std::string>{"paper.md"});
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace coevo::io
