@@ -96,6 +96,7 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
     for (size_t i = 0; i < series.size() && status.ok(); ++i) {
       const Series& s = series[i];
       const bool band = !s.low.empty() && !s.high.empty();
+      const int colour = s.colour > 0 ? s.colour : static_cast<int>(i % 8 + 1);
       const std::string data = absl::StrCat(tmp, "/series", i, ".dat");
       std::string text;
       for (size_t k = 0; k < s.x.size() && k < s.y.size(); ++k) {
@@ -108,11 +109,11 @@ absl::Status PlotLines(const std::vector<Series>& series, const PlotLabels& labe
       // point (a run of one generation) has no line to draw: its point is drawn instead.
       const bool points = labels.points || std::min(s.x.size(), s.y.size()) == 1;
       absl::StrAppend(&lines, lines.empty() ? "" : ", ", Quote(data), " using 1:2 with ",
-                      points ? "linespoints pointtype 7" : "lines", " linewidth 2 linecolor ", i % 8 + 1,
+                      points ? "linespoints pointtype 7" : "lines", " linewidth 2 linecolor ", colour,
                       " dashtype ", i / 8 + 1, " title ", Quote(s.label));
       // Bands first, so that every line is drawn over them.
       if (band) {
-        absl::StrAppend(&bands, Quote(data), " using 1:3:4 with filledcurves linecolor ", i % 8 + 1,
+        absl::StrAppend(&bands, Quote(data), " using 1:3:4 with filledcurves linecolor ", colour,
                         " fillstyle transparent solid 0.2 noborder notitle, ");
       }
     }

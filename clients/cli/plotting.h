@@ -17,6 +17,7 @@ struct Series {
   // colour; none when empty.
   std::vector<double> low;
   std::vector<double> high;
+  int colour = 0;  // gnuplot's line colour 1..8, to match a box's; 0: by the series' position
 };
 
 struct PlotLabels {

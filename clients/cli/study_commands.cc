@@ -172,11 +172,14 @@ absl::Status PlotStudy(const study::StudyOptions& f, const std::vector<RobotResu
           for (long long e : run.evaluations) x.push_back(static_cast<double>(e));
         }
       }
+      // Each arm in its own colour in both figures, whichever arms have runs.
+      const int colour = static_cast<int>(a % 8 + 1);
       lines.push_back(MedianSeries(absl::StrCat(kArms[a].short_label, " (", ArmGenerations(f, kArms[a]),
                                                 " generations, ", arm.runs.size(), " seeds)"),
                                    curves, x, /*band=*/true));
+      lines.back().colour = colour;
       // An arm with no run yet has no box: its column would be empty, its label crowd the others'.
-      if (!arm.runs.empty()) boxes.push_back({kArms[a].short_label, arm.Finals(), static_cast<int>(a % 8 + 1)});
+      if (!arm.runs.empty()) boxes.push_back({kArms[a].short_label, arm.Finals(), colour});
     }
     PlotLabels labels;
     labels.title = absl::StrCat(r.robot, ": best distance so far, median and interquartile range over the seeds");
