@@ -205,6 +205,8 @@ std::string ArmRunDir(const StudyOptions& f, const std::string& out, const std::
 
 absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, const std::string& out, bool no_run,
                                                       const Runner& runner) {
+  // Whether this invocation runs arm `a`'s missing run of `seed` (--arms and --shard).
+  auto runs = [&f](size_t a, int seed) { return RunsArm(f, a) && RunsSeed(f, seed); };
   // What this invocation runs, for the progress lines: the runs not completed yet of the arms it runs.
   int runs_total = 0, runs_done = 0;
   std::uint64_t evaluations_left = 0, evaluations_done = 0;
@@ -213,7 +215,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
     for (const auto& robot : f.robots) {
       for (int seed = 1; seed <= f.seeds; ++seed) {
         for (size_t a = 0; a < ArmCount(f); ++a) {
-          if (!RunsArm(f, a) || !RunsSeed(f, seed) || Completed(ArmRunDir(f, out, robot, a, seed))) continue;
+          if (!runs(a, seed) || Completed(ArmRunDir(f, out, robot, a, seed))) continue;
           ++runs_total;
           evaluations_left += ArmEvaluations(f, kArms[a]);
         }
@@ -234,7 +236,7 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
     for (int seed = 1; seed <= f.seeds; ++seed) {
       for (size_t a = 0; a < ArmCount(f); ++a) {
         // An arm or a seed that is not run has its completed runs read, as --no-run reads every arm's.
-        const bool read_only = no_run || !RunsArm(f, a) || !RunsSeed(f, seed);
+        const bool read_only = no_run || !runs(a, seed);
         v1::ExperimentSpec spec = ArmSpec(f, robot, kArms[a], ArmSeed(a, seed));
         if (a == kCoevolvedPose || a == kRandomPose) {
           const std::string coevolution_dir = ArmRunDir(f, out, robot, kCoevolution, seed);

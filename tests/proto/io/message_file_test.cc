@@ -12,7 +12,7 @@
 namespace coevo::io {
 namespace {
 
-std::string FreshDirectory() {
+std::string TempDir() {
   char tmpl[] = "/tmp/coevo-message-file-XXXXXX";
   EXPECT_NE(::mkdtemp(tmpl), nullptr);
   return tmpl;
@@ -25,7 +25,7 @@ std::vector<std::string> Entries(const std::string& dir) {
 }
 
 TEST(WriteFileAtomically, ReplacesTheFileAndLeavesNoTemporaryFileBehind) {
-  const std::string dir = FreshDirectory();
+  const std::string dir = TempDir();
   const std::string path = dir + "/paper.md";
   ASSERT_TRUE(WriteFileAtomically(path, "first").ok());
   ASSERT_TRUE(WriteFileAtomically(path, "second").ok());
@@ -47,7 +47,7 @@ TEST(WriteFileAtomically, ATemporaryNameIsNeverHandedOutTwiceSoConcurrentWriters
 }
 
 TEST(WriteFileAtomically, WritersReplacingOneFileAtOnceAllSucceedAndItHoldsOneWholeVersion) {
-  const std::string dir = FreshDirectory();
+  const std::string dir = TempDir();
   const std::string path = dir + "/paper.md";
   std::vector<std::string> versions;
   for (int t = 0; t < 4; ++t) versions.push_back(std::string(200000, static_cast<char>('a' + t)));
