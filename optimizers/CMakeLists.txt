@@ -27,4 +27,4 @@ target_include_directories(coevo_optimizers PUBLIC $<BUILD_INTERFACE:${PROJECT_S
                                             PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(coevo_optimizers
   PUBLIC coevo_evaluator coevo_model coevo_proto absl::status absl::statusor absl::span
-  PRIVATE NLopt::nlopt Threads::Threads absl::strings)
+  PRIVATE coevo_io NLopt::nlopt Threads::Threads absl::strings)

@@ -1,8 +1,10 @@
 // opt::Coevolution's checkpoints: SaveState and RestoreState (docs/SERVICE.md, "Durability"). The
 // rest of the class: coevolution.cc (and the files it names).
+#include <cstdint>
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "io/finite.h"
 #include "optimizers/coevolution.h"
 #include "optimizers/coevolution_internal.h"
 
@@ -91,6 +93,55 @@ absl::Status CheckSavedWith(const v1::CoevolutionState& state, const Coevolution
   return absl::OkStatus();
 }
 
+// OK when every task of `state` refers to members and partners that exist in populations of
+// `sizes` (0: absent): a checkpoint is read from disk, and an index out of range would be read
+// past the end of a population rather than refused.
+absl::Status CheckTasks(const v1::CoevolutionState& state, const int sizes[2], bool joint) {
+  using Task = v1::CoevolutionTask;
+  const bool has_previous_best[2] = {
+      state.configuration_previous_best().kind_case() != v1::Genome::KIND_NOT_SET,
+      state.controllers_previous_best().kind_case() != v1::Genome::KIND_NOT_SET};
+  for (int t = 0; t < state.tasks_size(); ++t) {
+    const Task& task = state.tasks(t);
+    const auto refuse = [t](const std::string& field, const std::string& why) {
+      return absl::InvalidArgumentError(absl::StrCat("state.tasks[", t, "].", field, ": ", why));
+    };
+    if (task.population() != v1::POPULATION_CONFIGURATION && task.population() != v1::POPULATION_CONTROLLERS) {
+      return refuse("population", absl::StrCat("unknown value ", static_cast<int>(task.population())));
+    }
+    const int p = PopulationIndex(task.population());
+    const int other = 1 - p;
+    if (sizes[p] == 0) return refuse("population", "this run has no such population");
+    if (task.index() >= static_cast<std::uint32_t>(sizes[p])) {
+      return refuse("index", absl::StrCat(task.index(), " is outside a population of ", sizes[p]));
+    }
+    switch (task.partner()) {
+      case Task::PARTNER_NONE:
+        if (sizes[other] != 0) return refuse("partner", "PARTNER_NONE where the other population evolves");
+        break;
+      case Task::PARTNER_PREVIOUS_BEST:
+        if (!has_previous_best[other]) return refuse("partner", "PARTNER_PREVIOUS_BEST with no previous best saved");
+        break;
+      case Task::PARTNER_RANDOM:
+      case Task::PARTNER_SAME_INDEX:
+        if (sizes[other] == 0) return refuse("partner", "a partner from a population this run does not have");
+        if ((task.partner() == Task::PARTNER_SAME_INDEX) != joint) {
+          return refuse("partner", joint ? "joint mode pairs the same index" : "PARTNER_SAME_INDEX outside joint mode");
+        }
+        break;
+      default:
+        return refuse("partner", absl::StrCat("unknown value ", static_cast<int>(task.partner())));
+    }
+    // Only a drawn partner's index is read (-1: not drawn yet); the others' is never used.
+    const bool drawn = task.partner() == Task::PARTNER_RANDOM || task.partner() == Task::PARTNER_SAME_INDEX;
+    if (drawn && (task.partner_index() < (task.told() ? 0 : -1) || task.partner_index() >= sizes[other])) {
+      return refuse("partner_index", absl::StrCat(task.partner_index(), " is outside the partner's population of ",
+                                                  sizes[other]));
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 void Coevolution::RestoreTasks(const v1::CoevolutionState& state) {
@@ -127,6 +178,9 @@ absl::Status Coevolution::RestoreState(const v1::CoevolutionState& state) {
     return absl::InvalidArgumentError(
         "state: population sizes or pair counts differ from this run's options");
   }
+  // Everything is checked before anything is restored: a refused checkpoint leaves the run as it was.
+  if (absl::Status s = io::CheckFinite(state, "state"); !s.ok()) return s;
+  if (absl::Status s = CheckTasks(state, sizes, joint()); !s.ok()) return s;
   if (present(kConfiguration)) {
     if (absl::Status s = optimizers_[kConfiguration]->RestoreState(state.configuration_optimizer());
         !s.ok()) {

@@ -19,8 +19,8 @@ absl::Status ControllerGaOptions::Validate() const {
     return absl::InvalidArgumentError(
         "controller_ga.mutation_rate: must be in [0, 1] (0 = 1 / genome length)");
   }
-  if (!(weight_bound > 0 && std::isfinite(weight_bound))) {
-    return absl::InvalidArgumentError("controller_ga.weight_bound: must be finite and > 0");
+  if (!(weight_bound > 0 && weight_bound <= model::kMaxWeightBound)) {
+    return absl::InvalidArgumentError("controller_ga.weight_bound: must be in (0, 1e6]");
   }
   if (!(min_stddev >= 0 && std::isfinite(min_stddev))) {
     return absl::InvalidArgumentError("controller_ga.min_stddev: must be finite and >= 0");

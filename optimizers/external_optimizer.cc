@@ -34,8 +34,8 @@ absl::Status ExternalOptions::Validate() const {
     if (hidden_size < 1 || hidden_size > model::kMaxHiddenSize) {
       return absl::InvalidArgumentError(absl::StrCat(f, ".hidden_size: must be in 1..256"));
     }
-    if (!(weight_bound > 0 && std::isfinite(weight_bound))) {
-      return absl::InvalidArgumentError(absl::StrCat(f, ".weight_bound: must be finite and > 0"));
+    if (!(weight_bound > 0 && weight_bound <= model::kMaxWeightBound)) {
+      return absl::InvalidArgumentError(absl::StrCat(f, ".weight_bound: must be in (0, 1e6]"));
     }
   } else {
     if (module_count < 1) {

@@ -197,6 +197,23 @@ absl::Status GenerationalOptimizer::RestoreState(const v1::OptimizerState& state
   if (state.stop_reason() == v1::STOP_REASON_UNSPECIFIED) {
     return absl::InvalidArgumentError("state.stop_reason: unset");
   }
+  // A checkpoint is read from disk: a slot that was handed out holds a genome of this population's
+  // kind, or breeding from it would read a genome that is not there.
+  const v1::Genome::KindCase kind =
+      settings_.population == v1::POPULATION_CONFIGURATION ? v1::Genome::kMotions : v1::Genome::kController;
+  for (int j = 0; j < state.slots_size(); ++j) {
+    const v1::SlotState& s = state.slots(j);
+    if ((s.asked() || s.told() || s.has_genome()) && s.genome().kind_case() != kind) {
+      return absl::InvalidArgumentError(absl::StrCat("state.slots[", j, "].genome: ",
+                                                     s.has_genome() ? "not a genome of this population" : "missing"));
+    }
+    if (s.told() && !s.failed() && !std::isfinite(s.fitness())) {
+      return absl::InvalidArgumentError(absl::StrCat("state.slots[", j, "].fitness: ", s.fitness(), " is not finite"));
+    }
+  }
+  if (state.has_best() && state.best().genome().kind_case() != kind) {
+    return absl::InvalidArgumentError("state.best.genome: not a genome of this population");
+  }
   ledger_.RestoreFrom(state);
   slots_.assign(state.slots_size(), Slot{});
   for (int j = 0; j < state.slots_size(); ++j) {

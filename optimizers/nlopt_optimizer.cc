@@ -339,8 +339,8 @@ absl::Status NloptOptions::Validate() const {
   if (hidden_size < 1 || hidden_size > model::kMaxHiddenSize) {
     return absl::InvalidArgumentError("nlopt.hidden_size: must be in 1..256");
   }
-  if (!(weight_bound > 0 && std::isfinite(weight_bound))) {
-    return absl::InvalidArgumentError("nlopt.weight_bound: must be finite and > 0");
+  if (!(weight_bound > 0 && weight_bound <= model::kMaxWeightBound)) {
+    return absl::InvalidArgumentError("nlopt.weight_bound: must be in (0, 1e6]");
   }
   if (instances < 1 || instances > 256) {
     return absl::InvalidArgumentError(absl::StrCat("nlopt.instances: ", instances, " must be in 1..256"));

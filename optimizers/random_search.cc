@@ -12,8 +12,8 @@ absl::Status RandomSearchOptions::Validate() const {
   if (hidden_size < 1 || hidden_size > model::kMaxHiddenSize) {
     return absl::InvalidArgumentError("random_search.hidden_size: must be in 1..256");
   }
-  if (!(weight_bound > 0 && std::isfinite(weight_bound))) {
-    return absl::InvalidArgumentError("random_search.weight_bound: must be finite and > 0");
+  if (!(weight_bound > 0 && weight_bound <= model::kMaxWeightBound)) {
+    return absl::InvalidArgumentError("random_search.weight_bound: must be in (0, 1e6]");
   }
   return ValidateRunShape("random_search");
 }

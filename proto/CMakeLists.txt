@@ -47,7 +47,8 @@ add_library(coevo_service_proto ${COEVO_PROTO_GEN}/coevo/v1/service.pb.cc
 target_link_libraries(coevo_service_proto PUBLIC coevo_proto gRPC::grpc++)
 target_compile_options(coevo_service_proto PRIVATE -w)
 
-# Message files (JSON and text format), atomic writes and history.csv, shared by every layer.
-add_library(coevo_io io/history_csv.cc io/message_file.cc)
+# Message files (JSON and text format), atomic writes, history.csv and the check that a message read
+# holds no NaN or infinity, shared by every layer.
+add_library(coevo_io io/finite.cc io/history_csv.cc io/message_file.cc)
 target_include_directories(coevo_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_link_libraries(coevo_io PUBLIC coevo_proto absl::status absl::statusor absl::strings)

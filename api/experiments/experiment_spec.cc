@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "api/experiments/experiment_cost.h"
+#include "io/finite.h"
 #include "model/builtin_robots.h"
 #include "model/controller.h"
 #include "sim/params.h"
@@ -34,46 +35,6 @@ absl::Status SizeLimit(const char* field, std::size_t bytes, int limit) {
       absl::StrCat(field, ": ", bytes, " bytes is more than the limit of ", limit, " bytes"));
 }
 
-// The first double or float of `message` (nested and repeated fields included) that is not finite,
-// as "spec.random_search.weight_bound: nan is not a finite number"; OK when there is none. A section
-// that the spec's optimizer does not read is stored with the spec all the same, so it is checked
-// too: nothing stored is ever NaN or infinite.
-absl::Status CheckFinite(const google::protobuf::Message& message, const std::string& path) {
-  using google::protobuf::FieldDescriptor;
-  const google::protobuf::Reflection* reflection = message.GetReflection();
-  std::vector<const FieldDescriptor*> fields;
-  reflection->ListFields(message, &fields);
-  for (const FieldDescriptor* field : fields) {
-    const std::string name = absl::StrCat(path, ".", field->name());
-    const int count = field->is_repeated() ? reflection->FieldSize(message, field) : 1;
-    for (int i = 0; i < count; ++i) {
-      const std::string at = field->is_repeated() ? absl::StrCat(name, "[", i, "]") : name;
-      double value = 0;
-      switch (field->cpp_type()) {
-        case FieldDescriptor::CPPTYPE_DOUBLE:
-          value = field->is_repeated() ? reflection->GetRepeatedDouble(message, field, i)
-                                       : reflection->GetDouble(message, field);
-          break;
-        case FieldDescriptor::CPPTYPE_FLOAT:
-          value = field->is_repeated() ? reflection->GetRepeatedFloat(message, field, i)
-                                       : reflection->GetFloat(message, field);
-          break;
-        case FieldDescriptor::CPPTYPE_MESSAGE: {
-          const google::protobuf::Message& nested = field->is_repeated()
-                                                        ? reflection->GetRepeatedMessage(message, field, i)
-                                                        : reflection->GetMessage(message, field);
-          if (absl::Status s = CheckFinite(nested, at); !s.ok()) return s;
-          continue;
-        }
-        default: continue;
-      }
-      if (!std::isfinite(value)) {
-        return absl::InvalidArgumentError(absl::StrCat(at, ": ", value, " is not a finite number"));
-      }
-    }
-  }
-  return absl::OkStatus();
-}
 
 }  // namespace
 
@@ -292,7 +253,9 @@ opt::CoevolutionOptions CoevolutionOptionsOf(const v1::ExperimentSpec& s, const 
 absl::StatusOr<PreparedExperiment> PrepareExperiment(const v1::ExperimentSpec& raw,
                                                      const SpecLimits& limits) {
   if (auto st = CheckSizes(raw, limits); !st.ok()) return st;
-  if (auto st = CheckFinite(raw, "spec"); !st.ok()) return st;
+  // A section that the spec's optimizer does not read is stored with the spec all the same, so it
+  // is checked too: nothing stored is ever NaN or infinite.
+  if (auto st = io::CheckFinite(raw, "spec"); !st.ok()) return st;
   PreparedExperiment out;
   out.spec = ResolveSpec(raw);
   const v1::ExperimentSpec& s = out.spec;

@@ -231,6 +231,16 @@ absl::StatusOr<std::vector<v1::Evaluation>> Registry::Evaluate(const v1::Evaluat
   if (request.experiment_id().empty()) return evaluations_.Evaluate(request, cancelled);
   auto e = Find(request.experiment_id());
   if (!e.ok()) return e.status();
+  // The experiment's robot and physics are the ones simulated: another one sent beside its id
+  // would be ignored without a word, and the caller would read distances of physics it did not ask.
+  for (const auto& [field, set] : {std::pair<const char*, bool>{"robot", !request.robot().empty()},
+                                   {"configuration", request.has_configuration()},
+                                   {"physics", request.has_physics()}}) {
+    if (set) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": not taken with experiment_id (the experiment's robot and physics are simulated)"));
+    }
+  }
   // The experiment's robot and physics (fixed for its life): no lock held while simulating.
   return evaluations_.Evaluate(request, (*e)->robot(), (*e)->physics(), cancelled);
 }

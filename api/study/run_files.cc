@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "api/experiments/local_run.h"
+#include "io/finite.h"
 #include "io/message_file.h"
 #include "io/history_csv.h"
 
@@ -30,6 +31,8 @@ absl::StatusOr<RunCurve> ParseRunCurve(const std::string& dir, const std::string
       !s.ok()) {
     return absl::NotFoundError(absl::StrCat(dir, ": not a run directory with results (", s.message(), ")"));
   }
+  // JSON reads "NaN" into a double: a number that would sort nowhere must not reach a median or a rank.
+  if (auto s = io::CheckFinite(curve.summary, dir + "/summary.json"); !s.ok()) return s;
   const auto& s = curve.summary;
   curve.label = absl::StrCat(s.mode(), " ", s.controller_optimizer(), " ", s.robot(), " seed ", s.seed());
   const std::string path = dir + "/history.csv";

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdlib>
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
@@ -14,6 +13,7 @@
 #include "api/experiments/experiment_spec.h"
 #include "api/experiments/local_run.h"
 #include "api/study/text.h"
+#include "io/finite.h"
 #include "io/message_file.h"
 #include "model/motion.h"
 #include "model/random.h"
@@ -92,7 +92,9 @@ absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::s
       }
     }
     if (!options.resume) {
-      (void)std::system(absl::StrCat("rm -rf '", dir, "'").c_str());
+      std::error_code removed;
+      std::filesystem::remove_all(dir, removed);
+      if (removed) return absl::PermissionDeniedError(absl::StrCat(dir, ": cannot clear for a new run: ", removed.message()));
       result = api::RunLocally(spec, options);
     }
     if (!result.ok()) return result.status();
@@ -128,6 +130,7 @@ absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model:
   v1::RunBest best;
   if (!FileExists(dir + "/best.json")) return m;  // a run that never had a best pair
   if (auto s = io::ReadMessageFile(dir + "/best.json", &best); !s.ok()) return s;
+  if (auto s = io::CheckFinite(best, dir + "/best.json"); !s.ok()) return s;
   // The best pair's evaluation at `params`, from `file` in the run directory when that holds it,
   // else simulated and written there; nullopt when not there and `simulate` is false.
   auto evaluation_at = [&](const v1::SimulationParams& params,
@@ -136,6 +139,7 @@ absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model:
     v1::Evaluation stored;
     if (io::ReadMessageFile(path, &stored).ok() &&
         google::protobuf::util::MessageDifferencer::Equals(stored.params(), params)) {
+      if (auto s = io::CheckFinite(stored, path); !s.ok()) return s;
       return std::optional<v1::Evaluation>(stored);
     }
     if (!simulate) return std::optional<v1::Evaluation>();

@@ -3,6 +3,7 @@
 #include <optional>
 #include <string>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cpp/client.h"
@@ -11,7 +12,16 @@
 namespace coevo::cli {
 
 void AddThreadsFlag(CLI::App* cmd, int* threads, const std::string& whose) {
-  cmd->add_option("--threads", *threads, absl::StrCat(whose, " threads; 0 = all cores"))->capture_default_str();
+  // Refused where it is parsed, in the words `coevo serve` uses, whichever command takes it.
+  const CLI::Validator not_negative(
+      [](std::string& value) -> std::string {
+        long long n = 0;
+        return absl::SimpleAtoi(value, &n) && n < 0 ? value + " must be >= 0 (0 = all cores)" : std::string();
+      },
+      "");
+  cmd->add_option("--threads", *threads, absl::StrCat(whose, " threads; 0 = all cores"))
+      ->check(not_negative)
+      ->capture_default_str();
 }
 
 void AddEvaluatorFlag(CLI::App* cmd, std::string* evaluator) {

@@ -25,6 +25,10 @@ namespace {
 
 int Report(const absl::Status& status) { return ReportError(status); }
 
+// Pairs are built in memory before they are evaluated: the service's 4096 pairs a request is
+// plenty for a measurement, and a bound keeps a typo from allocating without end.
+constexpr int kMaxEvaluateCount = 100000;
+
 struct EvaluateFlags {
   std::string robot;
   std::string robot_file;
@@ -135,7 +139,9 @@ int RunEvaluate(const EvaluateFlags& flags) {
     if (auto s = ReadMessageFlag("--params", flags.params_file, &params); !s.ok()) return Report(s);
   }
   if (flags.steps) params.set_control_steps(*flags.steps);
-  if (flags.count < 1) return Report(absl::InvalidArgumentError("--count: must be at least 1"));
+  if (flags.count < 1 || flags.count > kMaxEvaluateCount) {
+    return Report(absl::InvalidArgumentError(absl::StrCat("--count: must be in 1..", kMaxEvaluateCount)));
+  }
   if (flags.hidden < 1 || flags.hidden > model::kMaxHiddenSize) {
     return Report(absl::InvalidArgumentError("--hidden: must be in 1..256"));
   }

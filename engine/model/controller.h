@@ -24,6 +24,9 @@ namespace coevo::model {
 
 inline constexpr int kDefaultHiddenSize = 5;
 inline constexpr int kMaxHiddenSize = 256;
+// The largest box [-w, w] an optimizer may draw weights in: beyond it a tanh unit saturates at
+// any input, and near the double's range the draw's width (2w) overflows to infinity.
+inline constexpr double kMaxWeightBound = 1e6;
 inline constexpr int kControllerInputs = 3;
 inline constexpr int kControllerOutputs = 2;
 

@@ -1,12 +1,16 @@
 #include "io/message_file.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
-#include <sstream>
+#include <utility>
 
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
@@ -41,12 +45,23 @@ FileFormat FormatForPath(const std::string& path) {
 }
 
 absl::Status ReadFile(const std::string& path, std::string* contents) {
+  // A directory opens as a stream that reads nothing, and a device may never end: only a regular
+  // file of bounded size is read, and a failed read is an error rather than a shorter file.
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) return absl::NotFoundError(absl::StrCat(path, ": cannot open file"));
+  if (!S_ISREG(info.st_mode)) return absl::InvalidArgumentError(absl::StrCat(path, ": not a regular file"));
+  if (static_cast<std::uint64_t>(info.st_size) > kMaxReadFileBytes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": ", info.st_size, " bytes, larger than the ", kMaxReadFileBytes, " bytes read"));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open file"));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
-  *contents = buffer.str();
+  std::string text(static_cast<std::size_t>(info.st_size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.gcount() != static_cast<std::streamsize>(text.size())) {
+    return absl::DataLossError(absl::StrCat(path, ": read error after ", in.gcount(), " of ", text.size(), " bytes"));
+  }
+  *contents = std::move(text);
   return absl::OkStatus();
 }
 
@@ -98,19 +113,43 @@ std::string TemporaryPathBeside(const std::string& path) {
 
 absl::Status WriteFileAtomically(const std::string& path, const std::string& contents) {
   const std::string tmp = TemporaryPathBeside(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot create file"));
-    out << contents;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      return absl::DataLossError(absl::StrCat(path, ": write failed"));
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot create file: ", std::strerror(errno)));
+  // Every byte written, then synced and closed with each result checked: a full disk or a quota
+  // that reports only at fsync or close must not rename a short file over a good one, and a crash
+  // after the rename must not leave an empty file (the data reaches the disk before the name).
+  const char* data = contents.data();
+  std::size_t left = contents.size();
+  bool ok = true;
+  int error = 0;
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ok = false;
+      error = errno;
+      break;
     }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (ok && ::fsync(fd) != 0) ok = false, error = errno;
+  if (::close(fd) != 0 && ok) ok = false, error = errno;
+  if (!ok) {
+    std::remove(tmp.c_str());
+    return absl::DataLossError(absl::StrCat(path, ": write failed: ", std::strerror(error)));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int rename_error = errno;
     std::remove(tmp.c_str());
-    return absl::PermissionDeniedError(absl::StrCat(path, ": cannot replace file"));
+    return absl::PermissionDeniedError(absl::StrCat(path, ": cannot replace file: ", std::strerror(rename_error)));
+  }
+  // The new name itself is durable once the directory holding it is synced.
+  const std::string::size_type slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  if (const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dir_fd >= 0) {
+    (void)::fsync(dir_fd);  // best effort: some file systems refuse fsync on a directory
+    ::close(dir_fd);
   }
   return absl::OkStatus();
 }

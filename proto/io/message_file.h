@@ -3,6 +3,7 @@
 // reader never sees a half-written file.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <google/protobuf/message.h>
@@ -31,6 +32,9 @@ absl::Status WriteFileAtomically(const std::string& path, const std::string& con
 // process and call, so that processes replacing the same file (shards of a study sharing a
 // directory, each writing its paper.md) never write into each other's temporary file.
 std::string TemporaryPathBeside(const std::string& path);
+// Reads a whole regular file of at most kMaxReadFileBytes: a directory, a device or a pipe is
+// refused (a directory would read as empty, a device might never end), as is a short read.
+inline constexpr std::uint64_t kMaxReadFileBytes = std::uint64_t{256} << 20;
 absl::Status ReadFile(const std::string& path, std::string* contents);
 
 }  // namespace coevo::io

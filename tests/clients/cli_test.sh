@@ -82,6 +82,9 @@ refuses "an unknown connector" "actions[0].connector: unknown connector 8" evalu
 echo 'timestep_s: 0' >"$work/params.txtpb"
 refuses "a non-positive timestep" "params.timestep_s: 0 must be positive" evaluate --robot worm5 --params "$work/params.txtpb"
 refuses "a bad count" "--count" evaluate --robot worm5 --count 0
+refuses "a count beyond what is built in memory" "--count: must be in 1..100000" evaluate --robot worm5 --count 2000000000
+refuses "a negative thread count" "--threads" evaluate --robot worm5 --threads -1
+refuses "a directory given as a spec" "$work: not a regular file" run --spec "$work"
 check "a refused evaluation writes no trajectory file" \
   bash -c "'$coevo' evaluate --robot worm5 --controller '$work/nan.json' --trajectory '$work/none.jsonl' 2>/dev/null; [ ! -e '$work/none.jsonl' ]"
 
@@ -253,6 +256,14 @@ check "paper --arms runs only the arms it names" \
   bash -c "[ \"\$(cd '$work/paper-ablations/g1-p4-s8' && ls -d worm5-*-seed* | tr '\n' ' ')\" = \
              'worm5-coevolution-seed1001 worm5-coevolution-seed1002 worm5-joint-seed6001 worm5-joint-seed6002 ' ] && \
            grep -q '^| worm5 | one GA over the joint genome, equal evaluations | 3 x 4 = 8 | 2 |' '$work/paper-ablations/g1-p4-s8/paper.md'"
+# A run directory left by an interrupted run it cannot resume is cleared and run again, also under a
+# name a shell would read differently (the study once cleared it with `rm -rf '...'`).
+quoted="$work/Bob's paper"
+mkdir -p "$quoted/g1-p4-s8/worm5-controllers-seed1"
+echo '{}' >"$quoted/g1-p4-s8/worm5-controllers-seed1/spec.json"
+check "paper clears a run directory it cannot resume, whatever its name, and runs it again" \
+  bash -c "'$coevo' paper --seeds 1 --generations 1 --population 4 --steps 8 --robots worm5 --out \"\$1\" >/dev/null 2>&1 && \
+           grep -q evaluation_budget \"\$1/g1-p4-s8/worm5-controllers-seed1/summary.json\"" _ "$quoted"
 refuses "paper --arms with an arm not in the design" "--arms: unknown arm" paper --seeds 1 --generations 1 --population 4 --steps 8 \
   --robots worm5 --arms coevolutoin --out "$work/paper-ablations"
 check "paper --shard K/N runs only every N-th seed from K, every arm of each, the ablations with their co-evolution" \

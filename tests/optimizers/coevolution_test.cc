@@ -3,6 +3,8 @@
 #include "optimizers/coevolution.h"
 
 #include <atomic>
+#include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -10,6 +12,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/str_cat.h"
 #include "model/controller.h"
 #include "coevolution_test_support.h"
 #include "optimizer_test_support.h"
@@ -555,6 +558,76 @@ TEST(Coevolution, RestoreRefusesAStateFromOtherOptions) {
   const absl::Status status = d->RestoreState(c->SaveState());
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(status.message()), HasSubstr("state.credit"));
+}
+
+// A checkpoint is read from disk: a task that names a member or a partner outside this run's
+// populations, a partner that was never saved, or a distance that is not a number is refused,
+// naming the task, before anything of the run changes.
+TEST(Coevolution, RestoreRefusesATaskOutsideThePopulationsOrANonFiniteDistanceAndKeepsItsState) {
+  CoevolutionOptions options = SmallOptions(CoevolutionMode::kCoevolution, 6);
+  options.collaborators = CollaboratorPolicy::kBestAndRandom;
+  auto original = MakeCoevolution(options);
+  DrivePairs(*original, 0, 0, 3);
+  const std::vector<PairCandidate> asked = original->AskPairs(1 << 20);
+  ASSERT_FALSE(asked.empty());
+  const std::vector<PairResult> results = EvaluatePairs(asked);
+  ASSERT_TRUE(original->TellPairs(absl::MakeConstSpan(results).subspan(0, results.size() / 3)).ok());
+  const v1::CoevolutionState saved = original->SaveState();
+  int random_told = -1, best_partner = -1;
+  for (int t = 0; t < saved.tasks_size(); ++t) {
+    const v1::CoevolutionTask& task = saved.tasks(t);
+    if (task.partner() == v1::CoevolutionTask::PARTNER_RANDOM && task.told() && random_told < 0) random_told = t;
+    if (task.partner() == v1::CoevolutionTask::PARTNER_PREVIOUS_BEST && best_partner < 0) best_partner = t;
+  }
+  ASSERT_GE(random_told, 0);
+  ASSERT_GE(best_partner, 0);
+  const auto size_of = [&](v1::Population p) {
+    return p == v1::POPULATION_CONFIGURATION ? options.configuration.population_size
+                                             : options.controller_ga.population_size;
+  };
+  const auto other = [](v1::Population p) {
+    return p == v1::POPULATION_CONTROLLERS ? v1::POPULATION_CONFIGURATION : v1::POPULATION_CONTROLLERS;
+  };
+  const int first_size = size_of(saved.tasks(0).population());
+  const int partner_size = size_of(other(saved.tasks(random_told).population()));
+  const v1::Population other_of_best = other(saved.tasks(best_partner).population());
+
+  struct Tampering {
+    std::function<void(v1::CoevolutionState&)> apply;
+    std::string message;
+  };
+  const std::vector<Tampering> tamperings = {
+      {[](v1::CoevolutionState& s) { s.mutable_tasks(0)->set_index(1000); },
+       absl::StrCat("state.tasks[0].index: 1000 is outside a population of ", first_size)},
+      {[](v1::CoevolutionState& s) { s.mutable_tasks(0)->set_population(static_cast<v1::Population>(99)); },
+       "state.tasks[0].population: unknown value 99"},
+      {[&](v1::CoevolutionState& s) { s.mutable_tasks(random_told)->set_partner_index(partner_size); },
+       absl::StrCat("state.tasks[", random_told, "].partner_index: ", partner_size,
+                    " is outside the partner's population of ", partner_size)},
+      {[&](v1::CoevolutionState& s) { s.mutable_tasks(random_told)->set_partner_index(-1); },
+       absl::StrCat("state.tasks[", random_told, "].partner_index: -1 is outside the partner's population of ",
+                    partner_size)},
+      {[&](v1::CoevolutionState& s) {
+         if (other_of_best == v1::POPULATION_CONFIGURATION) {
+           s.clear_configuration_previous_best();
+         } else {
+           s.clear_controllers_previous_best();
+         }
+       },
+       absl::StrCat("state.tasks[", best_partner, "].partner: PARTNER_PREVIOUS_BEST with no previous best saved")},
+      {[&](v1::CoevolutionState& s) { s.mutable_tasks(random_told)->mutable_evaluation()->set_distance_cm(std::nan("")); },
+       absl::StrCat("state.tasks[", random_told, "].evaluation.distance_cm: nan is not a finite number")},
+  };
+  for (const Tampering& t : tamperings) {
+    v1::CoevolutionState state = saved;
+    t.apply(state);
+    auto restored = MakeCoevolution(options);
+    const std::string before = Bytes(restored->SaveState());
+    const absl::Status status = restored->RestoreState(state);
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << t.message;
+    EXPECT_EQ(std::string(status.message()), t.message);
+    EXPECT_EQ(Bytes(restored->SaveState()), before) << "a refused state changes nothing";
+  }
 }
 
 TEST(Coevolution, ControllersCanUseAnNloptAlgorithm) {

@@ -281,7 +281,7 @@ TEST(ExternalOptimizer, OptionsAreCheckedNamingTheSpecField) {
   EXPECT_EQ(Message(ExternalOptimizer::Create(o).status()), "external_controllers.population_size: must be >= 1");
   o = Controllers();
   o.weight_bound = 0;
-  EXPECT_EQ(Message(ExternalOptimizer::Create(o).status()), "external_controllers.weight_bound: must be finite and > 0");
+  EXPECT_EQ(Message(ExternalOptimizer::Create(o).status()), "external_controllers.weight_bound: must be in (0, 1e6]");
   o.population = v1::POPULATION_CONFIGURATION;
   o.module_count = 0;
   EXPECT_THAT(Message(ExternalOptimizer::Create(o).status()), HasSubstr("external_configurations.module_count"));

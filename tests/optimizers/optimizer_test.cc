@@ -4,6 +4,7 @@
 #include "optimizers/optimizer.h"
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <set>
@@ -11,6 +12,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/str_cat.h"
 #include "optimizer_test_support.h"
 #include "optimizers/configuration_ga.h"
 #include "optimizers/controller_ga.h"
@@ -268,6 +270,47 @@ TEST(AskTell, RestoreRefusesAStateOfAnotherOptimizerOrSeed) {
   status = configuration->RestoreState(ga->SaveState());
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(status.message()), HasSubstr("state.kind"));
+}
+
+// A checkpoint is read from disk: a slot handed out without its genome, a genome of the other
+// population or a told fitness that is not a number is refused, naming the slot, before anything
+// of the optimizer changes.
+TEST(AskTell, RestoreRefusesASlotWithoutItsGenomeOrWithANonFiniteFitnessAndKeepsItsState) {
+  auto original = MakeGa(10, 6);
+  Drive(*original, Bowl, 0, 0, /*max_rounds=*/2);
+  const std::vector<Candidate> asked = original->Ask(6);
+  ASSERT_TRUE(original->Tell(absl::MakeConstSpan(TellAll(asked)).subspan(0, 3)).ok());
+  const v1::OptimizerState saved = original->SaveState();
+  int told = -1, asked_only = -1;
+  for (int j = 0; j < saved.slots_size(); ++j) {
+    if (saved.slots(j).told() && told < 0) told = j;
+    if (saved.slots(j).asked() && !saved.slots(j).told() && asked_only < 0) asked_only = j;
+  }
+  ASSERT_GE(told, 0);
+  ASSERT_GE(asked_only, 0);
+
+  struct Tampering {
+    std::function<void(v1::OptimizerState&)> apply;
+    std::string message;
+  };
+  const std::vector<Tampering> tamperings = {
+      {[&](v1::OptimizerState& s) { s.mutable_slots(asked_only)->clear_genome(); },
+       absl::StrCat("state.slots[", asked_only, "].genome: missing")},
+      {[&](v1::OptimizerState& s) { s.mutable_slots(told)->mutable_genome()->mutable_motions(); },
+       absl::StrCat("state.slots[", told, "].genome: not a genome of this population")},
+      {[&](v1::OptimizerState& s) { s.mutable_slots(told)->set_fitness(std::nan("")); },
+       absl::StrCat("state.slots[", told, "].fitness: nan is not finite")},
+  };
+  for (const Tampering& t : tamperings) {
+    v1::OptimizerState state = saved;
+    t.apply(state);
+    auto restored = MakeGa(10, 6);
+    const std::string before = restored->SaveState().SerializeAsString();
+    const absl::Status status = restored->RestoreState(state);
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << t.message;
+    EXPECT_EQ(std::string(status.message()), t.message);
+    EXPECT_EQ(restored->SaveState().SerializeAsString(), before) << "a refused state changes nothing";
+  }
 }
 
 TEST(Summarize, GivesBestMeanPopulationStddevOverTheIndividualsThatDidNotFail) {

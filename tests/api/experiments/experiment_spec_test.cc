@@ -203,7 +203,7 @@ INSTANTIATE_TEST_SUITE_P(
         Refusal{"external weight bound not positive", [](v1::ExperimentSpec& s) {
                   s.set_controller_optimizer(v1::CONTROLLER_OPTIMIZER_EXTERNAL);
                   s.mutable_external_controllers()->set_weight_bound(0);
-                }, absl::StatusCode::kInvalidArgument, "spec.external_controllers.weight_bound: must be finite and > 0"},
+                }, absl::StatusCode::kInvalidArgument, "spec.external_controllers.weight_bound: must be in (0, 1e6]"},
         Refusal{"external configurations in controllers mode", [](v1::ExperimentSpec& s) {
                   s.set_mode(v1::MODE_CONTROLLERS);
                   s.set_configuration_optimizer(v1::CONFIGURATION_OPTIMIZER_EXTERNAL);

@@ -56,5 +56,20 @@ TEST(RunFiles, ASummaryThatIsNotJsonIsNotARunDirectory) {
   EXPECT_NE(curve.status().message().find("run: not a run directory with results"), std::string::npos);
 }
 
+// JSON reads "NaN" and "Infinity" into a double: such a best would sort nowhere in a median or a
+// rank test, so the summary is refused, naming its field.
+TEST(RunFiles, ASummaryWithANumberThatIsNotFiniteIsRefusedNamingItsField) {
+  for (const char* value : {"\"NaN\"", "\"Infinity\"", "\"-Infinity\""}) {
+    const std::string summary = std::string(R"({"mode": "coevolution", "robot": "worm5", "best_distance_cm": )") +
+                                value + "}";
+    auto curve = ParseRunCurve("run", summary, History("configuration,0,8,4,0,1,1,0,1\n"));
+    ASSERT_FALSE(curve.ok()) << value;
+    EXPECT_EQ(curve.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(curve.status().message().find("run/summary.json.best_distance_cm: "), std::string::npos)
+        << curve.status();
+    EXPECT_NE(curve.status().message().find("is not a finite number"), std::string::npos) << curve.status();
+  }
+}
+
 }  // namespace
 }  // namespace coevo::study

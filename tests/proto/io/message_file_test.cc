@@ -24,6 +24,33 @@ std::vector<std::string> Entries(const std::string& dir) {
   return names;
 }
 
+// A directory opens as a stream that reads nothing: read as a spec, it was an empty message,
+// and `coevo run --spec DIR` ran the default experiment. A device (a character file) may never end.
+TEST(ReadFile, ReadsAWholeRegularFileAndRefusesADirectoryOrADevice) {
+  const std::string dir = TempDir();
+  const std::string path = dir + "/spec.txt";
+  const std::string contents(100000, 'x');
+  ASSERT_TRUE(WriteFileAtomically(path, contents).ok());
+  std::string text;
+  ASSERT_TRUE(ReadFile(path, &text).ok());
+  EXPECT_EQ(text, contents);
+
+  text = "unchanged";
+  absl::Status status = ReadFile(dir, &text);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(std::string(status.message()), dir + ": not a regular file");
+  EXPECT_EQ(text, "unchanged");
+
+  status = ReadFile("/dev/zero", &text);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(std::string(status.message()), "/dev/zero: not a regular file");
+
+  status = ReadFile(dir + "/missing.txt", &text);
+  EXPECT_EQ(status.code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(std::string(status.message()), dir + "/missing.txt: cannot open file");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(WriteFileAtomically, ReplacesTheFileAndLeavesNoTemporaryFileBehind) {
   const std::string dir = TempDir();
   const std::string path = dir + "/paper.md";
