@@ -4,6 +4,8 @@
 #include "optimizers/coevolution.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <limits>
 #include <utility>
 
@@ -297,7 +299,17 @@ std::vector<PairCandidate> Coevolution::PendingPairs() const {
 
 absl::Status Coevolution::ValidateTell(absl::Span<const PairResult> results) const {
   std::vector<GenerationLedger::Told> batch;
-  for (const PairResult& r : results) batch.push_back({r.id, r.evaluation.distance_cm(), r.evaluation.failed()});
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const v1::Evaluation& e = results[i].evaluation;
+    // The service refuses these too; an embedder telling the library directly gets the same
+    // answer, so that a credit (a sum of distances) can never overflow into a checkpoint.
+    if (!e.failed() && std::isfinite(e.distance_cm()) && std::abs(e.distance_cm()) > eval::kMaxDistanceCm) {
+      return absl::InvalidArgumentError(absl::StrCat("results[", i, "].evaluation.distance_cm: ", e.distance_cm(),
+                                                     " is beyond the bound of +-", eval::kMaxDistanceCm,
+                                                     " cm (mark a broken simulation failed)"));
+    }
+    batch.push_back({results[i].id, e.distance_cm(), e.failed()});
+  }
   return ledger_.CheckTellBatch(batch, tasks_.size(), {"the run", "pair", "evaluation.distance_cm"},
                                 [&](std::size_t t) { return tasks_[t].asked; },
                                 [&](std::size_t t) { return tasks_[t].told; });

@@ -139,8 +139,10 @@ absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model:
     v1::Evaluation stored;
     if (io::ReadMessageFile(path, &stored).ok() &&
         google::protobuf::util::MessageDifferencer::Equals(stored.params(), params)) {
-      if (auto s = io::CheckFinite(stored, path); !s.ok()) return s;
-      return std::optional<v1::Evaluation>(stored);
+      // A stored number that is not finite is never tabulated: simulated again where allowed.
+      const absl::Status finite = io::CheckFinite(stored, path);
+      if (finite.ok()) return std::optional<v1::Evaluation>(stored);
+      if (!simulate) return finite;
     }
     if (!simulate) return std::optional<v1::Evaluation>();
     auto evaluation = api::EvaluateOnePair(base, params, best.pair(), evaluators);

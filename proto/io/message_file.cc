@@ -4,12 +4,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <utility>
 
 #include <google/protobuf/io/tokenizer.h>
@@ -45,22 +45,36 @@ FileFormat FormatForPath(const std::string& path) {
 }
 
 absl::Status ReadFile(const std::string& path, std::string* contents) {
-  // A directory opens as a stream that reads nothing, and a device may never end: only a regular
-  // file of bounded size is read, and a failed read is an error rather than a shorter file.
+  // The file opened is the one examined and read (fstat on its descriptor): a file replaced by a
+  // rename meanwhile is read whole, old or new. A directory opens and reads as nothing, and a
+  // device may never end: only a regular file or a pipe (`--spec <(...)`) is read, to its end,
+  // and at most kMaxReadFileBytes of it.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return absl::NotFoundError(absl::StrCat(path, ": cannot open file"));
   struct stat info {};
-  if (::stat(path.c_str(), &info) != 0) return absl::NotFoundError(absl::StrCat(path, ": cannot open file"));
-  if (!S_ISREG(info.st_mode)) return absl::InvalidArgumentError(absl::StrCat(path, ": not a regular file"));
-  if (static_cast<std::uint64_t>(info.st_size) > kMaxReadFileBytes) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path, ": ", info.st_size, " bytes, larger than the ", kMaxReadFileBytes, " bytes read"));
+  if (::fstat(fd, &info) != 0 || !(S_ISREG(info.st_mode) || S_ISFIFO(info.st_mode))) {
+    ::close(fd);
+    return absl::InvalidArgumentError(absl::StrCat(path, ": not a regular file"));
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open file"));
-  std::string text(static_cast<std::size_t>(info.st_size), '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (in.gcount() != static_cast<std::streamsize>(text.size())) {
-    return absl::DataLossError(absl::StrCat(path, ": read error after ", in.gcount(), " of ", text.size(), " bytes"));
+  std::string text;
+  if (S_ISREG(info.st_mode)) text.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(info.st_size, kMaxReadFileBytes)));
+  char buffer[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int error = errno;
+      ::close(fd);
+      return absl::DataLossError(absl::StrCat(path, ": read error after ", text.size(), " bytes: ", std::strerror(error)));
+    }
+    if (n == 0) break;
+    if (text.size() + static_cast<std::size_t>(n) > kMaxReadFileBytes) {
+      ::close(fd);
+      return absl::InvalidArgumentError(absl::StrCat(path, ": larger than the ", kMaxReadFileBytes, " bytes read"));
+    }
+    text.append(buffer, static_cast<std::size_t>(n));
   }
+  ::close(fd);
   *contents = std::move(text);
   return absl::OkStatus();
 }
@@ -113,7 +127,7 @@ std::string TemporaryPathBeside(const std::string& path) {
 
 absl::Status WriteFileAtomically(const std::string& path, const std::string& contents) {
   const std::string tmp = TemporaryPathBeside(path);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);  // less the umask
   if (fd < 0) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot create file: ", std::strerror(errno)));
   // Every byte written, then synced and closed with each result checked: a full disk or a quota
   // that reports only at fsync or close must not rename a short file over a good one, and a crash
@@ -127,13 +141,14 @@ absl::Status WriteFileAtomically(const std::string& path, const std::string& con
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       ok = false;
-      error = errno;
+      error = n < 0 ? errno : EIO;
       break;
     }
     data += n;
     left -= static_cast<std::size_t>(n);
   }
-  if (ok && ::fsync(fd) != 0) ok = false, error = errno;
+  // A file system that cannot sync (EINVAL, ENOTSUP) still holds what was written.
+  if (ok && ::fsync(fd) != 0 && errno != EINVAL && errno != ENOTSUP) ok = false, error = errno;
   if (::close(fd) != 0 && ok) ok = false, error = errno;
   if (!ok) {
     std::remove(tmp.c_str());

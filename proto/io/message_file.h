@@ -32,9 +32,9 @@ absl::Status WriteFileAtomically(const std::string& path, const std::string& con
 // process and call, so that processes replacing the same file (shards of a study sharing a
 // directory, each writing its paper.md) never write into each other's temporary file.
 std::string TemporaryPathBeside(const std::string& path);
-// Reads a whole regular file of at most kMaxReadFileBytes: a directory, a device or a pipe is
-// refused (a directory would read as empty, a device might never end), as is a short read.
-inline constexpr std::uint64_t kMaxReadFileBytes = std::uint64_t{256} << 20;
+// Reads a whole regular file or pipe of at most kMaxReadFileBytes: a directory or a device is
+// refused (a directory would read as empty, a device might never end), as is a failed read.
+inline constexpr std::uint64_t kMaxReadFileBytes = std::uint64_t{1} << 30;
 absl::Status ReadFile(const std::string& path, std::string* contents);
 
 }  // namespace coevo::io

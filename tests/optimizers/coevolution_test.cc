@@ -449,7 +449,7 @@ TEST(Coevolution, AThrowingEvaluatorIsReportedAndTheRunResumesWhereItWas) {
   EXPECT_EQ(Bytes(c->SaveState()), Bytes(reference->SaveState()));
 }
 
-TEST(Coevolution, TellPairsRefusesUnknownRepeatedAndNonFiniteResults) {
+TEST(Coevolution, TellPairsRefusesUnknownRepeatedNonFiniteAndUnboundedResults) {
   auto c = MakeCoevolution(SmallOptions());
   PairResult early;
   early.id = 1;
@@ -465,6 +465,12 @@ TEST(Coevolution, TellPairsRefusesUnknownRepeatedAndNonFiniteResults) {
   const absl::Status status = c->TellPairs({nan});
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(status.message()), HasSubstr("distance_cm"));
+  // Two told distances of 1e308 would sum to infinity in a mean credit: refused as the service does.
+  PairResult huge = results[1];
+  huge.evaluation.set_distance_cm(1e308);
+  const absl::Status beyond = c->TellPairs({huge});
+  EXPECT_EQ(beyond.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(beyond.message()), HasSubstr("results[0].evaluation.distance_cm: 1e+308 is beyond the bound"));
   EXPECT_EQ(c->evaluations(), 0) << "refused batches change nothing";
   ASSERT_TRUE(c->TellPairs({results[0]}).ok());
   EXPECT_EQ(c->TellPairs({results[0]}).code(), absl::StatusCode::kInvalidArgument);

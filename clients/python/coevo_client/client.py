@@ -500,7 +500,9 @@ class Client:
         """Simulates `pairs` (EvaluationPairs, PairTasks or dicts) on the server and returns one
         Evaluation per pair, in order. Without `experiment_id`: on the built-in `robot` (default
         worm5) or the inline `configuration` (a Configuration or dict), with `physics` (a
-        SimulationParams or dict; unset fields take their defaults)."""
+        SimulationParams or dict; unset fields take their defaults). With it: on that
+        experiment's robot and physics, and the server refuses `robot`, `configuration` or
+        `physics` beside it (INVALID_ARGUMENT)."""
         fields: Dict[str, Any] = {"pairs": [_pair_of(p) for p in pairs]}
         if experiment_id:
             fields["experiment_id"] = experiment_id

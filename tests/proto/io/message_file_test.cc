@@ -1,5 +1,7 @@
 #include "io/message_file.h"
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -26,7 +28,7 @@ std::vector<std::string> Entries(const std::string& dir) {
 
 // A directory opens as a stream that reads nothing: read as a spec, it was an empty message,
 // and `coevo run --spec DIR` ran the default experiment. A device (a character file) may never end.
-TEST(ReadFile, ReadsAWholeRegularFileAndRefusesADirectoryOrADevice) {
+TEST(ReadFile, ReadsAWholeRegularFileOrPipeAndRefusesADirectoryOrADevice) {
   const std::string dir = TempDir();
   const std::string path = dir + "/spec.txt";
   const std::string contents(100000, 'x');
@@ -44,6 +46,15 @@ TEST(ReadFile, ReadsAWholeRegularFileAndRefusesADirectoryOrADevice) {
   status = ReadFile("/dev/zero", &text);
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(std::string(status.message()), "/dev/zero: not a regular file");
+
+  // A pipe (`coevo run --spec <(...)`) is read to its end.
+  int ends[2];
+  ASSERT_EQ(::pipe(ends), 0);
+  ASSERT_EQ(::write(ends[1], "robot: \"worm5\"", 14), 14);
+  ::close(ends[1]);
+  ASSERT_TRUE(ReadFile("/proc/self/fd/" + std::to_string(ends[0]), &text).ok());
+  EXPECT_EQ(text, "robot: \"worm5\"");
+  ::close(ends[0]);
 
   status = ReadFile(dir + "/missing.txt", &text);
   EXPECT_EQ(status.code(), absl::StatusCode::kNotFound);
