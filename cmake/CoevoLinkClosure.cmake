@@ -44,7 +44,7 @@ endfunction()
 # library of TARGET's link closure matches FORBIDDEN_REGEX (case-insensitive), naming it. The
 # closure is written at configure time into link_closure/TARGET.txt of the calling directory's
 # build folder, from the build's own link graph. WILL_FAIL: the test passes only if it finds one
-# (a check that the checker still sees the back ends).
+# of the physics back ends and says so (a check that the checker still sees them).
 function(coevo_link_closure_test name target forbidden)
   cmake_parse_arguments(ARG "WILL_FAIL" "" "" ${ARGN})
   coevo_link_closure(${target} _closure)
@@ -54,6 +54,8 @@ function(coevo_link_closure_test name target forbidden)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DCLOSURE=${_file} -DTARGET=${target} "-DFORBIDDEN=${forbidden}"
                                 -P ${PROJECT_SOURCE_DIR}/cmake/CoevoCheckLinkClosure.cmake)
   if(ARG_WILL_FAIL)
-    set_tests_properties(${name} PROPERTIES WILL_FAIL TRUE)
+    # Passes on the checker's own finding only (a forbidden library named), not on any failure of
+    # the script such as an unreadable closure file.
+    set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "${target} links[\n ]+[^\n]*(mujoco|bullet)")
   endif()
 endfunction()

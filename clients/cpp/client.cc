@@ -120,6 +120,15 @@ absl::Status Client::Explained(const grpc::Status& status) const {
         message, " (TLS: the server's certificate was not accepted; give the CA that signed it, --tls-ca, and "
                  "connect by a name or address the certificate holds)"));
   }
+  if (tls_ && absl::StrContains(message, "Socket closed")) {
+    // A server that asks for client certificates closes the handshake of one without a good one.
+    return absl::UnavailableError(absl::StrCat(
+        message, client_certificate_
+                     ? " (TLS: the server closed the connection; if it asks for client certificates, this one's "
+                       "was not signed by its CA)"
+                     : " (TLS: the server closed the connection; if it asks for client certificates, connect with "
+                       "--tls-cert and --tls-key)"));
+  }
   if (!tls_ && absl::StrContains(message, "Socket closed")) {
     return absl::UnavailableError(absl::StrCat(message, " (if the server serves TLS, connect with --tls-ca)"));
   }
@@ -137,6 +146,7 @@ Client::Client(const std::string& target, const Connection& connection, double t
       timeout_s_(timeout_s),
       authorization_(connection.token.empty() ? "" : absl::StrCat("Bearer ", connection.token)),
       tls_(connection.tls),
+      client_certificate_(!connection.certificate_chain.empty()),
       target_(target) {}
 
 std::unique_ptr<grpc::ClientContext> Client::Context(bool streaming) const {

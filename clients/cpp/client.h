@@ -126,6 +126,7 @@ class Client {
   double timeout_s_;
   std::string authorization_;  // "Bearer TOKEN", or empty
   bool tls_ = false;
+  bool client_certificate_ = false;  // shown to a server that asks for one (mutual TLS)
   std::string target_;  // the server's address, for the messages
 };
 

@@ -34,7 +34,7 @@ for line in open('$work/a.jsonl'):
 \""
 check "evaluate is byte-identical across processes and thread counts" cmp -s "$work/a.jsonl" "$work/b.jsonl"
 "$coevo" evaluate --robot worm5 --count 3 --seed 10 --steps 20 >"$work/c.jsonl"
-check "another seed gives other results" bash -c "! cmp -s '$work/a.jsonl' '$work/c.jsonl'"
+check "another seed gives other results" bash -c "[ \$(wc -l <'$work/c.jsonl') -eq 3 ] && ! cmp -s '$work/a.jsonl' '$work/c.jsonl'"
 
 cat >"$work/robot.txtpb" <<'PB'
 name: "pair"
@@ -119,18 +119,20 @@ resume_flags=(run --robot worm5 --generations 8 --population 8 --steps 30 --seed
 "$coevo" "${resume_flags[@]}" --threads 1 --out "$work/cut" >/dev/null &
 pid=$!
 for _ in $(seq 100); do [ "$(cat "$work/cut/history.csv" 2>/dev/null | wc -l)" -ge 5 ] && break; sleep 0.05; done
-kill -INT $pid; wait $pid
+kill -INT $pid; wait $pid; cut_rc=$?
 "$coevo" run --resume "$work/cut" --quiet >/dev/null
+# Exit 130: the run was cut, so the resume had generations left to run (a run that ended before
+# the signal would make the comparison one of a finished run with itself).
 check "run --resume continues an interrupted run to the files of an uninterrupted one" \
-  bash -c "cmp -s '$work/cut/history.csv' '$work/whole/history.csv' && cmp -s '$work/cut/best.json' '$work/whole/best.json' && \
+  bash -c "[ $cut_rc -eq 130 ] && cmp -s '$work/cut/history.csv' '$work/whole/history.csv' && cmp -s '$work/cut/best.json' '$work/whole/best.json' && \
            cmp -s '$work/cut/checkpoint.binpb' '$work/whole/checkpoint.binpb'"
 "$coevo" "${resume_flags[@]}" --threads 1 --out "$work/killed" >/dev/null &
 pid=$!
 for _ in $(seq 100); do [ "$(cat "$work/killed/history.csv" 2>/dev/null | wc -l)" -ge 5 ] && break; sleep 0.05; done
-kill -KILL $pid; wait $pid 2>/dev/null
+kill -KILL $pid; wait $pid 2>/dev/null; killed_rc=$?
 "$coevo" run --resume "$work/killed" --quiet >/dev/null
 check "run --resume after SIGKILL ends with the files of an uninterrupted run" \
-  bash -c "cmp -s '$work/killed/history.csv' '$work/whole/history.csv' && cmp -s '$work/killed/best.json' '$work/whole/best.json' && \
+  bash -c "[ $killed_rc -eq 137 ] && cmp -s '$work/killed/history.csv' '$work/whole/history.csv' && cmp -s '$work/killed/best.json' '$work/whole/best.json' && \
            cmp -s '$work/killed/checkpoint.binpb' '$work/whole/checkpoint.binpb' && ! ls '$work/killed/'*.tmp 2>/dev/null"
 refuses "--resume with spec flags" "--resume: the run's spec and directory are those of $work/cut; give no" run --resume "$work/cut" --seed 9
 refuses "a run directory that already holds a run" "already holds a run" "${run_flags[@]}" --out "$work/run1"

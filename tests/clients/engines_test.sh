@@ -20,7 +20,9 @@ check "evaluate in MuJoCo gives the same bytes on 1 and 2 threads" cmp -s "$work
 check "evaluate in MuJoCo says so in every result, with MuJoCo's knobs and none of Bullet's" \
   python3 -c "
 import json
-for line in open('$work/a.jsonl'):
+lines = open('$work/a.jsonl').readlines()
+assert len(lines) == 3, len(lines)
+for line in lines:
     d = json.loads(line)
     p = d['params']
     assert p['engine'] == 'ENGINE_MUJOCO' and p['mujoco']['solver'] == 'MUJOCO_SOLVER_NEWTON', p
@@ -30,7 +32,14 @@ for line in open('$work/a.jsonl'):
 echo '{"engine": "ENGINE_BULLET_HINGE"}' >"$work/bullet.json"
 "$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 --params "$work/bullet.json" >"$work/bullet.jsonl"
 check "the same pairs in the Bullet hinge world give other distances, and say so" \
-  bash -c "! cmp -s '$work/a.jsonl' '$work/bullet.jsonl' && grep -q ENGINE_BULLET_HINGE '$work/bullet.jsonl'"
+  python3 -c "
+import json
+mujoco = [json.loads(line) for line in open('$work/a.jsonl')]
+bullet = [json.loads(line) for line in open('$work/bullet.jsonl')]
+assert len(mujoco) == len(bullet) == 3, (len(mujoco), len(bullet))
+assert all(d['params']['engine'] == 'ENGINE_BULLET_HINGE' and not d['failed'] for d in bullet), bullet
+assert [d['distance_cm'] for d in mujoco] != [d['distance_cm'] for d in bullet]
+"
 "$coevo" evaluate --robot spider17 --count 3 --seed 4 --steps 15 --threads 1 >"$work/default.jsonl"
 check "an unnamed engine is MuJoCo at 960 Hz" \
   python3 -c "

@@ -145,7 +145,7 @@ kill -TERM "$serve_pid"; wait "$serve_pid"
 # Mutual TLS: only clients with a certificate of the CA.
 serve mtls "${tls[@]}" --tls-client-ca "$pki/ca.crt"
 check "the server says it asks for client certificates" grep -q "TLS with client certificates" "$work/mtls.err"
-fails "a client without a certificate is refused" 1 "" "$coevo" status --server "$server" --tls-ca "$pki/ca.crt"
+fails "a client without a certificate is refused, told to show one" 1 "if it asks for client certificates, connect with --tls-cert and --tls-key" "$coevo" status --server "$server" --tls-ca "$pki/ca.crt"
 check "a client with one is served" \
   "$coevo" status --server "$server" --tls-ca "$pki/ca.crt" --tls-cert "$pki/worker.crt" --tls-key "$pki/worker.key"
 fails "a client certificate without its key is refused, naming the flag" 2 "--tls-key: needed with --tls-cert" \

@@ -213,7 +213,9 @@ TEST(Security, WithAClientCaOnlyClientsShowingACertificateItSignedAreServed) {
   auto server = Start(o);
   ASSERT_NE(server, nullptr);
   client::Client anonymous(Target(*server), TrustingTestCa(), 5);
-  EXPECT_EQ(anonymous.ListExperiments().status().code(), absl::StatusCode::kUnavailable);
+  const absl::Status refused = anonymous.ListExperiments().status();
+  EXPECT_EQ(refused.code(), absl::StatusCode::kUnavailable);
+  EXPECT_THAT(std::string(refused.message()), HasSubstr("connect with --tls-cert and --tls-key")) << refused;
   client::Connection with_certificate = TrustingTestCa();
   with_certificate.certificate_chain = TestPki().Read("client.crt");
   with_certificate.private_key = TestPki().Read("client.key");
@@ -225,7 +227,9 @@ TEST(Security, WithAClientCaOnlyClientsShowingACertificateItSignedAreServed) {
   foreign.certificate_chain = TestPki().Read("other.crt");
   foreign.private_key = TestPki().Read("other.key");
   client::Client stranger(Target(*server), foreign, 5);
-  EXPECT_EQ(stranger.GetExperiment(e->id()).status().code(), absl::StatusCode::kUnavailable);
+  const absl::Status foreign_refused = stranger.GetExperiment(e->id()).status();
+  EXPECT_EQ(foreign_refused.code(), absl::StatusCode::kUnavailable);
+  EXPECT_THAT(std::string(foreign_refused.message()), HasSubstr("was not signed by its CA")) << foreign_refused;
 }
 
 // --- Tokens ------------------------------------------------------------------------------------

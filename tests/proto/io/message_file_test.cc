@@ -75,9 +75,18 @@ TEST(WriteFileAtomically, ReplacesTheFileAndLeavesNoTemporaryFileBehind) {
 }
 
 TEST(WriteFileAtomically, ATemporaryNameIsNeverHandedOutTwiceSoConcurrentWritersDoNotShareOne) {
+  // Handed out from 4 threads at once, as the writers of a study's shards and tables ask for them.
+  std::vector<std::vector<std::string>> drawn(4);
+  std::vector<std::thread> threads;
+  for (auto& mine : drawn) {
+    threads.emplace_back([&mine] {
+      for (int i = 0; i < 1000; ++i) mine.push_back(TemporaryPathBeside("/x/paper.md"));
+    });
+  }
+  for (auto& t : threads) t.join();
   std::set<std::string> names;
-  for (int i = 0; i < 1000; ++i) names.insert(TemporaryPathBeside("/x/paper.md"));
-  EXPECT_EQ(names.size(), 1000u);
+  for (const auto& mine : drawn) names.insert(mine.begin(), mine.end());
+  EXPECT_EQ(names.size(), 4000u);
   for (const auto& name : names) {
     EXPECT_EQ(name.rfind("/x/paper.md.", 0), 0u) << name << ": beside the file, so that the rename stays on its disk";
     EXPECT_EQ(name.substr(name.size() - 4), ".tmp") << name;
