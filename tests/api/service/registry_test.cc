@@ -130,17 +130,35 @@ TEST(Registry, AWatcherSurvivesTheReloadAfterAFailedCommit) {
   const auto asked = *registry->Ask(e.id(), v1::POPULATION_UNSPECIFIED, 100, "k");
   std::atomic<bool> stop{false};
   std::atomic<int> messages{0};
+  std::atomic<int> rows{0};
+  absl::Status watched;
   std::thread watcher([&] {
-    (void)registry->Watch(e.id(), [&](const v1::Progress&) { return ++messages > 0; }, [&] { return stop.load(); });
+    watched = registry->Watch(
+        e.id(),
+        [&](const v1::Progress& p) {
+          ++messages;
+          if (p.has_row()) ++rows;
+          return true;
+        },
+        [&] { return stop.load(); });
   });
-  std::this_thread::sleep_for(kSettle);
+  // The watcher's first message (the experiment as it stands) comes before any tell.
+  for (int i = 0; i < 500 && messages.load() == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(messages.load(), 1);
   store.FailCommitAfter(1);
   EXPECT_EQ(registry->Tell(e.id(), {Fitness(asked.tasks(0).id(), 1)}).status().code(), absl::StatusCode::kUnavailable);
-  EXPECT_TRUE(registry->Tell(e.id(), {Fitness(asked.tasks(0).id(), 1)}).ok());  // pending again after the reload
-  std::this_thread::sleep_for(kSettle);
+  EXPECT_EQ(rows.load(), 0);
+  // After the reload the pairs are pending again: telling the whole generation ends it, and the
+  // watcher, attached before the reload, must get its row.
+  std::vector<v1::PairFitness> generation;
+  for (const auto& task : asked.tasks()) generation.push_back(Fitness(task.id(), 1));
+  auto told = registry->Tell(e.id(), generation);
+  ASSERT_TRUE(told.ok()) << told.status();
+  for (int i = 0; i < 1000 && rows.load() == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   stop = true;
   watcher.join();
-  EXPECT_GE(messages.load(), 1);
+  EXPECT_GE(rows.load(), 1) << "the watcher got no row after the reload";
+  EXPECT_EQ(watched.code(), absl::StatusCode::kCancelled) << watched;
 }
 
 TEST(Registry, ARunStartedWhileTheExperimentIsDeletedStartsNoDriver) {

@@ -32,7 +32,9 @@ from coevo_client import pb
 REPO = Path(__file__).resolve().parents[3]
 
 COEVO_BIN = Path(os.environ.get("COEVO_BIN", REPO / "build" / "clients" / "cli" / "coevo"))
-LEASE_S = 0.5
+# Long enough that the protocol tests' few calls never outlive a lease on a loaded machine; the lease
+# test waits it out once.
+LEASE_S = 2.0
 EXAMPLES = REPO / "clients" / "python" / "examples"
 
 # Small and quick: 6 + 6 individuals, 3 generations, 20 control steps (36 evaluations).
