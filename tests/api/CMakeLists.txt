@@ -85,8 +85,9 @@ elseif(COEVO_CLANGXX)
   set_tests_properties(api_thread_safety_catches PROPERTIES
                        PASS_REGULAR_EXPRESSION "variable 'count_' requires holding mutex 'mu_'")
 else()
-  add_test(NAME api_thread_safety COMMAND ${CMAKE_COMMAND} -E echo "no clang++: the thread-safety check is skipped")
-  set_tests_properties(api_thread_safety PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+  # Without clang the analysis cannot run: the test fails and says why, rather than pass unchecked.
+  add_test(NAME api_thread_safety
+           COMMAND sh -c "echo 'no clang++ found: install clang (scripts/setup.sh does) for the thread-safety analysis' >&2; exit 1")
 endif()
 
 # Studies (api/study): reading run directories back, the design, the tests and the tables.

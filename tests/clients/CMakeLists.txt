@@ -20,7 +20,10 @@ if(COEVO_GRPC_PYTHON_PLUGIN)
   set_tests_properties(python.client PROPERTIES TIMEOUT 600
     ENVIRONMENT "PROTOC=$<TARGET_FILE:protobuf::protoc>;GRPC_PYTHON_PLUGIN=${COEVO_GRPC_PYTHON_PLUGIN}")
 else()
-  message(STATUS "grpc_python_plugin not found (protobuf-compiler-grpc): no Python client test")
+  # The test cannot run without the plugin: it fails and says why, rather than vanish from the suite.
+  message(WARNING "grpc_python_plugin not found (protobuf-compiler-grpc): the python.client test will fail")
+  add_test(NAME python.client
+           COMMAND sh -c "echo 'no grpc_python_plugin found: install protobuf-compiler-grpc (scripts/setup.sh does)' >&2; exit 1")
 endif()
 
 # coevo run with its evaluations on MPI worker ranks (mpirun from Debian's openmpi-bin).

@@ -1,13 +1,13 @@
 """The type hints hold: the installed package (found through its py.typed marker) and the
 examples pass mypy --strict with clients/python/pyproject.toml's [tool.mypy] (Debian's
-python3-mypy; skipped where it is missing)."""
+python3-mypy, which scripts/setup.sh installs: without it the tests fail at the import)."""
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-pytest.importorskip("mypy", reason="no mypy (Debian: python3-mypy)")
+import mypy  # noqa: F401  (Debian: python3-mypy)
 
 REPO = Path(__file__).resolve().parents[3]
 CONFIG = REPO / "clients" / "python" / "pyproject.toml"
