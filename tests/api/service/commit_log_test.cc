@@ -2,7 +2,6 @@
 // each outcome, and nothing left uncommitted at the end.
 #include "api/service/commit_log.h"
 
-#include <future>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -192,13 +191,19 @@ TEST(CommitLog, ABusyJournalDoesNotHoldAnotherJournalsCommitUp) {
     absl::MutexLock lock(&busy->mu);
     busy_next = busy->Enqueue(Tells(2, 1));  // queued behind the held commit
   }
-  auto other_done = std::async(std::launch::async, [&] {
+  // The other journal asks for its commit while the busy one's is held (on this thread, so that
+  // it surely asked before the release).
+  std::uint64_t other_ticket = 0;
+  {
     absl::MutexLock lock(&other->mu);
-    return log.Await(*other, other->Enqueue(Tells(1, 1)));
-  });
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    other_ticket = other->Enqueue(Tells(1, 1));
+    log.Request(*other);
+  }
   store.Release();
-  EXPECT_TRUE(other_done.get().ok());
+  {
+    absl::MutexLock lock(&other->mu);
+    EXPECT_TRUE(log.Await(*other, other_ticket).ok());
+  }
   {
     absl::MutexLock lock(&busy->mu);
     EXPECT_TRUE(log.Await(*busy, busy_next).ok());

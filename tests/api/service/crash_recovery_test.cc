@@ -226,7 +226,14 @@ TEST(CrashRecovery, ASigtermWhileClientsTellLosesNoAcknowledgedTellAndExitsClean
         }
       });
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // tells in flight
+    // At least 20 tells acknowledged, the clients still telling: then the SIGTERM, tells in flight.
+    for (int i = 0; i < 3000; ++i) {
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        if (acknowledged.size() >= 20) break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     const int status = server.Kill(SIGTERM);
     stop = true;
     for (auto& t : clients) t.join();
