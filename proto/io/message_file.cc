@@ -134,23 +134,21 @@ absl::Status WriteFileAtomically(const std::string& path, const std::string& con
   // after the rename must not leave an empty file (the data reaches the disk before the name).
   const char* data = contents.data();
   std::size_t left = contents.size();
-  bool ok = true;
-  int error = 0;
-  while (left > 0) {
+  int error = 0;  // the first failure's errno; 0 while all went well
+  while (left > 0 && error == 0) {
     const ssize_t n = ::write(fd, data, left);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      ok = false;
       error = n < 0 ? errno : EIO;
-      break;
+    } else {
+      data += n;
+      left -= static_cast<std::size_t>(n);
     }
-    data += n;
-    left -= static_cast<std::size_t>(n);
   }
   // A file system that cannot sync (EINVAL, ENOTSUP) still holds what was written.
-  if (ok && ::fsync(fd) != 0 && errno != EINVAL && errno != ENOTSUP) ok = false, error = errno;
-  if (::close(fd) != 0 && ok) ok = false, error = errno;
-  if (!ok) {
+  if (error == 0 && ::fsync(fd) != 0 && errno != EINVAL && errno != ENOTSUP) error = errno;
+  if (::close(fd) != 0 && error == 0) error = errno;
+  if (error != 0) {
     std::remove(tmp.c_str());
     return absl::DataLossError(absl::StrCat(path, ": write failed: ", std::strerror(error)));
   }
