@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "io/finite.h"
 
 namespace coevo::opt {
 
@@ -207,10 +208,9 @@ absl::Status GenerationalOptimizer::RestoreState(const v1::OptimizerState& state
       return absl::InvalidArgumentError(absl::StrCat("state.slots[", j, "].genome: ",
                                                      s.has_genome() ? "not a genome of this population" : "missing"));
     }
-    if (s.told() && !s.failed() && !std::isfinite(s.fitness())) {
-      return absl::InvalidArgumentError(absl::StrCat("state.slots[", j, "].fitness: ", s.fitness(), " is not finite"));
-    }
   }
+  // Nothing saved is NaN or infinite (a failed slot's fitness is stored as 0).
+  if (absl::Status finite = io::CheckFinite(state, "state"); !finite.ok()) return finite;
   if (state.has_best() && state.best().genome().kind_case() != kind) {
     return absl::InvalidArgumentError("state.best.genome: not a genome of this population");
   }

@@ -89,8 +89,9 @@ struct ServeFlags {
 constexpr double kMaxLeaseS = 7 * 24 * 3600;
 
 // Every flag of `coevo serve`, checked before the store is opened or a port bound. The server
-// takes its options as given: a negative spec limit is compared as unsigned (no limit at all), a
-// negative --threads fails every Evaluate, --max-experiments 0 refuses every experiment.
+// takes its options as given: a negative spec limit is compared as unsigned (no limit at all),
+// --max-experiments 0 refuses every experiment. A negative --threads is refused where it is parsed
+// (AddThreadsFlag), as in every command.
 absl::Status ValidateServe(const ServeFlags& flags) {
   const api::ServeOptions& o = flags.options;
   auto at_least_1 = [](const char* flag, int value) {
@@ -100,9 +101,6 @@ absl::Status ValidateServe(const ServeFlags& flags) {
   // The TLS files, the tokens and a plaintext --listen that is not loopback: api::Server::Start,
   // before it opens the store.
   if (o.db.empty()) return absl::InvalidArgumentError("--db: must not be empty");
-  if (o.server.threads < 0) {
-    return absl::InvalidArgumentError(absl::StrCat("--threads: ", o.server.threads, " must be >= 0 (0 = all cores)"));
-  }
   if (!std::isfinite(o.server.lease_s)) {
     return absl::InvalidArgumentError(absl::StrCat("--lease-s: ", o.server.lease_s, " is not finite"));
   }

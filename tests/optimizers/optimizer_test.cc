@@ -299,7 +299,7 @@ TEST(AskTell, RestoreRefusesASlotWithoutItsGenomeOrWithANonFiniteFitnessAndKeeps
       {[&](v1::OptimizerState& s) { s.mutable_slots(told)->mutable_genome()->mutable_motions(); },
        absl::StrCat("state.slots[", told, "].genome: not a genome of this population")},
       {[&](v1::OptimizerState& s) { s.mutable_slots(told)->set_fitness(std::nan("")); },
-       absl::StrCat("state.slots[", told, "].fitness: nan is not finite")},
+       absl::StrCat("state.slots[", told, "].fitness: nan is not a finite number")},
   };
   for (const Tampering& t : tamperings) {
     v1::OptimizerState state = saved;
