@@ -10,6 +10,7 @@
 
 #include "io/history_csv.h"
 #include "absl/strings/str_cat.h"
+#include "io/finite.h"
 #include "io/message_file.h"
 #include "optimizers/controller_optimizers.h"
 #include "sim/params.h"
@@ -212,22 +213,54 @@ void UpdateSummary(const opt::Coevolution& run, v1::RunSummary& summary) {
   summary.set_best_peak_contact_impulse(run.best_pair() ? run.best_pair()->evaluation.peak_contact_impulse() : 0.0);
 }
 
+// The summary's fields of a checked best pair.
+void RecordCheck(const v1::RunBest& checked, v1::RunSummary& summary) {
+  summary.set_best_check_distance_cm(checked.check().distance_cm());
+  if (checked.has_kept_fraction()) summary.set_best_kept_fraction(checked.kept_fraction());
+  summary.set_best_second_half_distance_cm(checked.evaluation().second_half_distance_cm());
+  summary.set_best_check_second_half_distance_cm(checked.check().second_half_distance_cm());
+}
+
 // Every result checked: the best pair again at the finer check physics, into the summary and,
 // with a run directory, best.json.
 absl::Status CheckBest(const model::Robot& base, const v1::SimulationParams& physics, const opt::BestPair& best,
                        const eval::EvaluatorFactory& evaluators, const std::string& dir, v1::RunSummary& summary) {
   auto check = CheckBestPair(base, physics, best, evaluators);
   if (!check.ok()) return check.status();
-  summary.set_best_check_distance_cm(check->check().distance_cm());
-  if (check->has_kept_fraction()) summary.set_best_kept_fraction(check->kept_fraction());
-  summary.set_best_second_half_distance_cm(check->evaluation().second_half_distance_cm());
-  summary.set_best_check_second_half_distance_cm(check->check().second_half_distance_cm());
+  RecordCheck(*check, summary);
   if (dir.empty()) return absl::OkStatus();
   if (auto s = io::WriteMessageFile(dir + "/best.json", *check); !s.ok()) return s;
   return io::WriteMessageFile(dir + "/summary.json", summary);
 }
 
 }  // namespace
+
+absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::string& dir,
+                                   const eval::EvaluatorFactory& evaluators) {
+  const std::string summary_path = dir + "/summary.json", best_path = dir + "/best.json";
+  v1::RunSummary summary;
+  if (auto s = io::ReadMessageFile(summary_path, &summary); !s.ok()) return s;
+  if (summary.stop_reason() == "running" || summary.stop_reason() == "cancelled") {
+    return absl::FailedPreconditionError(
+        absl::StrCat(summary_path, ": the run has not ended (", summary.stop_reason(), "): resume it instead"));
+  }
+  if (summary.has_best_check_distance_cm()) return false;
+  struct stat info {};
+  if (::stat(best_path.c_str(), &info) != 0) return false;  // a run that never had a best pair
+  v1::RunBest best;
+  if (auto s = io::ReadMessageFile(best_path, &best); !s.ok()) return s;
+  if (auto s = io::CheckFinite(best, best_path); !s.ok()) return s;
+  // best.json written with its check and the summary not yet: only the summary is behind.
+  if (!best.has_check()) {
+    auto checked = CheckRunBest(spec, best, /*simulate_again=*/false, evaluators);
+    if (!checked.ok()) return checked.status();
+    best = *std::move(checked);
+    if (auto s = io::WriteMessageFile(best_path, best); !s.ok()) return s;
+  }
+  RecordCheck(best, summary);
+  if (auto s = io::WriteMessageFile(summary_path, summary); !s.ok()) return s;
+  return true;
+}
 
 absl::StatusOr<LocalRunResult> RunLocally(const v1::ExperimentSpec& raw, const LocalRunOptions& options) {
   if (!options.evaluators) return absl::InvalidArgumentError("evaluators: no evaluator factory given");

@@ -63,6 +63,14 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
 absl::StatusOr<v1::RunBest> CheckRunBest(const v1::ExperimentSpec& spec, const v1::RunBest& best, bool simulate_again,
                                          const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
+// A run in `dir` that ended (summary.json's stop reason neither running nor cancelled) but was
+// stopped before its best pair was checked (killed between the last summary and the check): the
+// check made now, as the run would have made it, into best.json and summary.json. Returns whether
+// it wrote anything (false: already checked, or no best pair); FAILED_PRECONDITION for a run that
+// has not ended.
+absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::string& dir,
+                                   const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
+
 // One pair on `base` at `physics` (resolved and valid), on one thread: e.g. a run's best pair in a
 // second engine (sim::SecondEngineParams). INTERNAL when the evaluator returns no finite distance.
 absl::StatusOr<v1::Evaluation> EvaluateOnePair(const model::Robot& base, const v1::SimulationParams& physics,

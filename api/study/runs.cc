@@ -102,7 +102,10 @@ absl::StatusOr<RunCurve> RunOrReuse(const v1::ExperimentSpec& spec, const std::s
     runner.Log(absl::StrFormat("  best %.3f cm after %llu evaluations, %.1f s\n", result->summary.best_distance_cm(),
                                static_cast<unsigned long long>(result->summary.evaluations()), result->summary.wall_s()));
   } else {
-    runner.Log(absl::StrCat("reusing ", dir, "\n"));
+    // A run killed between its last summary and its best pair's check is checked now.
+    auto checked = api::CheckEndedRun(spec, dir, runner.evaluators);
+    if (!checked.ok()) return checked.status();
+    runner.Log(absl::StrCat("reusing ", dir, *checked ? " (its best pair checked now)" : "", "\n"));
   }
   return ReadRunCurve(dir);
 }

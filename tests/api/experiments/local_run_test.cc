@@ -90,6 +90,71 @@ TEST(RunLocally, ChecksTheBestPairAtTheFinerPhysicsWhenTheRunEnds) {
   }
 }
 
+TEST(CheckEndedRun, ARunKilledBeforeItsCheckGetsTheCheckAnUninterruptedRunWrites) {
+  const std::string dir = TempDir() + "/checked";
+  ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
+  const std::string best_whole = Read(dir + "/best.json"), summary_whole = Read(dir + "/summary.json");
+  // As the run left them when killed after its last summary: no check in either file.
+  v1::RunBest best;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/best.json", &best).ok());
+  best.clear_check();
+  best.clear_kept_fraction();
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/best.json", best).ok());
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  summary.clear_best_check_distance_cm();
+  summary.clear_best_kept_fraction();
+  summary.clear_best_second_half_distance_cm();
+  summary.clear_best_check_second_half_distance_cm();
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
+
+  auto checked = CheckEndedRun(Small(), dir);
+  ASSERT_TRUE(checked.ok()) << checked.status();
+  EXPECT_TRUE(*checked);
+  EXPECT_EQ(Read(dir + "/best.json"), best_whole);
+  EXPECT_EQ(Read(dir + "/summary.json"), summary_whole);
+  // Checked once: nothing more to do.
+  checked = CheckEndedRun(Small(), dir);
+  ASSERT_TRUE(checked.ok()) << checked.status();
+  EXPECT_FALSE(*checked);
+  EXPECT_EQ(Read(dir + "/summary.json"), summary_whole);
+}
+
+TEST(CheckEndedRun, ASummaryBehindABestJsonThatHoldsItsCheckIsCompletedFromIt) {
+  const std::string dir = TempDir() + "/checked";
+  ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
+  const std::string summary_whole = Read(dir + "/summary.json");
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  summary.clear_best_check_distance_cm();
+  summary.clear_best_kept_fraction();
+  summary.clear_best_second_half_distance_cm();
+  summary.clear_best_check_second_half_distance_cm();
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
+  // An evaluator factory that fails: the check is read from best.json, not simulated.
+  eval::EvaluatorFactory none = [](const model::Robot&, const v1::SimulationParams&, const eval::EvaluatorOptions&)
+      -> absl::StatusOr<std::unique_ptr<eval::Evaluator>> { return absl::InternalError("no simulation here"); };
+  auto checked = CheckEndedRun(Small(), dir, none);
+  ASSERT_TRUE(checked.ok()) << checked.status();
+  EXPECT_TRUE(*checked);
+  EXPECT_EQ(Read(dir + "/summary.json"), summary_whole);
+}
+
+TEST(CheckEndedRun, ARunThatHasNotEndedIsRefusedAndLeftAsItIs) {
+  const std::string dir = TempDir() + "/running";
+  std::atomic<bool> cancel{false};
+  LocalRunOptions options{dir, 1, nullptr, &cancel};
+  options.on_row = [&](const opt::GenerationStats&, const v1::RunSummary&) { cancel.store(true); };
+  auto spec = Small();
+  spec.set_generations(50);
+  ASSERT_TRUE(RunLocally(spec, options).ok());
+  const std::string before = Read(dir + "/summary.json");
+  auto checked = CheckEndedRun(spec, dir);
+  EXPECT_EQ(checked.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(checked.status().message(), HasSubstr("has not ended"));
+  EXPECT_EQ(Read(dir + "/summary.json"), before);
+}
+
 TEST(RunLocally, GivesTheSameCsvByteForByteWithOneAndTwoThreads) {
   const std::string base = TempDir();
   ASSERT_TRUE(RunLocally(Small(), {base + "/one", 1, nullptr, nullptr}).ok());
