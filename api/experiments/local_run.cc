@@ -148,6 +148,12 @@ absl::Status PrepareRunDirectory(const std::string& dir, bool resume, const v1::
       return absl::InvalidArgumentError(
           absl::StrCat("--resume ", dir, ": the spec differs from the one the run was started with (spec.json)"));
     }
+    // A process killed mid-write leaves its temporary file beside the one it was replacing.
+    for (const char* file : {"history.csv", "best.json", "summary.json", kCheckpointFile}) {
+      if (auto removed = io::RemoveStaleTemporariesBeside(absl::StrCat(dir, "/", file)); !removed.ok()) {
+        return absl::Status(removed.status().code(), absl::StrCat("--resume ", dir, ": ", removed.status().message()));
+      }
+    }
     return absl::OkStatus();
   }
   if (dir.empty()) return absl::OkStatus();

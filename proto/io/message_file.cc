@@ -1,6 +1,7 @@
 #include "io/message_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -10,13 +11,17 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <utility>
 
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 #include <google/protobuf/util/json_util.h>
 
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
 
 namespace coevo::io {
 namespace {
@@ -123,6 +128,32 @@ std::string ToJson(const google::protobuf::Message& message, bool pretty) {
 std::string TemporaryPathBeside(const std::string& path) {
   static std::atomic<std::uint64_t> calls{0};
   return absl::StrCat(path, ".", ::getpid(), "-", calls.fetch_add(1, std::memory_order_relaxed), ".tmp");
+}
+
+absl::StatusOr<int> RemoveStaleTemporariesBeside(const std::string& path) {
+  const std::filesystem::path file(path);
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  const std::string prefix = file.filename().string() + ".";
+  std::error_code error;
+  std::filesystem::directory_iterator entries(dir, error);
+  if (error) return absl::NotFoundError(absl::StrCat(dir.string(), ": cannot list: ", error.message()));
+  int removed = 0;
+  for (const auto& entry : entries) {
+    const std::string name = entry.path().filename().string();
+    if (!absl::StartsWith(name, prefix) || !absl::EndsWith(name, ".tmp")) continue;
+    // "PID-N" between the prefix and ".tmp", both decimal.
+    const absl::string_view middle = absl::string_view(name).substr(prefix.size(), name.size() - prefix.size() - 4);
+    const std::size_t dash = middle.find('-');
+    std::int64_t pid = 0, call = 0;
+    if (dash == absl::string_view::npos || !absl::SimpleAtoi(middle.substr(0, dash), &pid) ||
+        !absl::SimpleAtoi(middle.substr(dash + 1), &call) || pid <= 0 || call < 0) {
+      continue;
+    }
+    // A writer that still runs (or one this process may not signal) keeps its file.
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
+    if (std::filesystem::remove(entry.path(), error)) ++removed;
+  }
+  return removed;
 }
 
 absl::Status WriteFileAtomically(const std::string& path, const std::string& contents) {

@@ -9,6 +9,7 @@
 #include <google/protobuf/message.h>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 
 namespace coevo::io {
 
@@ -32,6 +33,9 @@ absl::Status WriteFileAtomically(const std::string& path, const std::string& con
 // process and call, so that processes replacing the same file (shards of a study sharing a
 // directory, each writing its paper.md) never write into each other's temporary file.
 std::string TemporaryPathBeside(const std::string& path);
+// Removes the temporary files beside `path` ("PATH.PID-N.tmp") that a writer killed mid-write
+// left: those of a process that no longer runs (a running writer's are kept). Returns how many.
+absl::StatusOr<int> RemoveStaleTemporariesBeside(const std::string& path);
 // Reads a whole regular file or pipe of at most kMaxReadFileBytes: a directory or a device is
 // refused (a directory would read as empty, a device might never end), as is a failed read.
 inline constexpr std::uint64_t kMaxReadFileBytes = std::uint64_t{1} << 30;

@@ -1,6 +1,7 @@
 // Local runs: the run directory, determinism across thread counts, a run that will not overwrite.
 #include "api/experiments/local_run.h"
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -10,6 +11,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/str_cat.h"
 #include "eval/local_evaluator.h"
 #include "io/message_file.h"
 #include "model/builtin_robots.h"
@@ -276,6 +278,32 @@ TEST(RunLocally, AResumedRunsTimesGoOnFromThoseItsEarlierProcessRecorded) {
   EXPECT_GT(resumed->summary.wall_s(), 1000);
   EXPECT_GT(resumed->summary.evaluator_s(), 900);
   EXPECT_LT(resumed->summary.evaluations_per_s(), resumed->summary.evaluations() / 1000.0);
+}
+
+TEST(RunLocally, AResumedRunClearsTheTemporaryFilesAKilledWriterLeftBesideItsFiles) {
+  const std::string dir = TempDir() + "/run";
+  v1::ExperimentSpec spec = Small();
+  spec.set_generations(3);
+  std::atomic<bool> stop{false};
+  LocalRunOptions interrupted{dir, 1, nullptr, &stop};
+  interrupted.on_row = [&](const opt::GenerationStats& row, const v1::RunSummary&) {
+    if (row.generation == 0) stop.store(true);
+  };
+  ASSERT_TRUE(RunLocally(spec, interrupted).ok());
+  // As a SIGKILL between a write and its rename leaves them: a process that is gone.
+  const pid_t gone = ::fork();
+  ASSERT_GE(gone, 0);
+  if (gone == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(gone, nullptr, 0), gone);
+  for (const char* file : {"summary.json", "checkpoint.binpb"}) {
+    ASSERT_TRUE(io::WriteFileAtomically(absl::StrCat(dir, "/", file, ".", gone, "-4.tmp"), "half").ok());
+  }
+  LocalRunOptions resume{dir, 1, nullptr, nullptr};
+  resume.resume = true;
+  ASSERT_TRUE(RunLocally(spec, resume).ok());
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    EXPECT_NE(entry.path().extension(), ".tmp") << entry.path();
+  }
 }
 
 TEST(RunLocally, RefusesToResumeWithAnotherSpec) {

@@ -1,5 +1,6 @@
 #include "io/message_file.h"
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -10,6 +11,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "absl/strings/str_cat.h"
 
 namespace coevo::io {
 namespace {
@@ -72,6 +75,35 @@ TEST(WriteFileAtomically, ReplacesTheFileAndLeavesNoTemporaryFileBehind) {
   EXPECT_EQ(text, "second");
   EXPECT_EQ(Entries(dir), std::vector<std::string>{"paper.md"});
   std::filesystem::remove_all(dir);
+}
+
+// A writer killed between its write and its rename leaves "PATH.PID-N.tmp"; a resumed run clears
+// those of processes that are gone, and never a running writer's or another file's.
+TEST(RemoveStaleTemporariesBeside, RemovesThoseOfAProcessThatIsGoneAndKeepsARunningWritersAndOtherFiles) {
+  const std::string dir = TempDir();
+  const pid_t gone = ::fork();
+  ASSERT_GE(gone, 0);
+  if (gone == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(gone, nullptr, 0), gone);  // reaped: no process has that id now
+  const std::string path = dir + "/summary.json";
+  const std::string stale = absl::StrCat(path, ".", gone, "-3.tmp");
+  const std::string running = absl::StrCat(path, ".", ::getpid(), "-7.tmp");
+  const std::string other_file = absl::StrCat(dir, "/best.json.", gone, "-0.tmp");
+  const std::string not_a_temporary = absl::StrCat(path, ".", gone, ".tmp");
+  for (const auto& f : {path, stale, running, other_file, not_a_temporary}) ASSERT_TRUE(WriteFileAtomically(f, "x").ok());
+
+  auto removed = RemoveStaleTemporariesBeside(path);
+  ASSERT_TRUE(removed.ok()) << removed.status();
+  EXPECT_EQ(*removed, 1);
+  std::vector<std::string> left = Entries(dir);
+  std::sort(left.begin(), left.end());
+  std::vector<std::string> expected;
+  for (const auto& f : {path, running, other_file, not_a_temporary}) {
+    expected.push_back(std::filesystem::path(f).filename().string());
+  }
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(left, expected);
+  EXPECT_EQ(RemoveStaleTemporariesBeside(dir + "/missing/summary.json").status().code(), absl::StatusCode::kNotFound);
 }
 
 TEST(WriteFileAtomically, ATemporaryNameIsNeverHandedOutTwiceSoConcurrentWritersDoNotShareOne) {
