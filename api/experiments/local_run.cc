@@ -223,8 +223,13 @@ void UpdateSummary(const opt::Coevolution& run, v1::RunSummary& summary) {
 void RecordCheck(const v1::RunBest& checked, v1::RunSummary& summary) {
   summary.set_best_check_distance_cm(checked.check().distance_cm());
   if (checked.has_kept_fraction()) summary.set_best_kept_fraction(checked.kept_fraction());
-  summary.set_best_second_half_distance_cm(checked.evaluation().second_half_distance_cm());
-  summary.set_best_check_second_half_distance_cm(checked.check().second_half_distance_cm());
+  // A best.json written before evaluations measured the second half has none: none is recorded.
+  if (checked.evaluation().has_second_half_distance_cm()) {
+    summary.set_best_second_half_distance_cm(checked.evaluation().second_half_distance_cm());
+  }
+  if (checked.check().has_second_half_distance_cm()) {
+    summary.set_best_check_second_half_distance_cm(checked.check().second_half_distance_cm());
+  }
 }
 
 // Every result checked: the best pair again at the finer check physics, into the summary and,
@@ -251,15 +256,34 @@ absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::st
         absl::StrCat(summary_path, ": the run has not ended (", summary.stop_reason(), "): resume it instead"));
   }
   if (summary.has_best_check_distance_cm()) return false;
+  // The check is made at the physics of the spec the run was made with, not of another.
+  v1::ExperimentSpec stored;
+  if (auto s = io::ReadMessageFile(dir + "/spec.json", &stored); !s.ok()) return s;
+  if (ResolveSpec(stored).SerializeAsString() != ResolveSpec(spec).SerializeAsString()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(dir, ": the spec differs from the one the run was made with (spec.json)"));
+  }
+  // A writer killed during the check's own writes leaves its temporary file there.
+  for (const std::string& path : {best_path, summary_path}) {
+    if (auto removed = io::RemoveStaleTemporariesBeside(path); !removed.ok()) return removed.status();
+  }
   struct stat info {};
-  if (::stat(best_path.c_str(), &info) != 0) return false;  // a run that never had a best pair
+  if (::stat(best_path.c_str(), &info) != 0) {
+    if (errno != ENOENT) return absl::PermissionDeniedError(absl::StrCat(best_path, ": ", std::strerror(errno)));
+    if (summary.best_distance_cm() == 0) return false;  // a run that never had a best pair
+    return absl::DataLossError(absl::StrCat(best_path, ": missing, though summary.json records a best distance of ",
+                                            summary.best_distance_cm(), " cm"));
+  }
   v1::RunBest best;
   if (auto s = io::ReadMessageFile(best_path, &best); !s.ok()) return s;
   if (auto s = io::CheckFinite(best, best_path); !s.ok()) return s;
   // best.json written with its check and the summary not yet: only the summary is behind.
   if (!best.has_check()) {
     auto checked = CheckRunBest(spec, best, /*simulate_again=*/false, evaluators);
-    if (!checked.ok()) return checked.status();
+    if (!checked.ok()) {
+      return absl::Status(checked.status().code(), absl::StrCat(best_path, ": its best pair at the check physics: ",
+                                                                checked.status().message()));
+    }
     best = *std::move(checked);
     if (auto s = io::WriteMessageFile(best_path, best); !s.ok()) return s;
   }

@@ -36,7 +36,8 @@ struct LocalRunOptions {
   eval::EvaluatorFactory evaluators = eval::DefaultEvaluatorFactory();  // the back end
   // Continue the run in out_dir from its checkpoint (from the start if it has none): the spec
   // must be the one its spec.json holds, and the run ends with the files an uninterrupted run
-  // writes (summary.json's timings aside).
+  // writes (summary.json's timings aside). The temporary files a writer killed mid-write left
+  // beside them (io::RemoveStaleTemporariesBeside) are removed first.
   bool resume = false;
 };
 
@@ -64,10 +65,11 @@ absl::StatusOr<v1::RunBest> CheckRunBest(const v1::ExperimentSpec& spec, const v
                                          const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
 // A run in `dir` that ended (summary.json's stop reason neither running nor cancelled) but was
-// stopped before its best pair was checked (killed between the last summary and the check): the
-// check made now, as the run would have made it, into best.json and summary.json. Returns whether
-// it wrote anything (false: already checked, or no best pair); FAILED_PRECONDITION for a run that
-// has not ended.
+// stopped before its best pair was checked (killed between the last summary and the check, or a
+// Ctrl-C in its last generation): the check made now, as the run would have made it, into
+// best.json and summary.json. `spec` must be the run's (spec.json; INVALID_ARGUMENT otherwise).
+// Returns whether it wrote anything (false: already checked, or no best pair); FAILED_PRECONDITION
+// for a run that has not ended, DATA_LOSS for a best distance without its best.json.
 absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::string& dir,
                                    const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <utility>
 
 #include <google/protobuf/io/tokenizer.h>
@@ -134,24 +135,39 @@ absl::StatusOr<int> RemoveStaleTemporariesBeside(const std::string& path) {
   const std::filesystem::path file(path);
   const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
   const std::string prefix = file.filename().string() + ".";
+  constexpr absl::string_view kSuffix = ".tmp";
   std::error_code error;
   std::filesystem::directory_iterator entries(dir, error);
-  if (error) return absl::NotFoundError(absl::StrCat(dir.string(), ": cannot list: ", error.message()));
+  if (error) {
+    const std::string why = absl::StrCat(dir.string(), ": cannot list: ", error.message());
+    return error == std::errc::no_such_file_or_directory ? absl::NotFoundError(why) : absl::PermissionDeniedError(why);
+  }
   int removed = 0;
   for (const auto& entry : entries) {
     const std::string name = entry.path().filename().string();
-    if (!absl::StartsWith(name, prefix) || !absl::EndsWith(name, ".tmp")) continue;
-    // "PID-N" between the prefix and ".tmp", both decimal.
-    const absl::string_view middle = absl::string_view(name).substr(prefix.size(), name.size() - prefix.size() - 4);
-    const std::size_t dash = middle.find('-');
-    std::int64_t pid = 0, call = 0;
-    if (dash == absl::string_view::npos || !absl::SimpleAtoi(middle.substr(0, dash), &pid) ||
-        !absl::SimpleAtoi(middle.substr(dash + 1), &call) || pid <= 0 || call < 0) {
+    if (name.size() <= prefix.size() + kSuffix.size() || !absl::StartsWith(name, prefix) ||
+        !absl::EndsWith(name, kSuffix)) {
       continue;
     }
-    // A writer that still runs (or one this process may not signal) keeps its file.
+    // "PID-N" between the prefix and ".tmp", both decimal digits only.
+    const absl::string_view middle =
+        absl::string_view(name).substr(prefix.size(), name.size() - prefix.size() - kSuffix.size());
+    const std::size_t dash = middle.find('-');
+    std::int64_t pid = 0, call = 0;
+    if (dash == absl::string_view::npos || middle.find_first_not_of("0123456789-") != absl::string_view::npos ||
+        !absl::SimpleAtoi(middle.substr(0, dash), &pid) || !absl::SimpleAtoi(middle.substr(dash + 1), &call) ||
+        pid <= 0 || pid > std::numeric_limits<pid_t>::max()) {
+      continue;
+    }
+    // A writer that still runs (or one this process may not signal) keeps its file. Only this
+    // machine's processes are seen: a directory shared with another host's live writer is not
+    // for this (a run directory has one writer).
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
-    if (std::filesystem::remove(entry.path(), error)) ++removed;
+    if (std::filesystem::remove(entry.path(), error)) {
+      ++removed;
+    } else if (error && error != std::errc::no_such_file_or_directory) {  // gone already: another resumer's
+      return absl::PermissionDeniedError(absl::StrCat(entry.path().string(), ": cannot remove: ", error.message()));
+    }
   }
   return removed;
 }

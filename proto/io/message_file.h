@@ -34,7 +34,9 @@ absl::Status WriteFileAtomically(const std::string& path, const std::string& con
 // directory, each writing its paper.md) never write into each other's temporary file.
 std::string TemporaryPathBeside(const std::string& path);
 // Removes the temporary files beside `path` ("PATH.PID-N.tmp") that a writer killed mid-write
-// left: those of a process that no longer runs (a running writer's are kept). Returns how many.
+// left: those of a process that no longer runs on this machine (a running writer's are kept, and
+// so is one whose PID another process has taken since). Returns how many; NOT_FOUND when the
+// directory is not there.
 absl::StatusOr<int> RemoveStaleTemporariesBeside(const std::string& path);
 // Reads a whole regular file or pipe of at most kMaxReadFileBytes: a directory or a device is
 // refused (a directory would read as empty, a device might never end), as is a failed read.

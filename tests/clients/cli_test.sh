@@ -246,6 +246,11 @@ check "paper tests the check physics on the check distances: a run without one i
              grep -qE '^\| worm5 \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 3 / 3 \|' && \
            sed -n '/^#### Tests at the check physics\$/,/^#### Tests over/p' '$work/paper-nocheck/g1-p4-s8/paper.md' | \
              grep -qE '^\| worm5 \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 2 / 3 \|'"
+check "paper checks a reused run that ended without its best pair checked, and tabulates it as before" \
+  bash -c "'$coevo' paper --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out '$work/paper-nocheck' >/dev/null 2>'$work/nocheck.err' && \
+           [ \$(grep -c '(its best pair checked now)\$' '$work/nocheck.err') -eq 1 ] && \
+           grep -q 'worm5-coevolution-seed1002 (its best pair checked now)' '$work/nocheck.err' && \
+           cmp -s '$work/paper-nocheck/g1-p4-s8/paper.md' '$work/paper.first.md'"
 python3 -c "
 import json; p = '$work/paper-copy/g1-p4-s8/worm5-coevolution-seed1002/spec.json'
 d = json.load(open(p)); d['physics']['friction'] = 0.5; json.dump(d, open(p, 'w'))"

@@ -1,12 +1,12 @@
 // Local runs: the run directory, determinism across thread counts, a run that will not overwrite.
 #include "api/experiments/local_run.h"
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -150,10 +150,39 @@ TEST(CheckEndedRun, ARunThatHasNotEndedIsRefusedAndLeftAsItIs) {
   auto spec = Small();
   spec.set_generations(50);
   ASSERT_TRUE(RunLocally(spec, options).ok());
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  for (const char* reason : {"cancelled", "running"}) {
+    summary.set_stop_reason(reason);
+    ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
+    const std::string before = Read(dir + "/summary.json");
+    auto checked = CheckEndedRun(spec, dir);
+    EXPECT_EQ(checked.status().code(), absl::StatusCode::kFailedPrecondition) << reason;
+    EXPECT_THAT(checked.status().message(), HasSubstr(absl::StrCat("has not ended (", reason, ")")));
+    EXPECT_EQ(Read(dir + "/summary.json"), before);
+  }
+}
+
+TEST(CheckEndedRun, RefusesAnotherSpecThanTheRunsAndABestDistanceWithoutItsBestJson) {
+  const std::string dir = TempDir() + "/checked";
+  ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  ASSERT_GT(summary.best_distance_cm(), 0);
+  summary.clear_best_check_distance_cm();
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
   const std::string before = Read(dir + "/summary.json");
-  auto checked = CheckEndedRun(spec, dir);
-  EXPECT_EQ(checked.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_THAT(checked.status().message(), HasSubstr("has not ended"));
+
+  v1::ExperimentSpec other = Small();
+  other.mutable_physics()->set_control_steps(20);
+  auto checked = CheckEndedRun(other, dir);
+  EXPECT_EQ(checked.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(checked.status().message(), HasSubstr("the spec differs from the one the run was made with"));
+
+  ASSERT_EQ(std::remove((dir + "/best.json").c_str()), 0);
+  checked = CheckEndedRun(Small(), dir);
+  EXPECT_EQ(checked.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(checked.status().message(), HasSubstr("best.json: missing, though summary.json records a best distance"));
   EXPECT_EQ(Read(dir + "/summary.json"), before);
 }
 
@@ -290,12 +319,10 @@ TEST(RunLocally, AResumedRunClearsTheTemporaryFilesAKilledWriterLeftBesideItsFil
     if (row.generation == 0) stop.store(true);
   };
   ASSERT_TRUE(RunLocally(spec, interrupted).ok());
-  // As a SIGKILL between a write and its rename leaves them: a process that is gone.
-  const pid_t gone = ::fork();
-  ASSERT_GE(gone, 0);
-  if (gone == 0) ::_exit(0);
-  ASSERT_EQ(::waitpid(gone, nullptr, 0), gone);
-  for (const char* file : {"summary.json", "checkpoint.binpb"}) {
+  // As a SIGKILL between a write and its rename leaves them: of a process that is gone (no
+  // process has the largest PID a pid_t holds).
+  const pid_t gone = std::numeric_limits<pid_t>::max();
+  for (const char* file : {"summary.json", kCheckpointFile}) {
     ASSERT_TRUE(io::WriteFileAtomically(absl::StrCat(dir, "/", file, ".", gone, "-4.tmp"), "half").ok());
   }
   LocalRunOptions resume{dir, 1, nullptr, nullptr};

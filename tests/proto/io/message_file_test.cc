@@ -1,12 +1,12 @@
 #include "io/message_file.h"
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <string>
 #include <thread>
@@ -81,16 +81,20 @@ TEST(WriteFileAtomically, ReplacesTheFileAndLeavesNoTemporaryFileBehind) {
 // those of processes that are gone, and never a running writer's or another file's.
 TEST(RemoveStaleTemporariesBeside, RemovesThoseOfAProcessThatIsGoneAndKeepsARunningWritersAndOtherFiles) {
   const std::string dir = TempDir();
-  const pid_t gone = ::fork();
-  ASSERT_GE(gone, 0);
-  if (gone == 0) ::_exit(0);
-  ASSERT_EQ(::waitpid(gone, nullptr, 0), gone);  // reaped: no process has that id now
+  // No process has the largest PID a pid_t holds (the kernel's limit is far below it); process 1
+  // and this one run.
+  const pid_t gone = std::numeric_limits<pid_t>::max();
   const std::string path = dir + "/summary.json";
   const std::string stale = absl::StrCat(path, ".", gone, "-3.tmp");
   const std::string running = absl::StrCat(path, ".", ::getpid(), "-7.tmp");
+  const std::string init = absl::StrCat(path, ".1-0.tmp");
   const std::string other_file = absl::StrCat(dir, "/best.json.", gone, "-0.tmp");
   const std::string not_a_temporary = absl::StrCat(path, ".", gone, ".tmp");
-  for (const auto& f : {path, stale, running, other_file, not_a_temporary}) ASSERT_TRUE(WriteFileAtomically(f, "x").ok());
+  const std::string signed_pid = absl::StrCat(path, ".+", gone, "-1.tmp");
+  for (const auto& f : {path, stale, running, init, other_file, not_a_temporary, signed_pid}) {
+    ASSERT_TRUE(WriteFileAtomically(f, "x").ok());
+  }
+  ASSERT_TRUE(WriteFileAtomically(path + ".tmp", "x").ok());  // too short to hold a PID
 
   auto removed = RemoveStaleTemporariesBeside(path);
   ASSERT_TRUE(removed.ok()) << removed.status();
@@ -98,7 +102,7 @@ TEST(RemoveStaleTemporariesBeside, RemovesThoseOfAProcessThatIsGoneAndKeepsARunn
   std::vector<std::string> left = Entries(dir);
   std::sort(left.begin(), left.end());
   std::vector<std::string> expected;
-  for (const auto& f : {path, running, other_file, not_a_temporary}) {
+  for (const auto& f : {path, running, init, other_file, not_a_temporary, signed_pid, path + ".tmp"}) {
     expected.push_back(std::filesystem::path(f).filename().string());
   }
   std::sort(expected.begin(), expected.end());
