@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include <google/protobuf/util/message_differencer.h>
+
 #include "io/history_csv.h"
 #include "absl/strings/str_cat.h"
 #include "io/finite.h"
@@ -259,7 +261,7 @@ absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::st
   // The check is made at the physics of the spec the run was made with, not of another.
   v1::ExperimentSpec stored;
   if (auto s = io::ReadMessageFile(dir + "/spec.json", &stored); !s.ok()) return s;
-  if (ResolveSpec(stored).SerializeAsString() != ResolveSpec(spec).SerializeAsString()) {
+  if (!google::protobuf::util::MessageDifferencer::Equals(ResolveSpec(stored), ResolveSpec(spec))) {
     return absl::InvalidArgumentError(
         absl::StrCat(dir, ": the spec differs from the one the run was made with (spec.json)"));
   }
