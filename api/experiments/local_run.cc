@@ -248,12 +248,16 @@ absl::Status CheckBest(const model::Robot& base, const v1::SimulationParams& phy
 
 }  // namespace
 
+bool RunEnded(const v1::RunSummary& summary) {
+  return summary.stop_reason() != "running" && summary.stop_reason() != "cancelled";
+}
+
 absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::string& dir,
                                    const eval::EvaluatorFactory& evaluators) {
   const std::string summary_path = dir + "/summary.json", best_path = dir + "/best.json";
   v1::RunSummary summary;
   if (auto s = io::ReadMessageFile(summary_path, &summary); !s.ok()) return s;
-  if (summary.stop_reason() == "running" || summary.stop_reason() == "cancelled") {
+  if (!RunEnded(summary)) {
     return absl::FailedPreconditionError(
         absl::StrCat(summary_path, ": the run has not ended (", summary.stop_reason(), "): resume it instead"));
   }

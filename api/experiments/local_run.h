@@ -70,6 +70,9 @@ absl::StatusOr<v1::RunBest> CheckRunBest(const v1::ExperimentSpec& spec, const v
 // best.json and summary.json. `spec` must be the run's (spec.json; INVALID_ARGUMENT otherwise).
 // Returns whether it wrote anything (false: already checked, or no best pair); FAILED_PRECONDITION
 // for a run that has not ended, DATA_LOSS for a best distance without its best.json.
+// Whether summary.json's run has ended: its stop reason is neither "running" nor "cancelled".
+bool RunEnded(const v1::RunSummary& summary);
+
 absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::string& dir,
                                    const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 

@@ -49,7 +49,7 @@ absl::Status MakeDirectory(const std::string& dir) {
 bool Completed(const std::string& dir) {
   v1::RunSummary summary;
   if (!io::ReadMessageFile(dir + "/summary.json", &summary).ok()) return false;
-  return summary.stop_reason() != "running" && summary.stop_reason() != "cancelled";
+  return api::RunEnded(summary);
 }
 
 absl::Status SameSpec(const v1::ExperimentSpec& spec, const std::string& dir) {

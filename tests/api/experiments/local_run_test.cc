@@ -92,6 +92,17 @@ TEST(RunLocally, ChecksTheBestPairAtTheFinerPhysicsWhenTheRunEnds) {
   }
 }
 
+// summary.json as a run killed before its best pair's check leaves it: without the check's fields.
+void ClearCheckFromSummary(const std::string& dir) {
+  v1::RunSummary summary;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
+  summary.clear_best_check_distance_cm();
+  summary.clear_best_kept_fraction();
+  summary.clear_best_second_half_distance_cm();
+  summary.clear_best_check_second_half_distance_cm();
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
+}
+
 TEST(CheckEndedRun, ARunKilledBeforeItsCheckGetsTheCheckAnUninterruptedRunWrites) {
   const std::string dir = TempDir() + "/checked";
   ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
@@ -102,13 +113,7 @@ TEST(CheckEndedRun, ARunKilledBeforeItsCheckGetsTheCheckAnUninterruptedRunWrites
   best.clear_check();
   best.clear_kept_fraction();
   ASSERT_TRUE(io::WriteMessageFile(dir + "/best.json", best).ok());
-  v1::RunSummary summary;
-  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
-  summary.clear_best_check_distance_cm();
-  summary.clear_best_kept_fraction();
-  summary.clear_best_second_half_distance_cm();
-  summary.clear_best_check_second_half_distance_cm();
-  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
+  ASSERT_NO_FATAL_FAILURE(ClearCheckFromSummary(dir));
 
   auto checked = CheckEndedRun(Small(), dir);
   ASSERT_TRUE(checked.ok()) << checked.status();
@@ -126,13 +131,7 @@ TEST(CheckEndedRun, ASummaryBehindABestJsonThatHoldsItsCheckIsCompletedFromIt) {
   const std::string dir = TempDir() + "/checked";
   ASSERT_TRUE(RunLocally(Small(), {dir, 1, nullptr, nullptr}).ok());
   const std::string summary_whole = Read(dir + "/summary.json");
-  v1::RunSummary summary;
-  ASSERT_TRUE(io::ReadMessageFile(dir + "/summary.json", &summary).ok());
-  summary.clear_best_check_distance_cm();
-  summary.clear_best_kept_fraction();
-  summary.clear_best_second_half_distance_cm();
-  summary.clear_best_check_second_half_distance_cm();
-  ASSERT_TRUE(io::WriteMessageFile(dir + "/summary.json", summary).ok());
+  ASSERT_NO_FATAL_FAILURE(ClearCheckFromSummary(dir));
   // An evaluator factory that fails: the check is read from best.json, not simulated.
   eval::EvaluatorFactory none = [](const model::Robot&, const v1::SimulationParams&, const eval::EvaluatorOptions&)
       -> absl::StatusOr<std::unique_ptr<eval::Evaluator>> { return absl::InternalError("no simulation here"); };
