@@ -150,16 +150,19 @@ std::string RemainingWork(const StudyOptions& f, const std::vector<RobotResult>&
   double evaluations = 0, seconds = 0;
   int untimed = 0;
   for (const auto& r : results) {
-    double robot_evaluations = 0, robot_wall = 0;
+    std::vector<double> robot_rates;
     for (const auto& arm : r.arms) {
-      robot_evaluations += arm.Evaluations();
-      robot_wall += arm.WallSeconds();
+      const std::vector<double> rates = arm.Rates();
+      robot_rates.insert(robot_rates.end(), rates.begin(), rates.end());
     }
     for (size_t a = 0; a < kArmCount; ++a) {
       const ArmRuns& arm = r.arms[a];
       if (arm.missing == 0) continue;
-      const double arm_evaluations = arm.Evaluations(), arm_wall = arm.WallSeconds();
-      const double rate = arm_wall > 0 ? arm_evaluations / arm_wall : robot_wall > 0 ? robot_evaluations / robot_wall : 0;
+      // Medians of the runs' own rates: a run slowed by other work on its machine does not set the estimate.
+      const std::vector<double> arm_rates = arm.Rates();
+      const double rate = !arm_rates.empty()     ? Quantile(arm_rates, 0.5)
+                          : !robot_rates.empty() ? Quantile(robot_rates, 0.5)
+                                                 : 0;
       const double more = static_cast<double>(arm.missing) * static_cast<double>(ArmEvaluations(f, kArms[a]));
       evaluations += more;
       if (rate > 0) {
@@ -172,8 +175,8 @@ std::string RemainingWork(const StudyOptions& f, const std::vector<RobotResult>&
   std::string s = absl::StrCat("They would make ", Format(evaluations, "%.0f"), " evaluations more");
   if (seconds > 0) {
     absl::StrAppend(&s, ": about ", ApproximateDuration(seconds),
-                    " at the evaluations per second that the completed runs of their arm (else of their robot) ",
-                    "recorded, on the machine those ran on");
+                    " at the median evaluations per second of the completed runs of their arm (else of their ",
+                    "robot), on the machine those ran on");
   }
   if (untimed > 0) {
     absl::StrAppend(&s, seconds > 0 ? "; " : " (", untimed, untimed == 1 ? " run" : " runs",
@@ -267,7 +270,9 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
       "distance at the check physics and the share kept there, the distance over the second half of the run, the ",
       "runs whose best pair locomotes (its second half covers at least ", Format(100 * kLocomotionShare, "%.0f"),
       "% of its net distance: a steady gait covers half, a single fold at the start none), and the distance in the ",
-      "second engine. Wall time: all the runs of the row together, as their summary.json files record it.\n\n",
+      "second engine. Wall time: all the runs of the row together, as their summary.json files record it; ",
+      "evaluations/s: the median of the runs' own rates (a run slowed by other work on its machine does not pull it ",
+      "down).\n\n",
       "| robot | arm | budget | runs | best distance (cm) | the paper (cm) | peak contact impulse | ",
       "at the check physics (cm) | kept | second half (cm) | locomotes | in the second engine (cm) | ",
       "wall time (s) | evaluations/s |\n",
@@ -282,7 +287,8 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
         if (run.summary.has_best_kept_fraction()) kept.push_back(run.summary.best_kept_fraction());
       }
       const std::vector<double> check = arm.CheckFinals();
-      const double wall = arm.WallSeconds(), evaluations = arm.Evaluations();
+      const double wall = arm.WallSeconds();
+      const std::vector<double> rates = arm.Rates();
       std::string paper_cm = "-";
       if (paper && a == kControllers) paper_cm = Format(paper->controllers_cm, "%.2f");
       if (paper && a == kCoevolution) paper_cm = Format(paper->coevolution_cm, "%.2f");
@@ -294,7 +300,7 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
                       MedianIqr(arm.Of(&RunMeasures::second_half_cm)), " | ", arm.LocomotingShare(), " | ",
                       MedianIqr(arm.Of(&RunMeasures::second_engine_cm)), " | ",
                       arm.runs.empty() ? "-" : Format(wall, "%.0f"), " | ",
-                      wall > 0 ? Format(evaluations / wall, "%.1f") : "-", " |\n");
+                      rates.empty() ? "-" : Format(Quantile(rates, 0.5), "%.1f"), " |\n");
     }
   }
   if (missing > 0) {

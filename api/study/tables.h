@@ -44,16 +44,19 @@ struct ArmRuns {
     for (const auto& r : runs) v.push_back(r.summary.best_distance_cm());
     return v;
   }
-  // What the runs made and took, as their summary.json files record it.
-  double Evaluations() const {
-    double total = 0;
-    for (const auto& r : runs) total += static_cast<double>(r.summary.evaluations());
-    return total;
-  }
+  // What the runs took together, as their summary.json files record it.
   double WallSeconds() const {
     double total = 0;
     for (const auto& r : runs) total += r.summary.wall_s();
     return total;
+  }
+  // The evaluations per second of each timed run (its evaluations over its own wall time).
+  std::vector<double> Rates() const {
+    std::vector<double> v;
+    for (const auto& r : runs) {
+      if (r.summary.wall_s() > 0) v.push_back(static_cast<double>(r.summary.evaluations()) / r.summary.wall_s());
+    }
+    return v;
   }
   // The same best pairs re-simulated at the check physics (of the runs that recorded it).
   std::vector<double> CheckFinals() const {

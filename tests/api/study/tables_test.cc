@@ -123,6 +123,26 @@ TEST(StudyTables, AComparisonWithNoRunInOneOfItsArmsIsCountedAfterTheTableNotSho
       << table;
 }
 
+TEST(StudyTables, AnArmsRateIsTheMedianOfItsRunsSoARunSlowedByOtherWorkDoesNotSetIt) {
+  const StudyOptions o = Worm5();
+  std::vector<RobotResult> results = {Robot(o, 20, 10, 4)};
+  results[0].physics = sim::ResolveParams({});
+  // The controllers' runs make 20 evaluations in 10 s (2 a second); one of them waited 1000 s on other work.
+  results[0].arms[kControllers].runs[3].summary.set_wall_s(1000);
+  results[0].arms[kControllers].missing = 2;
+  const std::string papers = PaperSection(o, results, RunTests(o, results), "study/g2-p10", "study");
+  bool row_found = false;
+  for (absl::string_view line : absl::StrSplit(papers, '\n')) {
+    if (!absl::StartsWith(line, "| worm5 | controllers | ")) continue;
+    row_found = true;
+    EXPECT_TRUE(absl::EndsWith(line, " | 1030 | 2.0 |")) << "summed wall, median rate (not 80 / 1030 s): " << line;
+  }
+  EXPECT_TRUE(row_found) << papers;
+  EXPECT_TRUE(absl::StrContains(RemainingWork(o, results),
+                                "They would make 40 evaluations more: about 20 seconds at the median evaluations"))
+      << RemainingWork(o, results);
+}
+
 TEST(StudyTables, NumbersPrintAsTheTablesShowThem) {
   EXPECT_EQ(Format(-0.001, "%.2f"), "0.00") << "no minus zero";
   EXPECT_EQ(Format(std::nan(""), "%.2f"), "-");
