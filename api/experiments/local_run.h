@@ -64,15 +64,15 @@ absl::StatusOr<v1::RunBest> CheckBestPair(const model::Robot& base, const v1::Si
 absl::StatusOr<v1::RunBest> CheckRunBest(const v1::ExperimentSpec& spec, const v1::RunBest& best, bool simulate_again,
                                          const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 
+// Whether summary.json's run has ended: its stop reason is neither "running" nor "cancelled".
+bool RunEnded(const v1::RunSummary& summary);
+
 // A run in `dir` that ended (summary.json's stop reason neither running nor cancelled) but was
 // stopped before its best pair was checked (killed between the last summary and the check, or a
 // Ctrl-C in its last generation): the check made now, as the run would have made it, into
 // best.json and summary.json. `spec` must be the run's (spec.json; INVALID_ARGUMENT otherwise).
 // Returns whether it wrote anything (false: already checked, or no best pair); FAILED_PRECONDITION
 // for a run that has not ended, DATA_LOSS for a best distance without its best.json.
-// Whether summary.json's run has ended: its stop reason is neither "running" nor "cancelled".
-bool RunEnded(const v1::RunSummary& summary);
-
 absl::StatusOr<bool> CheckEndedRun(const v1::ExperimentSpec& spec, const std::string& dir,
                                    const eval::EvaluatorFactory& evaluators = eval::DefaultEvaluatorFactory());
 

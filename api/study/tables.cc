@@ -150,18 +150,18 @@ std::string RemainingWork(const StudyOptions& f, const std::vector<RobotResult>&
   double evaluations = 0, seconds = 0;
   int untimed = 0;
   for (const auto& r : results) {
+    std::array<std::vector<double>, kArmCount> arm_rates;
     std::vector<double> robot_rates;
-    for (const auto& arm : r.arms) {
-      const std::vector<double> rates = arm.Rates();
-      robot_rates.insert(robot_rates.end(), rates.begin(), rates.end());
+    for (size_t a = 0; a < kArmCount; ++a) {
+      arm_rates[a] = r.arms[a].Rates();
+      robot_rates.insert(robot_rates.end(), arm_rates[a].begin(), arm_rates[a].end());
     }
     for (size_t a = 0; a < kArmCount; ++a) {
       const ArmRuns& arm = r.arms[a];
       if (arm.missing == 0) continue;
       // Medians of the runs' own rates: a run slowed by other work on its machine does not set the estimate.
-      const std::vector<double> arm_rates = arm.Rates();
-      const double rate = !arm_rates.empty()     ? Quantile(arm_rates, 0.5)
-                          : !robot_rates.empty() ? Quantile(robot_rates, 0.5)
+      const double rate = !arm_rates[a].empty()  ? api::Median(arm_rates[a])
+                          : !robot_rates.empty() ? api::Median(robot_rates)
                                                  : 0;
       const double more = static_cast<double>(arm.missing) * static_cast<double>(ArmEvaluations(f, kArms[a]));
       evaluations += more;
@@ -300,7 +300,7 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
                       MedianIqr(arm.Of(&RunMeasures::second_half_cm)), " | ", arm.LocomotingShare(), " | ",
                       MedianIqr(arm.Of(&RunMeasures::second_engine_cm)), " | ",
                       arm.runs.empty() ? "-" : Format(wall, "%.0f"), " | ",
-                      rates.empty() ? "-" : Format(Quantile(rates, 0.5), "%.1f"), " |\n");
+                      rates.empty() ? "-" : Format(api::Median(rates), "%.1f"), " |\n");
     }
   }
   if (missing > 0) {
