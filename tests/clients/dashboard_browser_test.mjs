@@ -84,8 +84,12 @@ try {
     check('experiment: the generation advances while it runs', after.generation > before.generation,
           `${before.generation} -> ${after.generation}`);
     check('experiment: the curves grow with it', after.points > before.points, `${before.points} -> ${after.points}`);
-    const shown = await page.locator('#generation').innerText();
-    check('experiment: the page shows the generation', shown.startsWith(String(after.generation)), shown);
+    // The state and the text are read in one evaluation: the page refreshes every second, so two
+    // reads could straddle a refresh and see two generations.
+    const seen = await page.evaluate(() => ({ generation: window.coevoDashboard.generation,
+                                              shown: document.querySelector('#generation').textContent }));
+    check('experiment: the page shows the generation', seen.shown.startsWith(String(seen.generation) + ' of'),
+          `${seen.shown} (state ${seen.generation})`);
     const curves = await page.locator('#fitness-chart canvas').count();
     check('experiment: draws the fitness curves', curves >= 1);
     await page.waitForTimeout(5500);  // the rate chart and the leases refresh every 5 s
