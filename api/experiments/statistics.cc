@@ -91,6 +91,33 @@ double ExactUpperTail(int m, int n, double u) {
   return tail;
 }
 
+// P(W+ >= w) under the null hypothesis for n non-zero differences without ties: each rank k of
+// 1..n is positive with probability one half on its own, so P_k(s) = (P_{k-1}(s) + P_{k-1}(s - k)) / 2.
+double SignedRankUpperTail(int n, double w) {
+  std::vector<double> p(1, 1.0);  // k = 0: W+ is 0
+  for (int k = 1; k <= n; ++k) {
+    std::vector<double> next(p.size() + k, 0.0);
+    for (size_t s = 0; s < p.size(); ++s) {
+      next[s] += p[s] / 2;
+      next[s + k] += p[s] / 2;
+    }
+    p = std::move(next);
+  }
+  double tail = 0;
+  const long long first = static_cast<long long>(std::ceil(w));
+  for (long long s = static_cast<long long>(p.size()) - 1; s >= std::max(0LL, first); --s) tail += p[s];
+  return tail;
+}
+
+// The sum over tied groups of t^3 - t.
+double TieTerm(const std::vector<double>& values) {
+  std::map<double, int> counts;
+  for (double v : values) ++counts[v];
+  double term = 0;
+  for (const auto& [value, t] : counts) term += static_cast<double>(t) * t * t - t;
+  return term;
+}
+
 // A uniform index in [0, n) from the generator, by rejection: the same on every machine, which
 // std::uniform_int_distribution (its algorithm is the library's choice) is not.
 size_t UniformIndex(std::mt19937_64& gen, size_t n) {
@@ -119,10 +146,7 @@ MannWhitney MannWhitneyU(const std::vector<double>& x, const std::vector<double>
   r.u = r1 - n1 * (n1 + 1) / 2.0;
   const double u = std::max(r.u, n1 * n2 - r.u);  // the larger of U_x and U_y
 
-  std::map<double, int> counts;
-  for (double v : all) ++counts[v];
-  double tie_term = 0;  // sum over tied groups of t^3 - t
-  for (const auto& [value, t] : counts) tie_term += static_cast<double>(t) * t * t - t;
+  const double tie_term = TieTerm(all);
 
   const int exact_max = kMannWhitneyExactMax;
   if (tie_term == 0 && n1 <= static_cast<size_t>(exact_max) && n2 <= static_cast<size_t>(exact_max)) {
@@ -137,6 +161,43 @@ MannWhitney MannWhitneyU(const std::vector<double>& x, const std::vector<double>
     return r;
   }
   const double z = (u - n1 * n2 / 2.0 - 0.5) / std::sqrt(variance);
+  r.p = std::min(1.0, std::erfc(z / std::sqrt(2.0)));  // 2 P(Z > z)
+  return r;
+}
+
+std::string SignedRank::Method() const {
+  return exact ? "signed-rank, exact" : "signed-rank, normal, tie and continuity corrected";
+}
+
+SignedRank WilcoxonSignedRank(const std::vector<double>& x, const std::vector<double>& y) {
+  SignedRank r;
+  if (x.empty() || x.size() != y.size()) {
+    r.p = kNaN;
+    return r;
+  }
+  std::vector<double> differences, magnitudes;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double d = x[i] - y[i];
+    if (d == 0) continue;
+    differences.push_back(d);
+    magnitudes.push_back(std::abs(d));
+  }
+  const size_t n = differences.size();
+  r.pairs = n;
+  if (n == 0) return r;  // no pair tells the samples apart: p 1
+  const std::vector<double> ranks = Ranks(magnitudes);
+  for (size_t i = 0; i < n; ++i) r.w_plus += differences[i] > 0 ? ranks[i] : 0;
+  const double total = n * (n + 1) / 2.0;
+  r.expected = total / 2;
+  const double w = std::max(r.w_plus, total - r.w_plus);  // the larger of W+ and W-
+  const double tie_term = TieTerm(magnitudes);
+  if (tie_term == 0 && n <= static_cast<size_t>(kSignedRankExactMax)) {
+    r.exact = true;
+    r.p = std::min(1.0, 2 * SignedRankUpperTail(static_cast<int>(n), w));
+    return r;
+  }
+  const double variance = n * (n + 1) * (2 * n + 1) / 24.0 - tie_term / 48;
+  const double z = (w - r.expected - 0.5) / std::sqrt(variance);
   r.p = std::min(1.0, std::erfc(z / std::sqrt(2.0)));  // 2 P(Z > z)
   return r;
 }

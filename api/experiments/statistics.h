@@ -1,6 +1,6 @@
 // Small statistics for studies: medians, quantiles, rank correlation, and what `coevo paper` needs
-// to compare two arms of runs: the two-sided Mann-Whitney U test, the Vargha-Delaney A12 effect
-// size, a bootstrap confidence interval of the difference of medians and Holm's correction.
+// to compare two arms of runs: the two-sided Mann-Whitney U test (and, for paired runs, the
+// Wilcoxon signed-rank test), the Vargha-Delaney A12 effect size, a bootstrap confidence interval of the difference of medians and Holm's correction.
 //
 // Written here rather than taken from a library: each is a few lines on top of std::erfc (the
 // normal tail) and an exact counting recursion; Debian's C++ libraries offer them only as part of
@@ -46,6 +46,29 @@ struct MannWhitney {
 // method='asymptotic', use_continuity=True.
 inline constexpr int kMannWhitneyExactMax = 50;
 MannWhitney MannWhitneyU(const std::vector<double>& x, const std::vector<double>& y);
+
+// The two-sided Wilcoxon signed-rank test of paired samples: x[i] against y[i], for runs that
+// depend on each other pair by pair (an ablation that starts from the pose its paired run found).
+// The differences d = x - y that are zero are dropped (Wilcoxon's own convention), the others
+// ranked by |d|, ties given their mean rank.
+struct SignedRank {
+  double w_plus = 0;  // the sum of the ranks of the positive differences
+  double expected = 0;  // its mean under the null hypothesis: n (n + 1) / 4 of the n non-zero differences
+  double p = 1;         // two-sided p-value
+  bool exact = false;   // the exact distribution of W+, or else its normal approximation
+  size_t pairs = 0;     // the non-zero differences tested
+  // "signed-rank, exact", or "signed-rank, normal, tie and continuity corrected".
+  std::string Method() const;
+};
+
+// x and y must have the same, non-zero size (p is NaN otherwise); p is 1 when every difference is
+// zero. The exact null distribution of W+ is used when no two |d| tie and there are at most
+// kSignedRankExactMax non-zero differences; otherwise the normal approximation with the tie
+// correction of the variance and a continuity correction of one half. The two-sided p-value is
+// 2 P(W+ >= max(W+, W-)), at most 1: what SciPy's wilcoxon(x, y, zero_method='wilcox',
+// correction=True) returns with method='exact' or method='approx'.
+inline constexpr int kSignedRankExactMax = 50;
+SignedRank WilcoxonSignedRank(const std::vector<double>& x, const std::vector<double>& y);
 
 // P(X > Y) + P(X = Y) / 2 over all pairs of x and y (= U_x / (n_x n_y)): 0.5 is no effect, 1 is
 // every x above every y. Vargha and Delaney (2000) call 0.56, 0.64 and 0.71 small, medium and

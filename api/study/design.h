@@ -95,10 +95,13 @@ inline constexpr size_t kPaperArmCount = 3;  // the arms before the ablations
 // The pairs of arms compared: first against second, the first read at the evaluations of
 // `first_read_at`'s budget (its best so far then; the first arm itself: at its end), so that arms
 // of different budgets also compare at equal evaluations. Reading part way is possible for the
-// best distance only: a run keeps no other best pair than its last.
+// best distance only: a run keeps no other best pair than its last. A paired comparison's second
+// arm depends on the first seed index by seed index (the controllers from the co-evolved pose start
+// from the pose its co-evolution found), so it is tested pair by pair rather than as two samples.
 struct Comparison {
   ArmIndex first, second, first_read_at;
   const char* label;
+  bool paired = false;
 };
 enum ComparisonIndex : size_t { kPrimary = 0, kProtocol = 1, kCoevolutionEarly = 2, kAA = 3, kLonger = 4, kFirstAblation = 5 };
 inline constexpr Comparison kComparisons[] = {
@@ -110,7 +113,8 @@ inline constexpr Comparison kComparisons[] = {
     {kControllersEqual, kControllers, kControllers,
      "A/A: controllers at equal evaluations, read at the protocol's budget, against the protocol's controllers"},
     {kControllersEqual, kControllers, kControllersEqual, "controllers: twice the generations against the paper's protocol"},
-    {kCoevolution, kCoevolvedPose, kCoevolution, "ablation: co-evolution against controllers from its own best pose"},
+    {kCoevolution, kCoevolvedPose, kCoevolution, "ablation: co-evolution against controllers from its own best pose",
+     true},
     {kCoevolution, kRandomPose, kCoevolution, "ablation: co-evolution against controllers from a random pose"},
     {kCoevolvedPose, kControllersEqual, kCoevolvedPose,
      "ablation: controllers from the co-evolved pose against controllers from the base"},

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <tuple>
+#include <utility>
 
 #include "absl/strings/str_join.h"
 #include "api/study/text.h"
@@ -13,31 +16,88 @@ namespace coevo::study {
 
 using api::Quantile;
 
-std::optional<std::vector<double>> MeasureOf(const StudyOptions& f, const ArmRuns& arm, ArmIndex arm_index,
-                                             ArmIndex read_at, Measure m) {
-  if (read_at != arm_index) {
-    if (m != kBestDistance) return std::nullopt;
-    return arm.BestSoFarAt(ArmEvaluations(f, kArms[read_at]));
-  }
+namespace {
+
+// The value run `i` of `arm` gives measure `m` (read at `read_at`'s budget when that is not the arm
+// itself: its best distance so far then); nullopt when the run did not record it.
+std::optional<double> RunValue(const StudyOptions& f, const ArmRuns& arm, size_t i, ArmIndex arm_index,
+                               ArmIndex read_at, Measure m) {
+  const RunCurve& run = arm.runs[i];
+  const RunMeasures measures = i < arm.measures.size() ? arm.measures[i] : RunMeasures{};
+  if (read_at != arm_index) return BestSoFarAt(run, ArmEvaluations(f, kArms[read_at]));
   switch (m) {
-    case kBestDistance: return arm.Finals();
-    case kCheckDistance: return arm.CheckFinals();
-    case kSecondHalf: return arm.Of(&RunMeasures::second_half_cm);
-    case kSecondEngine: return arm.Of(&RunMeasures::second_engine_cm);
+    case kBestDistance: return run.summary.best_distance_cm();
+    case kCheckDistance:
+      if (run.summary.has_best_check_distance_cm()) return run.summary.best_check_distance_cm();
+      return std::nullopt;
+    case kSecondHalf: return measures.second_half_cm;
+    case kSecondEngine: return measures.second_engine_cm;
   }
   return std::nullopt;
+}
+
+// Whether measure `m` can be read of `arm_index` at `read_at`'s budget: only the best distance can,
+// part way through a run.
+bool Readable(ArmIndex arm_index, ArmIndex read_at, Measure m) { return read_at == arm_index || m == kBestDistance; }
+
+// The values of a paired comparison's two arms, pair by pair: the runs of the same seed index (a
+// run's seed modulo kSeedsPerArm; the first run of an index, should two share it) that both have
+// the measure, in the order of the seed indices.
+std::pair<std::vector<double>, std::vector<double>> PairsBySeed(const StudyOptions& f, const RobotResult& r,
+                                                                const Comparison& cmp, Measure m) {
+  auto by_seed = [&](ArmIndex a, ArmIndex read_at) {
+    std::map<std::uint64_t, double> values;
+    const ArmRuns& arm = r.arms[a];
+    for (size_t i = 0; i < arm.runs.size(); ++i) {
+      if (const std::optional<double> v = RunValue(f, arm, i, a, read_at, m); v) {
+        values.emplace(arm.runs[i].summary.seed() % kSeedsPerArm, *v);
+      }
+    }
+    return values;
+  };
+  const std::map<std::uint64_t, double> first = by_seed(cmp.first, cmp.first_read_at);
+  const std::map<std::uint64_t, double> second = by_seed(cmp.second, cmp.second);
+  std::pair<std::vector<double>, std::vector<double>> pairs;
+  for (const auto& [seed, x] : first) {
+    if (const auto y = second.find(seed); y != second.end()) {
+      pairs.first.push_back(x);
+      pairs.second.push_back(y->second);
+    }
+  }
+  return pairs;
+}
+
+}  // namespace
+
+std::optional<std::vector<double>> MeasureOf(const StudyOptions& f, const ArmRuns& arm, ArmIndex arm_index,
+                                             ArmIndex read_at, Measure m) {
+  if (!Readable(arm_index, read_at, m)) return std::nullopt;
+  std::vector<double> values;
+  for (size_t i = 0; i < arm.runs.size(); ++i) {
+    if (const std::optional<double> v = RunValue(f, arm, i, arm_index, read_at, m); v) values.push_back(*v);
+  }
+  return values;
 }
 
 StudyTests RunTests(const StudyOptions& f, const std::vector<RobotResult>& results) {
   StudyTests tests;
   for (size_t m = 0; m < kMeasureCount; ++m) {
+    const Measure measure = static_cast<Measure>(m);
     std::vector<double> p;
     for (size_t c = 0; c < kComparisonCount; ++c) {
       const Comparison& cmp = kComparisons[c];
       for (const auto& r : results) {
         TestResult t;
-        const auto x = MeasureOf(f, r.arms[cmp.first], cmp.first, cmp.first_read_at, static_cast<Measure>(m));
-        const auto y = MeasureOf(f, r.arms[cmp.second], cmp.second, cmp.second, static_cast<Measure>(m));
+        t.paired = cmp.paired;
+        std::optional<std::vector<double>> x, y;
+        if (Readable(cmp.first, cmp.first_read_at, measure)) {
+          if (cmp.paired) {
+            std::tie(x, y) = PairsBySeed(f, r, cmp, measure);
+          } else {
+            x = MeasureOf(f, r.arms[cmp.first], cmp.first, cmp.first_read_at, measure);
+            y = MeasureOf(f, r.arms[cmp.second], cmp.second, cmp.second, measure);
+          }
+        }
         t.testable = x && y;
         if (t.testable) {
           t.n_first = x->size();
@@ -45,12 +105,24 @@ StudyTests RunTests(const StudyOptions& f, const std::vector<RobotResult>& resul
         }
         if (x && y && !x->empty() && !y->empty()) {
           t.tested = true;
-          t.u = api::MannWhitneyU(*x, *y);
           t.a12 = api::VarghaDelaneyA12(*x, *y);
           t.median_difference = api::Median(*x) - api::Median(*y);
           t.ci = api::BootstrapMedianDifference(*x, *y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
+          if (cmp.paired) {
+            const api::SignedRank w = api::WilcoxonSignedRank(*x, *y);
+            t.statistic = w.w_plus;
+            t.p = w.p;
+            t.method = absl::StrCat(w.Method(), ", paired by seed");
+            t.first_ahead = w.w_plus > w.expected;
+          } else {
+            const api::MannWhitney u = api::MannWhitneyU(*x, *y);
+            t.statistic = u.u;
+            t.p = u.p;
+            t.method = u.Method();
+            t.first_ahead = t.a12 > 0.5;
+          }
         }
-        p.push_back(t.tested ? t.u.p : std::numeric_limits<double>::quiet_NaN());
+        p.push_back(t.tested ? t.p : std::numeric_limits<double>::quiet_NaN());
         tests[m][c].push_back(t);
       }
     }
@@ -65,7 +137,7 @@ StudyTests RunTests(const StudyOptions& f, const std::vector<RobotResult>& resul
 std::string Verdict(const TestResult& t) {
   if (!t.tested || std::isnan(t.p_holm)) return "-";
   if (t.p_holm >= kAlpha) return "no difference detected";
-  return t.a12 > 0.5 ? "better" : "worse";
+  return t.first_ahead ? "better" : "worse";
 }
 
 std::string VerdictCell(const TestResult& t) {
@@ -88,7 +160,7 @@ bool BothArmsHaveRuns(const RobotResult& r, const Comparison& c) {
 std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& results,
                        const std::array<std::vector<TestResult>, kComparisonCount>& tests) {
   std::string s =
-      "| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] "
+      "| robot | first against second | runs | U (W+) | p | method | p after Holm | A12 | difference of medians [95% CI] "
       "(cm) | verdict |\n|---|---|---:|---:|---:|---|---:|---:|---:|---|\n";
   // A comparison one of whose arms has no run yet (an arm not run so far) is counted, not shown:
   // a row of dashes per such comparison and measure would bury the rows that say something.
@@ -110,7 +182,7 @@ std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& re
         absl::StrAppend(&s, "- | - | - | - | - | - | - |\n");
         continue;
       }
-      absl::StrAppend(&s, Format(t.u.u, "%g"), " | ", Format(t.u.p, "%.3g"), " | ", t.u.Method(), " | ",
+      absl::StrAppend(&s, Format(t.statistic, "%g"), " | ", Format(t.p, "%.3g"), " | ", t.method, " | ",
                       Format(t.p_holm, "%.3g"), " | ", Format(t.a12, "%.2f"), " | ",
                       Format(t.median_difference, "%+.2f"), " [", Format(t.ci.low, "%.2f"), ", ",
                       Format(t.ci.high, "%.2f"), "] | ", Verdict(t), " |\n");
@@ -323,8 +395,13 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
       "that a run of the first arm beats one of the second; 0.5: none), and a 95% percentile bootstrap interval of ",
       "the difference of the medians (", api::kBootstrapResamples, " resamples, generator seed ", kBootstrapSeed,
       "). A first arm read at another arm's budget is its runs' best distance so far at that many evaluations. ",
+      "A comparison whose second arm starts from what the first found (the controllers from the co-evolved pose ",
+      "start from the best pose of the co-evolution of their seed index) is tested pair by pair instead: the ",
+      "two-sided Wilcoxon signed-rank test of the runs of the seed indices both arms have (W+, the sum of the ranks ",
+      "of the pairs the first arm wins; zero differences dropped; exact without ties and up to ",
+      api::kSignedRankExactMax, " pairs), its A12, difference and interval over the same runs. ",
       "Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
-      "by A12), or **no difference detected**.\n\n", TestsTable(f, results, tests[kBestDistance]),
+      "by A12, or for a paired comparison by W+ against its mean), or **no difference detected**.\n\n", TestsTable(f, results, tests[kBestDistance]),
       "\n#### Tests at the check physics\n\n",
       "The same tests on the same best pairs re-simulated at the check physics (Holm's correction over this table): ",
       "a difference found above that does not hold here rests on the solver's error rather than on the gaits. ",

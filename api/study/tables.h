@@ -34,6 +34,16 @@ inline std::optional<bool> Locomotes(const RunMeasures& m) {
   return *m.net_cm > 0 && *m.second_half_cm >= kLocomotionShare * *m.net_cm;
 }
 
+// A run's best distance so far after `evaluations` evaluations (its last generation that ended
+// within them); nullopt when no generation did.
+inline std::optional<double> BestSoFarAt(const RunCurve& r, std::uint64_t evaluations) {
+  std::optional<double> best;
+  for (size_t g = 0; g < r.evaluations.size() && g < r.best_so_far.size(); ++g) {
+    if (static_cast<std::uint64_t>(r.evaluations[g]) <= evaluations) best = r.best_so_far[g];
+  }
+  return best;
+}
+
 // What the study keeps of one arm of one robot: its completed runs.
 struct ArmRuns {
   std::vector<RunCurve> runs;
@@ -74,16 +84,12 @@ struct ArmRuns {
     }
     return v;
   }
-  // The best distance so far of every run after `evaluations` evaluations (its last generation
-  // that ended within them); runs with no such generation are left out.
+  // The best distance so far of every run after `evaluations` evaluations (BestSoFarAt); runs
+  // with no such generation are left out.
   std::vector<double> BestSoFarAt(std::uint64_t evaluations) const {
     std::vector<double> v;
     for (const auto& r : runs) {
-      std::optional<double> best;
-      for (size_t g = 0; g < r.evaluations.size() && g < r.best_so_far.size(); ++g) {
-        if (static_cast<std::uint64_t>(r.evaluations[g]) <= evaluations) best = r.best_so_far[g];
-      }
-      if (best) v.push_back(*best);
+      if (const std::optional<double> best = study::BestSoFarAt(r, evaluations); best) v.push_back(*best);
     }
     return v;
   }
@@ -126,14 +132,20 @@ struct RobotResult {
 };
 
 struct TestResult {
-  api::MannWhitney u;
+  // The rank test: Mann-Whitney's U of the first arm, or for a paired comparison the Wilcoxon
+  // signed-rank W+ of the pairs by seed index.
+  double statistic = std::numeric_limits<double>::quiet_NaN();
+  double p = std::numeric_limits<double>::quiet_NaN();  // its two-sided p-value
+  std::string method;                                   // as the tables print it
+  bool paired = false;
+  bool first_ahead = false;  // the direction a verdict reads: A12 above 0.5, or W+ above its mean
   double a12 = std::numeric_limits<double>::quiet_NaN();
   api::Interval ci{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   double median_difference = std::numeric_limits<double>::quiet_NaN();
   double p_holm = std::numeric_limits<double>::quiet_NaN();
   bool tested = false;
   bool testable = true;  // false: the measure has no value part way through a run
-  size_t n_first = 0, n_second = 0;  // the runs tested of each arm
+  size_t n_first = 0, n_second = 0;  // the runs tested of each arm (of a paired comparison, its pairs)
 };
 
 // Per measure and comparison, a test per robot.

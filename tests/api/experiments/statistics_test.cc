@@ -1,9 +1,10 @@
 // Medians, quantiles and Spearman's rank correlation against values worked out by hand; the
-// Mann-Whitney U test and the bootstrap interval against SciPy 1.10.1 (Debian 12's python3-scipy),
+// Mann-Whitney U test, the Wilcoxon signed-rank test and the bootstrap interval against SciPy 1.10.1 (Debian 12's python3-scipy),
 // computed once with:
 //   scipy.stats.mannwhitneyu(x, y, alternative='two-sided', method='exact')       (no ties)
 //   scipy.stats.mannwhitneyu(x, y, alternative='two-sided', method='asymptotic',
 //                            use_continuity=True)                                  (ties, large)
+//   scipy.stats.wilcoxon(x, y, zero_method='wilcox', correction=True, method='exact' or 'approx')
 //   scipy.stats.bootstrap((x, y), lambda a, b, axis: np.median(a, axis=axis) - np.median(b, axis=axis),
 //                         vectorized=True, method='percentile', n_resamples=200000, random_state=1)
 // and written in below; Holm's adjustment and A12 by hand.
@@ -107,22 +108,23 @@ TEST(MannWhitneyU, TiesTakeTheNormalApproximationAsSciPy) {
   EXPECT_NEAR(r.p, 0.11390314458853068, 1e-14);
 }
 
+// NumPy's default_rng(7): normal(20, 5) and normal(22, 5), 60 each, rounded to 0.001; one tie
+// (20.301) across the samples.
+const std::vector<double> kSixtyX = {
+    20.006, 21.494, 18.629, 15.547, 17.727, 15.042, 20.301, 26.701, 17.539, 16.898, 22.449, 21.784,
+    20.527, 15.348, 19.854, 23.477, 13.279, 17.712, 10.494, 13.552, 10.791, 18.825, 13.663, 21.356,
+    20.784, 19.065, 7.416,  17.307, 19.757, 20.567, 12.349, 17.611, 15.107, 15.956, 25.304, 15.962,
+    19.837, 24.422, 17.082, 19.441, 20.552, 20.319, 13.875, 20.381, 26.794, 12.264, 24.297, 20.597,
+    16.793, 30.002, 23.811, 14.004, 20.373, 22.883, 19.056, 23.415, 19.667, 23.336, 27.193, 16.622};
+const std::vector<double> kSixtyY = {
+    23.016, 19.683, 22.636, 16.064, 19.103, 21.019, 26.494, 27.726, 15.382, 18.027, 25.235, 12.038,
+    19.684, 21.514, 28.285, 25.447, 20.364, 20.157, 20.749, 29.618, 19.86,  20.482, 23.763, 21.396,
+    21.014, 16.43,  21.942, 19.782, 27.831, 25.265, 21.879, 25.342, 20.301, 27.261, 21.973, 24.917,
+    15.546, 23.733, 13.559, 11.823, 20.478, 17.5,   22.82,  33.224, 17.841, 18.88,  23.027, 24.465,
+    21.118, 20.97,  25.512, 24.6,   16.832, 21.604, 22.176, 16.728, 23.299, 17.71,  26.86,  22.964};
+
 TEST(MannWhitneyU, LargeSamplesTakeTheNormalApproximationAsSciPy) {
-  // NumPy's default_rng(7): normal(20, 5) and normal(22, 5), 60 each, rounded to 0.001; one tie
-  // (20.301) across the samples.
-  const std::vector<double> x = {
-      20.006, 21.494, 18.629, 15.547, 17.727, 15.042, 20.301, 26.701, 17.539, 16.898, 22.449, 21.784,
-      20.527, 15.348, 19.854, 23.477, 13.279, 17.712, 10.494, 13.552, 10.791, 18.825, 13.663, 21.356,
-      20.784, 19.065, 7.416,  17.307, 19.757, 20.567, 12.349, 17.611, 15.107, 15.956, 25.304, 15.962,
-      19.837, 24.422, 17.082, 19.441, 20.552, 20.319, 13.875, 20.381, 26.794, 12.264, 24.297, 20.597,
-      16.793, 30.002, 23.811, 14.004, 20.373, 22.883, 19.056, 23.415, 19.667, 23.336, 27.193, 16.622};
-  const std::vector<double> y = {
-      23.016, 19.683, 22.636, 16.064, 19.103, 21.019, 26.494, 27.726, 15.382, 18.027, 25.235, 12.038,
-      19.684, 21.514, 28.285, 25.447, 20.364, 20.157, 20.749, 29.618, 19.86,  20.482, 23.763, 21.396,
-      21.014, 16.43,  21.942, 19.782, 27.831, 25.265, 21.879, 25.342, 20.301, 27.261, 21.973, 24.917,
-      15.546, 23.733, 13.559, 11.823, 20.478, 17.5,   22.82,  33.224, 17.841, 18.88,  23.027, 24.465,
-      21.118, 20.97,  25.512, 24.6,   16.832, 21.604, 22.176, 16.728, 23.299, 17.71,  26.86,  22.964};
-  const MannWhitney r = MannWhitneyU(x, y);
+  const MannWhitney r = MannWhitneyU(kSixtyX, kSixtyY);
   EXPECT_FALSE(r.exact);
   EXPECT_DOUBLE_EQ(r.u, 1178.5);
   EXPECT_NEAR(r.p, 0.0011164405466400668, 1e-14);
@@ -135,6 +137,53 @@ TEST(MannWhitneyU, IdenticalValuesTellNothingApart) {
 }
 
 TEST(MannWhitneyU, AnEmptySampleHasNoPValue) { EXPECT_TRUE(std::isnan(MannWhitneyU({}, {1, 2}).p)); }
+
+TEST(WilcoxonSignedRank, ExactForFewPairsWithoutTiesAsSciPy) {
+  // Hollander and Wolfe's depression scores, first visit against second (R's wilcox.test: V = 40).
+  const SignedRank r = WilcoxonSignedRank({1.83, 0.50, 1.62, 2.48, 1.68, 1.88, 1.55, 3.06, 1.30},
+                                          {0.878, 0.647, 0.598, 2.05, 1.06, 1.29, 1.06, 3.14, 1.29});
+  EXPECT_TRUE(r.exact);
+  EXPECT_EQ(r.Method(), "signed-rank, exact");
+  EXPECT_EQ(r.pairs, 9u);
+  EXPECT_DOUBLE_EQ(r.w_plus, 40);
+  EXPECT_DOUBLE_EQ(r.expected, 22.5);
+  EXPECT_NEAR(r.p, 0.0390625, 1e-15);
+}
+
+TEST(WilcoxonSignedRank, EveryPairOfTenAheadIsTwoOutOfAllSigns) {
+  std::vector<double> low, high;
+  for (int i = 0; i < 10; ++i) {
+    low.push_back(i * 10.0);
+    high.push_back(i * 10.0 + 1 + 0.01 * i);  // ahead by a little in every pair, far behind other pairs
+  }
+  EXPECT_NEAR(WilcoxonSignedRank(high, low).p, 2.0 / 1024, 1e-15);
+  EXPECT_NEAR(WilcoxonSignedRank(low, high).p, 2.0 / 1024, 1e-15) << "two-sided";
+  EXPECT_GT(MannWhitneyU(high, low).p, 0.5) << "the pairing is what the unpaired test cannot see";
+}
+
+TEST(WilcoxonSignedRank, ZeroDifferencesAreDroppedAndTiesTakeTheNormalApproximationAsSciPy) {
+  const SignedRank r = WilcoxonSignedRank({10, 12, 11, 15, 14, 13, 10, 16, 12, 11, 18, 9},
+                                          {9, 10, 11, 13, 12, 14, 8, 13, 10, 11, 15, 10});
+  EXPECT_FALSE(r.exact);
+  EXPECT_EQ(r.Method(), "signed-rank, normal, tie and continuity corrected");
+  EXPECT_EQ(r.pairs, 10u) << "two pairs are level";
+  EXPECT_DOUBLE_EQ(r.w_plus, 51);
+  EXPECT_NEAR(r.p, 0.017154117599594815, 1e-14);
+}
+
+TEST(WilcoxonSignedRank, ManyPairsTakeTheNormalApproximationAsSciPy) {
+  const SignedRank r = WilcoxonSignedRank(kSixtyX, kSixtyY);
+  EXPECT_FALSE(r.exact);
+  EXPECT_EQ(r.pairs, 60u);
+  EXPECT_DOUBLE_EQ(r.w_plus, 493);
+  EXPECT_NEAR(r.p, 0.0019162423851257955, 1e-14);
+}
+
+TEST(WilcoxonSignedRank, LevelPairsTellNothingApartAndUnequalSamplesHaveNoPValue) {
+  EXPECT_DOUBLE_EQ(WilcoxonSignedRank({1, 2}, {1, 2}).p, 1);
+  EXPECT_TRUE(std::isnan(WilcoxonSignedRank({1, 2}, {1}).p));
+  EXPECT_TRUE(std::isnan(WilcoxonSignedRank({}, {}).p));
+}
 
 TEST(VarghaDelaneyA12, IsTheShareOfPairsTheFirstSampleWins) {
   EXPECT_DOUBLE_EQ(VarghaDelaneyA12(kSmallX, kSmallY), 16.0 / 20);

@@ -67,7 +67,7 @@ TEST(StudyTables, AnArmBetterInEveryRunIsBetterAfterHolmAndEqualArmsShowNoDiffer
   EXPECT_EQ(primary.a12, 1.0);
   EXPECT_NEAR(primary.median_difference, 10.0, 1e-9);
   EXPECT_LT(primary.p_holm, kAlpha);
-  EXPECT_GE(primary.p_holm, primary.u.p) << "Holm never lowers a p-value";
+  EXPECT_GE(primary.p_holm, primary.p) << "Holm never lowers a p-value";
   EXPECT_EQ(Verdict(primary), "better");
   // The A/A row: the two controller arms made the same runs.
   const TestResult& aa = tests[kBestDistance][kAA][0];
@@ -121,6 +121,44 @@ TEST(StudyTables, AComparisonWithNoRunInOneOfItsArmsIsCountedAfterTheTableNotSho
   EXPECT_TRUE(absl::StrContains(table, absl::StrCat("\n\nNot shown, for want of a run in one of their arms: ",
                                                     ComparisonCount(o) - kFirstAblation, " comparisons of worm5.\n")))
       << table;
+}
+
+TEST(StudyTables, CoevolutionAgainstControllersFromItsOwnPoseIsTestedPairBySeedIndex) {
+  StudyOptions o = Worm5();
+  o.ablations = true;
+  std::vector<RobotResult> results = {Robot(o, 20, 10, 10)};
+  ArmRuns& coevolution = results[0].arms[kCoevolution];
+  ArmRuns& pose = results[0].arms[kCoevolvedPose];
+  // Seed index k: the controllers from the pose make 10 k + 0.55 cm and its co-evolution 1 + 0.01 k
+  // more: each co-evolution beats its own pose's controllers, yet the two arms overlap as samples.
+  for (int k = 1; k <= 10; ++k) {
+    coevolution.runs[k - 1] = study::Run(10.0 * k + 1.55 + 0.01 * k, 10.0 * k, 2 * o.population);
+    coevolution.runs[k - 1].summary.set_seed(ArmSeed(kCoevolution, k));
+  }
+  for (int k = 10; k >= 1; --k) {  // the pairs are made by seed index, not by the order runs are read
+    if (k == 4) continue;            // a seed index with no run in one arm is left out
+    pose.runs.push_back(study::Run(10.0 * k + 0.55, 10.0 * k, 2 * o.population));
+    pose.runs.back().summary.set_seed(ArmSeed(kCoevolvedPose, k));
+    pose.measures.push_back({});
+  }
+  const StudyTests tests = RunTests(o, results);
+  const TestResult& t = tests[kBestDistance][kFirstAblation][0];
+  ASSERT_TRUE(t.tested);
+  EXPECT_TRUE(t.paired);
+  EXPECT_EQ(t.n_first, 9u);
+  EXPECT_EQ(t.n_second, 9u);
+  EXPECT_DOUBLE_EQ(t.statistic, 45) << "W+: every pair won";
+  EXPECT_NEAR(t.p, 2.0 / 512, 1e-15);
+  EXPECT_TRUE(t.first_ahead);
+  EXPECT_EQ(t.method, "signed-rank, exact, paired by seed");
+  EXPECT_GT(api::MannWhitneyU(coevolution.Finals(), pose.Finals()).p, 0.5) << "as two samples, nothing to see";
+  // The other ablation rows stay two-sample tests.
+  const TestResult& base = tests[kBestDistance][kFirstAblation + 2][0];
+  EXPECT_FALSE(base.paired);
+  EXPECT_EQ(base.method, "exact");
+  EXPECT_TRUE(absl::StrContains(TestsTable(o, results, tests[kBestDistance]),
+                                "| worm5 | ablation: co-evolution against controllers from its own best pose | 9 / 9 | 45 | "))
+      << TestsTable(o, results, tests[kBestDistance]);
 }
 
 TEST(StudyTables, AnArmsRateIsTheMedianOfItsRunsSoARunSlowedByOtherWorkDoesNotSetIt) {
