@@ -109,6 +109,11 @@ double SignedRankUpperTail(int n, double w) {
   return tail;
 }
 
+// Ranks and ties need an order: NaN has none.
+bool AllFinite(const std::vector<double>& values) {
+  return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+}
+
 // The sum over tied groups of t^3 - t.
 double TieTerm(const std::vector<double>& values) {
   std::map<double, int> counts;
@@ -134,7 +139,7 @@ std::string MannWhitney::Method() const { return exact ? "exact" : "normal, tie 
 MannWhitney MannWhitneyU(const std::vector<double>& x, const std::vector<double>& y) {
   MannWhitney r;
   const size_t n1 = x.size(), n2 = y.size();
-  if (n1 == 0 || n2 == 0) {
+  if (n1 == 0 || n2 == 0 || !AllFinite(x) || !AllFinite(y)) {
     r.p = kNaN;
     return r;
   }
@@ -169,16 +174,22 @@ std::string SignedRank::Method() const {
   return exact ? "signed-rank, exact" : "signed-rank, normal, tie and continuity corrected";
 }
 
+double SignedRank::Effect() const { return pairs == 0 ? kNaN : w_plus / (2 * expected); }
+
 SignedRank WilcoxonSignedRank(const std::vector<double>& x, const std::vector<double>& y) {
   SignedRank r;
-  if (x.empty() || x.size() != y.size()) {
+  if (x.empty() || x.size() != y.size() || !AllFinite(x) || !AllFinite(y)) {
     r.p = kNaN;
     return r;
   }
   std::vector<double> differences, magnitudes;
+  bool zeros = false;
   for (size_t i = 0; i < x.size(); ++i) {
     const double d = x[i] - y[i];
-    if (d == 0) continue;
+    if (d == 0) {
+      zeros = true;
+      continue;
+    }
     differences.push_back(d);
     magnitudes.push_back(std::abs(d));
   }
@@ -191,7 +202,7 @@ SignedRank WilcoxonSignedRank(const std::vector<double>& x, const std::vector<do
   r.expected = total / 2;
   const double w = std::max(r.w_plus, total - r.w_plus);  // the larger of W+ and W-
   const double tie_term = TieTerm(magnitudes);
-  if (tie_term == 0 && n <= static_cast<size_t>(kSignedRankExactMax)) {
+  if (!zeros && tie_term == 0 && n <= static_cast<size_t>(kSignedRankExactMax)) {
     r.exact = true;
     r.p = std::min(1.0, 2 * SignedRankUpperTail(static_cast<int>(n), w));
     return r;
@@ -223,6 +234,18 @@ Interval BootstrapMedianDifference(const std::vector<double>& x, const std::vect
   }
   std::sort(differences.begin(), differences.end());
   return {Quantile(differences, (1 - confidence) / 2), Quantile(differences, (1 + confidence) / 2)};
+}
+
+Interval BootstrapMedian(const std::vector<double>& values, double confidence, int resamples, std::uint64_t seed) {
+  if (values.empty() || resamples < 1) return {kNaN, kNaN};
+  std::mt19937_64 gen(seed);
+  std::vector<double> medians(resamples), resampled(values.size());
+  for (int b = 0; b < resamples; ++b) {
+    for (double& v : resampled) v = values[UniformIndex(gen, values.size())];
+    medians[b] = Median(resampled);
+  }
+  std::sort(medians.begin(), medians.end());
+  return {Quantile(medians, (1 - confidence) / 2), Quantile(medians, (1 + confidence) / 2)};
 }
 
 std::vector<double> HolmAdjust(const std::vector<double>& p) {

@@ -1,6 +1,7 @@
 // Small statistics for studies: medians, quantiles, rank correlation, and what `coevo paper` needs
-// to compare two arms of runs: the two-sided Mann-Whitney U test (and, for paired runs, the
-// Wilcoxon signed-rank test), the Vargha-Delaney A12 effect size, a bootstrap confidence interval of the difference of medians and Holm's correction.
+// to compare two arms of runs: the two-sided Mann-Whitney U test (for paired runs, the Wilcoxon
+// signed-rank test), the Vargha-Delaney A12 effect size, a bootstrap confidence interval of the
+// difference of medians and Holm's correction.
 //
 // Written here rather than taken from a library: each is a few lines on top of std::erfc (the
 // normal tail) and an exact counting recursion; Debian's C++ libraries offer them only as part of
@@ -38,7 +39,7 @@ struct MannWhitney {
   std::string Method() const;
 };
 
-// Both samples must be non-empty (p is NaN otherwise). The exact null distribution of U is used
+// Both samples must be non-empty and finite (p is NaN otherwise). The exact null distribution of U is used
 // when there are no ties and both samples have at most kMannWhitneyExactMax values; otherwise the
 // normal approximation with the tie correction of the variance and a continuity correction of
 // one half. The two-sided p-value is 2 P(U >= max(U_x, U_y)), at most 1: what SciPy's
@@ -52,21 +53,25 @@ MannWhitney MannWhitneyU(const std::vector<double>& x, const std::vector<double>
 // The differences d = x - y that are zero are dropped (Wilcoxon's own convention), the others
 // ranked by |d|, ties given their mean rank.
 struct SignedRank {
-  double w_plus = 0;  // the sum of the ranks of the positive differences
+  double w_plus = 0;    // the sum of the ranks of the positive differences
   double expected = 0;  // its mean under the null hypothesis: n (n + 1) / 4 of the n non-zero differences
   double p = 1;         // two-sided p-value
   bool exact = false;   // the exact distribution of W+, or else its normal approximation
   size_t pairs = 0;     // the non-zero differences tested
+  // The matched-pairs rank-biserial correlation on A12's scale: W+ / (n (n + 1) / 2), 0.5 no
+  // effect, 1 every pair won by x; NaN with no non-zero difference.
+  double Effect() const;
   // "signed-rank, exact", or "signed-rank, normal, tie and continuity corrected".
   std::string Method() const;
 };
 
-// x and y must have the same, non-zero size (p is NaN otherwise); p is 1 when every difference is
-// zero. The exact null distribution of W+ is used when no two |d| tie and there are at most
-// kSignedRankExactMax non-zero differences; otherwise the normal approximation with the tie
-// correction of the variance and a continuity correction of one half. The two-sided p-value is
-// 2 P(W+ >= max(W+, W-)), at most 1: what SciPy's wilcoxon(x, y, zero_method='wilcox',
-// correction=True) returns with method='exact' or method='approx'.
+// x and y must have the same, non-zero size and finite values (p is NaN otherwise); p is 1 when
+// every difference is zero. The exact null distribution of W+ is used when no difference is zero,
+// no two |d| tie and there are at most kSignedRankExactMax pairs; otherwise the normal
+// approximation with the tie correction of the variance and a continuity correction of one half,
+// 2 P(Z >= (max(W+, W-) - n (n + 1) / 4 - 1/2) / sd). SciPy's wilcoxon(x, y, zero_method='wilcox',
+// correction=True): method='exact' without zeros and ties, method='approx' otherwise (SciPy's
+// exact method switches to the approximation for zeros, but not for ties).
 inline constexpr int kSignedRankExactMax = 50;
 SignedRank WilcoxonSignedRank(const std::vector<double>& x, const std::vector<double>& y);
 
@@ -88,6 +93,11 @@ inline constexpr int kBootstrapResamples = 10000;
 Interval BootstrapMedianDifference(const std::vector<double>& x, const std::vector<double>& y,
                                    double confidence = 0.95, int resamples = kBootstrapResamples,
                                    std::uint64_t seed = 1);
+
+// A percentile bootstrap confidence interval of the median of `values` (of paired differences:
+// the pairs resampled as pairs), drawn as BootstrapMedianDifference draws. NaN bounds when empty.
+Interval BootstrapMedian(const std::vector<double>& values, double confidence = 0.95,
+                         int resamples = kBootstrapResamples, std::uint64_t seed = 1);
 
 // Holm's step-down adjustment of m p-values (family-wise error rate): sorted ascending, the k-th
 // (from 0) becomes max over j <= k of min(1, (m - j) p_(j)). Returned in the input's order. NaN

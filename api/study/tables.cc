@@ -105,20 +105,27 @@ StudyTests RunTests(const StudyOptions& f, const std::vector<RobotResult>& resul
         }
         if (x && y && !x->empty() && !y->empty()) {
           t.tested = true;
-          t.a12 = api::VarghaDelaneyA12(*x, *y);
-          t.median_difference = api::Median(*x) - api::Median(*y);
-          t.ci = api::BootstrapMedianDifference(*x, *y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
           if (cmp.paired) {
+            // Every figure of the row pair by pair: the effect and the difference of the pairs,
+            // the interval from the pairs resampled as pairs.
             const api::SignedRank w = api::WilcoxonSignedRank(*x, *y);
+            std::vector<double> differences(x->size());
+            for (size_t i = 0; i < x->size(); ++i) differences[i] = (*x)[i] - (*y)[i];
             t.statistic = w.w_plus;
             t.p = w.p;
             t.method = absl::StrCat(w.Method(), ", paired by seed");
+            t.a12 = w.Effect();
+            t.median_difference = api::Median(differences);
+            t.ci = api::BootstrapMedian(differences, 0.95, api::kBootstrapResamples, kBootstrapSeed);
             t.first_ahead = w.w_plus > w.expected;
           } else {
             const api::MannWhitney u = api::MannWhitneyU(*x, *y);
             t.statistic = u.u;
             t.p = u.p;
             t.method = u.Method();
+            t.a12 = api::VarghaDelaneyA12(*x, *y);
+            t.median_difference = api::Median(*x) - api::Median(*y);
+            t.ci = api::BootstrapMedianDifference(*x, *y, 0.95, api::kBootstrapResamples, kBootstrapSeed);
             t.first_ahead = t.a12 > 0.5;
           }
         }
@@ -398,10 +405,11 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
       "A comparison whose second arm starts from what the first found (the controllers from the co-evolved pose ",
       "start from the best pose of the co-evolution of their seed index) is tested pair by pair instead: the ",
       "two-sided Wilcoxon signed-rank test of the runs of the seed indices both arms have (W+, the sum of the ranks ",
-      "of the pairs the first arm wins; zero differences dropped; exact without ties and up to ",
-      api::kSignedRankExactMax, " pairs), its A12, difference and interval over the same runs. ",
-      "Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the first arm against the second, ",
-      "by A12, or for a paired comparison by W+ against its mean), or **no difference detected**.\n\n", TestsTable(f, results, tests[kBestDistance]),
+      "of the pairs the first arm wins; zero differences dropped; exact without zeros or ties and up to ",
+      api::kSignedRankExactMax, " pairs); its A12 column is the matched-pairs rank-biserial correlation on A12's ",
+      "scale (W+ / (n (n + 1) / 2); 0.5: none), its difference the median of the pairs' differences, its interval ",
+      "from the pairs resampled as pairs. Verdict at alpha ", kAlpha, " after Holm: **better** or **worse** (the ",
+      "first arm against the second, by the A12 column), or **no difference detected**.\n\n", TestsTable(f, results, tests[kBestDistance]),
       "\n#### Tests at the check physics\n\n",
       "The same tests on the same best pairs re-simulated at the check physics (Holm's correction over this table): ",
       "a difference found above that does not hold here rests on the solver's error rather than on the gaits. ",

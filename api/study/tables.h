@@ -138,7 +138,9 @@ struct TestResult {
   double p = std::numeric_limits<double>::quiet_NaN();  // its two-sided p-value
   std::string method;                                   // as the tables print it
   bool paired = false;
-  bool first_ahead = false;  // the direction a verdict reads: A12 above 0.5, or W+ above its mean
+  bool first_ahead = false;  // the direction a verdict reads: A12 above 0.5 (W+ above its mean)
+  // A paired comparison's a12 is the matched-pairs rank-biserial on A12's scale, its
+  // median_difference the median of the pairs' differences and its ci a bootstrap of the pairs.
   double a12 = std::numeric_limits<double>::quiet_NaN();
   api::Interval ci{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   double median_difference = std::numeric_limits<double>::quiet_NaN();

@@ -193,7 +193,7 @@ test_row='\| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity 
 # Five comparisons a robot; the co-evolution read at the protocol's 4 evaluations has no generation
 # that ended within them (its first made 8), so that row tests nothing here.
 check "paper tests five comparisons per robot, the A/A row among them: U, p, method, p after Holm, A12, the interval and a verdict" \
-  bash -c "grep -qF '| robot | first against second | runs | U | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |' '$study/paper.md' && \
+  bash -c "grep -qF '| robot | first against second | runs | U (W+) | p | method | p after Holm | A12 | difference of medians [95% CI] (cm) | verdict |' '$study/paper.md' && \
            [ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$study/paper.md' | grep -cE '^\| (worm5|linear7) \| [^|]+ $test_row') -eq 8 ] && \
            grep -qE '^\| worm5 \| co-evolution at the protocol.s controllers. evaluations \(half its budget\) against them \| 0 / 3 \| - \|' '$study/paper.md' && \
            grep -qE '^\| linear7 \| A/A: controllers at equal evaluations, read at the protocol.s budget, against the protocol.s controllers $test_row' '$study/paper.md' && \
@@ -313,6 +313,9 @@ check "paper --ablations tests co-evolution against the posed controllers, rando
   bash -c "[ \$(sed -n '/^#### Tests\$/,/^#### Tests at the check physics\$/p' '$ablations/paper.md' | grep -cE '^\| worm5 \| ablation: [^|]+ \| 2 / 2 \| ') -eq 6 ] && \
            grep -qE '^\| worm5 \| controllers from a random pose, equal evaluations \| 2 x 4 = 8 \| 2 \| ' '$ablations/paper.md' && \
            ! grep -q 'ablation' '$study/paper.md'"
+check "paper --ablations tests co-evolution against its own pose's controllers pair by pair, the other rows as two samples" \
+  bash -c "grep -qE '^\| worm5 \| ablation: co-evolution against controllers from its own best pose \| 2 / 2 \| [0-9.-]+ \| [0-9.e-]+ \| signed-rank, [a-z, ]+, paired by seed \| ' '$ablations/paper.md' && \
+           [ \$(grep -c 'paired by seed' '$ablations/paper.md') -eq 4 ]"
 paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")
 "$coevo" "${paper_flags[@]}" >/dev/null 2>&1 &
 pid=$!

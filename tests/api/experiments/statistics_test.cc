@@ -148,6 +148,17 @@ TEST(WilcoxonSignedRank, ExactForFewPairsWithoutTiesAsSciPy) {
   EXPECT_DOUBLE_EQ(r.w_plus, 40);
   EXPECT_DOUBLE_EQ(r.expected, 22.5);
   EXPECT_NEAR(r.p, 0.0390625, 1e-15);
+  EXPECT_DOUBLE_EQ(r.Effect(), 40.0 / 45) << "W+ over its maximum";
+}
+
+TEST(WilcoxonSignedRank, AZeroDifferenceIsDroppedAndTakesTheNormalApproximationAsSciPy) {
+  // One level pair, no ties among the other seven |d|: SciPy's exact method switches to the
+  // approximation when there are zeros.
+  const SignedRank r = WilcoxonSignedRank({5.1, 3.2, 7.7, 4.0, 6.3, 2.9, 8.8, 5.5}, {4.0, 3.2, 5.6, 4.5, 3.0, 1.0, 4.1, 2.3});
+  EXPECT_FALSE(r.exact);
+  EXPECT_EQ(r.pairs, 7u);
+  EXPECT_DOUBLE_EQ(r.w_plus, 27);
+  EXPECT_NEAR(r.p, 0.03461055751570734, 1e-14);
 }
 
 TEST(WilcoxonSignedRank, EveryPairOfTenAheadIsTwoOutOfAllSigns) {
@@ -179,10 +190,28 @@ TEST(WilcoxonSignedRank, ManyPairsTakeTheNormalApproximationAsSciPy) {
   EXPECT_NEAR(r.p, 0.0019162423851257955, 1e-14);
 }
 
-TEST(WilcoxonSignedRank, LevelPairsTellNothingApartAndUnequalSamplesHaveNoPValue) {
+TEST(WilcoxonSignedRank, LevelPairsTellNothingApartAndUnequalOrNotFiniteSamplesHaveNoPValue) {
   EXPECT_DOUBLE_EQ(WilcoxonSignedRank({1, 2}, {1, 2}).p, 1);
+  EXPECT_TRUE(std::isnan(WilcoxonSignedRank({1, 2}, {1, 2}).Effect()));
+  EXPECT_DOUBLE_EQ(WilcoxonSignedRank({2}, {1}).p, 1) << "one pair: both signs equally likely";
   EXPECT_TRUE(std::isnan(WilcoxonSignedRank({1, 2}, {1}).p));
   EXPECT_TRUE(std::isnan(WilcoxonSignedRank({}, {}).p));
+  EXPECT_TRUE(std::isnan(WilcoxonSignedRank({1, std::nan(""), 3}, {0, 1, 2}).p)) << "NaN has no rank";
+  EXPECT_TRUE(std::isnan(MannWhitneyU({1, std::nan(""), 3}, {0, 1, 2}).p));
+}
+
+TEST(BootstrapMedian, BracketsTheMedianAndIsTheSameForTheSameSeed) {
+  const std::vector<double> d = {1.2, -0.4, 2.5, 0.9, 1.7, 3.1, -1.0, 0.6, 1.1, 2.2};
+  const Interval a = BootstrapMedian(d, 0.95, 2000, 7), b = BootstrapMedian(d, 0.95, 2000, 7);
+  EXPECT_EQ(a.low, b.low);
+  EXPECT_EQ(a.high, b.high);
+  EXPECT_LE(a.low, Median(d));
+  EXPECT_GE(a.high, Median(d));
+  EXPECT_GT(a.high, a.low);
+  const Interval constant = BootstrapMedian({2, 2, 2});
+  EXPECT_EQ(constant.low, 2);
+  EXPECT_EQ(constant.high, 2);
+  EXPECT_TRUE(std::isnan(BootstrapMedian({}).low));
 }
 
 TEST(VarghaDelaneyA12, IsTheShareOfPairsTheFirstSampleWins) {

@@ -135,11 +135,14 @@ TEST(StudyTables, CoevolutionAgainstControllersFromItsOwnPoseIsTestedPairBySeedI
     coevolution.runs[k - 1] = study::Run(10.0 * k + 1.55 + 0.01 * k, 10.0 * k, 2 * o.population);
     coevolution.runs[k - 1].summary.set_seed(ArmSeed(kCoevolution, k));
   }
+  for (int k = 1; k <= 10; ++k) coevolution.measures[k - 1].second_half_cm = 5.0 * k + 1;
   for (int k = 10; k >= 1; --k) {  // the pairs are made by seed index, not by the order runs are read
     if (k == 4) continue;            // a seed index with no run in one arm is left out
     pose.runs.push_back(study::Run(10.0 * k + 0.55, 10.0 * k, 2 * o.population));
     pose.runs.back().summary.set_seed(ArmSeed(kCoevolvedPose, k));
-    pose.measures.push_back({});
+    RunMeasures m;
+    if (k > 5) m.second_half_cm = 5.0 * k;  // the others recorded no second half: their pairs drop out there
+    pose.measures.push_back(m);
   }
   const StudyTests tests = RunTests(o, results);
   const TestResult& t = tests[kBestDistance][kFirstAblation][0];
@@ -151,6 +154,14 @@ TEST(StudyTables, CoevolutionAgainstControllersFromItsOwnPoseIsTestedPairBySeedI
   EXPECT_NEAR(t.p, 2.0 / 512, 1e-15);
   EXPECT_TRUE(t.first_ahead);
   EXPECT_EQ(t.method, "signed-rank, exact, paired by seed");
+  EXPECT_DOUBLE_EQ(t.a12, 1) << "the paired effect: W+ at its maximum";
+  EXPECT_NEAR(t.median_difference, 1.06, 1e-9) << "the median of the pairs' differences, 1 + 0.01 k, k 1-3 and 5-10";
+  EXPECT_GE(t.ci.low, 1.0);
+  EXPECT_LE(t.ci.high, 1.1) << "an interval of the pairs' differences, not of two overlapping samples";
+  EXPECT_EQ(Verdict(t), "better");
+  EXPECT_EQ(tests[kBestDistance][kFirstAblation][0].n_first, 9u);
+  EXPECT_EQ(tests[kSecondHalf][kFirstAblation][0].n_first, 5u) << "seed indices 6-10 have both second halves";
+  EXPECT_EQ(tests[kSecondHalf][kFirstAblation][0].statistic, 15);
   EXPECT_GT(api::MannWhitneyU(coevolution.Finals(), pose.Finals()).p, 0.5) << "as two samples, nothing to see";
   // The other ablation rows stay two-sample tests.
   const TestResult& base = tests[kBestDistance][kFirstAblation + 2][0];
