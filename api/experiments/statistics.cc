@@ -6,6 +6,7 @@
 #include <map>
 #include <numeric>
 #include <random>
+#include <utility>
 
 namespace coevo::api {
 
@@ -132,6 +133,12 @@ size_t UniformIndex(std::mt19937_64& gen, size_t n) {
   return static_cast<size_t>(r % n);
 }
 
+// The (1 - confidence) / 2 and (1 + confidence) / 2 quantiles of resampled statistics.
+Interval PercentileInterval(std::vector<double> resampled, double confidence) {
+  std::sort(resampled.begin(), resampled.end());
+  return {Quantile(resampled, (1 - confidence) / 2), Quantile(resampled, (1 + confidence) / 2)};
+}
+
 }  // namespace
 
 std::string MannWhitney::Method() const { return exact ? "exact" : "normal, tie and continuity corrected"; }
@@ -232,8 +239,7 @@ Interval BootstrapMedianDifference(const std::vector<double>& x, const std::vect
     for (double& v : ry) v = y[UniformIndex(gen, y.size())];
     differences[b] = Median(rx) - Median(ry);
   }
-  std::sort(differences.begin(), differences.end());
-  return {Quantile(differences, (1 - confidence) / 2), Quantile(differences, (1 + confidence) / 2)};
+  return PercentileInterval(std::move(differences), confidence);
 }
 
 Interval BootstrapMedian(const std::vector<double>& values, double confidence, int resamples, std::uint64_t seed) {
@@ -244,8 +250,7 @@ Interval BootstrapMedian(const std::vector<double>& values, double confidence, i
     for (double& v : resampled) v = values[UniformIndex(gen, values.size())];
     medians[b] = Median(resampled);
   }
-  std::sort(medians.begin(), medians.end());
-  return {Quantile(medians, (1 - confidence) / 2), Quantile(medians, (1 + confidence) / 2)};
+  return PercentileInterval(std::move(medians), confidence);
 }
 
 std::vector<double> HolmAdjust(const std::vector<double>& p) {

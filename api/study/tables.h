@@ -84,15 +84,6 @@ struct ArmRuns {
     }
     return v;
   }
-  // The best distance so far of every run after `evaluations` evaluations (BestSoFarAt); runs
-  // with no such generation are left out.
-  std::vector<double> BestSoFarAt(std::uint64_t evaluations) const {
-    std::vector<double> v;
-    for (const auto& r : runs) {
-      if (const std::optional<double> best = study::BestSoFarAt(r, evaluations); best) v.push_back(*best);
-    }
-    return v;
-  }
   // "k of n" runs whose best pair locomotes, of the runs that recorded both distances.
   std::string LocomotingShare() const {
     int yes = 0, known = 0;

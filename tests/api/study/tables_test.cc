@@ -84,9 +84,11 @@ TEST(StudyTables, AnArmReadAtAnotherArmsBudgetIsItsBestSoFarThenAndOnlyForTheBes
   // Co-evolution's runs are as good as the controllers' after the controllers' budget (their first
   // generation) and better only at their end.
   const std::vector<RobotResult> results = {Robot(o, 20, 10, 8)};
-  const std::vector<double> early = results[0].arms[kCoevolution].BestSoFarAt(ArmEvaluations(o, kArms[kControllers]));
-  ASSERT_EQ(early.size(), 8u);
-  EXPECT_EQ(early[0], 10.0);
+  const std::optional<std::vector<double>> early =
+      MeasureOf(o, results[0].arms[kCoevolution], kCoevolution, kControllers, kBestDistance);
+  ASSERT_TRUE(early.has_value());
+  ASSERT_EQ(early->size(), 8u);
+  EXPECT_EQ((*early)[0], 10.0);
   const StudyTests tests = RunTests(o, results);
   EXPECT_EQ(Verdict(tests[kBestDistance][kCoevolutionEarly][0]), "no difference detected");
   EXPECT_FALSE(tests[kCheckDistance][kCoevolutionEarly][0].testable) << "no best pair is kept part way";
