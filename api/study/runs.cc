@@ -169,6 +169,9 @@ absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model:
   auto second = evaluation_at(sim::SecondEngineParams(physics), "second_engine.json");
   if (!second.ok()) return second.status();
   if (*second) m.second_engine_cm = (*second)->distance_cm();
+  auto turned = evaluation_at(sim::TurnedParams(physics), "turned.json");
+  if (!turned.ok()) return turned.status();
+  if (*turned) m.turned_cm = (*turned)->distance_cm();
   return m;
 }
 

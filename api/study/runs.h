@@ -50,9 +50,10 @@ absl::StatusOr<v1::Configuration> CoevolvedPose(const model::Robot& base, const 
 absl::StatusOr<v1::Configuration> RandomPose(const model::Robot& base, std::uint64_t seed);
 
 // The measures of the run in `dir` beyond its fitness: the best pair's net and second-half distances
-// (best.json), and its distance in the second engine: from second_engine.json when that holds the
-// evaluation at sim::SecondEngineParams(physics), else simulated now with `evaluators` (unless
-// `simulate` is false) and written there. A run written before a measure existed has none of it.
+// (best.json), its distance in the second engine and turned about the vertical: from
+// second_engine.json (turned.json) when that holds the evaluation at sim::SecondEngineParams(physics)
+// (sim::TurnedParams(physics)), else simulated now with `evaluators` (unless `simulate` is false) and
+// written there. A run written before a measure existed has none of it.
 absl::StatusOr<RunMeasures> ReadRunMeasures(const std::string& dir, const model::Robot& base,
                                             const v1::SimulationParams& physics, bool simulate,
                                             const eval::EvaluatorFactory& evaluators);

@@ -17,6 +17,9 @@ namespace coevo::study {
 
 using api::Quantile;
 
+// The tables name the turn in their headers and in kMeasureLabels.
+static_assert(sim::kTurnedCheckDeg == 45, "the tables' headers say 45°");
+
 namespace {
 
 // The value run `i` of `arm` gives measure `m` (read at `read_at`'s budget when that is not the arm
@@ -33,6 +36,7 @@ std::optional<double> RunValue(const StudyOptions& f, const ArmRuns& arm, size_t
       return std::nullopt;
     case kSecondHalf: return measures.second_half_cm;
     case kSecondEngine: return measures.second_engine_cm;
+    case kTurned: return measures.turned_cm;
   }
   return std::nullopt;
 }
@@ -391,14 +395,15 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
       "pairs, the peak contact impulse (the largest single contact impulse of a physics step, kg*cm/s), the ",
       "distance at the check physics and the share kept there, the distance over the second half of the run, the ",
       "runs whose best pair locomotes (its second half covers at least ", Format(100 * kLocomotionShare, "%.0f"),
-      "% of its net distance: a steady gait covers half, a single fold at the start none), and the distance in the ",
-      "second engine. Wall time: all the runs of the row together, as their summary.json files record it; ",
+      "% of its net distance: a steady gait covers half, a single fold at the start none), the distance in the ",
+      "second engine, and the distance with the robot turned ", Format(sim::kTurnedCheckDeg, "%.0f"),
+      "° about the vertical. Wall time: all the runs of the row together, as their summary.json files record it; ",
       "evaluations/s: the median of the runs' own rates (a run slowed by other work on its machine does not pull it ",
       "down).\n\n",
       "| robot | arm | budget | runs | best distance (cm) | the paper (cm) | peak contact impulse | ",
       "at the check physics (cm) | kept | second half (cm) | locomotes | in the second engine (cm) | ",
-      "wall time (s) | evaluations/s |\n",
-      "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "turned 45° (cm) | wall time (s) | evaluations/s |\n",
+      "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
     const PaperFigure* paper = PapersFitness(r) ? PaperFigureOf(r.robot) : nullptr;
     for (size_t a = 0; a < ArmCount(f); ++a) {
@@ -421,7 +426,7 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
                       MedianIqr(check), " | ", kept.empty() ? "-" : Format(Quantile(kept, 0.5), "%.2f"), " | ",
                       MedianIqr(arm.Of(&RunMeasures::second_half_cm)), " | ", arm.LocomotingShare(), " | ",
                       MedianIqr(arm.Of(&RunMeasures::second_engine_cm)), " | ",
-                      arm.runs.empty() ? "-" : Format(wall, "%.0f"), " | ",
+                      MedianIqr(arm.Of(&RunMeasures::turned_cm)), " | ", arm.runs.empty() ? "-" : Format(wall, "%.0f"), " | ",
                       rates.empty() ? "-" : Format(api::Median(rates), "%.1f"), " |\n");
     }
   }
@@ -467,7 +472,13 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
       "own converging setting, named under the budget above). A verdict that holds in both ",
       "engines is about the robots; one that holds in one is about that model.\n\n",
       TestsTable(f, results, tests[kSecondEngine]),
-      "\nHow the two engines rank the best pairs:\n\n", EngineAgreementTable(results));
+      "\nHow the two engines rank the best pairs:\n\n", EngineAgreementTable(results),
+      "\n#### Tests with the robot turned 45°\n\n",
+      "The same best pairs re-simulated at the runs' physics with the robot turned ", Format(sim::kTurnedCheckDeg, "%.0f"),
+      "° about the vertical before it settles. On a flat, level floor the heading is no property of a gait: a ",
+      "verdict that does not hold here rests on the axes of the contact model's friction (MuJoCo's default pyramidal ",
+      "cone bounds friction along the world's x and y, so a diagonal slip meets less of it; docs/PHYSICS.md).\n\n",
+      TestsTable(f, results, tests[kTurned]));
 
   return s;
 }
@@ -478,7 +489,9 @@ std::string VerdictsTable(const StudyOptions& f, const std::vector<RobotResult>&
   std::string s;
   absl::StrAppend(&s, "\n#### Verdicts\n\n", "| robot | comparison");
   for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, " | ", kMeasureLabels[m]);
-  absl::StrAppend(&s, " |\n|---|---|---|---|---|---|\n");
+  absl::StrAppend(&s, " |\n|---|---|");
+  for (size_t m = 0; m < kMeasureCount; ++m) absl::StrAppend(&s, "---|");
+  absl::StrAppend(&s, "\n");
   std::vector<size_t> verdict_rows = {kPrimary, kProtocol, kAA};
   for (size_t c = kFirstAblation; c < ComparisonCount(f); ++c) verdict_rows.push_back(c);
   for (size_t i = 0; i < results.size(); ++i) {
@@ -570,8 +583,8 @@ std::string PaperSection(const StudyOptions& f, const std::vector<RobotResult>& 
 std::string RunsTable(const std::vector<RobotResult>& results) {
   std::string s =
       "| robot | arm | seed | best distance (cm) | peak contact impulse | at the check physics (cm) | kept | "
-      "second half (cm) | in the second engine (cm) | evaluations | wall time (s) |\n"
-      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      "second half (cm) | in the second engine (cm) | turned 45° (cm) | evaluations | wall time (s) |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   auto cm = [](const std::optional<double>& x) { return x ? Format(*x, "%.2f") : std::string("-"); };
   for (const auto& r : results) {
     for (size_t a = 0; a < kArmCount; ++a) {
@@ -582,7 +595,8 @@ std::string RunsTable(const std::vector<RobotResult>& results) {
                         Format(m.best_distance_cm(), "%.2f"), " | ", Format(m.best_peak_contact_impulse(), "%.3g"),
                         " | ", m.has_best_check_distance_cm() ? Format(m.best_check_distance_cm(), "%.2f") : "-",
                         " | ", m.has_best_kept_fraction() ? Format(m.best_kept_fraction(), "%.2f") : "-", " | ",
-                        cm(more.second_half_cm), " | ", cm(more.second_engine_cm), " | ", m.evaluations(), " | ",
+                        cm(more.second_half_cm), " | ", cm(more.second_engine_cm), " | ", cm(more.turned_cm), " | ",
+                        m.evaluations(), " | ",
                         Format(m.wall_s(), "%.1f"), " |\n");
       }
     }

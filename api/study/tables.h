@@ -24,6 +24,7 @@ struct RunMeasures {
   std::optional<double> net_cm;          // from the settled start (best.json)
   std::optional<double> second_half_cm;  // over the second half of the run
   std::optional<double> second_engine_cm;  // in sim::SecondEngineParams (second_engine.json)
+  std::optional<double> turned_cm;         // turned about the vertical, sim::TurnedParams (turned.json)
 };
 
 // A best pair locomotes when the second half of its run covers at least this share of its net
@@ -99,12 +100,13 @@ struct ArmRuns {
 
 // What the tests compare: the runs' best distances, the same pairs at the check physics (a verdict
 // that rests on the solver's error does not hold there), over the second half of the run (what a
-// fold at the start does not earn) and in a second engine (a verdict about the robots, not about
-// one model of their physics).
-enum Measure : size_t { kBestDistance = 0, kCheckDistance = 1, kSecondHalf = 2, kSecondEngine = 3 };
-inline constexpr size_t kMeasureCount = 4;
+// fold at the start does not earn), in a second engine (a verdict about the robots, not about
+// one model of their physics) and turned by 45° (a verdict about the robots, not about the axes of
+// the contact model's friction).
+enum Measure : size_t { kBestDistance = 0, kCheckDistance = 1, kSecondHalf = 2, kSecondEngine = 3, kTurned = 4 };
+inline constexpr size_t kMeasureCount = 5;
 inline constexpr const char* kMeasureLabels[] = {"the best distance", "at the check physics", "over the second half",
-                                          "in the second engine"};
+                                          "in the second engine", "turned 45°"};
 
 // The values `arm` (`read_at`'s budget when it is not the arm itself) gives the tests under measure
 // `m`; nullopt when that is not testable: a best pair part way through a run under any measure

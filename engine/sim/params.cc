@@ -178,6 +178,14 @@ v1::SimulationParams SecondEngineParams(const v1::SimulationParams& resolved) {
   return ResolveParams(OverrideParams(resolved, overrides));
 }
 
+v1::SimulationParams TurnedParams(const v1::SimulationParams& resolved) {
+  v1::SimulationParams p = resolved;
+  double heading = resolved.heading_deg() + kTurnedCheckDeg;
+  if (heading > 360) heading -= 360;
+  p.set_heading_deg(heading);
+  return p;
+}
+
 v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k) {
   if (k == 0) return resolved;
   v1::SimulationParams p = resolved;

@@ -27,6 +27,13 @@ v1::SimulationParams CheckParams(const v1::SimulationParams& resolved);
 // robot, the servos, friction, masses, control and fitness are the same.
 v1::SimulationParams SecondEngineParams(const v1::SimulationParams& resolved);
 
+// The same physics with the robot turned by kTurnedCheckDeg about the vertical (a heading past 360°
+// wrapped back): a distance that changes with the robot's heading on a flat, level floor belongs to
+// the contact model's friction (MuJoCo's pyramidal cone has the world's axes), not to the robot.
+// 45° is where the pyramid's bound and the circle it approximates differ most.
+inline constexpr double kTurnedCheckDeg = 45;
+v1::SimulationParams TurnedParams(const v1::SimulationParams& resolved);
+
 // Sample k of a robust evaluation (see robust_samples in sim.proto): k = 0 is `resolved` itself.
 v1::SimulationParams RobustSampleParams(const v1::SimulationParams& resolved, int k);
 

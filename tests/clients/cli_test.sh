@@ -180,7 +180,7 @@ check "paper tabulates final bests beside their impulses and check distances, pe
   bash -c "grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 \| [0-9.]+ \[[0-9., ]+\] \| 20.96 \| [0-9.e+-]+ \[' '$study/paper.md' && \
            grep -qE '^\| linear7 \| controllers, equal evaluations \| 2 x 4 = 8 \| 3 \| ' '$study/paper.md' && \
            grep -qE '^\| worm5 \| co-evolution \| 1 x 4 = 8 \| 3 \| [0-9.]+ \[[0-9., ]+\] \| 54.48 \|' '$study/paper.md' && \
-           grep -qE '^\| worm5 \| co-evolution \| 1003 \| [0-9.]+ \| [0-9.e+-]+ \| [0-9.-]+ \| [0-9.-]+ \| [0-9.]+ \| [0-9.]+ \| 8 \|' '$study/paper.md'"
+           grep -qE '^\| worm5 \| co-evolution \| 1003 \| [0-9.]+ \| [0-9.e+-]+ \| [0-9.-]+ \| [0-9.-]+ \| [0-9.]+ \| [0-9.]+ \| -?[0-9.]+ \| 8 \|' '$study/paper.md'"
 check "paper re-simulates every best pair once in the second engine, at its converging setting, and keeps it" \
   bash -c "[ \$(ls '$study'/*-seed*/second_engine.json | wc -l) -eq 18 ] && \
            grep -q '\"engine\": \"ENGINE_BULLET_HINGE\"' '$study/linear7-controllers-equal-seed2003/second_engine.json' && \
@@ -188,7 +188,11 @@ check "paper re-simulates every best pair once in the second engine, at its conv
            grep -qE '^\| worm5 \| [0-9]+ \| -?[0-9.]+ \| [0-9.]+ \|\$' '$study/paper.md'"
 check "paper measures every best pair over the second half of its run and counts the runs whose best pair locomotes" \
   bash -c "grep -q '\"second_half_distance_cm\"' '$study/worm5-controllers-seed2/best.json' && \
-           grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 \| .* \| [0-3] of 3 \| [0-9.]+ \[[0-9., ]+\] \| [0-9]+ \| [0-9.]+ \|\$' '$study/paper.md'"
+           grep -qE '^\| worm5 \| controllers \| 1 x 4 = 4 \| 3 \| .* \| [0-3] of 3 \| [0-9.]+ \[[0-9., ]+\] \| -?[0-9.]+ \[[0-9., -]+\] \| [0-9]+ \| [0-9.]+ \|\$' '$study/paper.md'"
+check "paper re-simulates every best pair once turned 45 degrees about the vertical at the runs' physics, and keeps it" \
+  bash -c "[ \$(ls '$study'/*-seed*/turned.json | wc -l) -eq 18 ] && \
+           grep -q '\"heading_deg\": 45' '$study/worm5-coevolution-seed1002/turned.json' && \
+           ! grep -q 'ENGINE_BULLET' '$study/worm5-coevolution-seed1002/turned.json'"
 test_row='\| 3 / 3 \| [0-9.]+ \| [0-9.e-]+ \| (exact|normal, tie and continuity corrected) \| [0-9.e-]+ \| [0-9.]+ \| [+-][0-9.]+ \[[0-9.-]+, [0-9.-]+\] \| (better|worse|no difference detected) \|$'
 # Five comparisons a robot; the co-evolution read at the protocol's 4 evaluations has no generation
 # that ended within them (its first made 8), so that row tests nothing here.
@@ -202,13 +206,13 @@ check "paper tests five comparisons per robot, the A/A row among them: U, p, met
 # that read a run part way, where no best pair is kept.
 secondary_tests_ok() {
   local t section
-  for t in 'Tests at the check physics' 'Tests over the second half of the run' 'Tests in the second engine'; do
+  for t in 'Tests at the check physics' 'Tests over the second half of the run' 'Tests in the second engine' 'Tests with the robot turned 45°'; do
     section=$(awk -v title="#### $t" '$0 == title {on = 1; next} /^####/ {on = 0} on' "$study/paper.md")
     [ "$(grep -cE "^\| (worm5|linear7) \| [^|]+ $test_row" <<<"$section")" -eq 6 ] || return 1
     [ "$(grep -c 'no best pair kept part way' <<<"$section")" -eq 4 ] || return 1
   done
 }
-check "paper repeats the tests at the check physics, over the second half and in the second engine, where a best pair is kept" \
+check "paper repeats the tests at the check physics, over the second half, in the second engine and turned, where a best pair is kept" \
   secondary_tests_ok
 check "paper gives the verdicts of the primary endpoint, the protocol and the A/A row under every measure, and the paper's beside" \
   bash -c "[ \$(grep -cE '^\| (worm5|linear7) \| [^|]+ \| \*\*[a-z ]+\*\* \(p .*\) \| ' '$study/paper.md') -eq 6 ] && \
@@ -315,7 +319,7 @@ check "paper --ablations tests co-evolution against the posed controllers, rando
            ! grep -q 'ablation' '$study/paper.md'"
 check "paper --ablations tests co-evolution against its own pose's controllers pair by pair, the other rows as two samples" \
   bash -c "grep -qE '^\| worm5 \| ablation: co-evolution against controllers from its own best pose \| 2 / 2 \| [0-9.-]+ \| [0-9.e-]+ \| signed-rank, [a-z, ]+, paired by seed \| ' '$ablations/paper.md' && \
-           [ \$(grep -c 'paired by seed' '$ablations/paper.md') -eq 4 ]"
+           [ \$(grep -c 'paired by seed' '$ablations/paper.md') -eq 5 ]"
 paper_flags=(paper --seeds 1 --generations 12 --population 6 --steps 8 --robots worm5 --out "$work/paper-cut")
 "$coevo" "${paper_flags[@]}" >/dev/null 2>&1 &
 pid=$!
@@ -380,7 +384,7 @@ check "paper with robots at different physics writes one table over them, with e
            grep -qF '\`g1-p4-s8-per-robot-x' '$mixed/paper.md' && \
            grep -qE '^- worm5 \(\`g1-p4-s8-960hz-20it\`\): timestep 0.00104167 s, .* 20 solver iterations' '$mixed/paper.md' && \
            grep -qE '^- linear7 \(\`g1-p4-s8\`\): timestep 0.00104167 s, .*engine mujoco newton' '$mixed/paper.md' && \
-           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 1 / 1 \| ' '$mixed/paper.md') -eq 8 ] && \
+           [ \$(grep -cE '^\| (worm5|linear7) \| co-evolution against controllers, the paper.s protocol \(equal generations\) \| 1 / 1 \| ' '$mixed/paper.md') -eq 10 ] && \
            grep -qF '](../paper-physics/g1-p4-s8/linear7-box.png)' '$work/doc/MIXED.md' && \
            grep -qF '](../paper-physics/g1-p4-s8-960hz-20it/worm5.png)' '$work/doc/MIXED.md' && \
            [ -z \"\$(ls '$mixed' | grep -v '^paper.md\$')\" ]"

@@ -11,7 +11,9 @@
 
 #include "api/study/text.h"
 #include "io/message_file.h"
+#include "api/experiments/local_run.h"
 #include "model/builtin_robots.h"
+#include "model/random.h"
 #include "sim/params.h"
 
 namespace coevo::study {
@@ -74,6 +76,44 @@ TEST(StudyRunMeasures, AStoredEvaluationWrittenBeforeAKnobExistedIsStillItsMeasu
   auto other = ReadRunMeasures(dir, *robot, physics, /*simulate=*/false, none);
   ASSERT_TRUE(other.ok()) << other.status();
   EXPECT_FALSE(other->second_engine_cm.has_value());
+  std::filesystem::remove_all(dir);
+}
+
+// The turned measure is the best pair simulated again at the runs' physics with the robot turned
+// 45° about the vertical: simulated once, written to turned.json, read back without simulating.
+TEST(StudyRunMeasures, TheBestPairTurned45DegreesIsSimulatedOnceAndKeptInTurnedJson) {
+  char pattern[] = "/tmp/coevo-run-turned-XXXXXX";
+  ASSERT_NE(mkdtemp(pattern), nullptr);
+  const std::string dir = pattern;
+  auto robot = model::BuiltinRobot("worm5");
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  v1::SimulationParams short_run;
+  short_run.set_control_steps(10);
+  const v1::SimulationParams physics = sim::ResolveParams(short_run);
+  model::Rng rng(7);
+  v1::RunBest best;
+  *best.mutable_pair()->mutable_controller() = model::RandomController(rng, 5);
+  auto at_run = api::EvaluateOnePair(*robot, physics, best.pair());
+  ASSERT_TRUE(at_run.ok()) << at_run.status();
+  *best.mutable_evaluation() = *at_run;
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/best.json", best).ok());
+
+  auto measured = ReadRunMeasures(dir, *robot, physics, /*simulate=*/true, eval::DefaultEvaluatorFactory());
+  ASSERT_TRUE(measured.ok()) << measured.status();
+  ASSERT_TRUE(measured->turned_cm.has_value());
+  auto turned = api::EvaluateOnePair(*robot, sim::TurnedParams(physics), best.pair());
+  ASSERT_TRUE(turned.ok()) << turned.status();
+  EXPECT_EQ(*measured->turned_cm, turned->distance_cm());
+  v1::Evaluation stored;
+  ASSERT_TRUE(io::ReadMessageFile(dir + "/turned.json", &stored).ok());
+  EXPECT_DOUBLE_EQ(stored.params().heading_deg(), 45);
+  EXPECT_EQ(stored.params().engine(), physics.engine());
+
+  const eval::EvaluatorFactory none;  // nothing is simulated: the stored evaluation is read
+  auto read = ReadRunMeasures(dir, *robot, physics, /*simulate=*/false, none);
+  ASSERT_TRUE(read.ok()) << read.status();
+  ASSERT_TRUE(read->turned_cm.has_value());
+  EXPECT_EQ(*read->turned_cm, *measured->turned_cm);
   std::filesystem::remove_all(dir);
 }
 

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "absl/strings/match.h"
@@ -96,10 +97,33 @@ TEST(StudyTables, AnArmReadAtAnotherArmsBudgetIsItsBestSoFarThenAndOnlyForTheBes
 }
 
 TEST(StudyTables, ABestPairLocomotesWhenItsSecondHalfCoversAQuarterOfItsDistance) {
-  EXPECT_EQ(Locomotes({10.0, 2.5, std::nullopt}), std::optional<bool>(true));
-  EXPECT_EQ(Locomotes({10.0, 2.4, std::nullopt}), std::optional<bool>(false)) << "a fold at the start";
-  EXPECT_EQ(Locomotes({0.0, 0.0, std::nullopt}), std::optional<bool>(false));
-  EXPECT_EQ(Locomotes({10.0, std::nullopt, std::nullopt}), std::nullopt) << "a run from before the measure";
+  EXPECT_EQ(Locomotes({10.0, 2.5, std::nullopt, std::nullopt}), std::optional<bool>(true));
+  EXPECT_EQ(Locomotes({10.0, 2.4, std::nullopt, std::nullopt}), std::optional<bool>(false)) << "a fold at the start";
+  EXPECT_EQ(Locomotes({0.0, 0.0, std::nullopt, std::nullopt}), std::optional<bool>(false));
+  EXPECT_EQ(Locomotes({10.0, std::nullopt, std::nullopt, std::nullopt}), std::nullopt) << "a run from before the measure";
+}
+
+// A verdict that rests on the axes of the friction model does not hold with the robot turned: the
+// turned distances are tested as the others are, and the verdicts table has a column per measure.
+TEST(StudyTables, TheBestPairsTurnedAreTestedAndTheVerdictsHaveAColumnForThem) {
+  const StudyOptions o = Worm5();
+  RobotResult r = Robot(o, 20, 10, 8);
+  // Turned, co-evolution's best pairs keep nothing of their lead: the same distances as the controllers'.
+  for (size_t a : {kCoevolution, kControllers, kControllersEqual}) {
+    for (int k = 0; k < 8; ++k) r.arms[a].measures[k].turned_cm = 10 + 0.1 * k;
+  }
+  const std::vector<RobotResult> results = {r};
+  const StudyTests tests = RunTests(o, results);
+  EXPECT_EQ(Verdict(tests[kBestDistance][kPrimary][0]), "better");
+  const TestResult& turned = tests[kTurned][kPrimary][0];
+  ASSERT_TRUE(turned.tested);
+  EXPECT_EQ(turned.a12, 0.5);
+  EXPECT_EQ(Verdict(turned), "no difference detected");
+  const std::string section = PaperSection(o, results, tests, "study/g2-p10", "study");
+  EXPECT_THAT(section, testing::HasSubstr("#### Tests with the robot turned 45°"));
+  EXPECT_THAT(section, testing::HasSubstr("| the best distance | at the check physics | over the second half | "
+                                          "in the second engine | turned 45° |\n|---|---|---|---|---|---|---|\n"));
+  EXPECT_THAT(section, testing::HasSubstr("turned 45° (cm) |"));
 }
 
 TEST(StudyTables, TheTestsTableHasARowPerComparisonOfTheStudyAndRobot) {

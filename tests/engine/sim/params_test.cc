@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "google/protobuf/util/message_differencer.h"
+
 namespace coevo::sim {
 namespace {
 
@@ -135,6 +137,24 @@ TEST(SimulationParams, TheSecondEngineOfAResultIsTheOtherFamilyAtItsConvergingSe
     EXPECT_FALSE(back.has_solver_iterations());
     EXPECT_DOUBLE_EQ(back.friction(), 0.6);
   }
+}
+
+TEST(SimulationParams, TheTurnedPhysicsIsTheSamePhysicsWithTheRobotTurned45DegreesAndAValidHeading) {
+  v1::SimulationParams in;
+  in.set_friction(0.6);
+  const auto resolved = ResolveParams(in);
+  const auto turned = TurnedParams(resolved);
+  EXPECT_DOUBLE_EQ(turned.heading_deg(), 45);
+  v1::SimulationParams back = turned;
+  back.set_heading_deg(0);
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(back, resolved)) << "only the heading changes";
+  // A heading near a full turn wraps, so that the turned physics is always a valid one.
+  in.set_heading_deg(350);
+  const auto wrapped = TurnedParams(ResolveParams(in));
+  EXPECT_DOUBLE_EQ(wrapped.heading_deg(), 35);
+  EXPECT_TRUE(ValidateParams(wrapped).ok()) << ValidateParams(wrapped);
+  in.set_heading_deg(-360);
+  EXPECT_DOUBLE_EQ(TurnedParams(ResolveParams(in)).heading_deg(), -315);
 }
 
 TEST(SimulationParams, AnOverrideNamingAnotherEngineDropsTheBasesEngineKnobs) {
