@@ -290,7 +290,8 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
         // An ablation run's base is its posed configuration.
         auto run_base = api::PrepareExperiment(spec);
         if (!run_base.ok()) return run_base.status();
-        auto measures = ReadRunMeasures(dir, run_base->robot, result.physics, !read_only, runner.evaluators);
+        auto measures = ReadRunMeasures(dir, run_base->robot, result.physics, !read_only || runner.measure_read_runs,
+                                        runner.evaluators);
         if (!measures.ok()) return measures.status();
         result.arms[a].runs.push_back(*std::move(curve));
         result.arms[a].measures.push_back(*measures);

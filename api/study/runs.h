@@ -25,6 +25,9 @@ struct Runner {
   int threads = 0;                              // 0 = all cores
   const std::atomic<bool>* cancel = nullptr;    // set: the current run stops, its files kept
   std::function<void(const std::string&)> log;  // progress lines ("running DIR ..."); none: silent
+  // Also simulate the measures (ReadRunMeasures) that the runs only read lack (--no-run, or an arm
+  // or seed not run here): a committed study gains a measure added since without running a run.
+  bool measure_read_runs = false;
   void Log(const std::string& line) const {
     if (log) log(line);
   }

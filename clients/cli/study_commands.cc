@@ -105,6 +105,7 @@ struct PaperFlags {
   std::string out = "paper";
   std::string markdown;  // also write the study's section into this file
   bool no_run = false;   // only tabulate the completed runs already there
+  bool measure = false;  // simulate the measures the runs only read lack (a measure added since)
   std::string shard = "1/1";  // --shard K/N: run only every N-th seed from seed K
   int threads = 0;
   std::string evaluator = DefaultEvaluatorBackend();
@@ -224,6 +225,7 @@ int RunPaper(const PaperFlags& given) {
   study::Runner runner{*std::move(backend), flags.threads, &g_stop, [](const std::string& line) {
                          std::fprintf(stderr, "%s", line.c_str());
                        }};
+  runner.measure_read_runs = flags.measure;
   auto collected = study::CollectStudy(flags.study, flags.out, flags.no_run, runner);
   if (!collected.ok()) return StudyStopped(collected.status());
   const std::vector<RobotResult>& results = *collected;
@@ -373,6 +375,10 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
                   "Also write the study's tables and figures into FILE, between its markers for the study's "
                   "directory name (appended when FILE has none)");
   cmd->add_flag("--no-run", flags->no_run, "Run nothing: tabulate the completed runs already under --out");
+  cmd->add_flag("--measure", flags->measure,
+                "Also simulate, and keep in their directories, the measures of the best pairs (in the second engine, "
+                "turned 45°) that the runs this invocation only reads lack (with --no-run: every run; a study "
+                "written before a measure existed gains it, and no run is run)");
   cmd->add_flag("--ablations", flags->study.ablations,
                 "Also the ablation arms: the controllers alone at equal evaluations from the co-evolved pose of the "
                 "same seed index and from a random pose, co-evolution against random configurations, and one GA over "
