@@ -287,6 +287,11 @@ absl::StatusOr<std::vector<RobotResult>> CollectStudy(const StudyOptions& f, con
             runner.Log(StudyProgressLine(runs_done, runs_total, evaluations_left, seconds_done, evaluations_done));
           }
         }
+        // Measuring runs that are only read can take long (--no-run --measure): a Ctrl-C stops it
+        // there, every measure simulated so far kept.
+        if (read_only && runner.measure_read_runs && runner.Cancelled()) {
+          return absl::CancelledError("interrupted: the measures simulated so far are kept, run again to continue");
+        }
         // An ablation run's base is its posed configuration.
         auto run_base = api::PrepareExperiment(spec);
         if (!run_base.ok()) return run_base.status();

@@ -476,8 +476,9 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
       "\n#### Tests with the robot turned 45°\n\n",
       "The same best pairs re-simulated at the runs' physics with the robot turned ", Format(sim::kTurnedCheckDeg, "%.0f"),
       "° about the vertical before it settles. On a flat, level floor the heading is no property of a gait: a ",
-      "verdict that does not hold here rests on the axes of the contact model's friction (MuJoCo's default pyramidal ",
-      "cone bounds friction along the world's x and y, so a diagonal slip meets less of it; docs/PHYSICS.md).\n\n",
+      "difference found above that is not detected here may rest on a contact model whose friction has axes that ",
+      "do not turn with the robot (MuJoCo's default pyramidal cone bounds it along the world's x and y, so a ",
+      "diagonal slip meets less of it; docs/PHYSICS.md), or on a rollout that the turn's rounding sends elsewhere.\n\n",
       TestsTable(f, results, tests[kTurned]));
 
   return s;

@@ -377,8 +377,9 @@ void RegisterPaper(CLI::App& app, int* exit_code) {
   cmd->add_flag("--no-run", flags->no_run, "Run nothing: tabulate the completed runs already under --out");
   cmd->add_flag("--measure", flags->measure,
                 "Also simulate, and keep in their directories, the measures of the best pairs (in the second engine, "
-                "turned 45°) that the runs this invocation only reads lack (with --no-run: every run; a study "
-                "written before a measure existed gains it, and no run is run)");
+                "turned 45°, and the second half of a run written before that was measured) that the runs this "
+                "invocation only reads lack (with --no-run: every run; a study written before a measure existed "
+                "gains it, and no run is run)");
   cmd->add_flag("--ablations", flags->study.ablations,
                 "Also the ablation arms: the controllers alone at equal evaluations from the co-evolved pose of the "
                 "same seed index and from a random pose, co-evolution against random configurations, and one GA over "

@@ -245,9 +245,12 @@ rm "$work/paper-measure/g1-p4-s8/worm5-coevolution-seed1002/turned.json" "$work/
 check "paper --no-run simulates nothing: a run whose measure is not there has none in the tables" \
   bash -c "'$coevo' paper --no-run --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out '$work/paper-measure' >/dev/null 2>&1 && \
            [ ! -e '$work/paper-measure/g1-p4-s8/worm5-coevolution-seed1002/turned.json' ] && \
+           [ ! -e '$work/paper-measure/g1-p4-s8/linear7-controllers-seed3/second_engine.json' ] && \
            ! cmp -s '$work/paper-measure/g1-p4-s8/paper.md' '$work/paper.first.md'"
-check "paper --no-run --measure simulates the measures the runs lack, the same bits, and runs nothing" \
-  bash -c "'$coevo' paper --no-run --measure --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out '$work/paper-measure' >/dev/null 2>'$work/measure.err' && \
+check "paper --no-run --measure simulates the measures the runs lack, the same bits, and runs none missing" \
+  bash -c "'$coevo' paper --no-run --measure --seeds 4 --generations 1 --population 4 --steps 8 --robots worm5 --out '$work/paper-measure' >/dev/null 2>&1 && \
+           [ ! -e '$work/paper-measure/g1-p4-s8/worm5-controllers-seed4' ] && \
+           '$coevo' paper --no-run --measure --seeds 3 --generations 1 --population 4 --steps 8 --robots worm5,linear7 --out '$work/paper-measure' >/dev/null 2>'$work/measure.err' && \
            ! grep -q '^running' '$work/measure.err' && \
            cmp -s '$work/paper-measure/g1-p4-s8/worm5-coevolution-seed1002/turned.json' '$study/worm5-coevolution-seed1002/turned.json' && \
            cmp -s '$work/paper-measure/g1-p4-s8/linear7-controllers-seed3/second_engine.json' '$study/linear7-controllers-seed3/second_engine.json' && \

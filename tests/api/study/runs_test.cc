@@ -9,9 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include "api/experiments/local_run.h"
 #include "api/study/text.h"
 #include "io/message_file.h"
-#include "api/experiments/local_run.h"
 #include "model/builtin_robots.h"
 #include "model/random.h"
 #include "sim/params.h"
@@ -114,6 +114,18 @@ TEST(StudyRunMeasures, TheBestPairTurned45DegreesIsSimulatedOnceAndKeptInTurnedJ
   ASSERT_TRUE(read.ok()) << read.status();
   ASSERT_TRUE(read->turned_cm.has_value());
   EXPECT_EQ(*read->turned_cm, *measured->turned_cm);
+
+  // A turned.json at another physics (an older turn, say) is not this measure: simulated again.
+  stored.mutable_params()->set_heading_deg(30);
+  stored.set_distance_cm(-1);
+  ASSERT_TRUE(io::WriteMessageFile(dir + "/turned.json", stored).ok());
+  auto stale = ReadRunMeasures(dir, *robot, physics, /*simulate=*/false, none);
+  ASSERT_TRUE(stale.ok()) << stale.status();
+  EXPECT_FALSE(stale->turned_cm.has_value());
+  auto again = ReadRunMeasures(dir, *robot, physics, /*simulate=*/true, eval::DefaultEvaluatorFactory());
+  ASSERT_TRUE(again.ok()) << again.status();
+  ASSERT_TRUE(again->turned_cm.has_value());
+  EXPECT_EQ(*again->turned_cm, turned->distance_cm());
   std::filesystem::remove_all(dir);
 }
 

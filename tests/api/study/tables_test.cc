@@ -97,13 +97,19 @@ TEST(StudyTables, AnArmReadAtAnotherArmsBudgetIsItsBestSoFarThenAndOnlyForTheBes
 }
 
 TEST(StudyTables, ABestPairLocomotesWhenItsSecondHalfCoversAQuarterOfItsDistance) {
-  EXPECT_EQ(Locomotes({10.0, 2.5, std::nullopt, std::nullopt}), std::optional<bool>(true));
-  EXPECT_EQ(Locomotes({10.0, 2.4, std::nullopt, std::nullopt}), std::optional<bool>(false)) << "a fold at the start";
-  EXPECT_EQ(Locomotes({0.0, 0.0, std::nullopt, std::nullopt}), std::optional<bool>(false));
-  EXPECT_EQ(Locomotes({10.0, std::nullopt, std::nullopt, std::nullopt}), std::nullopt) << "a run from before the measure";
+  auto measured = [](std::optional<double> net, std::optional<double> second_half) {
+    RunMeasures m;
+    m.net_cm = net;
+    m.second_half_cm = second_half;
+    return m;
+  };
+  EXPECT_EQ(Locomotes(measured(10.0, 2.5)), std::optional<bool>(true));
+  EXPECT_EQ(Locomotes(measured(10.0, 2.4)), std::optional<bool>(false)) << "a fold at the start";
+  EXPECT_EQ(Locomotes(measured(0.0, 0.0)), std::optional<bool>(false));
+  EXPECT_EQ(Locomotes(measured(10.0, std::nullopt)), std::nullopt) << "a run from before the measure";
 }
 
-// A verdict that rests on the axes of the friction model does not hold with the robot turned: the
+// A difference that rests on the axes of the friction model is not found with the robot turned: the
 // turned distances are tested as the others are, and the verdicts table has a column per measure.
 TEST(StudyTables, TheBestPairsTurnedAreTestedAndTheVerdictsHaveAColumnForThem) {
   const StudyOptions o = Worm5();
@@ -123,7 +129,11 @@ TEST(StudyTables, TheBestPairsTurnedAreTestedAndTheVerdictsHaveAColumnForThem) {
   EXPECT_THAT(section, testing::HasSubstr("#### Tests with the robot turned 45°"));
   EXPECT_THAT(section, testing::HasSubstr("| the best distance | at the check physics | over the second half | "
                                           "in the second engine | turned 45° |\n|---|---|---|---|---|---|---|\n"));
-  EXPECT_THAT(section, testing::HasSubstr("turned 45° (cm) |"));
+  // The turned columns are the turned distances': co-evolution's median there is 10.35 cm (its best
+  // distances' 20.35), just before its wall time and rate; its eighth run's 10.70 (best 20.70).
+  EXPECT_THAT(section, testing::HasSubstr("| 20.35 [20.18, 20.52] | 54.48 |"));
+  EXPECT_THAT(section, testing::HasSubstr("| - | 10.35 [10.17, 10.53] | 80 | 4.0 |"));
+  EXPECT_THAT(RunsTable(results), testing::HasSubstr("| co-evolution | 0 | 20.70 | 0 | - | - | - | - | 10.70 | 40 |"));
 }
 
 TEST(StudyTables, TheTestsTableHasARowPerComparisonOfTheStudyAndRobot) {
