@@ -252,16 +252,18 @@ std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& re
   return s;
 }
 
-std::string EngineAgreementTable(const std::vector<RobotResult>& results) {
-  std::string s = "| robot | best pairs | Spearman rho | median distance in the second engine / at the run's physics |\n"
-                  "|---|---:|---:|---:|\n";
+std::string AgreementTable(const std::vector<RobotResult>& results, std::optional<double> RunMeasures::*measure,
+                           const std::string& where) {
+  std::string s = absl::StrCat("| robot | best pairs | Spearman rho | median distance ", where,
+                               " / at the run's physics |\n|---|---:|---:|---:|\n");
   for (const auto& r : results) {
     std::vector<double> here, there, ratio;
     for (const auto& arm : r.arms) {
       for (size_t k = 0; k < arm.runs.size(); ++k) {
-        if (!arm.measures[k].second_engine_cm) continue;
+        const std::optional<double>& measured = arm.measures[k].*measure;
+        if (!measured) continue;
         here.push_back(arm.runs[k].summary.best_distance_cm());
-        there.push_back(*arm.measures[k].second_engine_cm);
+        there.push_back(*measured);
         if (here.back() > 0) ratio.push_back(there.back() / here.back());
       }
     }
@@ -472,14 +474,16 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
       "own converging setting, named under the budget above). A verdict that holds in both ",
       "engines is about the robots; one that holds in one is about that model.\n\n",
       TestsTable(f, results, tests[kSecondEngine]),
-      "\nHow the two engines rank the best pairs:\n\n", EngineAgreementTable(results),
+      "\nHow the two engines rank the best pairs:\n\n",
+      AgreementTable(results, &RunMeasures::second_engine_cm, "in the second engine"),
       "\n#### Tests with the robot turned 45°\n\n",
       "The same best pairs re-simulated at the runs' physics with the robot turned ", Format(sim::kTurnedCheckDeg, "%.0f"),
       "° about the vertical before it settles. On a flat, level floor the heading is no property of a gait: a ",
       "difference found above that is not detected here may rest on a contact model whose friction has axes that ",
       "do not turn with the robot (MuJoCo's default pyramidal cone bounds it along the world's x and y, so a ",
       "diagonal slip meets less of it; docs/PHYSICS.md), or on a rollout that the turn's rounding sends elsewhere.\n\n",
-      TestsTable(f, results, tests[kTurned]));
+      TestsTable(f, results, tests[kTurned]), "\nHow the turn ranks the best pairs and what they keep:\n\n",
+      AgreementTable(results, &RunMeasures::turned_cm, "turned"));
 
   return s;
 }

@@ -159,9 +159,11 @@ std::string VerdictCell(const TestResult& t);
 // arms has no run yet, which a line after the table counts per robot.
 std::string TestsTable(const StudyOptions& f, const std::vector<RobotResult>& results,
                        const std::array<std::vector<TestResult>, kComparisonCount>& tests);
-// Per robot, how the two engines rank the same best pairs (every arm's): Spearman's rho of the
-// distances at the run's physics against the second engine's, and the median ratio.
-std::string EngineAgreementTable(const std::vector<RobotResult>& results);
+// Per robot, how a measure of the same best pairs (every arm's) agrees with their distances at the
+// run's physics: Spearman's rho of the two, and the median ratio, its column named "median distance
+// `where` / at the run's physics" (the second engine's measure: "in the second engine").
+std::string AgreementTable(const std::vector<RobotResult>& results, std::optional<double> RunMeasures::*measure,
+                           const std::string& where);
 // The evaluations the missing runs would make, and the hours they would take at the evaluations
 // per second that the completed runs of their arm (else of their robot) recorded.
 std::string RemainingWork(const StudyOptions& f, const std::vector<RobotResult>& results);

@@ -136,6 +136,36 @@ TEST(StudyTables, TheBestPairsTurnedAreTestedAndTheVerdictsHaveAColumnForThem) {
   EXPECT_THAT(RunsTable(results), testing::HasSubstr("| co-evolution | 0 | 20.70 | 0 | - | - | - | - | 10.70 | 40 |"));
 }
 
+// How a measure agrees with the best distances: Spearman's rho over every arm's best pairs and the
+// median share kept; a run without the measure is left out.
+TEST(StudyTables, TheAgreementTableRanksEveryArmsBestPairsAndGivesTheMedianShareKept) {
+  const StudyOptions o = Worm5();
+  RobotResult r = Robot(o, 20, 10, 4);
+  for (size_t a : {kCoevolution, kControllers, kControllersEqual}) {
+    for (int k = 0; k < 4; ++k) {
+      // Each pair turned keeps half its distance but for co-evolution's first, which keeps none.
+      r.arms[a].measures[k].turned_cm = (a == kCoevolution && k == 0) ? 0.0 : 0.5 * r.arms[a].runs[k].summary.best_distance_cm();
+    }
+  }
+  r.arms[kControllers].measures[3].turned_cm.reset();  // not measured: left out
+  const std::string table = AgreementTable({r}, &RunMeasures::turned_cm, "turned");
+  EXPECT_THAT(table, testing::HasSubstr("| robot | best pairs | Spearman rho | median distance turned / at the run's physics |"));
+  // 11 pairs: the 10 halves rank as their distances do, the one at 0 is last where its distance (20) ranks above
+  // most; the median share is a half.
+  std::vector<double> here, there;
+  for (size_t a : {kCoevolution, kControllers, kControllersEqual}) {
+    for (int k = 0; k < 4; ++k) {
+      if (!r.arms[a].measures[k].turned_cm) continue;
+      here.push_back(r.arms[a].runs[k].summary.best_distance_cm());
+      there.push_back(*r.arms[a].measures[k].turned_cm);
+    }
+  }
+  ASSERT_EQ(here.size(), 11u);
+  const double rho = api::SpearmanRho(here, there);
+  EXPECT_LT(rho, 1.0);
+  EXPECT_THAT(table, testing::HasSubstr(absl::StrCat("| worm5 | 11 | ", Format(rho, "%.2f"), " | 0.50 |")));
+}
+
 TEST(StudyTables, TheTestsTableHasARowPerComparisonOfTheStudyAndRobot) {
   const StudyOptions o = Worm5();
   const std::vector<RobotResult> results = {Robot(o, 20, 10, 4)};
