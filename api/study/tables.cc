@@ -17,7 +17,7 @@ namespace coevo::study {
 
 using api::Quantile;
 
-// The tables name the turn in their headers and in kMeasureLabels.
+// The tables name the turn as "45°" (headers, kMeasureLabels, text).
 static_assert(sim::kTurnedCheckDeg == 45, "the tables' headers say 45°");
 
 namespace {
@@ -398,8 +398,7 @@ std::string FinalBestsTable(const StudyOptions& f, const std::vector<RobotResult
       "distance at the check physics and the share kept there, the distance over the second half of the run, the ",
       "runs whose best pair locomotes (its second half covers at least ", Format(100 * kLocomotionShare, "%.0f"),
       "% of its net distance: a steady gait covers half, a single fold at the start none), the distance in the ",
-      "second engine, and the distance with the robot turned ", Format(sim::kTurnedCheckDeg, "%.0f"),
-      "° about the vertical. Wall time: all the runs of the row together, as their summary.json files record it; ",
+      "second engine, and the distance with the robot turned 45° about the vertical. Wall time: all the runs of the row together, as their summary.json files record it; ",
       "evaluations/s: the median of the runs' own rates (a run slowed by other work on its machine does not pull it ",
       "down).\n\n",
       "| robot | arm | budget | runs | best distance (cm) | the paper (cm) | peak contact impulse | ",
@@ -477,8 +476,8 @@ std::string TestsSections(const StudyOptions& f, const std::vector<RobotResult>&
       "\nHow the two engines rank the best pairs:\n\n",
       AgreementTable(results, &RunMeasures::second_engine_cm, "in the second engine"),
       "\n#### Tests with the robot turned 45°\n\n",
-      "The same best pairs re-simulated at the runs' physics with the robot turned ", Format(sim::kTurnedCheckDeg, "%.0f"),
-      "° about the vertical before it settles. On a flat, level floor the heading is no property of a gait: a ",
+      "The same best pairs re-simulated at the runs' physics with the robot turned 45° about the vertical ",
+      "before it settles. On a flat, level floor the heading is no property of a gait: a ",
       "difference found above that is not detected here may rest on a contact model whose friction has axes that ",
       "do not turn with the robot (MuJoCo's default pyramidal cone bounds it along the world's x and y, so a ",
       "diagonal slip meets less of it; docs/PHYSICS.md), or on a rollout that the turn's rounding sends elsewhere.\n\n",

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -43,15 +44,28 @@ TEST(ApproximateDuration, RoundsAsAnEstimateInTheLargestUnitItReachesOneAndAHalf
   EXPECT_EQ(ApproximateDuration(0.2), "1 second");
 }
 
+// A run directory of its own, removed after the test, and the robot its best pair runs on.
+class StudyRunMeasures : public testing::Test {
+ protected:
+  void SetUp() override {
+    char pattern[] = "/tmp/coevo-run-measures-XXXXXX";
+    ASSERT_NE(mkdtemp(pattern), nullptr);
+    dir = pattern;
+    auto worm5 = model::BuiltinRobot("worm5");
+    ASSERT_TRUE(worm5.ok()) << worm5.status();
+    robot = *std::move(worm5);
+  }
+  void TearDown() override {
+    if (!dir.empty()) std::filesystem::remove_all(dir);
+  }
+  std::string dir;
+  std::optional<model::Robot> robot;
+};
+
 // A run directory whose best pair was measured in the second engine before the schema had the
 // heading: second_engine.json's params lack it (and every knob added since), yet it is that
 // evaluation, and a study tabulated without simulating reads it.
-TEST(StudyRunMeasures, AStoredEvaluationWrittenBeforeAKnobExistedIsStillItsMeasure) {
-  char pattern[] = "/tmp/coevo-run-measures-XXXXXX";
-  ASSERT_NE(mkdtemp(pattern), nullptr);
-  const std::string dir = pattern;
-  auto robot = model::BuiltinRobot("worm5");
-  ASSERT_TRUE(robot.ok()) << robot.status();
+TEST_F(StudyRunMeasures, AStoredEvaluationWrittenBeforeAKnobExistedIsStillItsMeasure) {
   const v1::SimulationParams physics = sim::ResolveParams({});
   v1::RunBest best;
   best.mutable_evaluation()->set_distance_cm(10);
@@ -76,17 +90,11 @@ TEST(StudyRunMeasures, AStoredEvaluationWrittenBeforeAKnobExistedIsStillItsMeasu
   auto other = ReadRunMeasures(dir, *robot, physics, /*simulate=*/false, none);
   ASSERT_TRUE(other.ok()) << other.status();
   EXPECT_FALSE(other->second_engine_cm.has_value());
-  std::filesystem::remove_all(dir);
 }
 
 // The turned measure is the best pair simulated again at the runs' physics with the robot turned
 // 45° about the vertical: simulated once, written to turned.json, read back without simulating.
-TEST(StudyRunMeasures, TheBestPairTurned45DegreesIsSimulatedOnceAndKeptInTurnedJson) {
-  char pattern[] = "/tmp/coevo-run-turned-XXXXXX";
-  ASSERT_NE(mkdtemp(pattern), nullptr);
-  const std::string dir = pattern;
-  auto robot = model::BuiltinRobot("worm5");
-  ASSERT_TRUE(robot.ok()) << robot.status();
+TEST_F(StudyRunMeasures, TheBestPairTurned45DegreesIsSimulatedOnceAndKeptInTurnedJson) {
   v1::SimulationParams short_run;
   short_run.set_control_steps(10);
   const v1::SimulationParams physics = sim::ResolveParams(short_run);
@@ -126,7 +134,6 @@ TEST(StudyRunMeasures, TheBestPairTurned45DegreesIsSimulatedOnceAndKeptInTurnedJ
   ASSERT_TRUE(again.ok()) << again.status();
   ASSERT_TRUE(again->turned_cm.has_value());
   EXPECT_EQ(*again->turned_cm, turned->distance_cm());
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
